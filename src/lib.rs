@@ -7,3 +7,4 @@ pub mod flutter_cmd;
 pub mod plugin_cmd;
 pub mod rig;
 pub mod run;
+pub mod simulate;
