@@ -3,7 +3,9 @@
 
 pub mod bench;
 pub mod build;
+pub mod compare;
 pub mod flutter_cmd;
+pub mod identify;
 pub mod plugin_cmd;
 pub mod rig;
 pub mod run;
