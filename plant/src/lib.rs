@@ -9,7 +9,9 @@
 //! * [`model`]: the assembled aeroelastic model [`AeroelasticDeck`].
 //! * [`sensors`]: lasers L1..L4 (Eq 5.2) and flap encoders.
 //! * [`release`]: pull-up release initial conditions (Fig 5.4).
+//! * [`effects`]: the library of switchable physical effects and the effect-plugin hook.
 
+pub mod effects;
 pub mod error;
 pub mod modal;
 pub mod model;
@@ -18,6 +20,7 @@ pub mod section;
 pub mod sensors;
 pub mod structure;
 
+pub use effects::{Effect, ParamSpec};
 pub use error::PlantError;
 pub use modal::{Eccentricity, FlapInertia, ModalStructure};
 pub use model::{

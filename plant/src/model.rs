@@ -26,11 +26,17 @@
 //! * A section with U_j = 0 (or below) has no aerodynamic load and frozen lag states.
 //! * A locked DOF (decoupling system, or roll absent) keeps its initial position: its velocity
 //!   derivative and acceleration are zero; its row and column are removed from the solve.
+//! * Effects ([`crate::effects`], installed with [`AeroelasticDeck::with_effects`]): flap
+//!   effectiveness factors η scale each flap's angle, rate and acceleration as the RFA sees
+//!   them (wake shadowing, plugins); extra generalized forces (amplitude-dependent damping,
+//!   plugins) add to the right-hand side; damping coupling adds to C. Without effects none of
+//!   this runs.
 
 use aero_rfa::rfa::RogerRfa;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use crate::effects::{ActiveEffects, Effect, MAX_SECTIONS};
 use crate::error::{PlantError, Result, positive};
 use crate::section::{FlapCoupling, Section, validate_sections};
 use crate::structure::{DeckStructure, HEAVE, PITCH, ROLL};
@@ -182,6 +188,8 @@ pub struct AeroelasticDeck {
     lag_offsets: Vec<usize>,
     n_states: usize,
     aero: AeroParams,
+    /// Right-hand-side effects; `None`: the baseline model.
+    effects: Option<Box<ActiveEffects>>,
 }
 
 impl AeroelasticDeck {
@@ -238,7 +246,45 @@ impl AeroelasticDeck {
             lag_offsets,
             n_states: n,
             aero,
+            effects: None,
         })
+    }
+
+    /// Install effects: the damping coupling is added to C (c_hα in the heave row, pitch
+    /// column; c_αh in the pitch row, heave column), the right-hand-side effects are kept for
+    /// [`Self::rhs`]. A list with nothing for the right-hand side leaves `rhs` untouched.
+    pub fn with_effects(mut self, effects: ActiveEffects) -> Result<Self> {
+        if !effects.external.is_empty() && self.sections.len() > MAX_SECTIONS {
+            return Err(PlantError::Inconsistent {
+                field: "effects".into(),
+                reason: format!(
+                    "effect plugins support up to {MAX_SECTIONS} sections, the deck has {}",
+                    self.sections.len()
+                ),
+            });
+        }
+        if let Some(w) = &effects.wake_shadowing {
+            positive("effects.wake_shadowing.reference_deg", w.reference_rad)?;
+        }
+        let [c_ha, c_ah] = effects.damping_coupling;
+        self.matrices.damping[(HEAVE, PITCH)] += c_ha;
+        self.matrices.damping[(PITCH, HEAVE)] += c_ah;
+        self.effects = if effects.rhs_is_empty() {
+            None
+        } else {
+            Some(Box::new(effects))
+        };
+        Ok(self)
+    }
+
+    /// The right-hand-side effects installed, if any.
+    pub fn effects(&self) -> Option<&ActiveEffects> {
+        self.effects.as_deref()
+    }
+
+    /// The first fault an external effect reported (the rig stops the run on it).
+    pub fn effect_fault(&self) -> Option<String> {
+        self.effects.as_ref().and_then(|e| e.fault())
     }
 
     /// Length of the state vector.
@@ -335,6 +381,24 @@ impl AeroelasticDeck {
         let rho = self.aero.air_density_kg_m3;
         let mut lhs = self.matrices.mass;
         let mut f = -(self.matrices.stiffness * q) - self.matrices.damping * v;
+        let n_sec = self.sections.len();
+        // Flap effectiveness l1..ln, t1..tn (exactly 1 without effects).
+        let mut eta = [1.0; 2 * MAX_SECTIONS];
+        if let Some(e) = &self.effects {
+            let mut buf = [1.0; 2 * MAX_SECTIONS];
+            for ext in &e.external {
+                buf[..2 * n_sec].fill(1.0);
+                ext.flap_effectiveness(x, flaps, wind, &mut buf[..2 * n_sec]);
+                for (a, b) in eta.iter_mut().zip(&buf[..2 * n_sec]) {
+                    *a *= b;
+                }
+            }
+            if let Some(w) = &e.wake_shadowing {
+                for (j, fl) in flaps.sections.iter().enumerate() {
+                    eta[n_sec + j] *= w.trailing_effectiveness(fl.leading.angle_rad);
+                }
+            }
+        }
 
         for (j, sec) in self.sections.iter().enumerate() {
             let y = sec.y_m;
@@ -356,9 +420,14 @@ impl AeroelasticDeck {
                 let hj = x[HEAVE] + y * x[ROLL];
                 let hdj = x[3 + HEAVE] + y * x[3 + ROLL];
                 let psi = wind.incidence_rad.get(j).copied().unwrap_or(0.0);
-                let qv = [hj / b, x[PITCH] + psi, t.angle_rad, l.angle_rad];
-                let qd = [hdj / b, x[3 + PITCH], t.rate_rad_s, l.rate_rad_s];
-                let qdd_flaps = [0.0, 0.0, t.accel_rad_s2, l.accel_rad_s2];
+                let (et, el) = if self.effects.is_some() {
+                    (eta[n_sec + j], eta[j])
+                } else {
+                    (1.0, 1.0)
+                };
+                let qv = [hj / b, x[PITCH] + psi, et * t.angle_rad, el * l.angle_rad];
+                let qd = [hdj / b, x[3 + PITCH], et * t.rate_rad_s, el * l.rate_rad_s];
+                let qdd_flaps = [0.0, 0.0, et * t.accel_rad_s2, el * l.accel_rad_s2];
                 let [cl, cm] = rfa.loads(u, b, &qv, &qd, &qdd_flaps, lag);
                 let qdyn = 0.5 * rho * u * u;
                 let lift = qdyn * b * cl * sec.span_m;
@@ -397,6 +466,10 @@ impl AeroelasticDeck {
             }
         }
 
+        if let Some(e) = &self.effects {
+            self.effect_forces(e, x, flaps, wind, &mut f);
+        }
+
         for (i, &locked) in self.locks.iter().enumerate() {
             if locked {
                 for k in 0..3 {
@@ -410,6 +483,34 @@ impl AeroelasticDeck {
         lhs.lu().solve(&f).unwrap_or_else(|| {
             panic!("singular deck mass matrix (structure + apparent mass): {lhs}")
         })
+    }
+
+    /// Generalized forces of the right-hand-side effects, added to `f`.
+    fn effect_forces(
+        &self,
+        e: &ActiveEffects,
+        x: &[f64],
+        flaps: &FlapInputs,
+        wind: &SectionWinds,
+        f: &mut Vector3<f64>,
+    ) {
+        if let Some([c_h, c_a]) = e.amplitude_damping {
+            let (rho, b) = (self.aero.air_density_kg_m3, self.aero.width_m);
+            for sec in &self.sections {
+                let vj = x[3 + HEAVE] + sec.y_m * x[3 + ROLL];
+                let fh = crate::effects::heave_drag_n(rho, c_h, b, sec.span_m, vj);
+                f[HEAVE] += fh;
+                f[ROLL] += sec.y_m * fh;
+                f[PITCH] += crate::effects::pitch_drag_nm(rho, c_a, b, sec.span_m, x[3 + PITCH]);
+            }
+        }
+        for ext in &e.external {
+            let mut out = [0.0; 3];
+            ext.generalized_forces(x, flaps, wind, &mut out);
+            for (fi, o) in f.iter_mut().zip(out) {
+                *fi += o;
+            }
+        }
     }
 
     /// Time derivative of the state: `dx = f(x, flaps, wind)`; no allocation.
@@ -536,5 +637,31 @@ impl DeckConfig {
             self.aero,
             self.locks,
         )
+    }
+
+    /// The model with the structural and right-hand-side effects of `effects` applied
+    /// ([`crate::effects`]); `external`: the loaded `Plugin` effects, in list order. An empty
+    /// list gives exactly [`Self::build`].
+    pub fn build_with_effects(
+        &self,
+        rfa: Vec<RogerRfa>,
+        effects: &[Effect],
+        external: Vec<std::sync::Arc<dyn crate::effects::ExternalEffect>>,
+    ) -> Result<AeroelasticDeck> {
+        if effects.is_empty() && external.is_empty() {
+            return self.build(rfa);
+        }
+        self.validate()?;
+        crate::effects::validate_all(effects)?;
+        let mut structure = self
+            .structure
+            .to_structure()
+            .map_err(|e| e.within("structure"))?;
+        crate::effects::apply_to_structure(effects, &mut structure);
+        let mut sections = self.sections.sections();
+        crate::effects::apply_to_sections(effects, &mut sections);
+        AeroelasticDeck::new(structure, sections, rfa, self.aero, self.locks)
+            .map_err(|e| e.within("effects"))?
+            .with_effects(ActiveEffects::from_effects(effects, external))
     }
 }
