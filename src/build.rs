@@ -1,19 +1,30 @@
 //! Scenario → model: the deck with its per-section aerodynamics, the actuators, the
-//! controller, the wind, the sensors and the initial state.
+//! controller, the wind, the sensors and the initial state, with the scenario's `effects`
+//! applied where they physically live (`docs/effects.md`): structure and right-hand side in
+//! the deck ([`plant::effects`]), H4*/A4* in the RFA, spanwise and turbulence in the wind,
+//! lag, delay, friction and laser geometry in the rig parts.
 
 use aero_rfa::rfa::{FitReport, RogerRfa};
 use anyhow::{Context, Result};
 use flap_actuator::FlapEdge;
+use plant::effects::{Effect, ExternalEffect};
 use plant::model::AeroelasticDeck;
 use scenarios::schema::Scenario;
 use sim_core::safety::SafetySwitch;
 use sim_core::wind::WindField;
+use std::sync::Arc;
 
 use crate::rig::{DeckPlant, RigParts};
 
 /// The deck of a scenario and the fit report of its RFA.
 pub fn deck(s: &Scenario) -> Result<(AeroelasticDeck, FitReport)> {
-    let (rfa, report) = s.aero.rfa().context("building the aerodynamics (aero)")?;
+    let (mut rfa, report) = s.aero.rfa().context("building the aerodynamics (aero)")?;
+    for e in &s.effects {
+        if let Effect::AeroStiffness { scale } = e {
+            let d = h4_a4_rfa(&s.aero, &rfa.poles)?;
+            add_scaled(&mut rfa, &d, *scale);
+        }
+    }
     let n = s.deck.sections.sections().len();
     let mut rfas: Vec<RogerRfa> = vec![rfa; n];
     if let Some(truck) = &s.wind.truck {
@@ -30,11 +41,87 @@ pub fn deck(s: &Scenario) -> Result<(AeroelasticDeck, FitReport)> {
             })?;
         scale_rows(&mut rfas[j], truck.lift_scale, truck.moment_scale);
     }
+    let external = plugin_effects(s)?;
     let deck = s
         .deck
-        .build(rfas)
+        .build_with_effects(rfas, &s.effects, external)
         .map_err(|e| anyhow::anyhow!("deck.{}: {e}", e.field()))?;
     Ok((deck, report))
+}
+
+/// The loaded effect plugins of a scenario, in list order.
+fn plugin_effects(s: &Scenario) -> Result<Vec<Arc<dyn ExternalEffect>>> {
+    let mut out: Vec<Arc<dyn ExternalEffect>> = Vec::new();
+    for (i, e) in s.effects.iter().enumerate() {
+        if let Effect::Plugin { library, params } = e {
+            let sections = s.deck.sections.sections();
+            if sections.len() != flutterlab_effect_abi::FL_N_SECTIONS {
+                anyhow::bail!(
+                    "effects[{i}]: effect plugins need {} sections, the deck has {}",
+                    flutterlab_effect_abi::FL_N_SECTIONS,
+                    sections.len()
+                );
+            }
+            let geometry = flutterlab_effect_abi::FlEffectGeometry {
+                section_y_m: std::array::from_fn(|j| sections[j].y_m),
+                section_span_m: std::array::from_fn(|j| sections[j].span_m),
+                width_m: s.deck.aero.width_m,
+                air_density_kg_m3: s.deck.aero.air_density_kg_m3,
+            };
+            let path = std::path::Path::new(library);
+            let p = crate::effect_plugin::EffectPlugin::load(path, params, &geometry)
+                .with_context(|| format!("effects[{i}]: plugin {library}"))?;
+            out.push(Arc::new(p));
+        }
+    }
+    Ok(out)
+}
+
+/// The derivative set of `aero` (ignoring `drop`) with every derivative but H4*, A4* zero.
+struct OnlyH4A4(aero_rfa::config::Dropped);
+
+impl aero_rfa::DerivativeSet for OnlyH4A4 {
+    fn at(&self, k: f64) -> aero_rfa::FlutterDerivatives {
+        let fd = self.0.at(k);
+        let mut out = aero_rfa::FlutterDerivatives::default();
+        out.h[3] = fd.h[3];
+        out.a[3] = fd.a[3];
+        out
+    }
+}
+
+/// The RFA of the H4*, A4* terms alone, fitted (linear least squares) with the given poles
+/// on the scenario's fitting range: adding it to an RFA without H4*, A4* gives the RFA with
+/// them, since the fit with fixed poles is linear in the data.
+fn h4_a4_rfa(aero: &aero_rfa::AeroConfig, poles: &[f64]) -> Result<RogerRfa> {
+    use aero_rfa::rfa::{KWeighting, RfaData, RfaFitOptions, fit_roger};
+    let full = aero_rfa::AeroConfig {
+        drop: Vec::new(),
+        ..aero.clone()
+    };
+    let set = OnlyH4A4(full.derivative_set().context("effects: aero_stiffness")?);
+    let opts = RfaFitOptions {
+        weighting: KWeighting::Uniform,
+        ..RfaFitOptions::for_u_red(aero.rfa.u_red_min, aero.rfa.u_red_max, aero.rfa.n_k)
+    };
+    let data = RfaData::sample(&set, &opts).context("effects: aero_stiffness")?;
+    let (d, _) = fit_roger(&data, poles, KWeighting::Uniform).context("effects: aero_stiffness")?;
+    Ok(d)
+}
+
+/// rfa += scale · d, element by element (same poles).
+fn add_scaled(rfa: &mut RogerRfa, d: &RogerRfa, scale: f64) {
+    let dst = [&mut rfa.a0, &mut rfa.a1, &mut rfa.a2]
+        .into_iter()
+        .chain(rfa.lags.iter_mut());
+    let src = [&d.a0, &d.a1, &d.a2].into_iter().chain(d.lags.iter());
+    for (m, dm) in dst.zip(src) {
+        for (row, drow) in m.iter_mut().zip(dm) {
+            for (v, dv) in row.iter_mut().zip(drow) {
+                *v += scale * dv;
+            }
+        }
+    }
 }
 
 fn scale_rows(rfa: &mut RogerRfa, lift: f64, moment: f64) {
@@ -75,8 +162,9 @@ pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
             actuators.push(a);
         }
     }
-    let wind = WindField::new(with_seed(s)).map_err(|e| anyhow::anyhow!("wind: {e}"))?;
-    Ok(RigParts::new(
+    let wind = WindField::new(with_seed(s, with_effects(s.wind.clone(), &s.effects)))
+        .map_err(|e| anyhow::anyhow!("wind: {e}"))?;
+    let parts = RigParts::new(
         &plant.deck,
         s.sensors.lasers,
         s.sensors.encoder,
@@ -85,13 +173,46 @@ pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
         wind,
         SafetySwitch::new(&s.run.safety),
         s.run.engine.actuator_period_s,
-    ))
+    );
+    Ok(if s.effects.is_empty() {
+        parts
+    } else {
+        parts.with_effects(&s.effects)
+    })
+}
+
+/// The wind with the spanwise factors and the turbulence level of `effects`: speed factors
+/// multiplied, turbulence intensities added in quadrature (a wind without turbulence gets the
+/// tunnel's spectrum, `TurbulenceConfig::tunnel`, at the effect's intensity).
+pub fn with_effects(
+    mut w: sim_core::wind::WindConfig,
+    effects: &[Effect],
+) -> sim_core::wind::WindConfig {
+    for e in effects {
+        match e {
+            Effect::SpanwiseWind { factors } => {
+                for (sec, f) in w.sections.iter_mut().zip(factors) {
+                    sec.speed_factor *= f;
+                }
+            }
+            Effect::Turbulence { intensity } => {
+                let t = w
+                    .turbulence
+                    .get_or_insert(sim_core::wind::TurbulenceConfig {
+                        intensity: 0.0,
+                        ..sim_core::wind::TurbulenceConfig::tunnel(0)
+                    });
+                t.intensity = t.intensity.hypot(*intensity);
+            }
+            _ => {}
+        }
+    }
+    w
 }
 
 /// The wind configuration with the run's seed mixed into the turbulence seed, so that a sweep
 /// over `run.seed` changes every random process.
-fn with_seed(s: &Scenario) -> sim_core::wind::WindConfig {
-    let mut w = s.wind.clone();
+fn with_seed(s: &Scenario, mut w: sim_core::wind::WindConfig) -> sim_core::wind::WindConfig {
     if let Some(t) = w.turbulence.as_mut() {
         t.seed = t
             .seed

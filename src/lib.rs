@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod build;
+pub mod effect_plugin;
 pub mod compare;
 pub mod flutter_cmd;
 pub mod identify;

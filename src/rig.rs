@@ -12,9 +12,17 @@
 //! is switched off). The deck sees each flap's motion over the interval through its midpoint
 //! angle, mean rate and mean acceleration, so the flap angle the deck integrates is second
 //! order accurate in the actuator period.
+//!
+//! Effects of the rig ([`RigParts::with_effects`], `docs/effects.md`): the lasers measure at
+//! their true positions and the board derives with the nominal ones (laser geometry); the
+//! set-points reach the actuators `n` control ticks late (control delay); the hinge friction
+//! adds a Coulomb torque to each actuator's external torque; with an actuation lag the deck
+//! sees each flap through a first-order lag of the actuator output (advanced exactly for an
+//! output moving linearly over the actuator period), while the encoders read the actuator.
 
 use controllers::{BoardInputs, Controller, FlapSetpoints};
 use flap_actuator::{FlapActuator, FlapEdge, FlapEnvironment, FlapState};
+use plant::effects::{Effect, FirstOrderLag, coulomb_torque_nm};
 use plant::model::{AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, SectionWinds};
 use plant::sensors::{Encoder, LaserArray};
 use sim_core::safety::SafetySwitch;
@@ -81,6 +89,15 @@ pub struct RigParts {
     control_events: Vec<controllers::ControlEvent>,
     /// Step at which the control law was triggered, if it was.
     pub trigger_step: Option<u64>,
+    /// Where the lasers really are (differs from `lasers` with a laser geometry effect).
+    pub true_lasers: LaserArray,
+    /// Set-points of the last `n + 1` control ticks (control delay n), a ring.
+    delay_ring: Vec<FlapSetpoints>,
+    delay_pos: usize,
+    /// Coulomb hinge friction torque, N m.
+    hinge_friction_nm: f64,
+    /// Actuation lag of every flap (l1..l4, t1..t4), when τ > 0.
+    lag: Option<[FirstOrderLag; N_FLAPS]>,
 }
 
 impl RigParts {
@@ -118,7 +135,51 @@ impl RigParts {
             reactions: vec![FlapPair::default(); n],
             control_events: Vec::new(),
             trigger_step: None,
+            true_lasers: lasers,
+            delay_ring: vec![FlapSetpoints::ZERO],
+            delay_pos: 0,
+            hinge_friction_nm: 0.0,
+            lag: None,
         }
+    }
+
+    /// Apply the rig's effects: laser geometry, control delay, hinge friction, actuation
+    /// lag (module docs). Other effects are ignored here.
+    pub fn with_effects(mut self, effects: &[Effect]) -> Self {
+        let mut delay = 0usize;
+        let mut tau = 0.0;
+        for e in effects {
+            self.true_lasers = e.true_lasers(&self.true_lasers);
+            match e {
+                Effect::ControlDelay { ticks } => delay += *ticks as usize,
+                Effect::HingeFriction { torque_nm } => self.hinge_friction_nm += torque_nm,
+                Effect::ActuationLag { tau_s } => tau += tau_s,
+                _ => {}
+            }
+        }
+        self.delay_ring = vec![self.setpoints; delay + 1];
+        self.delay_pos = 0;
+        if tau > 0.0 {
+            self.lag = Some(std::array::from_fn(|i| {
+                FirstOrderLag::new(tau, self.flap_states[i].angle_rad)
+            }));
+        }
+        self
+    }
+
+    /// Laser readings (quantized, m) of the deck at (h, α, β) and the board's derived
+    /// (h, α, β): measured at the true laser positions, derived with the nominal ones.
+    pub fn read_lasers(&self, q: [f64; 3]) -> ([f64; 4], [f64; 3]) {
+        let l = self.true_lasers.measure(q);
+        (l, self.lasers.derive(&l))
+    }
+
+    /// The controller's set-points delayed by the control delay (exact identity without).
+    fn delayed(&mut self, sp: FlapSetpoints) -> FlapSetpoints {
+        let n = self.delay_ring.len();
+        self.delay_ring[self.delay_pos] = sp;
+        self.delay_pos = (self.delay_pos + 1) % n;
+        self.delay_ring[self.delay_pos]
     }
 }
 
@@ -130,10 +191,10 @@ impl RigParts {
 }
 
 impl DiscreteParts<DeckPlant> for RigParts {
-    fn sample(&mut self, ctx: &mut Ctx<'_>, _plant: &DeckPlant, x: &[f64]) -> Flow {
+    fn sample(&mut self, ctx: &mut Ctx<'_>, plant: &DeckPlant, x: &[f64]) -> Flow {
         let q = [x[0], x[1], x[2]];
-        self.lasers_m = self.lasers.measure(q);
-        let [h, a, b] = self.lasers.derive(&self.lasers_m);
+        let (lasers_m, [h, a, b]) = self.read_lasers(q);
+        self.lasers_m = lasers_m;
         let b_in = &mut self.board;
         b_in.t_s = ctx.t_s;
         for i in 0..4 {
@@ -155,12 +216,15 @@ impl DiscreteParts<DeckPlant> for RigParts {
             self.wind.switch_off(ctx.step, ctx.t_s);
             ctx.emit("safety_trip", laser as f64);
         }
+        if let Some(f) = plant.deck.effect_fault() {
+            return Flow::Stop(f);
+        }
         Flow::Continue
     }
 
     fn control(&mut self, ctx: &mut Ctx<'_>) -> Flow {
         match self.controller.step(&self.board) {
-            Ok(sp) => self.setpoints = sp,
+            Ok(sp) => self.setpoints = self.delayed(sp),
             Err(e) => return Flow::Stop(format!("controller {}: {e}", self.controller.name())),
         }
         self.controller.drain_events(&mut self.control_events);
@@ -199,7 +263,10 @@ impl DiscreteParts<DeckPlant> for RigParts {
                     reaction_torque_nm: match edge {
                         FlapEdge::Leading => self.reactions[j].leading,
                         FlapEdge::Trailing => self.reactions[j].trailing,
-                    },
+                    } + coulomb_torque_nm(
+                        self.hinge_friction_nm,
+                        self.flap_states[i].rate_rad_s,
+                    ),
                 };
                 let prev = self.flap_states[i];
                 let next = match self.actuators[i].advance(dt, self.setpoints.rad[i], &env) {
@@ -207,11 +274,21 @@ impl DiscreteParts<DeckPlant> for RigParts {
                     Err(e) => return Flow::Stop(format!("actuator {}: {e}", flap_name(i))),
                 };
                 let accel = (next.rate_rad_s - prev.rate_rad_s) / dt;
-                let motion = FlapMotion {
+                let mut motion = FlapMotion {
                     angle_rad: 0.5 * (prev.angle_rad + next.angle_rad),
                     rate_rad_s: 0.5 * (prev.rate_rad_s + next.rate_rad_s),
                     accel_rad_s2: accel,
                 };
+                if let Some(lags) = self.lag.as_mut() {
+                    let lag = &mut lags[i];
+                    let (y0, r0) = (lag.y, lag.rate);
+                    lag.advance(dt, prev.angle_rad, next.angle_rad);
+                    motion = FlapMotion {
+                        angle_rad: 0.5 * (y0 + lag.y),
+                        rate_rad_s: 0.5 * (r0 + lag.rate),
+                        accel_rad_s2: (lag.rate - r0) / dt,
+                    };
+                }
                 let pair = &mut self.input.flaps.sections[j];
                 match edge {
                     FlapEdge::Leading => pair.leading = motion,

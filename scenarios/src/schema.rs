@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use aero_rfa::AeroConfig;
 use controllers::ControllerConfig;
 use flap_actuator::{ActuatorConfig, DcMotorConfig, FlapEdge};
+use plant::effects::Effect;
 use plant::model::DeckConfig;
 use plant::release::Release;
 use plant::sensors::{Encoder, LaserArray};
@@ -50,6 +51,11 @@ pub struct Scenario {
     /// Run length, rates, integrator, safety, seed.
     #[serde(default)]
     pub run: RunConfig,
+    /// Physical effects switched on over the baseline model (`docs/effects.md`), e.g.
+    /// `[WakeShadowing(strength: 0.4, reference_deg: 10.0), DragWireStiffness(k_n_per_m: 300)]`;
+    /// default none.
+    #[serde(default)]
+    pub effects: Vec<Effect>,
 }
 
 fn fixed_flaps() -> ControllerConfig {
@@ -160,6 +166,11 @@ impl Validate for Scenario {
         }
         if let Err(e) = self.sensors.encoder.validate() {
             issues.push(format!("sensors.encoder.{}", e.field()), e.to_string());
+        }
+        for (i, e) in self.effects.iter().enumerate() {
+            if let Err(err) = e.validate() {
+                issues.push(format!("effects[{i}].{}", err.field()), err.to_string());
+            }
         }
         if !(self.run.duration_s.is_finite() && self.run.duration_s > 0.0) {
             issues.push(
