@@ -30,6 +30,7 @@
 pub mod blueprint;
 mod error;
 pub mod geometry;
+pub mod overlay;
 pub mod paths;
 mod readback;
 mod replay;
