@@ -38,6 +38,19 @@ pub enum AnalysisError {
         /// Where.
         index: usize,
     },
+    /// Two series (or a series and a matrix) that must agree in length do not.
+    #[error("{what}: expected {expected} samples, got {got}")]
+    LengthMismatch {
+        /// Which series (and what it must match).
+        what: String,
+        /// The length it must have.
+        expected: usize,
+        /// The length it has.
+        got: usize,
+    },
+    /// A numerical step failed (a singular system, too few samples for the model).
+    #[error("{0}")]
+    Numerical(String),
 }
 
 /// Result alias of the analysis crate.
@@ -62,5 +75,17 @@ pub(crate) fn finite(series: &str, x: &[f64]) -> Result<()> {
             index,
         }),
         None => Ok(()),
+    }
+}
+
+pub(crate) fn same_len(what: &str, expected: usize, got: usize) -> Result<()> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(AnalysisError::LengthMismatch {
+            what: what.to_string(),
+            expected,
+            got,
+        })
     }
 }

@@ -12,6 +12,7 @@ mod classify;
 mod error;
 pub mod filter;
 mod metrics;
+pub mod sysid;
 
 pub use classify::{
     ClassifyOptions, DofAnalysis, DofOptions, RunClassification, Verdict, analyze_dof,

@@ -1,0 +1,21 @@
+//! System identification numerics for comparing a model with measured runs, identifying
+//! its parameters and diagnosing what is left over. Everything works on plain slices of
+//! uniformly sampled series (sample interval `dt_s` in s); units are the caller's unless a
+//! function says otherwise.
+//!
+//! - [`fit`]: RMS, fit % (as MATLAB `compare`), the noise ceiling of the fit %, BIC.
+//! - [`spectrum`]: Welch PSD, the white-noise floor, a zero-phase band-pass with the analytic
+//!   (Hilbert) signal.
+//! - [`residual`]: autocorrelation, Ljung–Box, cross-correlation with an input and its
+//!   ±1.96/√n bound, sliding-window RMS, effective sample size.
+
+pub mod fit;
+pub mod residual;
+pub mod spectrum;
+
+pub use fit::{bic, delta_bic, fit_percent, noise_ceiling_percent, rms};
+pub use residual::{
+    CrossCorrelation, LjungBox, autocorrelation, cross_correlation, default_lags,
+    effective_sample_size, effective_sample_size_bartlett, ljung_box, sliding_rms,
+};
+pub use spectrum::{Psd, bandpass_analytic, estimate_noise_rms, welch};
