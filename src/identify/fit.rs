@@ -1,0 +1,350 @@
+//! One run's 2-DOF state matrix (Eq 10.3–10.5) from its free decay after the release.
+//!
+//! The state is x = (h, α, ḣ, α̇) and A = [[0, I], [−K̄, −C̄]] (K̄ = M⁻¹K, C̄ = M⁻¹C: the
+//! stiffness and damping "per unit mass" the seed calls K_mech, C_mech or K_mech − K_ae, …).
+//! The seed fits the bottom rows of A with Matlab's `ssest` (a prediction-error method that
+//! starts from a subspace estimate and keeps the best simulation fit). Here:
+//!
+//! 1. **equation error** (the start): least squares of q̈ = −K̄ q − C̄ q̇ over the window, with
+//!    the rates from the seed's processing (differentiate, 3rd-order Butterworth W_n = 0.0742,
+//!    zero phase; `analysis::filter::seed_rates`, applied twice for q̈);
+//! 2. **output error** (the refinement, the seed's "focus on simulation"): Levenberg–Marquardt
+//!    on the 8 entries of K̄ and C̄, the 4 initial conditions and the 2 position offsets, by
+//!    simulating ẋ = A x exactly (x_{k+1} = e^{AΔt} x_k) against the measured h and α, each
+//!    channel's residual scaled by its RMS over the window.
+//!
+//! The fit is reported as the seed's NRMSE fit, 100 (1 − ‖y − ŷ‖ / ‖y − ȳ‖) %, per channel.
+
+use anyhow::{Result, bail};
+use nalgebra::{DMatrix, DVector, Matrix2, Matrix4, Vector4};
+use serde::Serialize;
+
+/// Number of free parameters of the output-error fit: K̄ (4), C̄ (4), x₀ (4), offsets (2).
+const N_PARAMS: usize = 14;
+
+/// Settings of one state-matrix fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitOptions {
+    /// Maximum Levenberg–Marquardt iterations.
+    pub max_iterations: usize,
+    /// Stop when the relative cost decrease of an accepted step is below this, –.
+    pub tolerance: f64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            max_iterations: 60,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+/// The identified state matrix of one run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StateMatrixFit {
+    /// K̄ (rows h, α; columns h, α), 1/s² (mixed units: rad/m and m/rad off the diagonal).
+    pub kbar: Matrix2<f64>,
+    /// C̄, 1/s.
+    pub cbar: Matrix2<f64>,
+    /// The equation-error start, K̄.
+    pub kbar_ls: Matrix2<f64>,
+    /// The equation-error start, C̄.
+    pub cbar_ls: Matrix2<f64>,
+    /// Initial state (h, α, ḣ, α̇) at the window start.
+    pub x0: [f64; 4],
+    /// NRMSE fit of (h, α), %.
+    pub fit_pct: [f64; 2],
+    /// Levenberg–Marquardt iterations used.
+    pub iterations: usize,
+    /// The two modes sorted by frequency: (ω_d rad/s, ζ) of the lower (heave-like) and the
+    /// higher (pitch-like) one.
+    pub modes: [(f64, f64); 2],
+}
+
+/// The state matrix A = [[0, I], [−K̄, −C̄]].
+pub fn state_matrix(kbar: &Matrix2<f64>, cbar: &Matrix2<f64>) -> Matrix4<f64> {
+    let mut a = Matrix4::zeros();
+    a[(0, 2)] = 1.0;
+    a[(1, 3)] = 1.0;
+    for i in 0..2 {
+        for j in 0..2 {
+            a[(2 + i, j)] = -kbar[(i, j)];
+            a[(2 + i, 2 + j)] = -cbar[(i, j)];
+        }
+    }
+    a
+}
+
+/// The modes of A sorted by damped frequency: (ω_d, ζ) with ω_n = |λ|, ζ = −Re λ / |λ|.
+/// A real (overdamped or diverging) pair counts as frequency 0.
+pub fn modes(kbar: &Matrix2<f64>, cbar: &Matrix2<f64>) -> [(f64, f64); 2] {
+    let ev = state_matrix(kbar, cbar).complex_eigenvalues();
+    let mut m: Vec<(f64, f64)> = ev
+        .iter()
+        .filter(|l| l.im >= 0.0)
+        .map(|l| (l.im, -l.re / l.norm().max(1e-300)))
+        .collect();
+    m.sort_by(|a, b| a.0.total_cmp(&b.0));
+    while m.len() < 2 {
+        m.insert(0, (0.0, 1.0));
+    }
+    let n = m.len();
+    [m[n - 2], m[n - 1]]
+}
+
+/// Fit the state matrix to positions `h` (m) and `alpha` (rad) sampled every `dt_s` from
+/// the window start, given their processed rates and accelerations for the start.
+pub fn fit_state_matrix(
+    dt_s: f64,
+    q: [&[f64]; 2],
+    q_dot: [&[f64]; 2],
+    q_ddot: [&[f64]; 2],
+    opts: &FitOptions,
+) -> Result<StateMatrixFit> {
+    let n = q[0].len();
+    if n < 20 || q.iter().chain(&q_dot).chain(&q_ddot).any(|s| s.len() != n) {
+        bail!("a state-matrix fit needs at least 20 samples of equal-length channels (got {n})");
+    }
+    let (kbar_ls, cbar_ls) = equation_error(q, q_dot, q_ddot)?;
+    let scale = [rms(q[0]), rms(q[1])];
+    if scale.iter().any(|s| !(*s > 0.0)) {
+        bail!("a channel is constant over the identification window");
+    }
+    let mut p = DVector::zeros(N_PARAMS);
+    for i in 0..2 {
+        for j in 0..2 {
+            p[2 * i + j] = kbar_ls[(i, j)];
+            p[4 + 2 * i + j] = cbar_ls[(i, j)];
+        }
+    }
+    p[8] = q[0][0];
+    p[9] = q[1][0];
+    p[10] = q_dot[0][0];
+    p[11] = q_dot[1][0];
+    let typical = typical_scales(&p, scale);
+    let residual = |p: &DVector<f64>| output_residual(p, dt_s, q, scale);
+    let (p, iterations) = levenberg_marquardt(&residual, p, &typical, opts);
+    let (kbar, cbar) = unpack(&p);
+    let sim = simulate(&p, dt_s, n);
+    let fit_pct = [nrmse_fit(q[0], &sim[0]), nrmse_fit(q[1], &sim[1])];
+    Ok(StateMatrixFit {
+        kbar,
+        cbar,
+        kbar_ls,
+        cbar_ls,
+        x0: [p[8], p[9], p[10], p[11]],
+        fit_pct,
+        iterations,
+        modes: modes(&kbar, &cbar),
+    })
+}
+
+/// Least squares of q̈ = −K̄ q − C̄ q̇ (two rows, four regressors).
+fn equation_error(
+    q: [&[f64]; 2],
+    q_dot: [&[f64]; 2],
+    q_ddot: [&[f64]; 2],
+) -> Result<(Matrix2<f64>, Matrix2<f64>)> {
+    let n = q[0].len();
+    // Regressors scaled to unit RMS for conditioning.
+    let cols = [q[0], q[1], q_dot[0], q_dot[1]];
+    let s: Vec<f64> = cols.iter().map(|c| rms(c).max(1e-300)).collect();
+    let x = DMatrix::from_fn(n, 4, |k, j| cols[j][k] / s[j]);
+    let svd = x.svd(true, true);
+    let mut kbar = Matrix2::zeros();
+    let mut cbar = Matrix2::zeros();
+    for (i, acc) in q_ddot.iter().enumerate() {
+        let y = DVector::from_column_slice(acc);
+        let th = svd
+            .solve(&y, 1e-12)
+            .map_err(|e| anyhow::anyhow!("equation-error least squares: {e}"))?;
+        for j in 0..2 {
+            kbar[(i, j)] = -th[j] / s[j];
+            cbar[(i, j)] = -th[2 + j] / s[2 + j];
+        }
+    }
+    Ok((kbar, cbar))
+}
+
+fn unpack(p: &DVector<f64>) -> (Matrix2<f64>, Matrix2<f64>) {
+    (
+        Matrix2::new(p[0], p[1], p[2], p[3]),
+        Matrix2::new(p[4], p[5], p[6], p[7]),
+    )
+}
+
+/// The simulated positions (h, α) + offsets of parameter vector `p` at `n` samples.
+fn simulate(p: &DVector<f64>, dt_s: f64, n: usize) -> [Vec<f64>; 2] {
+    let (kbar, cbar) = unpack(p);
+    let phi = (state_matrix(&kbar, &cbar) * dt_s).exp();
+    let mut x = Vector4::new(p[8], p[9], p[10], p[11]);
+    let mut out = [Vec::with_capacity(n), Vec::with_capacity(n)];
+    for _ in 0..n {
+        out[0].push(x[0] + p[12]);
+        out[1].push(x[1] + p[13]);
+        x = phi * x;
+    }
+    out
+}
+
+fn output_residual(p: &DVector<f64>, dt_s: f64, q: [&[f64]; 2], scale: [f64; 2]) -> DVector<f64> {
+    let n = q[0].len();
+    let sim = simulate(p, dt_s, n);
+    DVector::from_fn(2 * n, |k, _| {
+        let (c, i) = (k / n, k % n);
+        let r = (q[c][i] - sim[c][i]) / scale[c];
+        if r.is_finite() { r } else { 1e150 }
+    })
+}
+
+/// Finite-difference step sizes: relative to each parameter or to its typical size.
+fn typical_scales(p: &DVector<f64>, scale: [f64; 2]) -> Vec<f64> {
+    let k_typ = 0.5 * (p[0].abs() + p[3].abs()).max(1.0);
+    let c_typ = 0.5 * (p[4].abs() + p[7].abs()).max(1e-3);
+    let w = k_typ.sqrt();
+    let mut t = vec![k_typ; 4];
+    t.extend([c_typ; 4]);
+    t.extend([
+        scale[0],
+        scale[1],
+        w * scale[0],
+        w * scale[1],
+        scale[0],
+        scale[1],
+    ]);
+    t
+}
+
+/// A small Levenberg–Marquardt with forward-difference Jacobian and Marquardt's diagonal
+/// scaling; returns the parameters and the number of iterations.
+fn levenberg_marquardt(
+    f: &impl Fn(&DVector<f64>) -> DVector<f64>,
+    mut p: DVector<f64>,
+    typical: &[f64],
+    opts: &FitOptions,
+) -> (DVector<f64>, usize) {
+    let mut r = f(&p);
+    let mut cost = r.norm_squared();
+    let mut lambda = 1e-3;
+    let mut it = 0;
+    while it < opts.max_iterations {
+        it += 1;
+        let m = p.len();
+        let mut jac = DMatrix::zeros(r.len(), m);
+        for j in 0..m {
+            let h = 1e-7 * p[j].abs().max(typical[j]);
+            let mut pj = p.clone();
+            pj[j] += h;
+            let rj = f(&pj);
+            jac.set_column(j, &((rj - &r) / h));
+        }
+        let jtj = jac.transpose() * &jac;
+        let g = jac.transpose() * &r;
+        let mut improved = false;
+        for _ in 0..12 {
+            let mut a = jtj.clone();
+            for j in 0..m {
+                a[(j, j)] += lambda * jtj[(j, j)].max(1e-30);
+            }
+            let Some(step) = a.lu().solve(&(-&g)) else {
+                lambda *= 10.0;
+                continue;
+            };
+            let pn = &p + &step;
+            let rn = f(&pn);
+            let cn = rn.norm_squared();
+            if cn.is_finite() && cn < cost {
+                let rel = (cost - cn) / cost.max(1e-300);
+                p = pn;
+                r = rn;
+                cost = cn;
+                lambda = (lambda * 0.3).max(1e-12);
+                improved = true;
+                if rel < opts.tolerance {
+                    return (p, it);
+                }
+                break;
+            }
+            lambda *= 10.0;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (p, it)
+}
+
+fn rms(x: &[f64]) -> f64 {
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
+}
+
+/// The seed's NRMSE fit, 100 (1 − ‖y − ŷ‖ / ‖y − ȳ‖), %.
+pub fn nrmse_fit(y: &[f64], yhat: &[f64]) -> f64 {
+    let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
+    let num: f64 = y.iter().zip(yhat).map(|(a, b)| (a - b).powi(2)).sum();
+    let den: f64 = y.iter().map(|a| (a - mean).powi(2)).sum();
+    100.0 * (1.0 - (num / den.max(1e-300)).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A known 2-DOF system simulated exactly is recovered exactly by both stages.
+    #[test]
+    fn recovers_a_known_state_matrix() {
+        let kbar = Matrix2::new(119.7, 0.3, 7.4, 193.0);
+        let cbar = Matrix2::new(0.068, 0.01, 0.05, 0.39);
+        let p = DVector::from_vec(vec![
+            kbar[(0, 0)],
+            kbar[(0, 1)],
+            kbar[(1, 0)],
+            kbar[(1, 1)],
+            cbar[(0, 0)],
+            cbar[(0, 1)],
+            cbar[(1, 0)],
+            cbar[(1, 1)],
+            -0.0125,
+            0.0305,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ]);
+        let dt = 0.005;
+        let n = 1200;
+        let q = simulate(&p, dt, n);
+        let qd = [
+            analysis::filter::seed_rates(&q[0], dt).unwrap(),
+            analysis::filter::seed_rates(&q[1], dt).unwrap(),
+        ];
+        let qdd = [
+            analysis::filter::seed_rates(&qd[0], dt).unwrap(),
+            analysis::filter::seed_rates(&qd[1], dt).unwrap(),
+        ];
+        let fit = fit_state_matrix(
+            dt,
+            [&q[0], &q[1]],
+            [&qd[0], &qd[1]],
+            [&qdd[0], &qdd[1]],
+            &FitOptions::default(),
+        )
+        .unwrap();
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!(
+                    (fit.kbar[(i, j)] - kbar[(i, j)]).abs() < 1e-4 * 200.0,
+                    "{fit:?}"
+                );
+                assert!((fit.cbar[(i, j)] - cbar[(i, j)]).abs() < 1e-4, "{fit:?}");
+            }
+        }
+        // The equation-error start is close but not exact (filtered rates).
+        assert!((fit.kbar_ls[(0, 0)] - kbar[(0, 0)]).abs() < 0.05 * kbar[(0, 0)]);
+        assert!(fit.fit_pct[0] > 99.9 && fit.fit_pct[1] > 99.9);
+        // Modes: lower ≈ √119.7, higher ≈ √193.
+        assert!((fit.modes[0].0 - 119.7f64.sqrt()).abs() < 0.2);
+        assert!((fit.modes[1].0 - 193f64.sqrt()).abs() < 0.2);
+    }
+}
