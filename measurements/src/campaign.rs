@@ -270,7 +270,10 @@ impl LoadedCampaign {
 
     /// The run's scenario file (its own, else the campaign default), joined to the folder.
     pub fn scenario_path(&self, run: &CampaignRun) -> PathBuf {
-        match (&self.campaign.defaults.scenario, is_empty_path(&run.scenario)) {
+        match (
+            &self.campaign.defaults.scenario,
+            is_empty_path(&run.scenario),
+        ) {
             (Some(d), true) => self.dir.join(d),
             _ => self.dir.join(&run.scenario),
         }
@@ -341,12 +344,11 @@ impl LoadedCampaign {
 /// Writes a campaign manifest (pretty RON, no extensions needed to read it back).
 pub fn write(path: &Path, campaign: &Campaign) -> Result<()> {
     let pretty = ron::ser::PrettyConfig::new().struct_names(false);
-    let text = ron::ser::to_string_pretty(campaign, pretty).map_err(|e| {
-        MeasurementError::Campaign {
+    let text =
+        ron::ser::to_string_pretty(campaign, pretty).map_err(|e| MeasurementError::Campaign {
             path: path.to_path_buf(),
             message: format!("cannot serialize: {e}"),
-        }
-    })?;
+        })?;
     std::fs::write(path, text + "\n").map_err(|source| MeasurementError::Io {
         path: path.to_path_buf(),
         what: "cannot write the campaign manifest",

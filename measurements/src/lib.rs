@@ -54,8 +54,7 @@ pub fn read_mcap(path: &Path, opts: &ReadOptions) -> Result<Measurement> {
             "the recording holds no complete frame",
         ));
     }
-    let mut m =
-        Measurement::from_frames_named(&rec.frames, rec.header.step_ns, path, opts)?;
+    let mut m = Measurement::from_frames_named(&rec.frames, rec.header.step_ns, path, opts)?;
     if let recorder::EndOfData::Truncated { reason } = &rec.end {
         m.repairs.notes.push(format!(
             "incomplete recording: read {} frames up to t = {} s, then: {reason}",

@@ -149,7 +149,12 @@ impl Measurement {
     /// channels of the rig table. Frames missing from a regular sequence are gaps, repaired
     /// with the default [`ReadOptions`]; "lines" in messages are 1-based frame indices.
     pub fn from_frames(frames: &[Frame], step_ns: u64) -> Result<Measurement> {
-        Self::from_frames_named(frames, step_ns, Path::new("<frames>"), &ReadOptions::default())
+        Self::from_frames_named(
+            frames,
+            step_ns,
+            Path::new("<frames>"),
+            &ReadOptions::default(),
+        )
     }
 
     /// [`Measurement::from_frames`] with a name for messages and explicit options.

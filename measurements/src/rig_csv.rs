@@ -65,7 +65,11 @@ pub fn read_rig_csv_from<R: Read>(r: R, name: &Path, opts: &ReadOptions) -> Resu
         .enumerate()
         .map(|(i, f)| {
             let s = String::from_utf8_lossy(f);
-            let s = if i == 0 { s.trim_start_matches('\u{feff}') } else { &s };
+            let s = if i == 0 {
+                s.trim_start_matches('\u{feff}')
+            } else {
+                &s
+            };
             s.trim().to_string()
         })
         .collect();
@@ -85,7 +89,11 @@ pub fn read_rig_csv_from<R: Read>(r: R, name: &Path, opts: &ReadOptions) -> Resu
                 )
             } else {
                 (
-                    format!("{} (field {}, beyond the header)", N_COLUMNS + 1, N_COLUMNS + 1),
+                    format!(
+                        "{} (field {}, beyond the header)",
+                        N_COLUMNS + 1,
+                        N_COLUMNS + 1
+                    ),
                     "extra".to_string(),
                 )
             };
@@ -174,7 +182,10 @@ fn check_header(name: &Path, line: usize, header: &[String]) -> Result<()> {
 }
 
 fn quote_list(v: &[&str]) -> String {
-    v.iter().map(|s| format!("`{s}`")).collect::<Vec<_>>().join(", ")
+    v.iter()
+        .map(|s| format!("`{s}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A number with at most `decimals` decimals, trailing zeros dropped (`-0` written `0`).

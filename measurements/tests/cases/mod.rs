@@ -1,0 +1,5 @@
+//! Test modules.
+
+mod campaign;
+mod damaged;
+mod process;

@@ -1,0 +1,3 @@
+//! Tests of the measurements crate (one binary; modules in `cases/`).
+
+mod cases;
