@@ -163,6 +163,18 @@ fn law_of(c: &ControllerConfig) -> Result<Option<Law>> {
 
 /// Analyze a scenario's deck.
 pub fn analyze(s: &Scenario, method: FlutterMethod, drop: &[String]) -> Result<FlutterReport> {
+    analyze_with(s, method, drop, true)
+}
+
+/// [`analyze`]; with `divergence_check` false Theodorsen's method skips the eigen analysis
+/// that looks for a static divergence below the flutter speed (most of its cost with delay
+/// laws; `divergence_speed_mps` is then `None`). Sweeps over many points use it.
+pub fn analyze_with(
+    s: &Scenario,
+    method: FlutterMethod,
+    drop: &[String],
+    divergence_check: bool,
+) -> Result<FlutterReport> {
     let mut s = s.clone();
     for d in parse_drop(drop)? {
         if !s.aero.drop.contains(&d) {
@@ -290,7 +302,11 @@ pub fn analyze(s: &Scenario, method: FlutterMethod, drop: &[String]) -> Result<F
             report.phase_leading_deg = r.phase_leading_deg;
             report.phase_trailing_deg = r.phase_trailing_deg;
             // Theodorsen's method only sees flutter: check divergence on the same deck.
-            let (_, div) = eigen(&deck, &law, report.flutter_speed_mps)?;
+            let div = if divergence_check {
+                eigen(&deck, &law, report.flutter_speed_mps)?.1
+            } else {
+                None
+            };
             if let Some(d) = div {
                 report.divergence_speed_mps = Some(d);
                 if report.flutter_speed_mps.is_none_or(|uf| d < uf) {
