@@ -38,13 +38,28 @@ fn the_example_campaign_loads_and_its_scenarios_build() {
         if let Some(ctrl) = run.control.controller() {
             assert_eq!(s.controller, ctrl);
         }
-        let data = c.data_path(run);
-        if data.exists() {
-            let m = c
-                .read(run, &ReadOptions::default())
-                .unwrap_or_else(|e| panic!("{e}"));
-            assert!(m.duration_s() > 5.0, "{}: {} s", run.id, m.duration_s());
-        }
+        // The data: 6 s simulated with these conditions, starting from the release (the
+        // upwind lasers L1, L3 at −25 mm: pulled up 25 mm).
+        let m = c
+            .read(run, &ReadOptions::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(
+            (m.duration_s() - 6.0).abs() < 1e-9,
+            "{}: {} s",
+            run.id,
+            m.duration_s()
+        );
+        assert!(m.repairs.is_empty(), "{}", m.repairs);
+        assert_eq!(
+            (m.lasers_mm[0][0], m.lasers_mm[2][0]),
+            (-25.0, -25.0),
+            "{}",
+            run.id
+        );
+        let p = measurements::process(&m, &s.sensors.lasers, &Default::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        // The released deck oscillates about rest: the mean-removed pitch changes sign.
+        assert!(p.q[1].iter().any(|&a| a > 0.0) && p.q[1].iter().any(|&a| a < 0.0));
     }
 }
 

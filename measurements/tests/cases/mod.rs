@@ -2,4 +2,5 @@
 
 mod campaign;
 mod damaged;
+mod mcap;
 mod process;
