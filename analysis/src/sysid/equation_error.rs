@@ -41,7 +41,11 @@ pub fn equation_error_residuals(
     for (name, mat) in [("M", m), ("C", c), ("K", k)] {
         if mat.nrows() != n || mat.ncols() != n {
             return Err(AnalysisError::LengthMismatch {
-                what: format!("matrix {name} ({}×{}) for {n} DOFs", mat.nrows(), mat.ncols()),
+                what: format!(
+                    "matrix {name} ({}×{}) for {n} DOFs",
+                    mat.nrows(),
+                    mat.ncols()
+                ),
                 expected: n,
                 got: mat.nrows(),
             });

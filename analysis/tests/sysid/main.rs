@@ -1,6 +1,8 @@
 //! Tests of `analysis::sysid` against closed forms and simulated data with known answers.
 
 mod common;
+mod equation_error;
 mod fit;
+mod lm;
 mod residual;
 mod spectrum;
