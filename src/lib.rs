@@ -8,6 +8,7 @@ pub mod compare;
 pub mod flutter_cmd;
 pub mod identify;
 pub mod plugin_cmd;
+pub mod report;
 pub mod rig;
 pub mod run;
 pub mod simulate;

@@ -1,8 +1,8 @@
 //! flutterlab's integration tests: one test binary, one module per area.
 
-mod it_effects;
 mod it_flutter_cli;
 mod it_plugins;
+mod it_report;
 mod it_scenario_errors;
 #[path = "it/sim_common.rs"]
 mod it_sim_common;

@@ -1,0 +1,123 @@
+//! The compare report for people: one self-contained HTML file with inline SVG plots
+//! ([`write_html`]), and measured against model traces side by side in Rerun
+//! ([`write_rrd`]). The JSON for machines is the [`CompareReport`] itself (serde).
+//!
+//! - [`plots`]: plot helpers on plain data (time overlays, V–g, residual spectra, the fit heat
+//!   map, bars and lines for model ladders), each returning an `<svg>` element.
+//! - [`html`]: the page: findings with their evidence first, then the heat map, the flutter
+//!   table, V–g plots, per-run overlays (collapsible), residual spectra, whiteness and
+//!   cross-correlation, equation-error residuals and modal estimates. Text is escaped; the
+//!   bytes depend only on the report (no date, no absolute path), so writing twice gives the
+//!   same file.
+//!
+//! Display units: heave in mm, angles in degrees (the report stores m and rad,
+//! [`display_unit`]).
+
+pub mod html;
+pub mod plots;
+
+use std::path::Path;
+
+use thiserror::Error;
+
+use crate::compare::CompareReport;
+
+pub use html::{render_html, write_html};
+
+/// What can go wrong while drawing or writing a report.
+#[derive(Debug, Error)]
+pub enum ReportError {
+    /// A plot could not be drawn.
+    #[error("plot {plot:?}: {reason}")]
+    Plot {
+        /// The plot's title.
+        plot: String,
+        /// What failed.
+        reason: String,
+    },
+    /// Input data do not fit together (e.g. a series shorter than its times); names the field.
+    #[error("invalid {field}: {reason}")]
+    Invalid {
+        /// Which data.
+        field: String,
+        /// Why.
+        reason: String,
+    },
+    /// Writing the file failed.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// Writing the Rerun overlay failed.
+    #[error(transparent)]
+    Viewer(#[from] viewer::ViewerError),
+}
+
+/// Result with [`ReportError`].
+pub type Result<T> = std::result::Result<T, ReportError>;
+
+/// The unit a stored unit is shown in and the factor to it: `m` → mm (1000), `rad` → deg
+/// (180/π), anything else unchanged.
+pub fn display_unit(unit: &str) -> (String, f64) {
+    match unit {
+        "m" => ("mm".into(), 1e3),
+        "rad" => ("deg".into(), 180.0 / std::f64::consts::PI),
+        other => (other.into(), 1.0),
+    }
+}
+
+/// Write the report's measured and model series to an `.rrd` file: per run
+/// `runs/<id>/measured/<channel>` and `runs/<id>/model/<channel>` in display units
+/// ([`display_unit`]), on the `time` timeline (see [`viewer::overlay`]), with a layout of one
+/// tab per run when `blueprint` is set.
+pub fn write_rrd(report: &CompareReport, path: &Path, blueprint: bool) -> Result<()> {
+    let mut scaled: Vec<Vec<(String, String, Vec<f64>, Vec<f64>)>> = Vec::new();
+    for (r, run) in report.runs.iter().enumerate() {
+        let s = &run.series;
+        let mut chans = Vec::new();
+        for (k, name) in report.channels.iter().enumerate() {
+            let (Some(meas), Some(model)) = (s.measured.get(k), s.model.get(k)) else {
+                return Err(ReportError::Invalid {
+                    field: format!("runs[{r}] ({}).series", run.id),
+                    reason: format!("no measured/model series for channel {name}"),
+                });
+            };
+            let unit = report
+                .channel_units
+                .get(k)
+                .map(String::as_str)
+                .unwrap_or("");
+            let (u, f) = display_unit(unit);
+            chans.push((
+                name.clone(),
+                u,
+                meas.iter().map(|v| v * f).collect(),
+                model.iter().map(|v| v * f).collect(),
+            ));
+        }
+        scaled.push(chans);
+    }
+    let runs: Vec<viewer::overlay::OverlayRun<'_>> = report
+        .runs
+        .iter()
+        .zip(&scaled)
+        .map(|(run, chans)| viewer::overlay::OverlayRun {
+            id: &run.id,
+            t_s: &run.series.t_s,
+            channels: chans
+                .iter()
+                .map(|(name, unit, m, y)| viewer::overlay::OverlayChannel {
+                    name,
+                    unit,
+                    measured: m,
+                    model: y,
+                })
+                .collect(),
+        })
+        .collect();
+    viewer::overlay::write_overlay(path, &report.campaign, &runs, blueprint)?;
+    Ok(())
+}
