@@ -1,5 +1,6 @@
 //! flutterlab's integration tests: one test binary, one module per area.
 
+mod it_effects;
 mod it_flutter_cli;
 mod it_plugins;
 mod it_report;
