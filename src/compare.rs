@@ -336,3 +336,1055 @@ pub struct Finding {
     /// Ranking score (ceiling − fit, summed over the operating points), percent points.
     pub score: f64,
 }
+
+// ---------------------------------------------------------------------------------------
+// The comparison.
+// ---------------------------------------------------------------------------------------
+
+use std::path::{Path, PathBuf};
+
+use analysis::sysid::{self, fit_percent, noise_ceiling_percent, rms};
+use anyhow::{Context, Result, anyhow};
+use measurements::campaign::{CaseInput, ControlCase};
+use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
+use rayon::prelude::*;
+use scenarios::schema::Scenario;
+
+use crate::flutter_cmd::{self, FlutterMethod};
+use crate::synth::channels_of;
+
+/// Lower edge of the band the white-noise floor is estimated in, Hz: the deck's modes and
+/// the flap motion are below 10 Hz; 25 Hz leaves the filter and alias region of the rig
+/// (200 Hz sampling) with 3/4 of the band for the estimate.
+pub const NOISE_BAND_MIN_HZ: f64 = 25.0;
+/// Sliding-error window, s.
+pub const SLIDING_WINDOW_S: f64 = 0.5;
+/// Largest lag of the residual–flap cross-correlation, s.
+pub const XCORR_MAX_LAG_S: f64 = 0.5;
+/// A residual spectral peak counts when it is this many times the noise floor (a Welch
+/// estimate with ≥ 8 averaged segments exceeds 4× its mean by chance with p < 1e-4).
+pub const PEAK_OVER_FLOOR: f64 = 4.0;
+/// Band searched for residual peaks, Hz.
+pub const PEAK_BAND_HZ: (f64, f64) = (0.2, 20.0);
+
+impl Default for Thresholds {
+    fn default() -> Self {
+        Self {
+            residual_over_noise: 0.10,
+            ljung_box_alpha: 0.01,
+            min_signal_to_noise: 3.0,
+        }
+    }
+}
+
+/// Options of [`compare`].
+#[derive(Debug, Clone)]
+pub struct CompareOptions {
+    /// Flagging thresholds.
+    pub thresholds: Thresholds,
+    /// Keep every n-th sample in the plot series.
+    pub decimation: usize,
+    /// Reader options (gap repair).
+    pub read: ReadOptions,
+    /// Processing (the rig's, default).
+    pub process: ProcessOptions,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+    /// Also run the eigen analysis per control case (modal comparison and predicted
+    /// flutter speed).
+    pub eigen: bool,
+}
+
+impl Default for CompareOptions {
+    fn default() -> Self {
+        Self {
+            thresholds: Thresholds::default(),
+            decimation: 4,
+            read: ReadOptions::default(),
+            process: ProcessOptions::default(),
+            progress: false,
+            eigen: true,
+        }
+    }
+}
+
+/// A progress bar on stderr (hidden when `show` is false or stderr is not a terminal).
+pub fn progress_bar(len: usize, what: &str, show: bool) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs {elapsed}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.set_prefix(what.to_string());
+    bar
+}
+
+/// The control case as a short label.
+pub fn case_label(c: &ControlCase) -> String {
+    let law = |edge: &str, l: &measurements::campaign::CaseLaw| {
+        let input = match l.input {
+            CaseInput::Pitch => "pitch",
+            CaseInput::Heave => "heave",
+        };
+        format!("{edge} {input} g={} d={}s", l.gain, l.delay_s)
+    };
+    match c {
+        ControlCase::Scenario => "scenario".into(),
+        ControlCase::None => "none".into(),
+        ControlCase::Leading(l) => law("leading", l),
+        ControlCase::Trailing(l) => law("trailing", l),
+        ControlCase::Both(l) => law("both", l),
+    }
+}
+
+/// Replays every run of the campaign `manifest` and compares (module documentation).
+///
+/// Errors: an unreadable manifest, scenario or data file (the message names the file and
+/// line), a run whose model fails to simulate.
+pub fn compare(manifest: &Path, opts: &CompareOptions) -> Result<CompareReport> {
+    let loaded = LoadedCampaign::load(manifest).map_err(|e| anyhow!("{e}"))?;
+    let runs = loaded.runs().to_vec();
+    let bar = progress_bar(runs.len(), "compare", opts.progress);
+    let replayed: Vec<(RunComparison, Scenario)> = runs
+        .par_iter()
+        .map(|r| {
+            let out = compare_run(&loaded, r, opts).with_context(|| format!("run `{}`", r.id));
+            bar.inc(1);
+            out
+        })
+        .collect::<Result<_>>()?;
+    bar.finish_and_clear();
+    let (mut runs_cmp, scenarios): (Vec<RunComparison>, Vec<Scenario>) =
+        replayed.into_iter().unzip();
+
+    // Operating points: (control, wind) sorted by case label then wind speed.
+    let mut keys: Vec<(String, f64)> = runs_cmp
+        .iter()
+        .map(|r| (r.control.clone(), r.wind_mps))
+        .collect();
+    keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    keys.dedup();
+    for r in runs_cmp.iter_mut() {
+        r.operating_point = keys
+            .iter()
+            .position(|k| k.0 == r.control && k.1 == r.wind_mps)
+            .unwrap_or(0);
+    }
+
+    // Eigen analysis once per control case, on the first run's scenario of that case.
+    let mut cases: Vec<String> = keys.iter().map(|k| k.0.clone()).collect();
+    cases.dedup();
+    let eigen: Vec<Option<flutter_cmd::FlutterReport>> = if opts.eigen {
+        cases
+            .par_iter()
+            .map(|c| {
+                let i = runs_cmp.iter().position(|r| &r.control == c)?;
+                flutter_cmd::analyze(&scenarios[i], FlutterMethod::Eigen, &[]).ok()
+            })
+            .collect()
+    } else {
+        vec![None; cases.len()]
+    };
+
+    let operating_points: Vec<OperatingPoint> = keys
+        .iter()
+        .enumerate()
+        .map(|(k, (control, wind))| {
+            let members: Vec<usize> = (0..runs_cmp.len())
+                .filter(|&i| runs_cmp[i].operating_point == k)
+                .collect();
+            let ci = cases.iter().position(|c| c == control).unwrap_or(0);
+            OperatingPoint {
+                label: format!("{control} @ {wind:.1} m/s"),
+                control: control.clone(),
+                wind_mps: *wind,
+                modes: mode_comparisons(&runs_cmp, &members, eigen[ci].as_ref(), *wind),
+                runs: members,
+            }
+        })
+        .collect();
+
+    let flutter = cases
+        .iter()
+        .zip(&eigen)
+        .map(|(c, e)| flutter_comparison(c, e.as_ref(), &runs_cmp, &operating_points))
+        .collect();
+    let heatmap = heatmap(&runs_cmp, &operating_points);
+    let findings = findings(&runs_cmp, &operating_points, &opts.thresholds);
+    let at_ceiling = runs_cmp
+        .iter()
+        .all(|r| r.channels.iter().all(|c| !c.flagged));
+    let mut models: Vec<String> = runs_cmp.iter().map(|r| r.model.clone()).collect();
+    models.sort();
+    models.dedup();
+    Ok(CompareReport {
+        campaign: loaded.campaign.name.clone(),
+        manifest: manifest.display().to_string(),
+        models,
+        channels: CHANNELS.iter().map(|s| s.to_string()).collect(),
+        channel_units: CHANNEL_UNITS.iter().map(|s| s.to_string()).collect(),
+        runs: runs_cmp,
+        operating_points,
+        heatmap,
+        flutter,
+        findings,
+        at_ceiling_everywhere: at_ceiling,
+        thresholds: opts.thresholds,
+    })
+}
+
+/// The model's processed replay of a run and the data's, aligned sample by sample.
+struct Aligned {
+    data: Processed,
+    model: Processed,
+    /// Model index of data sample 0.
+    offset: usize,
+    n: usize,
+}
+
+fn align(data: Processed, model: Processed) -> Result<Aligned> {
+    let dt = data.dt_s;
+    if (dt - model.dt_s).abs() > 1e-6 * dt {
+        anyhow::bail!(
+            "the data are sampled every {:.6} s, the model records every {:.6} s: set the scenario's run.engine.record_period_s to the data's period",
+            dt,
+            model.dt_s
+        );
+    }
+    let off = ((data.t_s[0] - model.t_s[0]) / dt).round();
+    if off < 0.0 {
+        anyhow::bail!(
+            "the data start at {} s, before the model's first sample",
+            data.t_s[0]
+        );
+    }
+    let offset = off as usize;
+    let n = data.t_s.len().min(model.t_s.len().saturating_sub(offset));
+    if n < 64 {
+        anyhow::bail!("only {n} samples overlap between data and model (need 64)");
+    }
+    Ok(Aligned {
+        data,
+        model,
+        offset,
+        n,
+    })
+}
+
+fn compare_run(
+    loaded: &LoadedCampaign,
+    run: &measurements::CampaignRun,
+    opts: &CompareOptions,
+) -> Result<(RunComparison, Scenario)> {
+    let (s, _) = loaded.scenario(run).map_err(|e| anyhow!("{e}"))?;
+    let data = loaded.read(run, &opts.read).map_err(|e| anyhow!("{e}"))?;
+    let sim = crate::simulate::simulate(&s)?;
+    let model_m = Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
+    let lasers = &s.sensors.lasers;
+    let pd = process(&data, lasers, &opts.process).map_err(|e| anyhow!("{e}"))?;
+    let pm = process(&model_m, lasers, &opts.process).map_err(|e| anyhow!("{e}"))?;
+    let a = align(pd, pm)?;
+    let (n, off, dt) = (a.n, a.offset, a.data.dt_s);
+    let yd = channels_of(&a.data);
+    let ym = channels_of(&a.model);
+    let flap_inputs: Vec<(&str, &[f64])> = (3..CHANNELS.len())
+        .map(|k| (CHANNELS[k], &yd[k][..n]))
+        .filter(|(_, u)| {
+            let m = u.iter().sum::<f64>() / n as f64;
+            u.iter().any(|v| (v - m).abs() > 1e-9)
+        })
+        .collect();
+    let channels = (0..CHANNELS.len())
+        .map(|k| {
+            channel_comparison(
+                CHANNELS[k],
+                &yd[k][..n],
+                &ym[k][off..off + n],
+                dt,
+                (k < 3).then_some(flap_inputs.as_slice()),
+                &opts.thresholds,
+            )
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let (deck, _) = crate::build::deck(&s)?;
+    let equation_error = equation_errors(deck.structure(), &a);
+    let thr = s.run.safety.threshold_mm;
+    let data_trip_s = (0..data.len())
+        .find(|&k| data.lasers_mm.iter().any(|l| l[k].abs() > thr))
+        .map(|k| data.t_s[k]);
+    let model_trip_s = sim
+        .safety_trip_step
+        .map(|st| recorder::step_time_s(st, sim.step_ns));
+    let dec = opts.decimation.max(1);
+    let series = RunSeries {
+        decimation: dec,
+        t_s: a.data.t_s[..n].iter().step_by(dec).copied().collect(),
+        measured: (0..CHANNELS.len())
+            .map(|k| yd[k][..n].iter().step_by(dec).copied().collect())
+            .collect(),
+        model: (0..CHANNELS.len())
+            .map(|k| ym[k][off..off + n].iter().step_by(dec).copied().collect())
+            .collect(),
+    };
+    let modes = run_modes(&a, &channels);
+    Ok((
+        RunComparison {
+            id: run.id.clone(),
+            data: run.data.display().to_string(),
+            model: s.name.clone(),
+            wind_mps: run.wind_mps,
+            control: case_label(&run.control),
+            repeat: run.repeat,
+            operating_point: 0,
+            n_samples: n,
+            dt_s: dt,
+            repairs: if data.repairs.is_empty() {
+                String::new()
+            } else {
+                data.repairs.to_string()
+            },
+            data_trip_s,
+            model_trip_s,
+            channels,
+            equation_error,
+            modes,
+            series,
+        },
+        s,
+    ))
+}
+
+fn channel_comparison(
+    name: &str,
+    y: &[f64],
+    yhat: &[f64],
+    dt: f64,
+    flaps: Option<&[(&str, &[f64])]>,
+    th: &Thresholds,
+) -> Result<ChannelComparison> {
+    let n = y.len();
+    let resid: Vec<f64> = y.iter().zip(yhat).map(|(a, b)| a - b).collect();
+    let residual_rms = rms(&resid);
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let signal_std = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+    let noise_rms = sysid::estimate_noise_rms(y, dt, NOISE_BAND_MIN_HZ)
+        .map_err(|e| anyhow!("{name}: noise estimate: {e}"))?;
+    let (fit_pct, ceiling_pct) = if signal_std > 0.0 {
+        (
+            fit_percent(y, yhat).map_err(|e| anyhow!("{name}: {e}"))?,
+            noise_ceiling_percent(y, noise_rms).map_err(|e| anyhow!("{name}: {e}"))?,
+        )
+    } else {
+        // A constant channel: the fit is undefined; 100 % when the model matches it.
+        let f = if residual_rms == 0.0 { 100.0 } else { 0.0 };
+        (f, 100.0)
+    };
+    let has_signal = signal_std > th.min_signal_to_noise * noise_rms;
+    let lb = sysid::residual::ljung_box(&resid, sysid::residual::default_lags(n), 0)
+        .map_err(|e| anyhow!("{name}: Ljung–Box: {e}"))?;
+    let ljung_box = LjungBoxResult {
+        lags: lb.lags,
+        q: lb.q,
+        p_value: lb.p_value,
+        white: lb.is_white(th.ljung_box_alpha),
+    };
+    let max_lag = ((XCORR_MAX_LAG_S / dt).round() as usize).min(n / 4);
+    let xcorr_flap = match flaps {
+        Some(inputs) if !inputs.is_empty() && residual_rms > 0.0 => {
+            let mut best: Option<XcorrResult> = None;
+            for (iname, u) in inputs {
+                let c = sysid::residual::cross_correlation(&resid, u, max_lag)
+                    .map_err(|e| anyhow!("{name} × {iname}: {e}"))?;
+                let (i, v) = c
+                    .values
+                    .iter()
+                    .enumerate()
+                    .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                    .map(|(i, v)| (i, *v))
+                    .unwrap_or((0, 0.0));
+                if best.as_ref().is_none_or(|b| v.abs() > b.peak.abs()) {
+                    best = Some(XcorrResult {
+                        input: iname.to_string(),
+                        peak: v,
+                        lag_s: c.lags[i] as f64 * dt,
+                        bound: c.bound,
+                        significant: v.abs() > c.bound,
+                    });
+                }
+            }
+            best
+        }
+        _ => None,
+    };
+    let spectrum = residual_spectrum(&resid, dt, noise_rms)?;
+    let w = ((SLIDING_WINDOW_S / dt).round() as usize).clamp(1, n);
+    let sl = sysid::residual::sliding_rms(&resid, w).map_err(|e| anyhow!("{name}: {e}"))?;
+    let hop = (w / 4).max(1);
+    let sliding_error = SlidingError {
+        window_s: w as f64 * dt,
+        t_s: (0..sl.len())
+            .step_by(hop)
+            .map(|i| (i as f64 + (w as f64 - 1.0) / 2.0) * dt)
+            .collect(),
+        rms: sl.iter().step_by(hop).copied().collect(),
+    };
+    let mut reasons = Vec::new();
+    let excess = if noise_rms > 0.0 {
+        residual_rms / noise_rms - 1.0
+    } else if residual_rms > 0.0 {
+        f64::INFINITY
+    } else {
+        0.0
+    };
+    let flagged = has_signal && excess > th.residual_over_noise;
+    if flagged {
+        reasons.push(format!(
+            "residual RMS {:.3e} is {:.0} % above the noise RMS {:.3e}",
+            residual_rms,
+            100.0 * excess,
+            noise_rms
+        ));
+        if !ljung_box.white {
+            reasons.push(format!(
+                "residual not white (Ljung–Box Q = {:.0}, p = {:.1e})",
+                ljung_box.q, ljung_box.p_value
+            ));
+        }
+        if let Some(x) = xcorr_flap.as_ref().filter(|x| x.significant) {
+            reasons.push(format!(
+                "residual correlates with {} (r = {:.2} at {:.3} s)",
+                x.input, x.peak, x.lag_s
+            ));
+        }
+        if let (Some(f), Some(r)) = (spectrum.peak_hz, spectrum.peak_over_floor) {
+            reasons.push(format!(
+                "residual spectrum peaks near {f:.2} Hz, {r:.0}× the noise floor"
+            ));
+        }
+    }
+    Ok(ChannelComparison {
+        name: name.to_string(),
+        fit_pct,
+        ceiling_pct,
+        residual_rms,
+        noise_rms,
+        signal_std,
+        has_signal,
+        ljung_box,
+        xcorr_flap,
+        spectrum,
+        sliding_error,
+        flagged,
+        reasons,
+    })
+}
+
+fn residual_spectrum(resid: &[f64], dt: f64, noise_rms: f64) -> Result<ResidualSpectrum> {
+    let psd = sysid::welch(resid, dt, sysid::spectrum::default_nperseg(resid.len()))
+        .map_err(|e| anyhow!("residual spectrum: {e}"))?;
+    // White noise of RMS σ spread over 0..f_s/2: σ² / (f_s / 2) = 2 σ² dt.
+    let noise_floor = 2.0 * noise_rms * noise_rms * dt;
+    let peak = psd
+        .freq_hz
+        .iter()
+        .zip(&psd.psd)
+        .filter(|(f, _)| (PEAK_BAND_HZ.0..=PEAK_BAND_HZ.1).contains(*f))
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .filter(|(_, p)| noise_floor > 0.0 && **p > PEAK_OVER_FLOOR * noise_floor);
+    Ok(ResidualSpectrum {
+        peak_hz: peak.map(|(f, _)| *f),
+        peak_over_floor: peak.map(|(_, p)| p / noise_floor),
+        f_hz: psd.freq_hz,
+        psd: psd.psd,
+        noise_floor,
+    })
+}
+
+/// Equation-error residuals r = M Δq̈ + C Δq̇ + K Δq with Δ = data − model replay, both
+/// processed the same way (module docs of [`EquationError`]).
+fn equation_errors(st: &plant::structure::DeckStructure, a: &Aligned) -> Vec<EquationError> {
+    let (m, c, k) = (st.mass_matrix(), st.damping_matrix(), st.stiffness_matrix());
+    let (n, off) = (a.n, a.offset);
+    let force = |p: &Processed, i: usize, t: usize| -> f64 {
+        (0..3)
+            .map(|j| m[(i, j)] * p.q_ddot[j][t] + c[(i, j)] * p.q_dot[j][t] + k[(i, j)] * p.q[j][t])
+            .sum()
+    };
+    ["h", "alpha", "beta"]
+        .iter()
+        .enumerate()
+        .map(|(i, dof)| {
+            let r: Vec<f64> = (0..n)
+                .map(|t| force(&a.data, i, t) - force(&a.model, i, t + off))
+                .collect();
+            let f: Vec<f64> = (0..n).map(|t| force(&a.model, i, t + off)).collect();
+            let (rr, fr) = (rms(&r), rms(&f));
+            EquationError {
+                dof: dof.to_string(),
+                rms: rr,
+                model_rms: fr,
+                ratio: if fr > 0.0 { rr / fr } else { 0.0 },
+            }
+        })
+        .collect()
+}
+
+/// Frequency and damping of the dominant mode of `x` by the Hilbert envelope: the series is
+/// band-passed to ±25 % around `f0_hz`; ln |z| is fitted by a line (slope −σ) and the
+/// unwrapped phase by a line (slope ω_d) over the interior (the first and last 1/(band)
+/// seconds are dropped), ζ = σ / √(σ² + ω_d²). Also the local damping in windows of 1 s
+/// against the local envelope amplitude. `None` when the band leaves too few samples.
+fn envelope_modal(x: &[f64], dt: f64, f0_hz: f64) -> Option<(Modal, Vec<AmplitudePoint>)> {
+    let (lo, hi) = (0.75 * f0_hz, 1.25 * f0_hz);
+    let z = sysid::bandpass_analytic(x, dt, lo, hi, 0.1 * f0_hz).ok()?;
+    let edge = ((1.0 / (hi - lo)) / dt).ceil() as usize;
+    if z.len() < 2 * edge + 32 {
+        return None;
+    }
+    let zi = &z[edge..z.len() - edge];
+    let t: Vec<f64> = (0..zi.len()).map(|k| k as f64 * dt).collect();
+    let ln_a: Vec<f64> = zi.iter().map(|c| c.norm().max(1e-300).ln()).collect();
+    let mut ph = Vec::with_capacity(zi.len());
+    let mut prev = zi[0].arg();
+    let mut acc = prev;
+    for c in zi {
+        let a = c.arg();
+        let mut d = a - prev;
+        while d > std::f64::consts::PI {
+            d -= std::f64::consts::TAU;
+        }
+        while d < -std::f64::consts::PI {
+            d += std::f64::consts::TAU;
+        }
+        acc += d;
+        ph.push(acc);
+        prev = a;
+    }
+    let slope = |y: &[f64], t: &[f64]| -> f64 {
+        let n = y.len() as f64;
+        let (mt, my) = (t.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+        let sxy: f64 = t.iter().zip(y).map(|(a, b)| (a - mt) * (b - my)).sum();
+        let sxx: f64 = t.iter().map(|a| (a - mt).powi(2)).sum();
+        sxy / sxx
+    };
+    let modal = |ln_a: &[f64], ph: &[f64], t: &[f64]| -> Modal {
+        let sigma = -slope(ln_a, t);
+        let wd = slope(ph, t).abs();
+        Modal {
+            freq_hz: wd / std::f64::consts::TAU,
+            damping: sigma / (sigma * sigma + wd * wd).sqrt(),
+        }
+    };
+    let overall = modal(&ln_a, &ph, &t);
+    let w = (1.0 / dt).round() as usize;
+    let mut amp = Vec::new();
+    let mut s = 0;
+    while s + w <= zi.len() {
+        let m = modal(&ln_a[s..s + w], &ph[s..s + w], &t[s..s + w]);
+        let a = zi[s..s + w].iter().map(|c| c.norm()).sum::<f64>() / w as f64;
+        amp.push(AmplitudePoint {
+            amplitude: a,
+            freq_hz: m.freq_hz,
+            damping: m.damping,
+        });
+        s += w / 2;
+    }
+    Some((overall, amp))
+}
+
+/// Heave on h, pitch on α, roll on β (where the channel carries signal): the model replay's
+/// spectral peak sets the band; the same envelope method runs on data and model.
+fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
+    let (n, off, dt) = (a.n, a.offset, a.data.dt_s);
+    let mut out = Vec::new();
+    for (i, ch) in channels.iter().enumerate().take(3) {
+        if !ch.has_signal {
+            continue;
+        }
+        let y = &a.data.q[i][..n];
+        let ym = &a.model.q[i][off..off + n];
+        let Ok(psd) = sysid::welch(ym, dt, sysid::spectrum::default_nperseg(n)) else {
+            continue;
+        };
+        let Some((f0, _)) = psd
+            .freq_hz
+            .iter()
+            .zip(&psd.psd)
+            .filter(|(f, _)| (0.3..=15.0).contains(*f))
+            .max_by(|x, y| x.1.total_cmp(y.1))
+        else {
+            continue;
+        };
+        let d = envelope_modal(y, dt, *f0);
+        let m = envelope_modal(ym, dt, *f0);
+        out.push(ModeEstimate {
+            channel: ch.name.clone(),
+            method: "envelope".into(),
+            data: d.as_ref().map(|x| x.0),
+            model_replay: m.map(|x| x.0),
+            amplitude_dependence: d.map(|x| x.1).unwrap_or_default(),
+        });
+    }
+    out
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// The model's eigen modes at `wind` (linear interpolation in the V–g table) against the
+/// envelope estimates of the operating point's runs (median), matched by channel.
+fn mode_comparisons(
+    runs: &[RunComparison],
+    members: &[usize],
+    eigen: Option<&flutter_cmd::FlutterReport>,
+    wind: f64,
+) -> Vec<ModeComparison> {
+    let Some(vg) = eigen.and_then(|e| e.vg.as_ref()) else {
+        return Vec::new();
+    };
+    let rows = &vg.rows;
+    let j = rows
+        .iter()
+        .position(|r| r.speed_m_s >= wind)
+        .unwrap_or(rows.len().saturating_sub(1));
+    let i = j.saturating_sub(1);
+    vg.modes
+        .iter()
+        .enumerate()
+        .filter_map(|(k, name)| {
+            let (a, b) = (rows.get(i)?, rows.get(j)?);
+            let w = if b.speed_m_s > a.speed_m_s {
+                ((wind - a.speed_m_s) / (b.speed_m_s - a.speed_m_s)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let lerp = |x: f64, y: f64| x + w * (y - x);
+            let (ma, mb) = (a.modes.get(k)?, b.modes.get(k)?);
+            let model = Modal {
+                freq_hz: lerp(ma.damped_rad_s, mb.damped_rad_s) / std::f64::consts::TAU,
+                damping: lerp(ma.damping_ratio, mb.damping_ratio),
+            };
+            let channel = match name.as_str() {
+                "heave" => "h",
+                "pitch" => "alpha",
+                "roll" => "beta",
+                _ => "",
+            };
+            let est: Vec<Modal> = members
+                .iter()
+                .filter_map(|&r| {
+                    runs[r]
+                        .modes
+                        .iter()
+                        .find(|m| m.channel == channel)
+                        .and_then(|m| m.data)
+                })
+                // Only estimates near this mode (a channel can be dominated by another).
+                .filter(|m| (m.freq_hz / model.freq_hz - 1.0).abs() < 0.25)
+                .collect();
+            let data = median(est.iter().map(|m| m.freq_hz).collect()).map(|f| Modal {
+                freq_hz: f,
+                damping: median(est.iter().map(|m| m.damping).collect()).unwrap_or(f64::NAN),
+            });
+            Some(ModeComparison {
+                mode: name.clone(),
+                model,
+                data,
+                method: "envelope".into(),
+            })
+        })
+        .collect()
+}
+
+/// Predicted (eigen) against seen: the lowest wind speed where a mode's identified damping
+/// crosses zero (linear interpolation between operating points of this case), or the lowest
+/// wind speed of a run whose data trip the safety switch, whichever is lower.
+fn flutter_comparison(
+    control: &str,
+    eigen: Option<&flutter_cmd::FlutterReport>,
+    runs: &[RunComparison],
+    ops: &[OperatingPoint],
+) -> FlutterComparison {
+    let mine: Vec<&OperatingPoint> = ops.iter().filter(|o| o.control == control).collect();
+    let max_wind = mine.iter().map(|o| o.wind_mps).fold(0.0, f64::max);
+    let mut seen: Option<(f64, String)> = None;
+    let mut consider = |u: f64, why: String| {
+        if seen.as_ref().is_none_or(|s| u < s.0) {
+            seen = Some((u, why));
+        }
+    };
+    if let Some(r) = runs
+        .iter()
+        .filter(|r| r.control == control && r.data_trip_s.is_some())
+        .min_by(|a, b| a.wind_mps.total_cmp(&b.wind_mps))
+    {
+        consider(
+            r.wind_mps,
+            format!(
+                "run {} tripped the safety switch at {:.2} s",
+                r.id,
+                r.data_trip_s.unwrap_or(0.0)
+            ),
+        );
+    }
+    let names: Vec<String> = mine
+        .iter()
+        .flat_map(|o| o.modes.iter().map(|m| m.mode.clone()))
+        .collect();
+    for name in names.iter().collect::<std::collections::BTreeSet<_>>() {
+        let pts: Vec<(f64, f64)> = mine
+            .iter()
+            .filter_map(|o| {
+                let m = o.modes.iter().find(|m| &m.mode == name)?;
+                Some((o.wind_mps, m.data?.damping))
+            })
+            .collect();
+        for w in pts.windows(2) {
+            let ((u0, z0), (u1, z1)) = (w[0], w[1]);
+            if z0 > 0.0 && z1 <= 0.0 {
+                let u = u0 + (u1 - u0) * z0 / (z0 - z1);
+                consider(
+                    u,
+                    format!("{name} damping crosses zero between {u0:.1} and {u1:.1} m/s"),
+                );
+            }
+        }
+        if let Some(&(u, z)) = pts.first()
+            && z <= 0.0
+        {
+            consider(u, format!("{name} damping already negative at {u:.1} m/s"));
+        }
+    }
+    FlutterComparison {
+        control: control.to_string(),
+        predicted_mps: eigen.and_then(|e| e.flutter_speed_mps),
+        predicted_freq_hz: eigen
+            .and_then(|e| e.flutter_frequency_rad_s)
+            .map(|w| w / std::f64::consts::TAU),
+        seen_basis: seen.as_ref().map_or_else(
+            || format!("no negative damping and no safety trip up to {max_wind:.1} m/s"),
+            |s| s.1.clone(),
+        ),
+        seen_mps: seen.map(|s| s.0),
+        max_wind_mps: max_wind,
+    }
+}
+
+fn heatmap(runs: &[RunComparison], ops: &[OperatingPoint]) -> FitHeatmap {
+    let cell = |k: usize, o: &OperatingPoint, f: &dyn Fn(&ChannelComparison) -> f64| {
+        let v: Vec<f64> = o
+            .runs
+            .iter()
+            .map(|&r| &runs[r].channels[k])
+            .filter(|c| c.has_signal)
+            .map(f)
+            .collect();
+        median(v)
+    };
+    FitHeatmap {
+        channels: CHANNELS.iter().map(|s| s.to_string()).collect(),
+        operating_points: ops.iter().map(|o| o.label.clone()).collect(),
+        fit_pct: (0..CHANNELS.len())
+            .map(|k| ops.iter().map(|o| cell(k, o, &|c| c.fit_pct)).collect())
+            .collect(),
+        ceiling_pct: (0..CHANNELS.len())
+            .map(|k| ops.iter().map(|o| cell(k, o, &|c| c.ceiling_pct)).collect())
+            .collect(),
+        flagged: (0..CHANNELS.len())
+            .map(|k| {
+                ops.iter()
+                    .map(|o| o.runs.iter().any(|&r| runs[r].channels[k].flagged))
+                    .collect()
+            })
+            .collect(),
+    }
+}
+
+/// "growing", "falling" or "flat" with wind speed: the sign of the least-squares slope of
+/// y against u, when it changes y by more than 20 % of its mean over the range.
+fn trend(points: &[(f64, f64)]) -> Option<&'static str> {
+    if points.len() < 2 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let (mu, my) = (
+        points.iter().map(|p| p.0).sum::<f64>() / n,
+        points.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxx: f64 = points.iter().map(|p| (p.0 - mu).powi(2)).sum();
+    if sxx == 0.0 {
+        return None;
+    }
+    let b = points.iter().map(|p| (p.0 - mu) * (p.1 - my)).sum::<f64>() / sxx;
+    let range = points.iter().map(|p| p.0).fold(f64::MIN, f64::max)
+        - points.iter().map(|p| p.0).fold(f64::MAX, f64::min);
+    Some(if (b * range).abs() < 0.2 * my.abs() {
+        "about constant with wind speed"
+    } else if b > 0.0 {
+        "growing with wind speed"
+    } else {
+        "falling with wind speed"
+    })
+}
+
+/// The findings: one sentence per failing channel, ranked by the summed (ceiling − fit) of
+/// its flagged operating points; or the single sentence that the model reaches the ceiling.
+fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> Vec<Finding> {
+    let mut out = Vec::new();
+    for (k, ch) in CHANNELS.iter().enumerate() {
+        let flagged_ops: Vec<&OperatingPoint> = ops
+            .iter()
+            .filter(|o| o.runs.iter().any(|&r| runs[r].channels[k].flagged))
+            .collect();
+        if flagged_ops.is_empty() {
+            continue;
+        }
+        let cs = |o: &OperatingPoint| -> Vec<&ChannelComparison> {
+            o.runs.iter().map(|&r| &runs[r].channels[k]).collect()
+        };
+        let gap = |o: &OperatingPoint| {
+            median(cs(o).iter().map(|c| c.ceiling_pct - c.fit_pct).collect()).unwrap_or(0.0)
+        };
+        let score: f64 = flagged_ops.iter().map(|o| gap(o)).sum();
+        // Where: all operating points, or per case the wind speeds.
+        let signal_ops = ops
+            .iter()
+            .filter(|o| cs(o).iter().any(|c| c.has_signal))
+            .count();
+        let mut cases: Vec<&str> = flagged_ops.iter().map(|o| o.control.as_str()).collect();
+        cases.dedup();
+        let all_cases: std::collections::BTreeSet<&str> =
+            ops.iter().map(|o| o.control.as_str()).collect();
+        let where_ = if flagged_ops.len() == signal_ops {
+            "at every operating point".to_string()
+        } else {
+            let per_case: Vec<String> = cases
+                .iter()
+                .map(|c| {
+                    let winds: Vec<String> = flagged_ops
+                        .iter()
+                        .filter(|o| o.control == *c)
+                        .map(|o| format!("{:.1}", o.wind_mps))
+                        .collect();
+                    format!("case {c} at {} m/s", winds.join(", "))
+                })
+                .collect();
+            let only = if cases.len() < all_cases.len() {
+                " only"
+            } else {
+                ""
+            };
+            format!("{}{only}", per_case.join("; "))
+        };
+        let peaks: Vec<f64> = flagged_ops
+            .iter()
+            .flat_map(|o| cs(o).into_iter().filter_map(|c| c.spectrum.peak_hz))
+            .collect();
+        let peak = median(peaks);
+        let ratio_pts: Vec<(f64, f64)> = flagged_ops
+            .iter()
+            .map(|o| {
+                let r = median(
+                    cs(o)
+                        .iter()
+                        .map(|c| c.residual_rms / c.noise_rms.max(1e-300))
+                        .collect(),
+                )
+                .unwrap_or(0.0);
+                (o.wind_mps, r)
+            })
+            .collect();
+        let mut sentence = format!("{} fails {where_}", channel_label(ch));
+        if let Some(f) = peak {
+            sentence += &format!(", residual near {f:.2} Hz");
+        }
+        if let Some(t) = trend(&ratio_pts) {
+            sentence += &format!(", {t}");
+        }
+        let mut evidence: Vec<String> = flagged_ops
+            .iter()
+            .map(|o| {
+                let c = cs(o);
+                let fit = median(c.iter().map(|c| c.fit_pct).collect()).unwrap_or(0.0);
+                let ceil = median(c.iter().map(|c| c.ceiling_pct).collect()).unwrap_or(0.0);
+                let ratio = ratio_pts
+                    .iter()
+                    .find(|p| p.0 == o.wind_mps)
+                    .map_or(0.0, |p| p.1);
+                format!(
+                    "{}: fit {fit:.1} % vs ceiling {ceil:.1} %, residual {ratio:.1}× noise",
+                    o.label
+                )
+            })
+            .collect();
+        let white_fail = flagged_ops
+            .iter()
+            .flat_map(|o| cs(o))
+            .filter(|c| !c.ljung_box.white)
+            .count();
+        evidence.push(format!(
+            "Ljung–Box rejects whiteness in {white_fail} of the flagged runs (α = {})",
+            th.ljung_box_alpha
+        ));
+        // Equation error: the equation with the largest relative residual in these runs.
+        let eq: Vec<(String, f64)> = ["h", "alpha", "beta"]
+            .iter()
+            .map(|d| {
+                let v: Vec<f64> = flagged_ops
+                    .iter()
+                    .flat_map(|o| o.runs.iter())
+                    .filter_map(|&r| runs[r].equation_error.iter().find(|e| e.dof == *d))
+                    .map(|e| e.ratio)
+                    .collect();
+                (d.to_string(), median(v).unwrap_or(0.0))
+            })
+            .collect();
+        if let Some((d, r)) = eq.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+            evidence.push(format!(
+                "equation error largest in the {} equation ({:.1} % of its model force)",
+                channel_label(d),
+                100.0 * r
+            ));
+        }
+        out.push(Finding {
+            sentence,
+            channel: Some(ch.to_string()),
+            operating_points: flagged_ops.iter().map(|o| o.label.clone()).collect(),
+            evidence,
+            score,
+        });
+    }
+    out.sort_by(|a, b| b.score.total_cmp(&a.score));
+    if out.is_empty() {
+        let worst = runs
+            .iter()
+            .flat_map(|r| r.channels.iter().map(move |c| (r, c)))
+            .filter(|(_, c)| c.has_signal && c.noise_rms > 0.0)
+            .max_by(|a, b| {
+                (a.1.residual_rms / a.1.noise_rms).total_cmp(&(b.1.residual_rms / b.1.noise_rms))
+            });
+        let mut evidence = vec![format!(
+            "{} runs, {} operating points; no channel's residual RMS exceeds its noise RMS by more than {:.0} %",
+            runs.len(),
+            ops.len(),
+            100.0 * th.residual_over_noise
+        )];
+        if let Some((r, c)) = worst {
+            evidence.push(format!(
+                "closest: {} in run {}, residual {:.3}× the noise RMS",
+                channel_label(&c.name),
+                r.id,
+                c.residual_rms / c.noise_rms
+            ));
+        }
+        out.push(Finding {
+            sentence: "the model reaches the noise ceiling on every channel".into(),
+            channel: None,
+            operating_points: ops.iter().map(|o| o.label.clone()).collect(),
+            evidence,
+            score: 0.0,
+        });
+    }
+    out
+}
+
+impl CompareReport {
+    /// Plain text: the findings and a fit table per operating point.
+    pub fn to_text(&self) -> String {
+        let mut s = format!("campaign {} ({} runs)\n", self.campaign, self.runs.len());
+        for f in &self.findings {
+            s += &format!("- {}\n", f.sentence);
+            for e in &f.evidence {
+                s += &format!("    {e}\n");
+            }
+        }
+        s += "fit % / ceiling % (median over repeats; - : no signal)\n";
+        s += &format!("{:<24}", "operating point");
+        for c in &self.channels {
+            s += &format!("{c:>14}");
+        }
+        s += "\n";
+        for (j, op) in self.heatmap.operating_points.iter().enumerate() {
+            s += &format!("{op:<24}");
+            for k in 0..self.channels.len() {
+                match (self.heatmap.fit_pct[k][j], self.heatmap.ceiling_pct[k][j]) {
+                    (Some(f), Some(c)) => {
+                        let mark = if self.heatmap.flagged[k][j] { "*" } else { " " };
+                        s += &format!("{:>13}{mark}", format!("{f:.1}/{c:.1}"));
+                    }
+                    _ => s += &format!("{:>14}", "-"),
+                }
+            }
+            s += "\n";
+        }
+        for f in &self.flutter {
+            let p = f
+                .predicted_mps
+                .map_or("none".to_string(), |v| format!("{v:.2} m/s"));
+            let seen = f
+                .seen_mps
+                .map_or("not seen".to_string(), |v| format!("{v:.2} m/s"));
+            s += &format!(
+                "flutter, case {}: predicted {p}, seen {seen} ({})\n",
+                f.control, f.seen_basis
+            );
+        }
+        s
+    }
+}
+
+/// Where `flutterlab compare` writes.
+#[derive(Debug, Clone, Default)]
+pub struct CliOutputs {
+    /// `--report DIR`: `DIR/report.json` (and the HTML report).
+    pub report_dir: Option<PathBuf>,
+    /// `--rrd FILE`: measured and model traces in Rerun.
+    pub rrd: Option<PathBuf>,
+    /// `--json`: the report's JSON on stdout.
+    pub json: bool,
+}
+
+/// `flutterlab compare <campaign.ron> [--report DIR] [--rrd FILE] [--json]`.
+pub fn cli(manifest: &Path, out: &CliOutputs) -> Result<CompareReport> {
+    let opts = CompareOptions {
+        progress: true,
+        ..Default::default()
+    };
+    let report = compare(manifest, &opts)?;
+    if let Some(dir) = &out.report_dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let p = dir.join("report.json");
+        std::fs::write(&p, serde_json::to_string(&report)?)
+            .with_context(|| format!("writing {}", p.display()))?;
+        // The HTML report (helper G's `report::write_html(&report, &dir.join("report.html"))`)
+        // is called here once it lands.
+        eprintln!("wrote {}", p.display());
+    }
+    if let Some(rrd) = &out.rrd {
+        // The Rerun overlay (helper G's viewer overlay) is called here once it lands.
+        anyhow::bail!(
+            "--rrd {}: the Rerun overlay of compare is not built yet",
+            rrd.display()
+        );
+    }
+    if out.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print!("{}", report.to_text());
+    }
+    Ok(report)
+}

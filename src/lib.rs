@@ -12,3 +12,4 @@ pub mod report;
 pub mod rig;
 pub mod run;
 pub mod simulate;
+pub mod synth;

@@ -83,6 +83,28 @@ enum Command {
         #[command(subcommand)]
         command: PluginCommand,
     },
+    /// Generate a synthetic measurement campaign from a known model (noise, quantization, dropouts).
+    Synth {
+        /// Campaign spec (RON).
+        spec: PathBuf,
+        /// Output folder (default `out/<name>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Replay every run of a campaign through the model and report where it fails.
+    Compare {
+        /// Campaign manifest (RON).
+        campaign: PathBuf,
+        /// Write DIR/report.json (and the HTML report).
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Write measured and model traces to a Rerun recording.
+        #[arg(long)]
+        rrd: Option<PathBuf>,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Export a recording as the rig-style measurement table.
     Export {
         /// Recording (.mcap).
@@ -238,6 +260,24 @@ fn real_main() -> Result<ExitCode> {
                     json,
                 },
         } => flutterlab::plugin_cmd::cli_check(&library, &param, duration_s, out, json),
+        Command::Synth { spec, out } => {
+            flutterlab::synth::cli(&spec, out)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Compare {
+            campaign,
+            report,
+            rrd,
+            json,
+        } => {
+            let outputs = flutterlab::compare::CliOutputs {
+                report_dir: report,
+                rrd,
+                json,
+            };
+            flutterlab::compare::cli(&campaign, &outputs)?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Export {
             recording,
             csv,

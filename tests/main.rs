@@ -1,6 +1,7 @@
 //! flutterlab's integration tests: one test binary, one module per area.
 
 mod it_effects;
+mod it_compare;
 mod it_flutter_cli;
 mod it_plugins;
 mod it_report;
@@ -17,4 +18,5 @@ mod it_sim_metrics;
 mod it_sim_recording;
 #[path = "it/sim_scenarios.rs"]
 mod it_sim_scenarios;
+mod it_synth;
 mod it_viewer;

@@ -1,0 +1,641 @@
+//! `flutterlab synth`: a synthetic measurement campaign generated from a known model.
+//!
+//! A spec (RON, [`SynthSpec`]) names a model scenario, a grid of runs (wind speeds × control
+//! cases × repeats, each with a pull-up release whose height is jittered per repeat), a run
+//! length and the sensor noise ([`NoiseConfig`]). Each run is simulated with
+//! [`crate::simulate::simulate`], the rig's sensor imperfections are added (laser white noise,
+//! laser drift, 0.1 mm laser quantization after the noise as on the rig, encoder quantization,
+//! flap-angle noise, dropped samples and lost rows), and the run is written as a rig CSV
+//! table. A campaign manifest (`campaign.ron`) lists the runs with their conditions and points
+//! at the ORIGINAL model scenario, so `flutterlab compare` on it replays the true model; a
+//! sidecar `truth.ron` ([`Truth`]) records the noise actually injected into each compared
+//! channel, so a test can check the noise ceiling.
+//!
+//! The truth is simulated with the scenario's laser quantization set to 0 (and the spec's
+//! `truth_set` overrides, e.g. a hidden model error); the manifest's runs carry the same
+//! `sensors.lasers.quantization_m=0` override, because synth itself injects the laser noise
+//! and quantization: the replay of a run is then the noise-free truth, and
+//! data − replay is exactly the injected noise (plus the reader's repairs of the dropouts).
+//!
+//! Every random draw comes from a ChaCha stream seeded from the spec's seed and the run's
+//! index ([`run_seed`]), so the campaign does not depend on the order the runs are simulated
+//! in or on the number of threads; the runs are simulated in parallel (rayon).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, anyhow, bail};
+use measurements::campaign::{Campaign, CampaignRun, ControlCase};
+use measurements::{Measurement, ProcessOptions, process};
+use plant::release::Release;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
+use scenarios::schema::Scenario;
+use scenarios::{FieldIssue, Issues, Override, Validate};
+use serde::{Deserialize, Serialize};
+
+use crate::compare::CHANNELS;
+
+/// The override that turns the scenario's own laser quantization off in the truth and in
+/// the replay (synth injects noise and quantization itself).
+pub const NO_LASER_QUANTIZATION: &str = "sensors.lasers.quantization_m=0.0";
+
+/// A synthetic campaign spec.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SynthSpec {
+    /// Campaign name.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// The model scenario, relative to the spec file.
+    pub scenario: PathBuf,
+    /// Overrides applied to the simulated truth only (not recorded in the manifest): a known
+    /// model error or a hidden effect, e.g. `deck.structure.modal.zeta_h=0.0155`.
+    #[serde(default)]
+    pub truth_set: Vec<String>,
+    /// Groups of runs; each group is the grid wind_mps × control × repeats.
+    pub runs: Vec<RunGroup>,
+    /// Length of every run, s.
+    pub duration_s: f64,
+    /// Sensor imperfections.
+    #[serde(default)]
+    pub noise: NoiseConfig,
+    /// Seed of every random draw of the campaign.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// A grid of runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunGroup {
+    /// Mean wind speeds, m/s.
+    pub wind_mps: Vec<f64>,
+    /// Control cases (default: the scenario's controller).
+    #[serde(default = "scenario_case")]
+    pub control: Vec<ControlCase>,
+    /// The nominal pull-up release.
+    pub release: Release,
+    /// Standard deviation of the release height per repeat, mm (the rig's pull-up is set by
+    /// hand); 0: every repeat starts from the nominal height.
+    #[serde(default)]
+    pub release_jitter_mm: f64,
+    /// Repeats of each (wind, control) pair (≥ 1).
+    #[serde(default = "one")]
+    pub repeats: u32,
+}
+
+fn scenario_case() -> Vec<ControlCase> {
+    vec![ControlCase::Scenario]
+}
+
+fn one() -> u32 {
+    1
+}
+
+/// The rig's sensor imperfections, all seeded.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseConfig {
+    /// Laser white noise, RMS mm (independent per laser and sample).
+    pub laser_white_mm: f64,
+    /// Laser drift: a random walk per laser, mm/√s (the increment over dt has RMS
+    /// `laser_drift_mm_per_sqrt_s · √dt`).
+    pub laser_drift_mm_per_sqrt_s: f64,
+    /// Laser quantization applied after the noise, mm (the rig: 0.1); 0: none.
+    pub laser_quantization_mm: f64,
+    /// Encoder steps per flap revolution applied after the flap noise (the rig: 108544);
+    /// 0: no quantization.
+    pub encoder_steps_per_rev: u32,
+    /// Flap angle white noise, RMS degrees.
+    pub flap_white_deg: f64,
+    /// Probability that one field of a row (a laser, a flap or the wind) is missing.
+    pub dropout_probability: f64,
+    /// Probability that a whole row is lost.
+    pub lost_row_probability: f64,
+}
+
+impl Default for NoiseConfig {
+    fn default() -> Self {
+        Self {
+            laser_white_mm: 0.1,
+            laser_drift_mm_per_sqrt_s: 0.0,
+            laser_quantization_mm: 0.1,
+            encoder_steps_per_rev: 108_544,
+            flap_white_deg: 0.02,
+            dropout_probability: 0.0,
+            lost_row_probability: 0.0,
+        }
+    }
+}
+
+impl Validate for SynthSpec {
+    fn validate(&self) -> std::result::Result<(), Vec<FieldIssue>> {
+        let mut is = Issues::new();
+        if self.name.trim().is_empty() {
+            is.push("name", "must not be empty");
+        }
+        is.positive("duration_s", self.duration_s);
+        if self.runs.is_empty() {
+            is.push("runs", "a spec needs at least one run group");
+        }
+        for (i, g) in self.runs.iter().enumerate() {
+            if g.wind_mps.is_empty() {
+                is.push(
+                    format!("runs.{i}.wind_mps"),
+                    "needs at least one wind speed",
+                );
+            }
+            for (k, w) in g.wind_mps.iter().enumerate() {
+                is.non_negative(&format!("runs.{i}.wind_mps.{k}"), *w);
+            }
+            if g.control.is_empty() {
+                is.push(
+                    format!("runs.{i}.control"),
+                    "needs at least one control case",
+                );
+            }
+            if g.repeats == 0 {
+                is.push(format!("runs.{i}.repeats"), "must be at least 1");
+            }
+            is.non_negative(&format!("runs.{i}.release_jitter_mm"), g.release_jitter_mm);
+        }
+        for (k, s) in self.truth_set.iter().enumerate() {
+            if let Err(e) = Override::parse(s) {
+                is.push(format!("truth_set.{k}"), e.to_string());
+            }
+        }
+        let n = &self.noise;
+        is.non_negative("noise.laser_white_mm", n.laser_white_mm);
+        is.non_negative(
+            "noise.laser_drift_mm_per_sqrt_s",
+            n.laser_drift_mm_per_sqrt_s,
+        );
+        is.non_negative("noise.laser_quantization_mm", n.laser_quantization_mm);
+        is.non_negative("noise.flap_white_deg", n.flap_white_deg);
+        is.within("noise.dropout_probability", n.dropout_probability, 0.0, 0.2);
+        is.within(
+            "noise.lost_row_probability",
+            n.lost_row_probability,
+            0.0,
+            0.2,
+        );
+        is.finish()
+    }
+}
+
+/// What synth injected, per run: the sidecar `truth.ron`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Truth {
+    /// The spec's name.
+    pub campaign: String,
+    /// The overrides the truth was simulated with beyond the manifest's (the hidden part).
+    pub truth_set: Vec<String>,
+    /// The noise settings.
+    pub noise: NoiseConfig,
+    /// One entry per run, in manifest order.
+    pub runs: Vec<RunTruth>,
+}
+
+/// The injected noise of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunTruth {
+    /// Run id.
+    pub id: String,
+    /// Seed of the run's noise stream.
+    pub seed: u64,
+    /// RMS of (noisy − clean) per compared channel after the same processing `compare`
+    /// applies ([`CHANNELS`] order; h in m, angles in rad), before dropouts.
+    pub noise_rms: Vec<f64>,
+    /// Fields written empty (dropouts).
+    pub dropped_fields: usize,
+    /// Rows left out.
+    pub lost_rows: usize,
+    /// Whether the truth tripped the safety switch.
+    pub safety_trip: bool,
+}
+
+/// Options of [`synth`].
+#[derive(Debug, Clone, Default)]
+pub struct SynthOptions {
+    /// Output folder; default `out/<name>`.
+    pub out_dir: Option<PathBuf>,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+}
+
+/// What [`synth`] wrote.
+#[derive(Debug, Clone)]
+pub struct SynthOutput {
+    /// The campaign manifest.
+    pub manifest: PathBuf,
+    /// The truth sidecar.
+    pub truth_path: PathBuf,
+    /// The truth.
+    pub truth: Truth,
+}
+
+/// The seed of run `index`'s noise stream: SplitMix64 of the spec seed and the index, so
+/// each run's draws are fixed by (seed, index) alone.
+pub fn run_seed(seed: u64, index: usize) -> u64 {
+    let mut z = seed ^ (index as u64 + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Reads and validates a spec file (errors name the file, line, column and field).
+pub fn load_spec(path: &Path) -> Result<SynthSpec> {
+    scenarios::load_validated(path, &[]).map_err(|e| anyhow!("{e}"))
+}
+
+/// One planned run.
+struct Planned {
+    run: CampaignRun,
+    seed: u64,
+}
+
+fn case_tag(c: &ControlCase) -> &'static str {
+    match c {
+        ControlCase::Scenario => "scn",
+        ControlCase::None => "none",
+        ControlCase::Leading(_) => "lead",
+        ControlCase::Trailing(_) => "trail",
+        ControlCase::Both(_) => "both",
+    }
+}
+
+fn with_height(r: Release, dh_mm: f64) -> Release {
+    match r {
+        Release::Heave { height_mm } => Release::Heave {
+            height_mm: height_mm + dh_mm,
+        },
+        Release::Edge { edge, height_mm } => Release::Edge {
+            edge,
+            height_mm: height_mm + dh_mm,
+        },
+        Release::Corner { corner, height_mm } => Release::Corner {
+            corner,
+            height_mm: height_mm + dh_mm,
+        },
+        Release::Point {
+            x_m,
+            y_m,
+            height_mm,
+        } => Release::Point {
+            x_m,
+            y_m,
+            height_mm: height_mm + dh_mm,
+        },
+    }
+}
+
+fn plan(spec: &SynthSpec, scenario_rel: &Path) -> Result<Vec<Planned>> {
+    let mut out = Vec::new();
+    for g in &spec.runs {
+        for &w in &g.wind_mps {
+            for c in &g.control {
+                for rep in 0..g.repeats {
+                    let index = out.len();
+                    let seed = run_seed(spec.seed, index);
+                    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                    let jitter = if g.release_jitter_mm > 0.0 {
+                        Normal::new(0.0, g.release_jitter_mm)?.sample(&mut rng)
+                    } else {
+                        0.0
+                    };
+                    let id = format!("r{index:03}_{}_v{:04.1}_{rep}", case_tag(c), w);
+                    out.push(Planned {
+                        run: CampaignRun {
+                            id: id.clone(),
+                            data: PathBuf::from(format!("{id}.csv")),
+                            scenario: scenario_rel.to_path_buf(),
+                            wind_mps: w,
+                            control: *c,
+                            release: Some(with_height(g.release, jitter)),
+                            repeat: rep,
+                            duration_s: Some(spec.duration_s),
+                            set: vec![
+                                NO_LASER_QUANTIZATION.to_string(),
+                                // The turbulence (if the scenario has any) differs per run.
+                                format!("run.seed={}", seed % (1 << 32)),
+                            ],
+                        },
+                        seed,
+                    });
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// A path from `from_dir` to `target` (both made absolute), for the manifest.
+fn relative_path(target: &Path, from_dir: &Path) -> Result<PathBuf> {
+    let abs = |p: &Path| -> Result<PathBuf> {
+        std::path::absolute(p).with_context(|| format!("resolving {}", p.display()))
+    };
+    let (t, f) = (abs(target)?, abs(from_dir)?);
+    let tc: Vec<_> = t.components().collect();
+    let fc: Vec<_> = f.components().collect();
+    let common = tc.iter().zip(&fc).take_while(|(a, b)| a == b).count();
+    let mut p = PathBuf::new();
+    for _ in common..fc.len() {
+        p.push("..");
+    }
+    for c in &tc[common..] {
+        p.push(c);
+    }
+    Ok(p)
+}
+
+/// Adds the noise of `cfg` to a clean measurement (in place copy); returns the noisy
+/// measurement before dropouts.
+pub fn add_noise(clean: &Measurement, cfg: &NoiseConfig, rng: &mut ChaCha8Rng) -> Measurement {
+    let mut m = clean.clone();
+    let n = m.len();
+    let dt = m.sample_period_s();
+    let white = Normal::new(0.0, 1.0).expect("unit normal");
+    for l in m.lasers_mm.iter_mut() {
+        let mut drift = 0.0;
+        let step = cfg.laser_drift_mm_per_sqrt_s * dt.sqrt();
+        for v in l.iter_mut().take(n) {
+            let noisy = *v + cfg.laser_white_mm * white.sample(rng) + drift;
+            drift += step * white.sample(rng);
+            *v = quantize(noisy, cfg.laser_quantization_mm);
+        }
+    }
+    let enc_deg = if cfg.encoder_steps_per_rev > 0 {
+        360.0 / f64::from(cfg.encoder_steps_per_rev)
+    } else {
+        0.0
+    };
+    for f in m.flaps_deg.iter_mut() {
+        for v in f.iter_mut() {
+            *v = quantize(*v + cfg.flap_white_deg * white.sample(rng), enc_deg);
+        }
+    }
+    m
+}
+
+fn quantize(v: f64, q: f64) -> f64 {
+    if q > 0.0 { (v / q).round() * q } else { v }
+}
+
+/// Drops fields (NaN) and rows of a noisy measurement; returns (fields dropped, rows lost).
+fn damage(m: &mut Measurement, cfg: &NoiseConfig, rng: &mut ChaCha8Rng) -> (usize, usize) {
+    let n = m.len();
+    let mut dropped = 0;
+    if cfg.dropout_probability > 0.0 {
+        // Never the first or last row: a gap must have neighbours to be filled.
+        for col in m
+            .lasers_mm
+            .iter_mut()
+            .chain(m.flaps_deg.iter_mut())
+            .chain(std::iter::once(&mut m.wind_mps))
+        {
+            for v in col.iter_mut().take(n.saturating_sub(1)).skip(1) {
+                if rng.random::<f64>() < cfg.dropout_probability {
+                    *v = f64::NAN;
+                    dropped += 1;
+                }
+            }
+        }
+    }
+    let mut keep = vec![true; n];
+    if cfg.lost_row_probability > 0.0 {
+        for k in keep.iter_mut().take(n.saturating_sub(1)).skip(1) {
+            *k = rng.random::<f64>() >= cfg.lost_row_probability;
+        }
+    }
+    let lost = keep.iter().filter(|k| !**k).count();
+    if lost > 0 {
+        let filt = |v: &mut Vec<f64>| {
+            let mut i = 0;
+            v.retain(|_| {
+                i += 1;
+                keep[i - 1]
+            });
+        };
+        filt(&mut m.t_s);
+        m.lasers_mm.iter_mut().for_each(filt);
+        m.flaps_deg.iter_mut().for_each(filt);
+        filt(&mut m.wind_mps);
+    }
+    (dropped, lost)
+}
+
+/// The compared channels of a processed run, [`CHANNELS`] order.
+pub fn channels_of(p: &measurements::Processed) -> Vec<&[f64]> {
+    let mut v: Vec<&[f64]> = p.q.iter().map(Vec::as_slice).collect();
+    v.extend(p.flaps_rad.iter().map(Vec::as_slice));
+    debug_assert_eq!(v.len(), CHANNELS.len());
+    v
+}
+
+fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len()).max(1);
+    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n as f64).sqrt()
+}
+
+/// The truth scenario of a planned run: the manifest's scenario plus `truth_set`.
+fn truth_scenario(
+    loaded: &measurements::LoadedCampaign,
+    run: &CampaignRun,
+    truth_set: &[String],
+) -> Result<Scenario> {
+    let path = loaded.scenario_path(run);
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let mut all = loaded.overrides(run);
+    all.extend(truth_set.iter().cloned());
+    let ov = all
+        .iter()
+        .map(|s| Override::parse(s))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| anyhow!("{e}"))?;
+    scenarios::from_str_validated(&text, &path.display().to_string(), &ov)
+        .map_err(|e| anyhow!("run {}: {e}", run.id))
+}
+
+/// Simulates the campaign of `spec` (read from `spec_path`) and writes it.
+pub fn synth(spec: &SynthSpec, spec_path: &Path, opts: &SynthOptions) -> Result<SynthOutput> {
+    if let Err(issues) = spec.validate() {
+        let text: Vec<String> = issues
+            .iter()
+            .map(|i| format!("{}: {}", i.field, i.message))
+            .collect();
+        bail!("{}: {}", spec_path.display(), text.join("; "));
+    }
+    let out_dir = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
+    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let spec_dir = spec_path.parent().unwrap_or(Path::new("."));
+    let scenario_rel = relative_path(&spec_dir.join(&spec.scenario), &out_dir)?;
+    let planned = plan(spec, &scenario_rel)?;
+    let campaign = Campaign {
+        name: spec.name.clone(),
+        description: format!(
+            "synthetic campaign generated by `flutterlab synth` from {} (seed {}). {}",
+            spec_path.display(),
+            spec.seed,
+            spec.description
+        ),
+        defaults: Default::default(),
+        runs: planned.iter().map(|p| p.run.clone()).collect(),
+    };
+    let manifest = out_dir.join("campaign.ron");
+    measurements::campaign::write(&manifest, &campaign).map_err(|e| anyhow!("{e}"))?;
+    let loaded = measurements::LoadedCampaign::load(&manifest).map_err(|e| anyhow!("{e}"))?;
+
+    let bar = crate::compare::progress_bar(planned.len(), "synth", opts.progress);
+    let runs: Vec<RunTruth> = planned
+        .par_iter()
+        .map(|p| {
+            let r = synth_run(&loaded, p, spec);
+            bar.inc(1);
+            r
+        })
+        .collect::<Result<_>>()?;
+    bar.finish_and_clear();
+    let truth = Truth {
+        campaign: spec.name.clone(),
+        truth_set: spec.truth_set.clone(),
+        noise: spec.noise,
+        runs,
+    };
+    let truth_path = out_dir.join("truth.ron");
+    let text = ron::ser::to_string_pretty(&truth, ron::ser::PrettyConfig::new())?;
+    std::fs::write(&truth_path, text + "\n")
+        .with_context(|| format!("writing {}", truth_path.display()))?;
+    Ok(SynthOutput {
+        manifest,
+        truth_path,
+        truth,
+    })
+}
+
+fn synth_run(
+    loaded: &measurements::LoadedCampaign,
+    p: &Planned,
+    spec: &SynthSpec,
+) -> Result<RunTruth> {
+    let s = truth_scenario(loaded, &p.run, &spec.truth_set)?;
+    let sim = crate::simulate::simulate(&s)?;
+    let clean = Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
+    // The jitter drew the first number of this seed's stream; the noise uses its own stream.
+    let mut rng = ChaCha8Rng::seed_from_u64(p.seed ^ 0x6E6F_6973_65); // "noise"
+    let mut noisy = add_noise(&clean, &spec.noise, &mut rng);
+    let popts = ProcessOptions::default();
+    let lasers = &s.sensors.lasers;
+    let pc = process(&clean, lasers, &popts).map_err(|e| anyhow!("{e}"))?;
+    let pn = process(&noisy, lasers, &popts).map_err(|e| anyhow!("{e}"))?;
+    let noise_rms = channels_of(&pn)
+        .iter()
+        .zip(channels_of(&pc))
+        .map(|(a, b)| rms_diff(a, b))
+        .collect();
+    let (dropped_fields, lost_rows) = damage(&mut noisy, &spec.noise, &mut rng);
+    let path = loaded.data_path(&p.run);
+    measurements::write_rig_csv(&path, &noisy).map_err(|e| anyhow!("{e}"))?;
+    Ok(RunTruth {
+        id: p.run.id.clone(),
+        seed: p.seed,
+        noise_rms,
+        dropped_fields,
+        lost_rows,
+        safety_trip: sim.safety_trip_step.is_some(),
+    })
+}
+
+/// `flutterlab synth <spec> [--out DIR]`: prints where it wrote the campaign.
+pub fn cli(spec_path: &Path, out: Option<PathBuf>) -> Result<()> {
+    let spec = load_spec(spec_path)?;
+    let o = synth(
+        &spec,
+        spec_path,
+        &SynthOptions {
+            out_dir: out,
+            progress: true,
+        },
+    )?;
+    println!(
+        "wrote {} runs: {} (truth: {})",
+        o.truth.runs.len(),
+        o.manifest.display(),
+        o.truth_path.display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Per-run seeds differ between runs and do not depend on anything but (seed, index).
+    #[test]
+    fn run_seeds_are_distinct_and_fixed() {
+        let a: Vec<u64> = (0..100).map(|i| run_seed(7, i)).collect();
+        let mut b = a.clone();
+        b.sort();
+        b.dedup();
+        assert_eq!(b.len(), 100);
+        assert_eq!(run_seed(7, 3), a[3]);
+        assert_ne!(run_seed(8, 3), a[3]);
+    }
+
+    /// Laser white noise of σ then 0.1 mm quantization: RMS ≈ √(σ² + q²/12).
+    #[test]
+    fn laser_noise_rms_matches_white_plus_quantization() {
+        let n = 40_000;
+        let clean = Measurement {
+            source: "<t>".into(),
+            t_s: (0..n).map(|k| k as f64 * 0.005).collect(),
+            lasers_mm: std::array::from_fn(|i| {
+                (0..n)
+                    .map(|k| 3.0 * (k as f64 * 0.01 + i as f64).sin())
+                    .collect()
+            }),
+            flaps_deg: std::array::from_fn(|_| vec![0.0; n]),
+            wind_mps: vec![8.0; n],
+            repairs: Default::default(),
+        };
+        let cfg = NoiseConfig {
+            laser_white_mm: 0.05,
+            ..Default::default()
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let noisy = add_noise(&clean, &cfg, &mut rng);
+        let r = rms_diff(&noisy.lasers_mm[2], &clean.lasers_mm[2]);
+        let expect = (0.05f64.powi(2) + 0.01 / 12.0).sqrt();
+        assert!((r / expect - 1.0).abs() < 0.02, "{r} vs {expect}");
+        // Quantized to the 0.1 mm grid.
+        let v = noisy.lasers_mm[0][123] / 0.1;
+        assert!((v - v.round()).abs() < 1e-9);
+        // Drift: a random walk's RMS over T grows like σ_d √(T/2) on average.
+        let cfg = NoiseConfig {
+            laser_white_mm: 0.0,
+            laser_quantization_mm: 0.0,
+            laser_drift_mm_per_sqrt_s: 0.1,
+            ..Default::default()
+        };
+        let mut acc = 0.0;
+        for s in 0..20 {
+            let mut rng = ChaCha8Rng::seed_from_u64(100 + s);
+            let noisy = add_noise(&clean, &cfg, &mut rng);
+            acc += rms_diff(&noisy.lasers_mm[0], &clean.lasers_mm[0]).powi(2);
+        }
+        let t = (n - 1) as f64 * 0.005;
+        let expect = 0.1f64.powi(2) * t / 2.0;
+        assert!(
+            (acc / 20.0 / expect - 1.0).abs() < 0.5,
+            "{} vs {expect}",
+            acc / 20.0
+        );
+    }
+}

@@ -1,0 +1,152 @@
+//! `flutterlab compare`: a synthetic campaign replayed through its own model reaches the
+//! noise ceiling on every channel; a known model error (heave damping) is reported in the
+//! heave channel only; damaged data give a located error.
+
+use std::path::{Path, PathBuf};
+
+use flutterlab::compare::{self, CompareOptions, CompareReport};
+use flutterlab::synth::{self, SynthOptions, SynthSpec};
+
+fn spec_path(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("campaigns/synthetic")
+        .join(name)
+}
+
+fn synth_into(spec: &SynthSpec, name: &str, dir: &Path) -> synth::SynthOutput {
+    synth::synth(
+        spec,
+        &spec_path(name),
+        &SynthOptions {
+            out_dir: Some(dir.to_path_buf()),
+            progress: false,
+        },
+    )
+    .unwrap()
+}
+
+fn channel<'a>(r: &'a CompareReport, run: usize, name: &str) -> &'a compare::ChannelComparison {
+    r.runs[run]
+        .channels
+        .iter()
+        .find(|c| c.name == name)
+        .unwrap()
+}
+
+/// Synth, then compare with the same model: every channel's residual RMS is within 5 % of
+/// the noise synth injected into it (flaps included: the leading-edge law moves the
+/// leading flaps, the fixed ones carry the encoder and angle noise only).
+#[test]
+fn same_model_reaches_the_noise_ceiling() {
+    let mut spec = synth::load_spec(&spec_path("nominal.ron")).unwrap();
+    spec.duration_s = 4.0;
+    spec.runs[0].wind_mps = vec![0.0, 6.0];
+    spec.runs[0].repeats = 1;
+    let dir = tempfile::tempdir().unwrap();
+    let out = synth_into(&spec, "nominal.ron", dir.path());
+    let report = compare::compare(&out.manifest, &CompareOptions::default()).unwrap();
+    assert_eq!(report.runs.len(), out.truth.runs.len());
+    for (r, t) in report.runs.iter().zip(&out.truth.runs) {
+        assert_eq!(r.id, t.id);
+        for (c, injected) in r.channels.iter().zip(&t.noise_rms) {
+            let ratio = c.residual_rms / injected;
+            assert!(
+                (ratio - 1.0).abs() < 0.05,
+                "run {} {}: residual {} vs injected {}",
+                r.id,
+                c.name,
+                c.residual_rms,
+                injected
+            );
+            assert!(!c.flagged, "run {} {}: {:?}", r.id, c.name, c.reasons);
+        }
+    }
+    assert!(report.at_ceiling_everywhere);
+    assert_eq!(report.findings.len(), 1);
+    assert!(
+        report.findings[0]
+            .sentence
+            .contains("reaches the noise ceiling on every channel")
+    );
+    // The report round-trips through JSON (what G renders).
+    let json = serde_json::to_string(&report).unwrap();
+    let back: CompareReport = serde_json::from_str(&json).unwrap();
+    assert_eq!(back.runs.len(), report.runs.len());
+}
+
+/// The truth has 5× the model's heave damping: heave is flagged (fit below its ceiling),
+/// the first finding names heave; pitch and the flaps are flagged nowhere.
+#[test]
+fn wrong_heave_damping_is_found_in_heave_only() {
+    let mut spec = synth::load_spec(&spec_path("heave_damping.ron")).unwrap();
+    spec.duration_s = 4.0;
+    let dir = tempfile::tempdir().unwrap();
+    let out = synth_into(&spec, "heave_damping.ron", dir.path());
+    let report = compare::compare(&out.manifest, &CompareOptions::default()).unwrap();
+    assert!(!report.at_ceiling_everywhere);
+    let mut h_flagged = 0;
+    for (i, _) in report.runs.iter().enumerate() {
+        let h = channel(&report, i, "h");
+        if h.flagged {
+            h_flagged += 1;
+            assert!(
+                h.fit_pct < h.ceiling_pct - 1.0,
+                "{} vs {}",
+                h.fit_pct,
+                h.ceiling_pct
+            );
+        }
+        for c in report.runs[i]
+            .channels
+            .iter()
+            .filter(|c| c.name != "h")
+        {
+            assert!(
+                !c.flagged,
+                "run {} {} flagged: {:?}",
+                report.runs[i].id, c.name, c.reasons
+            );
+        }
+    }
+    assert_eq!(h_flagged, report.runs.len(), "heave flagged in every run");
+    let first = &report.findings[0];
+    assert_eq!(first.channel.as_deref(), Some("h"));
+    assert!(first.sentence.starts_with("heave"), "{}", first.sentence);
+    assert!(!first.evidence.is_empty());
+    assert!(
+        report
+            .findings
+            .iter()
+            .all(|f| f.channel.as_deref() != Some("alpha"))
+    );
+}
+
+/// A corrupt value in a data file: an error naming the file and the line, no panic.
+#[test]
+fn damaged_data_give_a_located_error() {
+    let mut spec = synth::load_spec(&spec_path("nominal.ron")).unwrap();
+    spec.duration_s = 2.0;
+    spec.runs[0].wind_mps = vec![0.0];
+    spec.runs[0].control.truncate(1);
+    spec.runs[0].repeats = 1;
+    let dir = tempfile::tempdir().unwrap();
+    let out = synth_into(&spec, "nominal.ron", dir.path());
+    let csv = dir.path().join(format!("{}.csv", out.truth.runs[0].id));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut f: Vec<String> = lines[49].split(',').map(String::from).collect();
+    f[2] = "12.3.4".into();
+    lines[49] = f.join(",");
+    std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+    let e = compare::compare(&out.manifest, &CompareOptions::default()).unwrap_err();
+    let msg = format!("{e:#}");
+    let name = csv.file_name().unwrap().to_string_lossy().to_string();
+    assert!(msg.contains(&name) && msg.contains("50"), "{msg}");
+    // A missing data file: named too.
+    std::fs::remove_file(&csv).unwrap();
+    let msg = format!(
+        "{:#}",
+        compare::compare(&out.manifest, &CompareOptions::default()).unwrap_err()
+    );
+    assert!(msg.contains(&name), "{msg}");
+}
