@@ -75,7 +75,7 @@ impl fmt::Display for Repairs {
         }
         write!(
             f,
-            "filled {} samples in {} gaps ({} rows lost entirely)",
+            "filled {} sample(s) in {} gap(s) ({} row(s) lost entirely)",
             self.filled_samples(),
             self.gaps.len(),
             self.rows_dropped
