@@ -8,18 +8,22 @@
 //!   (Hilbert) signal.
 //! - [`equation_error`]: per-DOF residuals of M q̈ + C q̇ + K q = f, least-squares K̄, C̄.
 //! - [`lm`]: bounded Levenberg–Marquardt with finite-difference Jacobian and covariance.
+//! - [`modal`]: ERA on multi-channel free decays; Hilbert-envelope log decrement with
+//!   amplitude-dependent frequency and damping.
 //! - [`residual`]: autocorrelation, Ljung–Box, cross-correlation with an input and its
 //!   ±1.96/√n bound, sliding-window RMS, effective sample size.
 
 pub mod equation_error;
 pub mod fit;
 pub mod lm;
+pub mod modal;
 pub mod residual;
 pub mod spectrum;
 
 pub use equation_error::{SecondOrderFit, equation_error_residuals, fit_second_order};
 pub use fit::{bic, delta_bic, fit_percent, noise_ceiling_percent, rms};
 pub use lm::{LmOptions, LmResult, Termination, lm};
+pub use modal::{Decay, DecayPoint, EnvelopeOptions, Era, EraOptions, Mode, envelope_decay, era};
 pub use residual::{
     CrossCorrelation, LjungBox, autocorrelation, cross_correlation, default_lags,
     effective_sample_size, effective_sample_size_bartlett, ljung_box, sliding_rms,

@@ -4,5 +4,6 @@ mod common;
 mod equation_error;
 mod fit;
 mod lm;
+mod modal;
 mod residual;
 mod spectrum;
