@@ -12,4 +12,5 @@ pub mod report;
 pub mod rig;
 pub mod run;
 pub mod simulate;
+pub mod sweep;
 pub mod synth;

@@ -105,6 +105,40 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run a parameter sweep (docs/sweeps.md): a tidy CSV table and plots.
+    Sweep {
+        /// Sweep file (RON).
+        sweep: PathBuf,
+        /// Output folder for `<name>.csv` and the plots.
+        #[arg(long, default_value = "out/sweeps")]
+        out: PathBuf,
+        /// Threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run only the points whose index % N == K, e.g. `--shard 0/4`.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Do not draw plots.
+        #[arg(long)]
+        no_plots: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Join the shard tables of a sweep, checking that they cover it exactly once.
+    SweepMerge {
+        /// The sweep file the shards ran.
+        sweep: PathBuf,
+        /// Shard tables (CSV).
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Output table (default: `<name>.csv` beside the first shard).
+        #[arg(long, short)]
+        output: Option<PathBuf>,
+        /// Do not draw plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Export a recording as the rig-style measurement table.
     Export {
         /// Recording (.mcap).
@@ -276,6 +310,37 @@ fn real_main() -> Result<ExitCode> {
                 json,
             };
             flutterlab::compare::cli(&campaign, &outputs)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sweep {
+            sweep,
+            out,
+            threads,
+            shard,
+            no_plots,
+            quiet,
+        } => {
+            let opts = flutterlab::sweep::SweepOptions {
+                threads,
+                shard: shard
+                    .map(|s| flutterlab::sweep::Shard::parse(&s))
+                    .transpose()?,
+                progress: !quiet,
+            };
+            let failed = flutterlab::sweep::cli_sweep(&sweep, &out, &opts, !no_plots)?;
+            Ok(if failed == 0 {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
+        }
+        Command::SweepMerge {
+            sweep,
+            shards,
+            output,
+            no_plots,
+        } => {
+            flutterlab::sweep::cli_merge(&sweep, &shards, output, !no_plots)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Export {

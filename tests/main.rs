@@ -19,4 +19,5 @@ mod it_sim_recording;
 #[path = "it/sim_scenarios.rs"]
 mod it_sim_scenarios;
 mod it_synth;
+mod it_sweep;
 mod it_viewer;

@@ -1,0 +1,1017 @@
+//! `flutterlab sweep` and `flutterlab sweep-merge`: parameter sweeps over scenario fields.
+//!
+//! A sweep file (RON, [`SweepFile`]) names a base scenario, the points to run (a [`Points::Grid`]
+//! of axes over scenario fields by path, as `--set`, or a [`Points::List`] of override sets),
+//! seeds, and what to compute per point: the time-domain run's summary numbers
+//! ([`TimeDomain`], from [`crate::run::run`] without a recording) and/or the frequency-domain
+//! flutter analysis ([`FlutterSpec`], from [`crate::flutter_cmd::analyze_with`]).
+//!
+//! The result is a tidy [`Table`]: one row per point × seed, in point order, columns `point`,
+//! `seed`, the axis values, the outputs and `status`. Points run in parallel on a rayon pool;
+//! each point is independent and the rows are collected by index, so the table is the same
+//! bytes for any thread count. `--shard K/N` runs the points whose index % N == K; [`merge`]
+//! joins shard tables and checks that they cover the sweep exactly once.
+
+pub mod plot;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use scenarios::Override;
+use scenarios::schema::Scenario;
+use serde::Deserialize;
+
+use crate::flutter_cmd::{self, FlutterMethod};
+use crate::run::{self, RunOptions, RunReport};
+
+pub use plot::PlotSpec;
+
+/// Errors of sweep input (the sweep file, its axes, shard tables); each names its file.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The sweep file does not read or parse.
+    #[error("{0}")]
+    File(String),
+    /// An axis (or list point, or the global `set`) whose override does not apply to the base
+    /// scenario.
+    #[error("{file}: {axis}: {message}")]
+    Axis {
+        /// The sweep file.
+        file: String,
+        /// Which axis and value, e.g. ``axis 1 `controller.leading.gain`, value `2.0` ``.
+        axis: String,
+        /// The scenario loader's message (file:line:column: field path: message).
+        message: String,
+    },
+    /// A `--shard K/N` that is not two integers with K < N.
+    #[error("--shard `{0}`: expected K/N with 0 <= K < N, e.g. 0/4")]
+    Shard(String),
+    /// A shard table that does not belong to the sweep, or shards that do not cover it
+    /// exactly once.
+    #[error("{file}: {message}")]
+    Merge {
+        /// The table (or the sweep file, for coverage).
+        file: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A sweep file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Short name: output files are `<name>.csv` and `<name>.svg`.
+    pub name: String,
+    /// What the sweep reproduces (free text).
+    #[serde(default)]
+    pub description: String,
+    /// The base scenario, relative to the sweep file's folder.
+    pub base: PathBuf,
+    /// Overrides applied to every point before the point's own (`path=value`, as `--set`).
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// The points.
+    pub points: Points,
+    /// Seeds: each point runs once per seed with `run.seed` set to it; empty: once, with the
+    /// scenario's own seed.
+    #[serde(default)]
+    pub seeds: Vec<u64>,
+    /// Time-domain run per point, and which of its summary numbers to tabulate.
+    #[serde(default)]
+    pub time_domain: Option<TimeDomain>,
+    /// Frequency-domain flutter analysis per point.
+    #[serde(default)]
+    pub flutter: Option<FlutterSpec>,
+    /// Plots of the table; empty: a heat map for two numeric axes, curves otherwise.
+    #[serde(default)]
+    pub plots: Vec<PlotSpec>,
+}
+
+/// The points of a sweep.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub enum Points {
+    /// Every combination of the axes' values; the first axis varies slowest.
+    Grid(Vec<Axis>),
+    /// An explicit list of points, each a set of overrides.
+    List(Vec<ListPoint>),
+}
+
+/// One axis of a grid.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum Axis {
+    /// One field, by path; each value is RON text (`"1.2"`, `"RadPerRad(1.2)"`, `"Seed(\"A6000\")"`).
+    Values {
+        /// Field path, as `--set` (`controller.leading.timing.delay_s`).
+        path: String,
+        /// The values, RON text.
+        values: Vec<String>,
+        /// More paths set to the same value (e.g. both edges' gains).
+        #[serde(default)]
+        also: Vec<String>,
+        /// Column name (default: the path).
+        #[serde(default)]
+        name: Option<String>,
+    },
+    /// `n` evenly spaced numbers from `from` to `to` (both included), rounded to 12
+    /// significant decimals; `template` wraps each number, `{}` marking where
+    /// (`"RadPerRad({})"`).
+    Range {
+        /// Field path, as `--set`.
+        path: String,
+        /// First value (unit of the field).
+        from: f64,
+        /// Last value (unit of the field).
+        to: f64,
+        /// Number of values (≥ 1; 1 gives `from`).
+        n: usize,
+        /// RON text around the number, `{}` replaced by it.
+        #[serde(default)]
+        template: Option<String>,
+        /// More paths set to the same value.
+        #[serde(default)]
+        also: Vec<String>,
+        /// Column name (default: the path).
+        #[serde(default)]
+        name: Option<String>,
+    },
+    /// Named options, each a set of overrides (a model variant, a flap subset, ...).
+    Choice {
+        /// Column name.
+        name: String,
+        /// The options; the column holds their labels.
+        options: Vec<ListPoint>,
+    },
+}
+
+/// A labelled set of overrides.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ListPoint {
+    /// Label written in the table.
+    pub label: String,
+    /// Overrides (`path=value`, as `--set`).
+    pub set: Vec<String>,
+}
+
+/// The time-domain run of each point.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeDomain {
+    /// Summary numbers to tabulate; empty: all of them.
+    #[serde(default)]
+    pub metrics: Vec<Metric>,
+}
+
+/// A number of the run summary ([`RunReport`]); the column is named as the variant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[allow(non_camel_case_types)]
+pub enum Metric {
+    /// `true` when the run went to its end.
+    completed,
+    /// decaying | neutral | fluttering | diverging.
+    verdict,
+    /// Largest |h|, mm.
+    peak_h_mm,
+    /// Largest |α|, deg.
+    peak_alpha_deg,
+    /// Largest |β|, deg.
+    peak_beta_deg,
+    /// Largest |laser|, mm.
+    peak_laser_mm,
+    /// Largest |flap angle|, deg.
+    peak_flap_deg,
+    /// Heave frequency, Hz, and damping ratio, – (run classification; empty when not
+    /// oscillatory).
+    f_h_hz,
+    zeta_h,
+    /// Pitch frequency, Hz, and damping ratio, –.
+    f_alpha_hz,
+    zeta_alpha,
+    /// Roll frequency, Hz, and damping ratio, –.
+    f_beta_hz,
+    zeta_beta,
+    /// Time of the safety trip, s (empty: none).
+    safety_trip_s,
+    /// Time of the control trigger, s (empty: none).
+    control_trigger_s,
+    /// Eq 13.3: flap cost, J.
+    c_f_j,
+    /// Eq 13.3: deck costs, J.
+    c_h_j,
+    c_alpha_j,
+    c_beta_j,
+    /// Eq 13.4: benefit B_X = 1/(C_h + C_α + C_β), 1/J.
+    b_x_per_j,
+    /// Eq 13.4: P1 = C_X + w C_f, J.
+    p1_j,
+    /// Eq 13.5: P2 = C_f C_X, J².
+    p2_j2,
+}
+
+impl Metric {
+    /// Every metric, in table order.
+    pub const ALL: [Metric; 22] = [
+        Metric::completed,
+        Metric::verdict,
+        Metric::peak_h_mm,
+        Metric::peak_alpha_deg,
+        Metric::peak_beta_deg,
+        Metric::peak_laser_mm,
+        Metric::peak_flap_deg,
+        Metric::f_h_hz,
+        Metric::zeta_h,
+        Metric::f_alpha_hz,
+        Metric::zeta_alpha,
+        Metric::f_beta_hz,
+        Metric::zeta_beta,
+        Metric::safety_trip_s,
+        Metric::control_trigger_s,
+        Metric::c_f_j,
+        Metric::c_h_j,
+        Metric::c_alpha_j,
+        Metric::c_beta_j,
+        Metric::b_x_per_j,
+        Metric::p1_j,
+        Metric::p2_j2,
+    ];
+
+    /// The column name.
+    pub fn name(self) -> String {
+        format!("{self:?}")
+    }
+
+    /// The cell of a run summary (empty when the run has no such number).
+    pub fn cell(self, r: &RunReport) -> String {
+        let c = r.classification.as_ref();
+        let m = r.metrics.as_ref();
+        let num = |v: Option<f64>| v.map_or(String::new(), cell);
+        match self {
+            Metric::completed => r.completed.to_string(),
+            Metric::verdict => format!("{:?}", r.verdict).to_lowercase(),
+            Metric::peak_h_mm => cell(r.peak_h_mm),
+            Metric::peak_alpha_deg => cell(r.peak_alpha_deg),
+            Metric::peak_beta_deg => cell(r.peak_beta_deg),
+            Metric::peak_laser_mm => cell(r.peak_laser_mm),
+            Metric::peak_flap_deg => cell(r.peak_flap_deg),
+            Metric::f_h_hz => num(c.and_then(|c| c.h.frequency_hz)),
+            Metric::zeta_h => num(c.and_then(|c| c.h.damping_ratio)),
+            Metric::f_alpha_hz => num(c.and_then(|c| c.alpha.frequency_hz)),
+            Metric::zeta_alpha => num(c.and_then(|c| c.alpha.damping_ratio)),
+            Metric::f_beta_hz => num(c.and_then(|c| c.beta.frequency_hz)),
+            Metric::zeta_beta => num(c.and_then(|c| c.beta.damping_ratio)),
+            Metric::safety_trip_s => num(r.safety_trip_s),
+            Metric::control_trigger_s => num(r.control_trigger_s),
+            Metric::c_f_j => num(m.map(|m| m.c_f_j)),
+            Metric::c_h_j => num(m.map(|m| m.c_h_j)),
+            Metric::c_alpha_j => num(m.map(|m| m.c_alpha_j)),
+            Metric::c_beta_j => num(m.map(|m| m.c_beta_j)),
+            Metric::b_x_per_j => num(m.map(|m| m.b_x_per_j)),
+            Metric::p1_j => num(m.map(|m| m.p1_j)),
+            Metric::p2_j2 => num(m.map(|m| m.p2_j2)),
+        }
+    }
+}
+
+/// The frequency-domain analysis of each point.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlutterSpec {
+    /// Solver (default Theodorsen's method).
+    #[serde(default)]
+    pub method: Method,
+    /// Derivatives to drop (`H4`, `A4`, ...).
+    #[serde(default)]
+    pub drop: Vec<String>,
+    /// Theodorsen's method: also look for a static divergence with the eigen analysis
+    /// (default true; costly with delay laws, about 20× the flutter solution).
+    #[serde(default = "yes")]
+    pub divergence: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// The solver of [`FlutterSpec`] (as `flutterlab flutter --method`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+pub enum Method {
+    /// Theodorsen's method with the scenario's flap law (Eq 9.13–9.21).
+    #[default]
+    Theodorsen,
+    /// Eigenvalues of the linearized time-domain model against wind speed (V–g).
+    Eigen,
+    /// Selberg's formula (Eq 9.22).
+    Selberg,
+}
+
+/// The flutter columns, in table order.
+pub const FLUTTER_COLUMNS: [&str; 7] = [
+    "flutter_speed_mps",
+    "flutter_frequency_rad_s",
+    "divergence_speed_mps",
+    "first_instability",
+    "critical_speed_mps",
+    "phase_leading_deg",
+    "phase_trailing_deg",
+];
+
+/// A sweep file with its base scenario, expanded into points.
+#[derive(Debug, Clone)]
+pub struct LoadedSweep {
+    /// The sweep file's path.
+    pub path: PathBuf,
+    /// Its content.
+    pub file: SweepFile,
+    /// The base scenario's path (resolved against the sweep file's folder) and text.
+    pub base_path: PathBuf,
+    pub base_text: String,
+    /// Axis column names.
+    pub axis_columns: Vec<String>,
+    /// The points, in index order.
+    pub points: Vec<Point>,
+}
+
+/// One point of a sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// Index (row order; the shard of the point is `index % N`).
+    pub index: usize,
+    /// One cell per axis column.
+    pub cells: Vec<String>,
+    /// Its overrides (after the sweep's global `set`).
+    pub set: Vec<String>,
+}
+
+/// One override source, for messages.
+struct Source {
+    what: String,
+    set: Vec<String>,
+}
+
+/// A number's cell: the shortest text that reads back to the same f64, with an exponent
+/// for very small and large magnitudes (`2.03e-18`, not eighteen zeros).
+pub fn cell(v: f64) -> String {
+    format!("{v:?}")
+}
+
+fn format_number(v: f64) -> String {
+    // 12 significant decimals: 0.1 * 3 is written 0.3, and the text is what is applied.
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v:?}");
+    }
+    let digits = 11 - v.abs().log10().floor() as i32;
+    let scale = 10f64.powi(digits.clamp(-300, 300));
+    let r = (v * scale).round() / scale;
+    format!("{r:?}")
+}
+
+impl Axis {
+    /// Column name.
+    pub fn column(&self) -> String {
+        match self {
+            Axis::Values { path, name, .. } | Axis::Range { path, name, .. } => {
+                name.clone().unwrap_or_else(|| path.clone())
+            }
+            Axis::Choice { name, .. } => name.clone(),
+        }
+    }
+
+    /// The axis's values as (cell, overrides).
+    fn expand(&self) -> Vec<(String, Vec<String>)> {
+        match self {
+            Axis::Values {
+                path, values, also, ..
+            } => values
+                .iter()
+                .map(|v| (v.clone(), set_all(path, also, v)))
+                .collect(),
+            Axis::Range {
+                path,
+                from,
+                to,
+                n,
+                template,
+                also,
+                ..
+            } => (0..*n)
+                .map(|i| {
+                    let v = if *n <= 1 {
+                        *from
+                    } else {
+                        from + (to - from) * i as f64 / (*n - 1) as f64
+                    };
+                    let num = format_number(v);
+                    let text = template
+                        .as_ref()
+                        .map_or(num.clone(), |t| t.replace("{}", &num));
+                    (num, set_all(path, also, &text))
+                })
+                .collect(),
+            Axis::Choice { options, .. } => options
+                .iter()
+                .map(|o| (o.label.clone(), o.set.clone()))
+                .collect(),
+        }
+    }
+}
+
+/// `path=value` for the path and each of `also`.
+fn set_all(path: &str, also: &[String], value: &str) -> Vec<String> {
+    std::iter::once(path)
+        .chain(also.iter().map(String::as_str))
+        .map(|p| format!("{p}={value}"))
+        .collect()
+}
+
+fn parse_overrides(set: &[String]) -> Result<Vec<Override>, String> {
+    set.iter()
+        .map(|s| Override::parse(s).map_err(|e| e.to_string()))
+        .collect()
+}
+
+impl LoadedSweep {
+    /// Read a sweep file and its base scenario, expand its points and check every axis
+    /// value on the base scenario (an error names the sweep file and the axis).
+    pub fn load(path: impl AsRef<Path>) -> Result<LoadedSweep, SweepError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SweepError::File(format!("{}: cannot read: {e}", path.display())))?;
+        let file: SweepFile = scenarios::from_str_named(&text, &path.display().to_string())
+            .map_err(|e| SweepError::File(e.to_string()))?;
+        Self::from_file(path, file)
+    }
+
+    /// [`LoadedSweep::load`] from a parsed file (`path` locates the base scenario).
+    pub fn from_file(path: &Path, file: SweepFile) -> Result<LoadedSweep, SweepError> {
+        let fname = path.display().to_string();
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let base_path = dir.join(&file.base);
+        let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
+            SweepError::File(format!(
+                "{fname}: field base: cannot read the base scenario {}: {e}",
+                base_path.display()
+            ))
+        })?;
+        let (axis_columns, per_axis, sources) = match &file.points {
+            Points::Grid(axes) => {
+                if axes.is_empty() {
+                    return Err(SweepError::File(format!(
+                        "{fname}: field points: a grid needs at least one axis"
+                    )));
+                }
+                let mut sources = Vec::new();
+                let mut per_axis = Vec::new();
+                for (i, a) in axes.iter().enumerate() {
+                    let vals = a.expand();
+                    if vals.is_empty() {
+                        return Err(SweepError::File(format!(
+                            "{fname}: axis {i} `{}` has no values",
+                            a.column()
+                        )));
+                    }
+                    for (cell, set) in &vals {
+                        sources.push(Source {
+                            what: format!("axis {i} `{}`, value `{cell}`", a.column()),
+                            set: set.clone(),
+                        });
+                    }
+                    per_axis.push(vals);
+                }
+                (axes.iter().map(Axis::column).collect(), per_axis, sources)
+            }
+            Points::List(list) => {
+                if list.is_empty() {
+                    return Err(SweepError::File(format!(
+                        "{fname}: field points: the list is empty"
+                    )));
+                }
+                let sources = list
+                    .iter()
+                    .enumerate()
+                    .map(|(i, p)| Source {
+                        what: format!("list point {i} `{}`", p.label),
+                        set: p.set.clone(),
+                    })
+                    .collect();
+                let vals = list
+                    .iter()
+                    .map(|p| (p.label.clone(), p.set.clone()))
+                    .collect();
+                (vec!["case".to_string()], vec![vals], sources)
+            }
+        };
+        let sweep = LoadedSweep {
+            path: path.to_path_buf(),
+            points: grid_points(&per_axis),
+            file,
+            base_path,
+            base_text,
+            axis_columns,
+        };
+        // The global overrides alone, then each axis value with them: an error names its axis.
+        sweep.check(&Source {
+            what: "field set".into(),
+            set: Vec::new(),
+        })?;
+        for s in &sources {
+            sweep.check(s)?;
+        }
+        Ok(sweep)
+    }
+
+    fn check(&self, src: &Source) -> Result<(), SweepError> {
+        self.scenario(&src.set, None)
+            .map(|_| ())
+            .map_err(|message| SweepError::Axis {
+                file: self.path.display().to_string(),
+                axis: src.what.clone(),
+                message,
+            })
+    }
+
+    /// The base scenario with the global overrides, `set`, and `run.seed` when given.
+    pub fn scenario(&self, set: &[String], seed: Option<u64>) -> Result<Scenario, String> {
+        let mut all = self.file.set.clone();
+        all.extend(set.iter().cloned());
+        if let Some(s) = seed {
+            all.push(format!("run.seed={s}"));
+        }
+        let ov = parse_overrides(&all)?;
+        scenarios::from_str_validated(&self.base_text, &self.base_path.display().to_string(), &ov)
+            .map_err(|e| e.to_string())
+    }
+
+    /// The seeds of each point (`None`: the scenario's own).
+    pub fn seeds(&self) -> Vec<Option<u64>> {
+        if self.file.seeds.is_empty() {
+            vec![None]
+        } else {
+            self.file.seeds.iter().map(|s| Some(*s)).collect()
+        }
+    }
+
+    /// Output columns (after `point`, `seed` and the axes; `status` follows).
+    pub fn output_columns(&self) -> Vec<String> {
+        let mut c = Vec::new();
+        if let Some(td) = &self.file.time_domain {
+            let ms: Vec<Metric> = if td.metrics.is_empty() {
+                Metric::ALL.to_vec()
+            } else {
+                td.metrics.clone()
+            };
+            c.extend(ms.iter().map(|m| m.name()));
+        }
+        if self.file.flutter.is_some() {
+            c.extend(FLUTTER_COLUMNS.iter().map(|s| s.to_string()));
+        }
+        c
+    }
+
+    /// The table's header.
+    pub fn header(&self) -> Vec<String> {
+        let mut h = vec!["point".to_string(), "seed".to_string()];
+        h.extend(self.axis_columns.iter().cloned());
+        h.extend(self.output_columns());
+        h.push("status".into());
+        h
+    }
+
+    /// Number of rows of the whole sweep.
+    pub fn n_rows(&self) -> usize {
+        self.points.len() * self.seeds().len()
+    }
+}
+
+/// The cartesian product of the axes' values, the first axis varying slowest.
+fn grid_points(per_axis: &[Vec<(String, Vec<String>)>]) -> Vec<Point> {
+    let n: usize = per_axis.iter().map(Vec::len).product();
+    (0..n)
+        .map(|index| {
+            let mut rem = index;
+            let mut picks = vec![0; per_axis.len()];
+            for (k, vals) in per_axis.iter().enumerate().rev() {
+                picks[k] = rem % vals.len();
+                rem /= vals.len();
+            }
+            let mut cells = Vec::new();
+            let mut set = Vec::new();
+            for (k, p) in picks.iter().enumerate() {
+                cells.push(per_axis[k][*p].0.clone());
+                set.extend(per_axis[k][*p].1.iter().cloned());
+            }
+            Point { index, cells, set }
+        })
+        .collect()
+}
+
+/// A deterministic slice of a sweep: the points whose index % `n` == `k`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, 0-based.
+    pub k: usize,
+    /// Number of shards.
+    pub n: usize,
+}
+
+impl Shard {
+    /// Parse `K/N`.
+    pub fn parse(s: &str) -> Result<Shard, SweepError> {
+        let bad = || SweepError::Shard(s.to_string());
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let k: usize = k.trim().parse().map_err(|_| bad())?;
+        let n: usize = n.trim().parse().map_err(|_| bad())?;
+        if n == 0 || k >= n {
+            return Err(bad());
+        }
+        Ok(Shard { k, n })
+    }
+
+    /// Whether point `index` belongs to this shard.
+    pub fn contains(&self, index: usize) -> bool {
+        index % self.n == self.k
+    }
+}
+
+/// How to run a sweep.
+#[derive(Debug, Clone, Default)]
+pub struct SweepOptions {
+    /// Threads of the rayon pool (default: rayon's, the number of cores).
+    pub threads: Option<usize>,
+    /// Run one slice only.
+    pub shard: Option<Shard>,
+    /// Draw a progress bar on stderr (when it is a terminal).
+    pub progress: bool,
+}
+
+/// A tidy table: the header and the rows (all cells text, numbers as Rust writes f64:
+/// the shortest text that reads back to the same number).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// The index of a column.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// CSV text.
+    pub fn to_csv(&self) -> anyhow::Result<Vec<u8>> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(&self.header)?;
+        for r in &self.rows {
+            w.write_record(r)?;
+        }
+        Ok(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+    }
+
+    /// Write the CSV file (creating its folder).
+    pub fn write_csv(&self, path: &Path) -> anyhow::Result<()> {
+        if let Some(d) = path.parent() {
+            std::fs::create_dir_all(d)?;
+        }
+        std::fs::write(path, self.to_csv()?)
+            .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+    }
+
+    /// Read a CSV table.
+    pub fn read_csv(path: &Path) -> Result<Table, SweepError> {
+        let err = |message: String| SweepError::Merge {
+            file: path.display().to_string(),
+            message,
+        };
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .from_path(path)
+            .map_err(|e| err(format!("cannot read: {e}")))?;
+        let header = r
+            .headers()
+            .map_err(|e| err(format!("header: {e}")))?
+            .iter()
+            .map(str::to_string)
+            .collect();
+        let mut rows = Vec::new();
+        for rec in r.records() {
+            let rec = rec.map_err(|e| err(e.to_string()))?;
+            rows.push(rec.iter().map(str::to_string).collect());
+        }
+        Ok(Table { header, rows })
+    }
+}
+
+/// One job: a point and a seed.
+struct Job<'a> {
+    point: &'a Point,
+    seed: Option<u64>,
+}
+
+/// Run a sweep (or one shard of it). Rows are in point order, seeds in file order, whatever
+/// the number of threads. Bad combinations of axis values stop the sweep before any point
+/// runs; a point whose computation fails has its message in `status` and empty outputs.
+pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Table> {
+    let seeds = sweep.seeds();
+    let jobs: Vec<Job<'_>> = sweep
+        .points
+        .iter()
+        .filter(|p| opts.shard.is_none_or(|s| s.contains(p.index)))
+        .flat_map(|p| seeds.iter().map(move |s| Job { point: p, seed: *s }))
+        .collect();
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = opts.threads {
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build()?;
+    let bar = if opts.progress {
+        let b = indicatif::ProgressBar::new(jobs.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{msg} [{bar:40}] {pos}/{len} points, {elapsed} elapsed, eta {eta}",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        b.set_message(sweep.file.name.clone());
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let n_out = sweep.output_columns().len();
+    let rows = pool.install(|| {
+        // Scenarios first: a bad combination stops the sweep before anything runs.
+        let scenarios: Vec<Result<Scenario, String>> = jobs
+            .par_iter()
+            .map(|j| sweep.scenario(&j.point.set, j.seed))
+            .collect();
+        if let Some((j, Err(e))) = jobs.iter().zip(&scenarios).find(|(_, s)| s.is_err()) {
+            anyhow::bail!(
+                "{}: point {} ({}): {e}",
+                sweep.path.display(),
+                j.point.index,
+                j.point.set.join(", ")
+            );
+        }
+        let rows: Vec<Vec<String>> = jobs
+            .par_iter()
+            .zip(scenarios.into_par_iter())
+            .map(|(j, s)| {
+                let s = s.expect("checked above");
+                let mut row = vec![j.point.index.to_string(), s.run.seed.to_string()];
+                row.extend(j.point.cells.iter().cloned());
+                let (outs, status) = match evaluate(sweep, &s) {
+                    Ok(o) => (o, "ok".to_string()),
+                    Err(e) => (vec![String::new(); n_out], format!("error: {e:#}")),
+                };
+                row.extend(outs);
+                row.push(status);
+                bar.inc(1);
+                row
+            })
+            .collect();
+        Ok(rows)
+    })?;
+    bar.finish_and_clear();
+    Ok(Table {
+        header: sweep.header(),
+        rows,
+    })
+}
+
+/// The output cells of one point.
+fn evaluate(sweep: &LoadedSweep, s: &Scenario) -> anyhow::Result<Vec<String>> {
+    let mut out = Vec::new();
+    if let Some(td) = &sweep.file.time_domain {
+        let report = run::run(s, "", &RunOptions::default())?;
+        let ms: &[Metric] = if td.metrics.is_empty() {
+            &Metric::ALL
+        } else {
+            &td.metrics
+        };
+        out.extend(ms.iter().map(|m| m.cell(&report)));
+    }
+    if let Some(f) = &sweep.file.flutter {
+        let method = match f.method {
+            Method::Theodorsen => FlutterMethod::Theodorsen,
+            Method::Eigen => FlutterMethod::Eigen,
+            Method::Selberg => FlutterMethod::Selberg,
+        };
+        let r = flutter_cmd::analyze_with(s, method, &f.drop, f.divergence)?;
+        let num = |v: Option<f64>| v.map_or(String::new(), cell);
+        out.extend([
+            num(r.flutter_speed_mps),
+            num(r.flutter_frequency_rad_s),
+            num(r.divergence_speed_mps),
+            r.first_instability.clone().unwrap_or_default(),
+            num(r.critical_speed_mps),
+            num(r.phase_leading_deg),
+            num(r.phase_trailing_deg),
+        ]);
+    }
+    Ok(out)
+}
+
+/// Join shard tables of `sweep` into the whole table. Each table must have the sweep's
+/// header; every (point, seed) of the sweep must appear exactly once, with the point's axis
+/// values. Rows come out in point order.
+pub fn merge(sweep: &LoadedSweep, shards: &[(PathBuf, Table)]) -> Result<Table, SweepError> {
+    let header = sweep.header();
+    let n_axes = sweep.axis_columns.len();
+    let seeds = sweep.seeds();
+    let mut rows: BTreeMap<(usize, usize), (Vec<String>, &Path)> = BTreeMap::new();
+    for (path, t) in shards {
+        let err = |message: String| SweepError::Merge {
+            file: path.display().to_string(),
+            message,
+        };
+        if t.header != header {
+            let at = header
+                .iter()
+                .zip(&t.header)
+                .position(|(a, b)| a != b)
+                .unwrap_or(header.len().min(t.header.len()));
+            return Err(err(format!(
+                "the header differs from the sweep {}'s at column {} (expected `{}`, found `{}`): not a shard of this sweep",
+                sweep.path.display(),
+                at + 1,
+                header.get(at).map_or("end of header", String::as_str),
+                t.header.get(at).map_or("end of header", String::as_str),
+            )));
+        }
+        for (line, r) in t.rows.iter().enumerate() {
+            let line = line + 2;
+            let point: usize = r[0]
+                .parse()
+                .map_err(|_| err(format!("line {line}: point `{}` is not an index", r[0])))?;
+            let Some(p) = sweep.points.get(point) else {
+                return Err(err(format!(
+                    "line {line}: point {point} is beyond the sweep's {} points",
+                    sweep.points.len()
+                )));
+            };
+            if r[2..2 + n_axes] != p.cells[..] {
+                return Err(err(format!(
+                    "line {line}: point {point} has axis values {:?}, the sweep's are {:?}",
+                    &r[2..2 + n_axes],
+                    p.cells
+                )));
+            }
+            let seed_k = match seeds
+                .iter()
+                .position(|s| s.is_none_or(|s| s.to_string() == r[1]))
+            {
+                Some(k) => k,
+                None => {
+                    return Err(err(format!(
+                        "line {line}: seed {} is not among the sweep's seeds",
+                        r[1]
+                    )));
+                }
+            };
+            if let Some((_, other)) = rows.get(&(point, seed_k)) {
+                return Err(err(format!(
+                    "line {line}: point {point} seed {} is also in {}: shards overlap",
+                    r[1],
+                    other.display()
+                )));
+            }
+            rows.insert((point, seed_k), (r.clone(), path.as_path()));
+        }
+    }
+    let missing: BTreeSet<usize> = (0..sweep.points.len())
+        .filter(|p| (0..seeds.len()).any(|k| !rows.contains_key(&(*p, k))))
+        .collect();
+    if !missing.is_empty() {
+        let list: Vec<String> = missing.iter().take(12).map(|p| p.to_string()).collect();
+        return Err(SweepError::Merge {
+            file: sweep.path.display().to_string(),
+            message: format!(
+                "the shards do not cover the sweep: {} of {} points missing ({}{}); is a shard missing?",
+                missing.len(),
+                sweep.points.len(),
+                list.join(", "),
+                if missing.len() > 12 { ", ..." } else { "" }
+            ),
+        });
+    }
+    Ok(Table {
+        header,
+        rows: rows.into_values().map(|(r, _)| r).collect(),
+    })
+}
+
+/// Where the whole sweep's table and plots go: `<dir>/<name>.csv`; a shard's table is
+/// `<dir>/<name>.shard-<K>-of-<N>.csv`.
+pub fn table_path(dir: &Path, sweep: &LoadedSweep, shard: Option<Shard>) -> PathBuf {
+    match shard {
+        None => dir.join(format!("{}.csv", sweep.file.name)),
+        Some(s) => dir.join(format!("{}.shard-{}-of-{}.csv", sweep.file.name, s.k, s.n)),
+    }
+}
+
+/// Draw the sweep's plots (or the default ones) of the whole table into `dir`; returns the
+/// files written.
+pub fn write_plots(sweep: &LoadedSweep, table: &Table, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let specs = if sweep.file.plots.is_empty() {
+        plot::default_plots(table, &sweep.axis_columns, &sweep.output_columns())
+    } else {
+        sweep.file.plots.clone()
+    };
+    let title = if sweep.file.description.is_empty() {
+        sweep.file.name.clone()
+    } else {
+        sweep.file.description.clone()
+    };
+    let mut files = Vec::new();
+    for (k, spec) in specs.iter().enumerate() {
+        let default = if k == 0 {
+            format!("{}.svg", sweep.file.name)
+        } else {
+            format!("{}_{k}.svg", sweep.file.name)
+        };
+        let path = dir.join(spec.file_name(&default));
+        plot::draw(table, spec, &title, &path)?;
+        files.push(path);
+    }
+    Ok(files)
+}
+
+/// `flutterlab sweep`: run, write the table (and the plots of a whole sweep), report on
+/// stderr. Returns the number of rows whose status is not `ok`.
+pub fn cli_sweep(
+    path: &Path,
+    out: &Path,
+    opts: &SweepOptions,
+    plots: bool,
+) -> anyhow::Result<usize> {
+    let sweep = LoadedSweep::load(path)?;
+    let t0 = std::time::Instant::now();
+    let table = run_sweep(&sweep, opts)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let csv = table_path(out, &sweep, opts.shard);
+    table.write_csv(&csv)?;
+    let failed = failed_rows(&table);
+    eprintln!(
+        "{}: {} rows in {wall:.2} s ({:.2} rows/s on {} threads); wrote {}",
+        sweep.file.name,
+        table.rows.len(),
+        table.rows.len() as f64 / wall.max(1e-9),
+        opts.threads.unwrap_or_else(rayon::current_num_threads),
+        csv.display()
+    );
+    if plots && opts.shard.is_none() {
+        for f in write_plots(&sweep, &table, out)? {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    if failed > 0 {
+        eprintln!("{failed} rows failed (see their `status`)");
+    }
+    Ok(failed)
+}
+
+/// Rows whose `status` is not `ok`.
+pub fn failed_rows(t: &Table) -> usize {
+    let st = t
+        .column("status")
+        .expect("a sweep table has a status column");
+    t.rows.iter().filter(|r| r[st] != "ok").count()
+}
+
+/// `flutterlab sweep-merge`: join shard tables into `out` (default: `<dir of the first
+/// shard>/<name>.csv`) and draw the plots beside it.
+pub fn cli_merge(
+    sweep_path: &Path,
+    shards: &[PathBuf],
+    out: Option<PathBuf>,
+    plots: bool,
+) -> anyhow::Result<()> {
+    let sweep = LoadedSweep::load(sweep_path)?;
+    if shards.is_empty() {
+        anyhow::bail!("sweep-merge: no shard tables given");
+    }
+    let tables = shards
+        .iter()
+        .map(|p| Table::read_csv(p).map(|t| (p.clone(), t)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let table = merge(&sweep, &tables)?;
+    let out = out
+        .unwrap_or_else(|| table_path(shards[0].parent().unwrap_or(Path::new(".")), &sweep, None));
+    table.write_csv(&out)?;
+    eprintln!(
+        "{}: merged {} shards, {} rows; wrote {}",
+        sweep.file.name,
+        shards.len(),
+        table.rows.len(),
+        out.display()
+    );
+    if plots {
+        for f in write_plots(&sweep, &table, out.parent().unwrap_or(Path::new(".")))? {
+            eprintln!("wrote {}", f.display());
+        }
+    }
+    Ok(())
+}
