@@ -834,13 +834,14 @@ fn equation_errors(st: &plant::structure::DeckStructure, a: &Aligned) -> Vec<Equ
 }
 
 /// Frequency and damping of the dominant mode of `x` by the Hilbert envelope: the series is
-/// band-passed to ±25 % around `f0_hz`; ln |z| is fitted by a line (slope −σ) and the
+/// band-passed to ±12 % around (the heave and pitch modes of the
+/// SmartBridge are 27 % apart) `f0_hz`; ln |z| is fitted by a line (slope −σ) and the
 /// unwrapped phase by a line (slope ω_d) over the interior (the first and last 1/(band)
 /// seconds are dropped), ζ = σ / √(σ² + ω_d²). Also the local damping in windows of 1 s
 /// against the local envelope amplitude. `None` when the band leaves too few samples.
 fn envelope_modal(x: &[f64], dt: f64, f0_hz: f64) -> Option<(Modal, Vec<AmplitudePoint>)> {
-    let (lo, hi) = (0.75 * f0_hz, 1.25 * f0_hz);
-    let z = sysid::bandpass_analytic(x, dt, lo, hi, 0.1 * f0_hz).ok()?;
+    let (lo, hi) = (0.88 * f0_hz, 1.12 * f0_hz);
+    let z = sysid::bandpass_analytic(x, dt, lo, hi, 0.05 * f0_hz).ok()?;
     let edge = ((1.0 / (hi - lo)) / dt).ceil() as usize;
     if z.len() < 2 * edge + 32 {
         return None;
@@ -1141,6 +1142,12 @@ fn trend(points: &[(f64, f64)]) -> Option<&'static str> {
     })
 }
 
+/// The residual peak frequency a finding's sentence names ("residual near X Hz").
+fn peak_of(sentence: &str) -> Option<f64> {
+    let rest = sentence.split("residual near ").nth(1)?;
+    rest.split(" Hz").next()?.parse().ok()
+}
+
 /// The findings: one sentence per failing channel, ranked by the summed (ceiling − fit) of
 /// its flagged operating points; or the single sentence that the model reaches the ceiling.
 fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> Vec<Finding> {
@@ -1269,6 +1276,19 @@ fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> 
         });
     }
     out.sort_by(|a, b| b.score.total_cmp(&a.score));
+    // A channel whose residual peaks at the frequency of a stronger finding's residual is
+    // most likely driven by that error through the coupling (aerodynamic or inertial): say so.
+    for i in 1..out.len() {
+        let f_i = peak_of(&out[i].sentence);
+        if let Some(j) = (0..i).find(|&j| {
+            matches!((f_i, peak_of(&out[j].sentence)), (Some(a), Some(b)) if (a / b - 1.0).abs() < 0.1)
+        }) {
+            let src = out[j].channel.as_deref().map(channel_label).unwrap_or_default();
+            out[i].sentence += &format!(
+                " — at the frequency of the {src} residual: probably carried over from {src}"
+            );
+        }
+    }
     if out.is_empty() {
         let worst = runs
             .iter()

@@ -85,7 +85,7 @@ fn wrong_heave_damping_is_found_in_heave_only() {
     let report = compare::compare(&out.manifest, &CompareOptions::default()).unwrap();
     assert!(!report.at_ceiling_everywhere);
     let mut h_flagged = 0;
-    for (i, _) in report.runs.iter().enumerate() {
+    for (i, run) in report.runs.iter().enumerate() {
         let h = channel(&report, i, "h");
         if h.flagged {
             h_flagged += 1;
@@ -96,16 +96,17 @@ fn wrong_heave_damping_is_found_in_heave_only() {
                 h.ceiling_pct
             );
         }
-        for c in report.runs[i]
-            .channels
-            .iter()
-            .filter(|c| c.name != "h")
-        {
-            assert!(
-                !c.flagged,
-                "run {} {} flagged: {:?}",
-                report.runs[i].id, c.name, c.reasons
-            );
+        for c in run.channels.iter().filter(|c| c.name != "h") {
+            // In still air nothing couples heave into the other channels (no eccentricity):
+            // they must be clean. With wind, the aerodynamic coupling carries the heave error
+            // into pitch; that is allowed only as a finding attributed to heave (below).
+            if run.wind_mps == 0.0 || c.name != "alpha" {
+                assert!(
+                    !c.flagged,
+                    "run {} {} flagged: {:?}",
+                    run.id, c.name, c.reasons
+                );
+            }
         }
     }
     assert_eq!(h_flagged, report.runs.len(), "heave flagged in every run");
@@ -113,15 +114,18 @@ fn wrong_heave_damping_is_found_in_heave_only() {
     assert_eq!(first.channel.as_deref(), Some("h"));
     assert!(first.sentence.starts_with("heave"), "{}", first.sentence);
     assert!(!first.evidence.is_empty());
-    assert!(
-        report
-            .findings
-            .iter()
-            .all(|f| f.channel.as_deref() != Some("alpha"))
-    );
+    for f in &report.findings[1..] {
+        assert_eq!(f.channel.as_deref(), Some("alpha"), "{}", f.sentence);
+        assert!(
+            f.sentence.contains("carried over from heave"),
+            "{}",
+            f.sentence
+        );
+    }
 }
 
-/// A corrupt value in a data file: an error naming the file and the line, no panic.
+/// A long run of missing values in a data file: an error naming the file and the line, no
+/// panic.
 #[test]
 fn damaged_data_give_a_located_error() {
     let mut spec = synth::load_spec(&spec_path("nominal.ron")).unwrap();
@@ -134,9 +138,12 @@ fn damaged_data_give_a_located_error() {
     let csv = dir.path().join(format!("{}.csv", out.truth.runs[0].id));
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines: Vec<String> = text.lines().map(String::from).collect();
-    let mut f: Vec<String> = lines[49].split(',').map(String::from).collect();
-    f[2] = "12.3.4".into();
-    lines[49] = f.join(",");
+    // 30 missing L2 readings from line 50 on: longer than the reader repairs (10).
+    for line in lines.iter_mut().skip(49).take(30) {
+        let mut f: Vec<String> = line.split(',').map(String::from).collect();
+        f[2] = String::new();
+        *line = f.join(",");
+    }
     std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
     let e = compare::compare(&out.manifest, &CompareOptions::default()).unwrap_err();
     let msg = format!("{e:#}");
