@@ -4,9 +4,10 @@
 //! Reading is tolerant of what the rig's UART loses: a missing value (empty, `NaN`, `inf`,
 //! any non-numeric text such as `#ERR`) is a dropped sample of that column; a row whose
 //! `t_s` is missing gets its time from its neighbours; rows lost entirely show as jumps of
-//! `t_s`. Short gaps are filled, long ones refused (see [`crate::measurement`]). A wrong
-//! header, a row with too few or too many fields, decreasing time or an empty file are
-//! errors naming the file, the line and the column.
+//! `t_s`. Short gaps are filled, long ones refused (see [`crate::measurement`]). A last
+//! row cut off (too few fields: the logger stopped mid-line) is dropped with a note. A
+//! wrong header, any other row with too few or too many fields, decreasing time or an
+//! empty file are errors naming the file, the line and the column.
 
 use std::fs::File;
 use std::io::{BufWriter, Read, Write};
@@ -76,11 +77,20 @@ pub fn read_rig_csv_from<R: Read>(r: R, name: &Path, opts: &ReadOptions) -> Resu
     check_header(name, header_line, &header)?;
     // Rows.
     let mut raw = RawTable::default();
-    loop {
-        if !rdr.read_byte_record(&mut rec).map_err(io)? {
+    let mut notes = Vec::new();
+    let mut next = csv::ByteRecord::new();
+    let mut have = rdr.read_byte_record(&mut rec).map_err(io)?;
+    while have {
+        let more = rdr.read_byte_record(&mut next).map_err(io)?;
+        let line = rec.position().map_or(0, |p| p.line() as usize);
+        if !more && rec.len() < N_COLUMNS && raw.len() > 0 {
+            // A logger stopped mid-line: the last row is cut off, not damaged data.
+            notes.push(format!(
+                "last row (line {line}) cut off after {} of {N_COLUMNS} fields: dropped",
+                rec.len()
+            ));
             break;
         }
-        let line = rec.position().map_or(0, |p| p.line() as usize);
         if rec.len() != N_COLUMNS {
             let (col, what) = if rec.len() < N_COLUMNS {
                 (
@@ -111,6 +121,8 @@ pub fn read_rig_csv_from<R: Read>(r: R, name: &Path, opts: &ReadOptions) -> Resu
             *slot = parse_field(f);
         }
         raw.push(line, v);
+        std::mem::swap(&mut rec, &mut next);
+        have = more;
     }
     if raw.len() == 0 {
         return Err(err(
@@ -119,7 +131,9 @@ pub fn read_rig_csv_from<R: Read>(r: R, name: &Path, opts: &ReadOptions) -> Resu
             "no data rows after the header".to_string(),
         ));
     }
-    assemble(name, raw, opts)
+    let mut m = assemble(name, raw, opts)?;
+    m.repairs.notes.extend(notes);
+    Ok(m)
 }
 
 /// The header must be exactly [`RIG_CSV_COLUMNS`]; the error says which are missing or

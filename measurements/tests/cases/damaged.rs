@@ -277,6 +277,33 @@ fn rows_of_unequal_length_are_refused() {
 }
 
 #[test]
+fn a_cut_off_last_row_is_dropped_with_a_note() {
+    let mut l = clean_lines();
+    let last = l.len() - 1;
+    let half = l[last].len() / 2;
+    l[last].truncate(half);
+    let w = write(&l);
+    let m = read(&w.path, &ReadOptions::default()).expect("cut-off last row");
+    assert_eq!(m.len(), N - 1);
+    assert_eq!(m.repairs.notes.len(), 1);
+    assert!(
+        m.repairs.notes[0].starts_with(&format!("last row (line {}) cut off", line_of(N - 1))),
+        "{}",
+        m.repairs
+    );
+    // A last row with too many fields is still refused.
+    let mut l = clean_lines();
+    l[last].push_str(",3");
+    let (msg, path) = read_err(&l);
+    assert_located(
+        &msg,
+        &path,
+        line_of(N - 1),
+        "15 (field 15, beyond the header)",
+    );
+}
+
+#[test]
 fn empty_and_header_only_files_are_refused() {
     let (msg, path) = read_err(&[]);
     assert!(
