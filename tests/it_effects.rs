@@ -35,15 +35,32 @@ fn example_plugin() -> &'static PathBuf {
         if profile != "debug" {
             cmd.args(["--profile", &profile]);
         }
-        assert!(
-            cmd.status().unwrap().success(),
-            "building the effect plugin"
-        );
-        dir.join(format!(
+        let so = dir.join(format!(
             "{}flutterlab_effect_example{}",
             std::env::consts::DLL_PREFIX,
             std::env::consts::DLL_SUFFIX
-        ))
+        ));
+        // Skip cargo (and its lock, shared with other builds) when the library is newer
+        // than its sources.
+        let modified = |p: &std::path::Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let sources = [
+            "plugins/effect_example/src/lib.rs",
+            "plugins/effect_abi/src/lib.rs",
+            "plugins/abi/src/lib.rs",
+        ];
+        let fresh = modified(&so).is_some_and(|t| {
+            sources
+                .iter()
+                .all(|src| modified(&root.join(src)).is_some_and(|s| s <= t))
+        });
+        if !fresh {
+            assert!(
+                cmd.status().unwrap().success(),
+                "building the effect plugin"
+            );
+        }
+        so
     })
 }
 
