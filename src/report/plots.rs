@@ -316,7 +316,10 @@ fn segments(x: &Axis, y: &Axis, pts: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
 /// A tick label for a plot-space value on this axis.
 fn tick(axis: &Axis, v: f64) -> String {
     if axis.log {
-        fmt_num(10f64.powf(v))
+        // Two significant digits: decades read 0.001, 0.01; half-decades 0.0032.
+        let x = 10f64.powf(v);
+        let p = 10f64.powf(x.log10().floor() - 1.0);
+        fmt_num((x / p).round() * p)
     } else {
         fmt_num(v)
     }
@@ -354,7 +357,7 @@ fn draw_xy(area: &DrawingArea<SVGBackend<'_>, Shift>, p: &XyPlot) -> Result<()> 
         .chain(p.hlines.iter().map(|h| h.y));
     let (y0, y1) = range_of(&p.y, ys);
     let mut b = ChartBuilder::on(area);
-    b.margin(8).x_label_area_size(38).y_label_area_size(62);
+    b.margin(8).x_label_area_size(38).y_label_area_size(70);
     if !p.title.is_empty() {
         b.caption(&p.title, (FONT, 15));
     }
@@ -818,7 +821,7 @@ pub fn heat_map(h: &HeatMap) -> Result<String> {
                 let main = fit.map(|f| format!("{f:.1}")).unwrap_or_else(|| "—".into());
                 root.draw(&text(&main, 13, (x + cw / 2, y + 11), HPos::Center, ink))
                     .map_err(e)?;
-                if let Some(cv) = ceil {
+                if let (Some(_), Some(cv)) = (fit, ceil) {
                     root.draw(&text(
                         &format!("of {cv:.1}"),
                         10,
@@ -911,7 +914,7 @@ pub fn bar_chart(b: &BarChart) -> Result<String> {
     let (y0, y1) = range_of(&Axis::default(), vals);
     render(what, (width, 300), |root| {
         let mut cb = ChartBuilder::on(root);
-        cb.margin(8).x_label_area_size(38).y_label_area_size(62);
+        cb.margin(8).x_label_area_size(38).y_label_area_size(70);
         if !b.title.is_empty() {
             cb.caption(&b.title, (FONT, 15));
         }
