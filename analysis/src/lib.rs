@@ -7,6 +7,9 @@
 //!   frequency, damping ratio and a verdict (decaying, neutral, fluttering, diverging).
 //! - [`filter`]: the seed's velocity estimation (differentiation and a 3rd-order Butterworth
 //!   low-pass, W_n = 0.0742) and bias removal, for positions measured like the rig's.
+//! - [`sysid`]: fit %, noise floor, Welch PSD, ERA and envelope modal identification,
+//!   residual diagnostics (Ljung–Box, cross-correlation, n_eff), equation-error least
+//!   squares, bounded Levenberg–Marquardt, BIC.
 
 mod classify;
 mod error;

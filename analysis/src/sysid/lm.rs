@@ -190,7 +190,9 @@ pub fn lm<F: FnMut(&[f64], &mut [f64])>(
         crate::error::same_len("bounds (one pair per parameter)", n, bounds.len())?;
         bounds.iter().copied().unzip()
     };
-    if let Some(j) = (0..n).find(|&j| !(lo[j] <= hi[j]) || !p0[j].is_finite()) {
+    if let Some(j) =
+        (0..n).find(|&j| lo[j].is_nan() || hi[j].is_nan() || lo[j] > hi[j] || !p0[j].is_finite())
+    {
         return Err(AnalysisError::InvalidParameter {
             name: "bounds",
             value: j as f64,

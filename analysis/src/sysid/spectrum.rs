@@ -100,7 +100,7 @@ pub fn welch(x: &[f64], dt_s: f64, nperseg: usize) -> Result<Psd> {
         .iter()
         .enumerate()
         .map(|(k, a)| {
-            let one_sided = if k == 0 || (nseg % 2 == 0 && k == nseg / 2) {
+            let one_sided = if k == 0 || (nseg.is_multiple_of(2) && k == nseg / 2) {
                 1.0
             } else {
                 2.0
@@ -223,7 +223,7 @@ pub fn bandpass_analytic(
         }
     };
     for (k, c) in ext.iter_mut().enumerate() {
-        let analytic = if k == 0 || (len % 2 == 0 && k == len / 2) {
+        let analytic = if k == 0 || (len.is_multiple_of(2) && k == len / 2) {
             1.0
         } else if k < len.div_ceil(2) {
             2.0

@@ -159,7 +159,7 @@ fn equation_error_subtracts_the_force_and_checks_shapes() {
     let qdd = [-1.0, 0.0];
     let f = [3.0, 1.0];
     let r = equation_error_residuals(&m, &c, &k, &[&q], &[&qd], &[&qdd], Some(&[&f])).unwrap();
-    assert_relative_eq!(r[0][0], 2.0 * -1.0 + 0.5 * 0.1 + 8.0 - 3.0);
+    assert_relative_eq!(r[0][0], -2.0 + 0.5 * 0.1 + 8.0 - 3.0);
     assert_relative_eq!(r[0][1], 0.5 * 0.2 + 16.0 - 1.0);
     assert!(equation_error_residuals(&m, &c, &k, &[&q], &[&qd[..1]], &[&qdd], None).is_err());
     let k2 = DMatrix::identity(2, 2);
