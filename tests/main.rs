@@ -3,6 +3,7 @@
 mod it_effects;
 mod it_compare;
 mod it_flutter_cli;
+mod it_identify;
 mod it_plugins;
 mod it_report;
 mod it_scenario_errors;

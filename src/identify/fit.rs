@@ -16,7 +16,7 @@
 //! The fit is reported as the seed's NRMSE fit, 100 (1 − ‖y − ŷ‖ / ‖y − ȳ‖) %, per channel.
 
 use anyhow::{Result, bail};
-use nalgebra::{DMatrix, DVector, Matrix2, Matrix4, Vector4};
+use nalgebra::{Complex, DMatrix, DVector, Matrix2, Matrix4, Vector4};
 use serde::Serialize;
 
 /// Number of free parameters of the output-error fit: K̄ (4), C̄ (4), x₀ (4), offsets (2).
@@ -91,6 +91,27 @@ pub fn modes(kbar: &Matrix2<f64>, cbar: &Matrix2<f64>) -> [(f64, f64); 2] {
     }
     let n = m.len();
     [m[n - 2], m[n - 1]]
+}
+
+/// The two modes' eigenvalues s (Im s > 0, lower frequency first) and shape ratios: α/h of
+/// the lower (heave-like) mode from the pitch row, h/α of the higher (pitch-like) mode from
+/// the heave row of (s² I + s C̄ + K̄) φ = 0 (each the well-conditioned row for its mode).
+pub fn mode_shapes(kbar: &Matrix2<f64>, cbar: &Matrix2<f64>) -> [(Complex<f64>, Complex<f64>); 2] {
+    let mut ev: Vec<Complex<f64>> = state_matrix(kbar, cbar)
+        .complex_eigenvalues()
+        .iter()
+        .copied()
+        .filter(|l| l.im > 0.0)
+        .collect();
+    ev.sort_by(|a, b| a.im.total_cmp(&b.im));
+    let c = |v: f64| Complex::new(v, 0.0);
+    let pick = |i: usize| ev.get(i).copied().unwrap_or(Complex::new(0.0, 0.0));
+    let (s1, s2) = (pick(0), pick(ev.len().max(2) - 1));
+    let r1 = -(s1 * c(cbar[(1, 0)]) + c(kbar[(1, 0)]))
+        / (s1 * s1 + s1 * c(cbar[(1, 1)]) + c(kbar[(1, 1)]));
+    let r2 = -(s2 * c(cbar[(0, 1)]) + c(kbar[(0, 1)]))
+        / (s2 * s2 + s2 * c(cbar[(0, 0)]) + c(kbar[(0, 0)]));
+    [(s1, r1), (s2, r2)]
 }
 
 /// Fit the state matrix to positions `h` (m) and `alpha` (rad) sampled every `dt_s` from

@@ -42,7 +42,7 @@ use aero_rfa::tabulated::{
     TABLE_10_6_ORDERS, TabulatedConfig, UredPolynomial, Weighting, fit_polynomial,
 };
 use anyhow::{Context, Result, bail};
-use nalgebra::Matrix2;
+use nalgebra::{Complex, Matrix2};
 use plant::modal::{Eccentricity, ModalStructure};
 use plant::sensors::LaserArray;
 use plant::structure::{IdentifiedStructure, RollModel, StructureConfig};
@@ -182,6 +182,11 @@ pub struct IdentifyConfig {
     pub u_red_margin: f64,
     /// Release detection: pitch departure from the held value, rad.
     pub release_threshold_rad: f64,
+    /// Passes of the mode-coupling correction of the derivatives (0: the seed's plain
+    /// Eq 10.15, each column at its mode's K).
+    pub mode_correction_passes: usize,
+    /// The window starts this long after the release, s (0: the seed's choice).
+    pub window_delay_s: f64,
     /// The per-run fit.
     pub fit: FitOptions,
 }
@@ -201,6 +206,8 @@ impl IdentifyConfig {
             orders: TABLE_10_6_ORDERS,
             u_red_margin: 0.25,
             release_threshold_rad: 3e-4,
+            mode_correction_passes: 0,
+            window_delay_s: 0.0,
             fit: FitOptions::default(),
         })
     }
@@ -372,7 +379,14 @@ fn process(run: &RunSeries, cfg: &IdentifyConfig) -> Result<Processed> {
     if run.alpha_rad.len() != n_all {
         bail!("{}: h and α have different lengths", run.id);
     }
-    let i0 = run.release_index(cfg.release_threshold_rad);
+    let i0 = run.release_index(cfg.release_threshold_rad)
+        + (cfg.window_delay_s / run.dt_s).round() as usize;
+    if i0 >= n_all {
+        bail!(
+            "{}: the record ends before the identification window",
+            run.id
+        );
+    }
     let n = ((run.case.window_s() / run.dt_s).round() as usize).min(n_all - i0);
     if n < 50 {
         bail!(
@@ -484,6 +498,94 @@ fn flap_law(flap: &[f64], alpha: &[f64], alpha_dot: &[f64], omega: f64) -> Optio
     })
 }
 
+/// One wind run's aero force matrices per unit span and its modes.
+#[derive(Debug, Clone, Copy)]
+struct WindRun {
+    /// K_ae = M (K̄_mech − K̄), N/m per m (mixed units).
+    fk: Matrix2<f64>,
+    /// C_ae = M (C̄_mech − C̄).
+    fc: Matrix2<f64>,
+    u: f64,
+    k: [f64; 2],
+    shapes: [(Complex<f64>, Complex<f64>); 2],
+}
+
+/// Weighted polynomial fits of one case's deck derivatives.
+fn fit_deck(
+    points: &[DerivativePoint],
+    case: ControlCase,
+    cfg: &IdentifyConfig,
+    notes: &mut Vec<String>,
+) -> Vec<FittedDerivative> {
+    DECK_NAMES
+        .iter()
+        .enumerate()
+        .filter_map(|(d, name)| {
+            let pts: Vec<IdentifiedPoint> = points
+                .iter()
+                .filter(|p| p.case == case)
+                .map(|p| {
+                    point(
+                        p.u_red[if heave_column(d) { 0 } else { 1 }].mean,
+                        p.values[d],
+                    )
+                })
+                .collect();
+            fit_series(*name, pts, cfg, notes)
+        })
+        .collect()
+}
+
+/// Eq 10.15 with the other mode's share removed. Along mode j the identified linear forces
+/// equal the true ones: (iω_j C_ae + K_ae) φ_j = Q(K_j) φ_j. With φ₁ = (1, ρ₁) (heave-like)
+/// the h column at K₁ is Q_·h = (iω₁C + K)_·h + ((iω₁C + K)_·α − Q_·α(K₁)) ρ₁, the α column at
+/// K₂ likewise with φ₂ = (μ₂, 1); Q_·α(K₁) and Q_·h(K₂) come from the previous pass's fits.
+/// With ρ₁ = μ₂ = 0 this is Eq 10.15.
+fn corrected_derivatives(w: &WindRun, fits: &[FittedDerivative], cfg: &IdentifyConfig) -> [f64; 8] {
+    let b = cfg.width_m;
+    let q = 0.5 * cfg.air_density_kg_m3 * w.u * w.u;
+    let val = |name: DerivativeName, k: f64| {
+        fits.iter().find(|f| f.name == name).map_or(0.0, |f| {
+            f.polynomial
+                .eval_with(2.0 * PI / k, Extrapolation::Polynomial)
+        })
+    };
+    let lin = |k: f64, r: usize, c: usize| {
+        let omega = k * w.u / b;
+        Complex::new(w.fk[(r, c)], omega * w.fc[(r, c)])
+    };
+    use DerivativeName as N;
+    // Heave-like mode: h column.
+    let k1 = w.k[0];
+    let rho1 = w.shapes[0].1;
+    let qa = [
+        Complex::new(val(N::H3, k1), val(N::H2, k1)) * (q * b * k1 * k1),
+        Complex::new(val(N::A3, k1), val(N::A2, k1)) * (q * b * b * k1 * k1),
+    ];
+    let g_lh = lin(k1, 0, 0) + (lin(k1, 0, 1) - qa[0]) * rho1;
+    let g_mh = lin(k1, 1, 0) + (lin(k1, 1, 1) - qa[1]) * rho1;
+    // Pitch-like mode: α column.
+    let k2 = w.k[1];
+    let mu2 = w.shapes[1].1;
+    let qh = [
+        Complex::new(val(N::H4, k2), val(N::H1, k2)) * (q * k2 * k2),
+        Complex::new(val(N::A4, k2), val(N::A1, k2)) * (q * b * k2 * k2),
+    ];
+    let g_la = lin(k2, 0, 1) + (lin(k2, 0, 0) - qh[0]) * mu2;
+    let g_ma = lin(k2, 1, 1) + (lin(k2, 1, 0) - qh[1]) * mu2;
+    let (s1, s2) = (q * k1 * k1, q * k2 * k2);
+    [
+        g_lh.im / s1,
+        g_la.im / (s2 * b),
+        g_la.re / (s2 * b),
+        g_lh.re / s1,
+        g_mh.im / (s1 * b),
+        g_ma.im / (s2 * b * b),
+        g_ma.re / (s2 * b * b),
+        g_mh.re / (s1 * b),
+    ]
+}
+
 fn key(case: ControlCase, wind: f64) -> (ControlCase, i64) {
     (case, (wind * 10.0).round() as i64)
 }
@@ -576,8 +678,9 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
     let mass = ks * k_none.try_inverse().context("singular K̄_mech")?;
     let mass = 0.5 * (mass + mass.transpose());
 
-    // Wind runs: derivatives (modified for controlled cases).
-    for (e, p) in est.iter_mut() {
+    // Wind runs: aero force matrices per unit span, K of each mode, mode shapes, flap law.
+    let mut aero: Vec<Option<WindRun>> = vec![None; est.len()];
+    for (i, (e, p)) in est.iter_mut().enumerate() {
         if e.wind_mps < cfg.still_air_mps {
             continue;
         }
@@ -591,15 +694,19 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
                 mech[&ControlCase::None]
             }
         };
-        let fk = mass * (km - e.fit.kbar);
-        let fc = mass * (cm - e.fit.cbar);
         let u = e.wind_mps;
         let k = [
             cfg.width_m * e.fit.modes[0].0 / u,
             cfg.width_m * e.fit.modes[1].0 / u,
         ];
         e.k = Some(k);
-        e.derivatives = Some(deck_derivatives(&fk, &fc, u, k, cfg));
+        aero[i] = Some(WindRun {
+            fk: mass * (km - e.fit.kbar),
+            fc: mass * (cm - e.fit.cbar),
+            u,
+            k,
+            shapes: fit::mode_shapes(&e.fit.kbar, &e.fit.cbar),
+        });
         let run = runs
             .iter()
             .find(|r| r.id == e.id)
@@ -617,41 +724,63 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
 
     // Group over repeats.
     let mut groups: BTreeMap<(ControlCase, i64), Vec<usize>> = BTreeMap::new();
-    for (i, (e, _)) in est.iter().enumerate() {
-        if e.derivatives.is_some() {
-            groups.entry(key(e.case, e.wind_mps)).or_default().push(i);
+    for (i, w) in aero.iter().enumerate() {
+        if w.is_some() {
+            groups
+                .entry(key(est[i].0.case, est[i].0.wind_mps))
+                .or_default()
+                .push(i);
         }
-    }
-    let mut derivatives = Vec::new();
-    for ((case, _), idx) in &groups {
-        let get = |f: &dyn Fn(&RunEstimate) -> f64| {
-            Stat::of(&idx.iter().map(|&i| f(&est[i].0)).collect::<Vec<_>>())
-        };
-        derivatives.push(DerivativePoint {
-            case: *case,
-            wind_mps: get(&|e| e.wind_mps).mean,
-            u_red: std::array::from_fn(|m| get(&|e| 2.0 * PI / e.k.unwrap()[m])),
-            values: std::array::from_fn(|d| get(&|e| e.derivatives.unwrap()[d])),
-        });
     }
 
-    // Fits of the uncontrolled deck derivatives.
-    let mut fits = Vec::new();
-    for (d, name) in DECK_NAMES.iter().enumerate() {
-        let pts: Vec<IdentifiedPoint> = derivatives
-            .iter()
-            .filter(|p| p.case == ControlCase::None)
-            .map(|p| {
-                point(
-                    p.u_red[if heave_column(d) { 0 } else { 1 }].mean,
-                    p.values[d],
-                )
-            })
-            .collect();
-        if let Some(f) = fit_series(*name, pts, cfg, &mut notes) {
-            fits.push(f);
+    // Eq 10.15 (pass 0), then the mode-coupling correction with the previous pass's fits.
+    let mut derivatives = Vec::new();
+    let mut case_fits: BTreeMap<ControlCase, Vec<FittedDerivative>> = BTreeMap::new();
+    for pass in 0..=cfg.mode_correction_passes {
+        for (i, w) in aero.iter().enumerate() {
+            let Some(w) = w else { continue };
+            let case = est[i].0.case;
+            let fits = case_fits
+                .get(&case)
+                .filter(|f| f.len() == 8)
+                .or_else(|| case_fits.get(&ControlCase::None));
+            est[i].0.derivatives = Some(match fits.filter(|_| pass > 0) {
+                Some(f) => corrected_derivatives(w, f, cfg),
+                None => deck_derivatives(&w.fk, &w.fc, w.u, w.k, cfg),
+            });
+        }
+        derivatives.clear();
+        for ((case, _), idx) in &groups {
+            let get = |f: &dyn Fn(&RunEstimate) -> f64| {
+                Stat::of(&idx.iter().map(|&i| f(&est[i].0)).collect::<Vec<_>>())
+            };
+            derivatives.push(DerivativePoint {
+                case: *case,
+                wind_mps: get(&|e| e.wind_mps).mean,
+                u_red: std::array::from_fn(|m| get(&|e| 2.0 * PI / e.k.unwrap()[m])),
+                values: std::array::from_fn(|d| get(&|e| e.derivatives.unwrap()[d])),
+            });
+        }
+        let last = pass == cfg.mode_correction_passes;
+        let mut scratch = Vec::new();
+        let cases: Vec<ControlCase> = groups.keys().map(|k| k.0).collect();
+        case_fits.clear();
+        for case in cases {
+            let n = if last && case == ControlCase::None {
+                &mut notes
+            } else {
+                &mut scratch
+            };
+            case_fits.insert(case, fit_deck(&derivatives, case, cfg, n));
         }
     }
+    if cfg.mode_correction_passes > 0 {
+        notes.push(format!(
+            "deck derivatives corrected for the other mode's share of each mode shape ({} passes)",
+            cfg.mode_correction_passes
+        ));
+    }
+    let mut fits = case_fits.remove(&ControlCase::None).unwrap_or_default();
 
     // Flap derivatives (Eq 10.17, 10.18 as the inverse of Eq 9.20).
     let deck_fit = |name: DerivativeName, u_red: f64| {
