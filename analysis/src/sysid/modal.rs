@@ -16,7 +16,8 @@ use crate::error::{AnalysisError, Result, finite, positive, same_len};
 #[derive(Debug, Clone, PartialEq)]
 pub struct EraOptions {
     /// Block rows r of the Hankel matrix (time shifts; r × channels ≥ order). 0 = automatic:
-    /// max(⌈4 order / channels⌉, 10), at most a third of the samples. More rows average
+    /// max(⌈4 order / channels⌉, samples / 40 within 10..=100), at most a third of the
+    /// samples. More rows average
     /// the noise better at a higher SVD cost: with 1 % noise on a two-mode, two-channel
     /// decay of 4000 samples, order 4 with 10 rows overestimated a ζ of 0.003 by 24 %, with
     /// 100 rows it is within 10 % (or keep 10 rows and take order 12, see [`Mode::amplitude`]).
@@ -112,7 +113,10 @@ pub fn era(channels: &[&[f64]], dt_s: f64, order: usize, opts: &EraOptions) -> R
     let r = if opts.block_rows > 0 {
         opts.block_rows
     } else {
-        (4 * order).div_ceil(m).max(10).min(len / 3)
+        (4 * order)
+            .div_ceil(m)
+            .max((len / 40).clamp(10, 100))
+            .min(len / 3)
     };
     if r * m < order || len < r + order + 2 {
         return Err(AnalysisError::Numerical(format!(

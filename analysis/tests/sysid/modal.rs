@@ -39,11 +39,8 @@ fn era_finds_two_noisy_modes() {
     let n = 4000;
     for seed in [1u64, 2, 3] {
         let [a, b] = two_mode_channels(n, seed);
-        let opts = EraOptions {
-            block_rows: 100,
-            ..EraOptions::default()
-        };
-        let res = era(&[&a, &b], DT, 4, &opts).unwrap();
+        // Default block rows: 4000 / 40 = 100.
+        let res = era(&[&a, &b], DT, 4, &EraOptions::default()).unwrap();
         assert_eq!(res.modes.len(), 2, "{:?}", res.modes);
         for (m, want) in res.modes.iter().zip(MODES) {
             check(m.freq_hz, m.damping_ratio, want, "ERA");
