@@ -295,6 +295,66 @@ pub fn levenberg_marquardt(
     })
 }
 
+/// Start points of a fit from `p0`: `p0` itself and, when some parameters have no
+/// first-order effect at `p0` (a zero Jacobian column, e.g. the saturation angle of a wake
+/// shadowing of strength 0) or sit at a bound (where a gradient pointing outward holds them,
+/// e.g. an actuation lag whose τ → 0⁺ limit differs from τ = 0), `p0` with those parameters
+/// at 3 % and 20 % of their bound range: the fit may otherwise stay at the bound or end on a
+/// ridge far from the optimum.
+pub fn starts(layout: &Layout, p0: &[f64], jac: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let norms: Vec<f64> = jac.iter().map(|c| dot(c, c)).collect();
+    let max = norms.iter().copied().fold(0.0, f64::max);
+    let moved: Vec<usize> = (0..norms.len())
+        .filter(|&j| {
+            let s = &layout.specs[j];
+            norms[j] <= 1e-12 * max.max(f64::MIN_POSITIVE) || p0[j] <= s.lower || p0[j] >= s.upper
+        })
+        .collect();
+    let mut out = vec![p0.to_vec()];
+    if !moved.is_empty() {
+        for frac in [0.03, 0.2] {
+            let mut q = p0.to_vec();
+            for &j in &moved {
+                let s = &layout.specs[j];
+                q[j] = if p0[j] >= s.upper {
+                    s.upper - frac * (s.upper - s.lower)
+                } else {
+                    s.lower + frac * (s.upper - s.lower)
+                };
+            }
+            out.push(q);
+        }
+    }
+    out
+}
+
+/// [`levenberg_marquardt`] from every start of [`starts`] (in parallel); the lowest RSS
+/// wins. Returns the fit and the start it came from.
+pub fn multi_start(
+    ev: &Evaluator,
+    runs: &[usize],
+    layout: &Layout,
+    p0: &[f64],
+    opts: &LmOptions,
+) -> Result<(LmOutcome, Vec<f64>)> {
+    let p0 = layout.clamp(p0);
+    let r0 = flat(&ev.residuals(runs, &layout.effects(&p0)?)?);
+    let jac = jacobian(ev, runs, layout, &p0, &r0, opts.fd_step)?;
+    let pts = starts(layout, &p0, &jac);
+    let base_sims = runs.len() * (1 + layout.len());
+    let fits: Vec<(LmOutcome, Vec<f64>)> = pts
+        .into_par_iter()
+        .map(|q| levenberg_marquardt(ev, runs, layout, &q, opts).map(|f| (f, q)))
+        .collect::<Result<_>>()?;
+    let sims: usize = fits.iter().map(|f| f.0.simulations).sum::<usize>() + base_sims;
+    let (mut best, q) = fits
+        .into_iter()
+        .min_by(|a, b| a.0.rss.total_cmp(&b.0.rss))
+        .ok_or_else(|| anyhow!("no start point"))?;
+    best.simulations = sims;
+    Ok((best, q))
+}
+
 /// Effective number of independent samples of a set of run residuals: the Bartlett
 /// estimate (`analysis::sysid::residual::effective_sample_size_bartlett`) of every channel of
 /// every run, summed.

@@ -294,13 +294,16 @@ pub struct Diagnosis {
     pub elapsed_s: f64,
 }
 
-/// The held-out residual of every run: each group refitted from `layout`'s start without
-/// the group, then predicted. With one group, the residual at `p` itself. Returns the
-/// residuals in run order and the simulations used.
+/// The held-out residual of every run: each group refitted without the group by the same
+/// procedure as the fit to all runs (multi-start from `start`, the absent values), then
+/// predicted. With
+/// one group, the residual at `p` itself. Returns the residuals in run order and the
+/// simulations used.
 fn held_out(
     ev: &Evaluator,
     layout: &Layout,
     p: &[f64],
+    start: &[f64],
     opts: &LmOptions,
 ) -> Result<(Vec<Vec<f64>>, usize)> {
     if layout.is_empty() || ev.groups.len() < 2 {
@@ -311,7 +314,7 @@ fn held_out(
         .into_par_iter()
         .map(|g| -> Result<_> {
             let (train, test) = ev.split(g);
-            let f = fit::levenberg_marquardt(ev, &train, layout, &layout.start(), opts)?;
+            let (f, _) = fit::multi_start(ev, &train, layout, start, opts)?;
             let r = ev.residuals(&test, &layout.effects(&f.p)?)?;
             Ok((test.clone(), r, f.simulations + test.len()))
         })
@@ -521,8 +524,8 @@ pub fn fit_effects(
 ) -> Result<(ModelScore, LmOutcome, usize)> {
     let layout = Layout::new(effects);
     let all = ev.all_runs();
-    let f = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
-    let (ho, sims) = held_out(ev, &layout, &f.p, &opts.lm)?;
+    let (f, _) = fit::multi_start(ev, &all, &layout, &layout.start(), &opts.lm)?;
+    let (ho, sims) = held_out(ev, &layout, &f.p, &layout.start(), &opts.lm)?;
     let names: Vec<&str> = effects.iter().map(|e| e.name()).collect();
     let s = score(
         ev,
@@ -707,7 +710,7 @@ pub fn diagnose_loaded(
             .parameters
             .iter()
             .map(|p| {
-                let mut s = format!("{} = {:.4} ± {:.2} {}", p.name, p.value, p.ci95, p.unit);
+                let mut s = format!("{} = {:.4} ± {:.2e} {}", p.name, p.value, p.ci95, p.unit);
                 if !p.identifiable {
                     s.push_str(" (not identifiable)");
                 }
@@ -852,7 +855,7 @@ impl Diagnosis {
             let params: Vec<String> = m
                 .parameters
                 .iter()
-                .map(|p| format!("{} = {:.4} ± {:.2}", p.name, p.value, p.ci95))
+                .map(|p| format!("{} = {:.4} ± {:.2e}", p.name, p.value, p.ci95))
                 .collect();
             let _ = writeln!(
                 o,
