@@ -2,6 +2,7 @@
 
 mod it_effects;
 mod it_compare;
+mod it_diagnose;
 mod it_flutter_cli;
 mod it_identify;
 mod it_plugins;
