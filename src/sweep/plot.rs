@@ -302,6 +302,11 @@ fn curves(
             }
         };
         let n_xlabels = if categorical { cats.len() + 1 } else { 10 };
+        let x_font = if categorical && cats.len() > 8 {
+            10
+        } else {
+            12
+        };
         let has_missing = lines.iter().any(|(_, l)| l.iter().any(|(_, _, m)| *m));
         if log_y {
             let (lo, hi) = if ymin.is_finite() {
@@ -317,6 +322,7 @@ fn curves(
                 .x_desc(x)
                 .y_desc(yname.as_str())
                 .x_labels(n_xlabels)
+                .x_label_style(("sans-serif", x_font))
                 .x_label_formatter(&x_fmt)
                 .y_label_formatter(&|v| format!("{v:.1e}"))
                 .draw()
@@ -330,6 +336,7 @@ fn curves(
                 .x_desc(x)
                 .y_desc(yname.as_str())
                 .x_labels(n_xlabels)
+                .x_label_style(("sans-serif", x_font))
                 .x_label_formatter(&x_fmt)
                 .draw()
                 .map_err(e)?;
