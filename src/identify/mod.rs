@@ -1137,3 +1137,128 @@ impl Identification {
         o
     }
 }
+
+impl RunSeries {
+    /// A run from a measurement (rig CSV or recording): h, α from the lasers by Eq 5.2, the
+    /// flaps as the mean of each edge's four encoders.
+    pub fn from_measurement(
+        id: &str,
+        case: ControlCase,
+        repeat: u32,
+        m: &measurements::Measurement,
+        lasers: &LaserArray,
+    ) -> Result<Self> {
+        let n = m.t_s.len();
+        if n < 2 {
+            bail!("{id}: fewer than two samples");
+        }
+        let dt_s = (m.t_s[n - 1] - m.t_s[0]) / (n - 1) as f64;
+        let mut h = Vec::with_capacity(n);
+        let mut a = Vec::with_capacity(n);
+        for i in 0..n {
+            let q = lasers.derive(&std::array::from_fn(|k| m.lasers_mm[k][i] * 1e-3));
+            h.push(q[0]);
+            a.push(q[1]);
+        }
+        let edge = |r: std::ops::Range<usize>| -> Vec<f64> {
+            (0..n)
+                .map(|i| {
+                    r.clone()
+                        .map(|k| m.flaps_deg[k][i].to_radians())
+                        .sum::<f64>()
+                        / 4.0
+                })
+                .collect()
+        };
+        Ok(Self {
+            id: id.to_string(),
+            case,
+            wind_mps: m.wind_mps.iter().sum::<f64>() / n as f64,
+            repeat,
+            dt_s,
+            h_m: h,
+            alpha_rad: a,
+            flap_leading_rad: edge(0..4),
+            flap_trailing_rad: edge(4..8),
+        })
+    }
+}
+
+/// Identify a campaign manifest: every run's data read (gaps repaired as `measurements`
+/// does), its control case from the manifest (`Scenario` counts as case I when the
+/// scenario's flaps are fixed). Returns the identification, the scenario of the first
+/// case-I run (the base of [`identified_scenario`]) and the settings used.
+pub fn identify_campaign(
+    path: &std::path::Path,
+    passes: usize,
+) -> Result<(Identification, Scenario, IdentifyConfig)> {
+    use measurements::campaign::ControlCase as Mc;
+    let c = measurements::LoadedCampaign::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut series = Vec::new();
+    let mut base: Option<Scenario> = None;
+    for run in c.runs() {
+        let (s, _) = c.scenario(run).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let case = match run.control {
+            Mc::None => ControlCase::None,
+            Mc::Leading(_) => ControlCase::Leading,
+            Mc::Trailing(_) => ControlCase::Trailing,
+            Mc::Both(_) => ControlCase::Both,
+            Mc::Scenario => match s.controller {
+                controllers::ControllerConfig::Fixed(_) => ControlCase::None,
+                _ => bail!(
+                    "run {}: control Scenario with a controller: give the case (None, Leading, Trailing, Both)",
+                    run.id
+                ),
+            },
+        };
+        let m = c
+            .read(run, &measurements::ReadOptions::default())
+            .map_err(|e| anyhow::anyhow!("run {}: {e}", run.id))?;
+        series.push(RunSeries::from_measurement(
+            &run.id,
+            case,
+            run.repeat,
+            &m,
+            &s.sensors.lasers,
+        )?);
+        if case == ControlCase::None && base.is_none() {
+            base = Some(s);
+        }
+    }
+    let base = base.context("the campaign has no case-I (uncontrolled) run")?;
+    let cfg = IdentifyConfig {
+        mode_correction_passes: passes,
+        ..IdentifyConfig::from_scenario(&base)?
+    };
+    Ok((identify(&series, &cfg)?, base, cfg))
+}
+
+/// `flutterlab identify <campaign.ron>`: prints the tables (or the JSON), writes
+/// `OUT/<scenario>_identified.ron` and `OUT/<campaign>_identify.json`.
+pub fn cli(
+    campaign: &std::path::Path,
+    out: &std::path::Path,
+    passes: usize,
+    json: bool,
+) -> Result<std::process::ExitCode> {
+    let (id, base, cfg) = identify_campaign(campaign, passes)?;
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let s = identified_scenario(&base, &id, &cfg)?;
+    let ron_path = out.join(format!("{}.ron", s.name));
+    std::fs::write(&ron_path, scenario_ron(&s)?)
+        .with_context(|| format!("writing {}", ron_path.display()))?;
+    let stem = campaign
+        .file_stem()
+        .map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
+    let json_path = out.join(format!("{stem}_identify.json"));
+    let text = serde_json::to_string_pretty(&id)?;
+    std::fs::write(&json_path, &text)
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    if json {
+        println!("{text}");
+    } else {
+        print!("{}", id.to_text());
+    }
+    eprintln!("wrote {} and {}", ron_path.display(), json_path.display());
+    Ok(std::process::ExitCode::SUCCESS)
+}
