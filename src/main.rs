@@ -153,6 +153,40 @@ enum Command {
         #[arg(long)]
         no_plots: bool,
     },
+    /// Rank candidate effects by how much of a campaign's residual each explains.
+    Diagnose {
+        /// Campaign manifest (RON).
+        campaign: PathBuf,
+        /// Candidate effects (default: the library's continuous ones), e.g. `wake_shadowing`.
+        #[arg(long = "candidate")]
+        candidates: Vec<String>,
+        /// Write DIR/diagnosis.json and DIR/ladder.html.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Write measured and ladder-model traces to a Rerun recording.
+        #[arg(long)]
+        rrd: Option<PathBuf>,
+        /// Print the diagnosis as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Fit named effects on a campaign and write the extended scenario.
+    Fit {
+        /// Campaign manifest (RON).
+        campaign: PathBuf,
+        /// Effects to fit jointly (library names, e.g. `wake_shadowing`).
+        #[arg(long = "effect", required = true, num_args = 1..)]
+        effects: Vec<String>,
+        /// The extended scenario (default `<campaign dir>/<scenario>_fitted.ron`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Write DIR/diagnosis.json and DIR/ladder.html.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Print the ladder as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Export a recording as the rig-style measurement table.
     Export {
         /// Recording (.mcap).
@@ -361,6 +395,36 @@ fn real_main() -> Result<ExitCode> {
             no_plots,
         } => {
             flutterlab::sweep::cli_merge(&sweep, &shards, output, !no_plots)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Diagnose {
+            campaign,
+            candidates,
+            report,
+            rrd,
+            json,
+        } => {
+            let out = flutterlab::diagnose::CliOutputs {
+                report_dir: report,
+                rrd,
+                json,
+            };
+            flutterlab::diagnose::cli_diagnose(&campaign, &candidates, &out)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Fit {
+            campaign,
+            effects,
+            out,
+            report,
+            json,
+        } => {
+            let outputs = flutterlab::diagnose::CliOutputs {
+                report_dir: report,
+                rrd: None,
+                json,
+            };
+            flutterlab::diagnose::cli_fit(&campaign, &effects, out, &outputs)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Export {
