@@ -69,12 +69,15 @@ pub fn display_unit(unit: &str) -> (String, f64) {
     }
 }
 
+/// A channel in display units: name, unit, measured, model.
+type ScaledChannel = (String, String, Vec<f64>, Vec<f64>);
+
 /// Write the report's measured and model series to an `.rrd` file: per run
 /// `runs/<id>/measured/<channel>` and `runs/<id>/model/<channel>` in display units
 /// ([`display_unit`]), on the `time` timeline (see [`viewer::overlay`]), with a layout of one
 /// tab per run when `blueprint` is set.
 pub fn write_rrd(report: &CompareReport, path: &Path, blueprint: bool) -> Result<()> {
-    let mut scaled: Vec<Vec<(String, String, Vec<f64>, Vec<f64>)>> = Vec::new();
+    let mut scaled: Vec<Vec<ScaledChannel>> = Vec::new();
     for (r, run) in report.runs.iter().enumerate() {
         let s = &run.series;
         let mut chans = Vec::new();

@@ -145,7 +145,7 @@ fn time_columns(t_s: &[f64]) -> Result<[TimeColumn; 2]> {
     let mut ns = Vec::with_capacity(t_s.len());
     for (i, &t) in t_s.iter().enumerate() {
         let v = (t * 1e9).round();
-        if !(v.abs() < 9.2e18) {
+        if v.is_nan() || v.abs() >= 9.2e18 {
             return Err(invalid(
                 format!("t_s[{i}]"),
                 format!("{t} s does not fit a timeline"),
