@@ -1015,3 +1015,50 @@ pub fn cli_merge(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_parse_and_partition_the_points() {
+        assert_eq!(Shard::parse("1/4").unwrap(), Shard { k: 1, n: 4 });
+        for bad in ["4/4", "1", "a/2", "0/0", "-1/2"] {
+            assert!(Shard::parse(bad).is_err(), "{bad}");
+        }
+        // Every index is in exactly one shard.
+        for i in 0..20 {
+            let n = (0..3).filter(|k| Shard { k: *k, n: 3 }.contains(i)).count();
+            assert_eq!(n, 1);
+        }
+    }
+
+    #[test]
+    fn ranges_are_written_as_short_decimals_and_grids_vary_the_last_axis_fastest() {
+        let a = Axis::Range {
+            path: "x".into(),
+            from: 0.0,
+            to: 0.3,
+            n: 4,
+            template: Some("W({})".into()),
+            also: vec!["y".into()],
+            name: None,
+        };
+        let v = a.expand();
+        assert_eq!(v[3].0, "0.3");
+        assert_eq!(v[1].1, vec!["x=W(0.1)".to_string(), "y=W(0.1)".to_string()]);
+        assert_eq!(format_number(-1234.5678901234567), "-1234.56789012");
+        let b = Axis::Values {
+            path: "z".into(),
+            values: vec!["1".into(), "2".into(), "3".into()],
+            also: Vec::new(),
+            name: Some("zed".into()),
+        };
+        let pts = grid_points(&[a.expand(), b.expand()]);
+        assert_eq!(pts.len(), 12);
+        assert_eq!(pts[1].cells, vec!["0.0".to_string(), "2".to_string()]);
+        assert_eq!(pts[3].cells, vec!["0.1".to_string(), "1".to_string()]);
+        assert_eq!(pts[11].set.last().unwrap(), "z=3");
+        assert_eq!(b.column(), "zed");
+    }
+}
