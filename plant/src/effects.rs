@@ -360,13 +360,13 @@ impl Effect {
                 });
             }
         }
-        if let Self::Plugin { library, .. } = self {
-            if library.is_empty() {
-                return Err(PlantError::Inconsistent {
-                    field: "plugin.library".into(),
-                    reason: "empty library path".into(),
-                });
-            }
+        if let Self::Plugin { library, .. } = self
+            && library.is_empty()
+        {
+            return Err(PlantError::Inconsistent {
+                field: "plugin.library".into(),
+                reason: "empty library path".into(),
+            });
         }
         Ok(())
     }

@@ -125,7 +125,7 @@ fn every_effect_at_its_absent_value_reproduces_the_baseline_bit_for_bit() {
         let mut seed = 7;
         for e in library() {
             let d = cfg
-                .build_with_effects(rfas(), &[e.clone()], vec![])
+                .build_with_effects(rfas(), std::slice::from_ref(&e), vec![])
                 .unwrap();
             assert_eq!(
                 d.structural_matrices(),

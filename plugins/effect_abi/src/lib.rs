@@ -166,6 +166,10 @@ pub trait EffectPlugin: Sized + Send + Sync + 'static {
 pub mod exports {
     use super::*;
 
+    /// The Rust method an evaluation export forwards to.
+    pub type EvalBody<P, const N: usize> =
+        fn(&P, &FlEffectState, &FlEffectFlaps, &FlEffectWind) -> Result<[f64; N], String>;
+
     /// # Safety
     /// Called by the host per the ABI.
     pub unsafe fn create<P: EffectPlugin>(
@@ -211,7 +215,7 @@ pub mod exports {
         out: *mut f64,
         msg: *mut c_char,
         len: usize,
-        body: fn(&P, &FlEffectState, &FlEffectFlaps, &FlEffectWind) -> Result<[f64; N], String>,
+        body: EvalBody<P, N>,
     ) -> i32 {
         // SAFETY: the host passes valid pointers per the ABI.
         unsafe {
