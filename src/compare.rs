@@ -611,7 +611,8 @@ fn compare_run(
         })
         .collect::<Result<Vec<_>>>()?;
     let (deck, _) = crate::build::deck(&s)?;
-    let equation_error = equation_errors(deck.structure(), &a);
+    let signal = [0, 1, 2].map(|i| channels[i].has_signal);
+    let equation_error = equation_errors(deck.structure(), &a, signal);
     let thr = s.run.safety.threshold_mm;
     let data_trip_s = (0..data.len())
         .find(|&k| data.lasers_mm.iter().any(|l| l[k].abs() > thr))
@@ -806,7 +807,17 @@ fn residual_spectrum(resid: &[f64], dt: f64, noise_rms: f64) -> Result<ResidualS
 
 /// Equation-error residuals r = M Δq̈ + C Δq̇ + K Δq with Δ = data − model replay, both
 /// processed the same way (module docs of [`EquationError`]).
-fn equation_errors(st: &plant::structure::DeckStructure, a: &Aligned) -> Vec<EquationError> {
+///
+/// The aero and flap forces are not re-evaluated along the measured trajectory (that needs
+/// the RFA lag states driven by the measured motion); they are taken along the model replay,
+/// which satisfies the model's equations by construction, so r is exact where the two
+/// trajectories agree and otherwise also carries the aerodynamic coupling of the difference.
+/// `ratio` is 0 for a DOF without signal (its model force is only numerical noise).
+fn equation_errors(
+    st: &plant::structure::DeckStructure,
+    a: &Aligned,
+    signal: [bool; 3],
+) -> Vec<EquationError> {
     let (m, c, k) = (st.mass_matrix(), st.damping_matrix(), st.stiffness_matrix());
     let (n, off) = (a.n, a.offset);
     let force = |p: &Processed, i: usize, t: usize| -> f64 {
@@ -827,7 +838,7 @@ fn equation_errors(st: &plant::structure::DeckStructure, a: &Aligned) -> Vec<Equ
                 dof: dof.to_string(),
                 rms: rr,
                 model_rms: fr,
-                ratio: if fr > 0.0 { rr / fr } else { 0.0 },
+                ratio: if signal[i] && fr > 0.0 { rr / fr } else { 0.0 },
             }
         })
         .collect()
@@ -1390,16 +1401,13 @@ pub fn cli(manifest: &Path, out: &CliOutputs) -> Result<CompareReport> {
         let p = dir.join("report.json");
         std::fs::write(&p, serde_json::to_string(&report)?)
             .with_context(|| format!("writing {}", p.display()))?;
-        // The HTML report (helper G's `report::write_html(&report, &dir.join("report.html"))`)
-        // is called here once it lands.
-        eprintln!("wrote {}", p.display());
+        let html = dir.join("report.html");
+        crate::report::write_html(&report, &html).map_err(|e| anyhow!("{e}"))?;
+        eprintln!("wrote {} and {}", p.display(), html.display());
     }
     if let Some(rrd) = &out.rrd {
-        // The Rerun overlay (helper G's viewer overlay) is called here once it lands.
-        anyhow::bail!(
-            "--rrd {}: the Rerun overlay of compare is not built yet",
-            rrd.display()
-        );
+        crate::report::write_rrd(&report, rrd, true).map_err(|e| anyhow!("{e}"))?;
+        eprintln!("wrote {}", rrd.display());
     }
     if out.json {
         println!("{}", serde_json::to_string(&report)?);
