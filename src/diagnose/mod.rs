@@ -826,24 +826,26 @@ impl Diagnosis {
         for r in &self.reasons {
             let _ = writeln!(o, "  - {r}");
         }
-        let _ = writeln!(
-            o,
-            "screening (Gauss–Newton predicted drop of the RSS at the absent values):"
-        );
-        let _ = writeln!(
-            o,
-            "  {:<22} {:>12} {:>9}  parameters",
-            "effect", "drop", "excess %"
-        );
-        for s in &self.screening {
+        if !self.screening.is_empty() {
             let _ = writeln!(
                 o,
-                "  {:<22} {:>12.1} {:>9.1}  {}",
-                s.effect,
-                s.predicted_drop,
-                100.0 * s.explained_fraction,
-                s.parameters.join(", ")
+                "screening (Gauss–Newton predicted drop of the RSS at the absent values):"
             );
+            let _ = writeln!(
+                o,
+                "  {:<22} {:>12} {:>9}  parameters",
+                "effect", "drop", "excess %"
+            );
+            for s in &self.screening {
+                let _ = writeln!(
+                    o,
+                    "  {:<22} {:>12.1} {:>9.1}  {}",
+                    s.effect,
+                    s.predicted_drop,
+                    100.0 * s.explained_fraction,
+                    s.parameters.join(", ")
+                );
+            }
         }
         let _ = writeln!(o, "model ladder (residual / noise RMS):");
         let _ = writeln!(
