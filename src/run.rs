@@ -154,8 +154,7 @@ pub fn frame(view: &View<'_, DeckPlant, RigParts>) -> Frame {
     let x = view.state;
     let p = view.parts;
     // Sensors as they read this very state (the board's own sample is up to one tick old).
-    let lasers_m = p.lasers.measure([x[0], x[1], x[2]]);
-    let [dh, da, db] = p.lasers.derive(&lasers_m);
+    let (lasers_m, [dh, da, db]) = p.read_lasers([x[0], x[1], x[2]]);
     let local_heave_m = std::array::from_fn(|j| dh + p.section_y_m(j) * db);
     let flaps: [FlapSample; N_FLAPS] = std::array::from_fn(|i| {
         let s = &p.flap_states[i];

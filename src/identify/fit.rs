@@ -145,7 +145,7 @@ pub fn fit_state_matrix(
     p[11] = q_dot[1][0];
     let typical = typical_scales(&p, scale);
     let residual = |p: &DVector<f64>| output_residual(p, dt_s, q, scale);
-    let (p, iterations) = levenberg_marquardt(&residual, p, &typical, opts);
+    let (p, iterations) = levenberg_marquardt(&residual, p, &typical, opts)?;
     let (kbar, cbar) = unpack(&p);
     let sim = simulate(&p, dt_s, n);
     let fit_pct = [nrmse_fit(q[0], &sim[0]), nrmse_fit(q[1], &sim[1])];
@@ -161,31 +161,17 @@ pub fn fit_state_matrix(
     })
 }
 
-/// Least squares of q̈ = −K̄ q − C̄ q̇ (two rows, four regressors).
+/// Least squares of q̈ = −K̄ q − C̄ q̇ (two rows, four regressors):
+/// `analysis::sysid::fit_second_order`.
 fn equation_error(
     q: [&[f64]; 2],
     q_dot: [&[f64]; 2],
     q_ddot: [&[f64]; 2],
 ) -> Result<(Matrix2<f64>, Matrix2<f64>)> {
-    let n = q[0].len();
-    // Regressors scaled to unit RMS for conditioning.
-    let cols = [q[0], q[1], q_dot[0], q_dot[1]];
-    let s: Vec<f64> = cols.iter().map(|c| rms(c).max(1e-300)).collect();
-    let x = DMatrix::from_fn(n, 4, |k, j| cols[j][k] / s[j]);
-    let svd = x.svd(true, true);
-    let mut kbar = Matrix2::zeros();
-    let mut cbar = Matrix2::zeros();
-    for (i, acc) in q_ddot.iter().enumerate() {
-        let y = DVector::from_column_slice(acc);
-        let th = svd
-            .solve(&y, 1e-12)
-            .map_err(|e| anyhow::anyhow!("equation-error least squares: {e}"))?;
-        for j in 0..2 {
-            kbar[(i, j)] = -th[j] / s[j];
-            cbar[(i, j)] = -th[2 + j] / s[2 + j];
-        }
-    }
-    Ok((kbar, cbar))
+    let f = analysis::sysid::fit_second_order(&q, &q_dot, &q_ddot)
+        .map_err(|e| anyhow::anyhow!("equation-error least squares: {e}"))?;
+    let m2 = |m: &DMatrix<f64>| Matrix2::new(m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
+    Ok((m2(&f.kbar), m2(&f.cbar)))
 }
 
 fn unpack(p: &DVector<f64>) -> (Matrix2<f64>, Matrix2<f64>) {
@@ -237,75 +223,44 @@ fn typical_scales(p: &DVector<f64>, scale: [f64; 2]) -> Vec<f64> {
     t
 }
 
-/// A small Levenberg–Marquardt with forward-difference Jacobian and Marquardt's diagonal
-/// scaling; returns the parameters and the number of iterations.
+/// Output-error refinement with the workspace's bounded Levenberg–Marquardt
+/// (`analysis::sysid::lm`, unbounded here); returns the parameters and the iterations used.
 fn levenberg_marquardt(
     f: &impl Fn(&DVector<f64>) -> DVector<f64>,
-    mut p: DVector<f64>,
+    p: DVector<f64>,
     typical: &[f64],
     opts: &FitOptions,
-) -> (DVector<f64>, usize) {
-    let mut r = f(&p);
-    let mut cost = r.norm_squared();
-    let mut lambda = 1e-3;
-    let mut it = 0;
-    while it < opts.max_iterations {
-        it += 1;
-        let m = p.len();
-        let mut jac = DMatrix::zeros(r.len(), m);
-        for j in 0..m {
-            let h = 1e-7 * p[j].abs().max(typical[j]);
-            let mut pj = p.clone();
-            pj[j] += h;
-            let rj = f(&pj);
-            jac.set_column(j, &((rj - &r) / h));
-        }
-        let jtj = jac.transpose() * &jac;
-        let g = jac.transpose() * &r;
-        let mut improved = false;
-        for _ in 0..12 {
-            let mut a = jtj.clone();
-            for j in 0..m {
-                a[(j, j)] += lambda * jtj[(j, j)].max(1e-30);
-            }
-            let Some(step) = a.lu().solve(&(-&g)) else {
-                lambda *= 10.0;
-                continue;
-            };
-            let pn = &p + &step;
-            let rn = f(&pn);
-            let cn = rn.norm_squared();
-            if cn.is_finite() && cn < cost {
-                let rel = (cost - cn) / cost.max(1e-300);
-                p = pn;
-                r = rn;
-                cost = cn;
-                lambda = (lambda * 0.3).max(1e-12);
-                improved = true;
-                if rel < opts.tolerance {
-                    return (p, it);
-                }
-                break;
-            }
-            lambda *= 10.0;
-        }
-        if !improved {
-            break;
-        }
-    }
-    (p, it)
+) -> Result<(DVector<f64>, usize)> {
+    // Work in parameters scaled by their typical sizes so one relative step suits them all.
+    let n_res = f(&p).len();
+    let scaled0: Vec<f64> = p.iter().zip(typical).map(|(v, t)| v / t).collect();
+    let unscale =
+        |x: &[f64]| DVector::from_iterator(x.len(), x.iter().zip(typical).map(|(v, t)| v * t));
+    let lm_opts = analysis::sysid::LmOptions {
+        max_iterations: opts.max_iterations,
+        ftol: opts.tolerance,
+        fd_abs_floor: 1.0,
+        ..Default::default()
+    };
+    let res = analysis::sysid::lm(
+        |x, out| out.copy_from_slice(f(&unscale(x)).as_slice()),
+        n_res,
+        &scaled0,
+        &[],
+        &lm_opts,
+    )
+    .map_err(|e| anyhow::anyhow!("output-error fit: {e}"))?;
+    Ok((unscale(&res.p), res.iterations))
 }
 
 fn rms(x: &[f64]) -> f64 {
-    (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
+    analysis::sysid::rms(x)
 }
 
-/// The seed's NRMSE fit, 100 (1 − ‖y − ŷ‖ / ‖y − ȳ‖), %.
+/// The seed's NRMSE fit, 100 (1 − ‖y − ŷ‖ / ‖y − ȳ‖), % (`analysis::sysid::fit_percent`;
+/// −∞ when it cannot be formed).
 pub fn nrmse_fit(y: &[f64], yhat: &[f64]) -> f64 {
-    let mean = y.iter().sum::<f64>() / y.len().max(1) as f64;
-    let num: f64 = y.iter().zip(yhat).map(|(a, b)| (a - b).powi(2)).sum();
-    let den: f64 = y.iter().map(|a| (a - mean).powi(2)).sum();
-    100.0 * (1.0 - (num / den.max(1e-300)).sqrt())
+    analysis::sysid::fit_percent(y, yhat).unwrap_or(f64::NEG_INFINITY)
 }
 
 #[cfg(test)]
