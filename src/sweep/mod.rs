@@ -667,7 +667,7 @@ impl Table {
         for r in &self.rows {
             w.write_record(r)?;
         }
-        Ok(w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?)
+        w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
     }
 
     /// Write the CSV file (creating its folder).
