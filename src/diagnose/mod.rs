@@ -968,12 +968,10 @@ pub fn fit_campaign(
     let (base, base_fit) = baseline(&ev, opts)?;
     let mut sims = base_fit.simulations;
     let mut ladder = vec![base];
-    let mut last = None;
     for k in 1..=effects.len() {
-        let (s, f, n) = fit_effects(&ev, &effects[..k], base_fit.rss, opts)?;
+        let (s, _, n) = fit_effects(&ev, &effects[..k], base_fit.rss, opts)?;
         sims += n;
         ladder.push(s);
-        last = Some(f);
     }
     let fitted = ladder.last().map(|m| m.effects.clone()).unwrap_or_default();
     let src = &scen_paths[0];
@@ -1022,7 +1020,6 @@ pub fn fit_campaign(
         r.scenario = scen_ref.clone();
     }
     measurements::campaign::write(&new_manifest, &c).map_err(|e| anyhow!("{e}"))?;
-    let _ = last;
     let d = Diagnosis {
         campaign: ev.campaign.campaign.name.clone(),
         manifest: manifest.display().to_string(),
