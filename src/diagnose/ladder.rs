@@ -223,6 +223,9 @@ pub fn write_report(d: &Diagnosis, dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// One channel in display units: (unit, measured, model).
+type Scaled = (String, Vec<f64>, Vec<f64>);
+
 fn slug(s: &str) -> String {
     s.chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
@@ -241,7 +244,7 @@ pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<(
             series.push((format!("{}@{}", ev.runs[i].id, slug(&m.label)), i, ys));
         }
     }
-    let scaled: Vec<Vec<(String, Vec<f64>, Vec<f64>)>> = series
+    let scaled: Vec<Vec<Scaled>> = series
         .iter()
         .map(|(_, i, ys)| {
             let r = &ev.runs[*i];

@@ -15,8 +15,9 @@
 //! 3. **Refit** of the top candidates ([`DiagnoseOptions::top`]): bounded Levenberg–Marquardt
 //!    over all runs ([`fit::levenberg_marquardt`]), scored by the held-out error (leave one
 //!    wind speed out, or one control case when the campaign has one wind speed: each group is
-//!    refitted from the absent values without it and then predicted), ΔBIC = n_eff ln(RSS₁/RSS₀)
-//!    + k ln n_eff with the effective sample size n_eff of the post-fit residual (200 Hz
+//!    refitted by the same multi-start procedure without it and then predicted),
+//!    ΔBIC = n_eff ln(RSS₁/RSS₀) + k ln n_eff with the effective sample size n_eff of the
+//!    post-fit residual (200 Hz
 //!    residuals are not independent), the parameters with 95 % intervals (covariance inflated
 //!    by N/n_eff) and correlations, flags for parameters the data do not determine and for
 //!    candidates that explain the same residual (confounded: |corr| of their fitted model
