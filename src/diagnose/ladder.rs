@@ -235,13 +235,13 @@ fn slug(s: &str) -> String {
 }
 
 /// Writes measured against every ladder model's traces to an `.rrd`: one overlay run per
-/// (campaign run, model), id `<run>@<model>`, channels in display units (mm, deg).
+/// (campaign run, model), id `<run>__<model>` (Rerun escapes `@`), channels in display units (mm, deg).
 pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<()> {
     let mut series = Vec::new();
     for m in ladder {
         for i in 0..ev.runs.len() {
             let ys = ev.model_series(i, &m.effects)?;
-            series.push((format!("{}@{}", ev.runs[i].id, slug(&m.label)), i, ys));
+            series.push((format!("{}__{}", ev.runs[i].id, slug(&m.label)), i, ys));
         }
     }
     let scaled: Vec<Vec<Scaled>> = series
