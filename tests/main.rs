@@ -1,8 +1,8 @@
 //! flutterlab's integration tests: one test binary, one module per area.
 
-mod it_effects;
 mod it_compare;
 mod it_diagnose;
+mod it_effects;
 mod it_flutter_cli;
 mod it_identify;
 mod it_plugins;
