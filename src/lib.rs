@@ -3,9 +3,9 @@
 
 pub mod bench;
 pub mod build;
-pub mod effect_plugin;
 pub mod compare;
 pub mod diagnose;
+pub mod effect_plugin;
 pub mod flutter_cmd;
 pub mod identify;
 pub mod plugin_cmd;

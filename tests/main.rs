@@ -20,6 +20,6 @@ mod it_sim_metrics;
 mod it_sim_recording;
 #[path = "it/sim_scenarios.rs"]
 mod it_sim_scenarios;
-mod it_synth;
 mod it_sweep;
+mod it_synth;
 mod it_viewer;
