@@ -247,7 +247,7 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
         [ControlCase::None, ControlCase::Both(LAW)],
         7,
     );
-    let (out, d, _) = diagnose::fit_campaign(
+    let (out, d, ev) = diagnose::fit_campaign(
         &manifest,
         &["drag_wire_stiffness".to_string()],
         None,
@@ -255,6 +255,28 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
     )
     .unwrap();
     assert_eq!(d.ladder.len(), 2);
+    // The ladder report: one self-contained page with plots, the JSON, the Rerun overlay.
+    let rep = dir.path().join("report");
+    diagnose::ladder::write_report(&d, &rep).unwrap();
+    let html = std::fs::read_to_string(rep.join("ladder.html")).unwrap();
+    assert!(html.contains("<svg") && html.contains("+ drag_wire_stiffness"));
+    assert!(!html.contains("http://") && !html.contains("https://"));
+    let back: Diagnosis =
+        serde_json::from_str(&std::fs::read_to_string(rep.join("diagnosis.json")).unwrap())
+            .unwrap();
+    assert_eq!(back.ladder.len(), 2);
+    let rrd = dir.path().join("ladder.rrd");
+    diagnose::ladder::write_rrd(&ev, &d.ladder, &rrd).unwrap();
+    let summary = viewer::read_rrd_summary(&rrd).unwrap();
+    let id = &ev.runs[0].id;
+    for model in ["baseline", "drag_wire_stiffness"] {
+        let path = format!("runs/{id}__{model}/model/h");
+        assert!(
+            summary.entities.contains_key(&path),
+            "{path}: {:?}",
+            summary.entities.keys()
+        );
+    }
     let text = std::fs::read_to_string(&out.scenario).unwrap();
     assert!(text.contains("DragWireStiffness"), "{text}");
     let s: scenarios::schema::Scenario = scenarios::load_validated(&out.scenario, &[]).unwrap();
