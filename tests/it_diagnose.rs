@@ -8,8 +8,6 @@
 //! effectiveness) is reported as unexplained. Runs are 4 s, 4 per campaign, ideal actuators.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::OnceLock;
 
 use flutterlab::compare::CHANNELS;
 use flutterlab::diagnose::{self, DiagnoseOptions, Diagnosis, Verdict};
@@ -180,40 +178,12 @@ fn a_campaign_without_a_hidden_effect_adds_nothing() {
     }
 }
 
-/// The example effect plugin, built by cargo into this test's target directory.
-fn example_plugin() -> &'static PathBuf {
-    static L: OnceLock<PathBuf> = OnceLock::new();
-    L.get_or_init(|| {
-        let exe = std::env::current_exe().unwrap();
-        let dir = exe.parent().unwrap().parent().unwrap().to_path_buf();
-        let profile = dir.file_name().unwrap().to_str().unwrap().to_string();
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let mut cmd = Command::new(cargo);
-        cmd.current_dir(env!("CARGO_MANIFEST_DIR"))
-            .args(["build", "-q", "--lib", "-p", "flutterlab-effect-example"])
-            .arg("--target-dir")
-            .arg(dir.parent().unwrap());
-        if profile != "debug" {
-            cmd.args(["--profile", &profile]);
-        }
-        assert!(
-            cmd.status().unwrap().success(),
-            "building the effect plugin"
-        );
-        dir.join(format!(
-            "{}flutterlab_effect_example{}",
-            std::env::consts::DLL_PREFIX,
-            std::env::consts::DLL_SUFFIX
-        ))
-    })
-}
-
 /// The leading flaps lose 40 % of their aerodynamic effectiveness (the example plugin's
 /// `leading_loss`): the library has no such term (wake shadowing acts on the trailing flaps
 /// and only with the leading ones deflected), so the verdict is "unexplained".
 #[test]
 fn a_hidden_effect_outside_the_library_is_unexplained() {
-    let lib = example_plugin().display().to_string();
+    let lib = crate::it_effects::example_plugin().display().to_string();
     let hidden = format!("Plugin(library: \"{lib}\", params: [0.0, 0.4])");
     for seed in [5, 6] {
         let dir = tempfile::tempdir().unwrap();

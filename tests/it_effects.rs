@@ -20,7 +20,7 @@ fn scenario(name: &str, duration_s: f64) -> Scenario {
 }
 
 /// The example effect plugin, built by cargo into this test's target directory.
-fn example_plugin() -> &'static PathBuf {
+pub(crate) fn example_plugin() -> &'static PathBuf {
     static L: OnceLock<PathBuf> = OnceLock::new();
     L.get_or_init(|| {
         let exe = std::env::current_exe().unwrap();
