@@ -7,20 +7,20 @@
 //! recorded as the instance's fault (the effect then contributes nothing) and the rig stops
 //! the run at its next sample; evaluation does not allocate.
 
-use std::collections::HashMap;
-use std::ffi::{CStr, c_char, c_void};
-use std::path::{Path, PathBuf};
+use std::ffi::c_void;
+use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex};
 
-use anyhow::{Result, anyhow, bail};
-use controllers::plugin::ParamInfo;
+use anyhow::{Result, bail};
+use controllers::loader::{AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor};
+use controllers::loader::{read_manifest, status_text};
+use controllers::plugin::{ParamInfo, PluginError};
 use flutterlab_effect_abi as abi;
 use plant::model::{FlapInputs, SectionWinds};
 
-/// An opened, checked effect library (shared by its instances, kept loaded for the process).
-pub struct EffectLibrary {
-    path: PathBuf,
+/// What the checks of an effect library produce: its manifest and functions.
+pub struct EffectFns {
     /// Plugin name, version and description.
     pub name: String,
     pub version: String,
@@ -31,170 +31,85 @@ pub struct EffectLibrary {
     forces: abi::FlEffectEvalFn,
     effectiveness: abi::FlEffectEvalFn,
     destroy: abi::FlEffectDestroyFn,
-    _lib: libloading::Library,
 }
 
-impl std::fmt::Debug for EffectLibrary {
+impl std::fmt::Debug for EffectFns {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("EffectLibrary")
-            .field("path", &self.path)
+        f.debug_struct("EffectFns")
             .field("name", &self.name)
             .finish()
     }
 }
 
-fn registry() -> &'static Mutex<HashMap<PathBuf, Arc<EffectLibrary>>> {
-    static REG: OnceLock<Mutex<HashMap<PathBuf, Arc<EffectLibrary>>>> = OnceLock::new();
-    REG.get_or_init(Default::default)
-}
+/// An opened, checked effect library (shared by its instances, kept loaded for the process).
+pub type EffectLibrary = Loaded<EffectFns>;
+
+/// The effect plugin ABI.
+pub const EFFECT_ABI: AbiId = AbiId {
+    symbol: abi::EFFECT_ENTRY_SYMBOL,
+    symbol_nul: abi::EFFECT_ENTRY_SYMBOL_NUL,
+    version: abi::EFFECT_ABI_VERSION,
+    crate_name: "flutterlab-effect-abi",
+};
+
+static REGISTRY: Registry<EffectFns> = Registry::new();
 
 /// Open and check an effect library, or return the one already open at the same path.
 pub fn load_library(path: &Path) -> Result<Arc<EffectLibrary>> {
-    let canon = std::fs::canonicalize(path)
-        .map_err(|e| anyhow!("effect plugin {}: {e}", path.display()))?;
-    let mut reg = registry().lock().unwrap_or_else(|p| p.into_inner());
-    if let Some(l) = reg.get(&canon) {
-        return Ok(l.clone());
-    }
-    // SAFETY: loading runs the library's initializers; that is the point of a plugin.
-    let lib = unsafe { libloading::Library::new(&canon) }
-        .map_err(|e| anyhow!("effect plugin {}: {e}", canon.display()))?;
-    match check(&lib, &canon) {
-        Ok((name, version, description, params, fns)) => {
-            let l = Arc::new(EffectLibrary {
-                path: canon.clone(),
-                name,
-                version,
-                description,
-                params,
-                create: fns.0,
-                forces: fns.1,
-                effectiveness: fns.2,
-                destroy: fns.3,
-                _lib: lib,
-            });
-            reg.insert(canon, l.clone());
-            Ok(l)
-        }
-        Err(e) => {
-            // Unloading is unreliable (Rust libraries, TLS destructors): keep it mapped.
-            std::mem::forget(lib);
-            Err(e)
-        }
-    }
+    Ok(REGISTRY.load(path, check)?)
 }
 
-type Fns = (
-    abi::FlEffectCreateFn,
-    abi::FlEffectEvalFn,
-    abi::FlEffectEvalFn,
-    abi::FlEffectDestroyFn,
-);
-
-/// # Safety
-/// `p` is null or a NUL-terminated string.
-unsafe fn text(p: *const c_char, what: &str) -> Result<String> {
-    if p.is_null() {
-        bail!("{what} is null");
-    }
-    // SAFETY: by the ABI, a NUL-terminated static string.
-    Ok(unsafe { CStr::from_ptr(p) }.to_str()?.to_string())
-}
-
-fn check(
-    lib: &libloading::Library,
-    path: &Path,
-) -> Result<(String, String, String, Vec<ParamInfo>, Fns)> {
-    let bad = |m: String| anyhow!("effect plugin {}: {m}", path.display());
-    // SAFETY: the symbol's type is the ABI's entry type.
-    let entry = unsafe { lib.get::<abi::FlEffectEntryFn>(abi::EFFECT_ENTRY_SYMBOL_NUL) }
-        .map(|s| *s)
-        .map_err(|e| bad(format!("no symbol {}: {e}", abi::EFFECT_ENTRY_SYMBOL)))?;
-    // SAFETY: calling the plugin's entry function per the ABI.
-    let desc = unsafe { entry() };
-    if desc.is_null() {
-        return Err(bad("null descriptor".into()));
-    }
-    // SAFETY: every ABI version starts with two u32.
-    let (version, size) = unsafe {
-        let head = desc.cast::<u32>();
-        (head.read_unaligned(), head.add(1).read_unaligned())
-    };
-    if version != abi::EFFECT_ABI_VERSION {
-        return Err(bad(format!(
-            "effect ABI version {version}, this flutterlab speaks {}",
-            abi::EFFECT_ABI_VERSION
-        )));
-    }
-    if size as usize != size_of::<abi::FlEffectDescriptor>() {
-        return Err(bad(format!("descriptor size {size}")));
-    }
-    // SAFETY: version and size match: the descriptor has our layout.
-    let d = unsafe { &*desc };
-    for (what, found, expected) in [
-        (
-            "FlEffectState",
-            d.state_size,
-            size_of::<abi::FlEffectState>(),
-        ),
-        (
-            "FlEffectFlaps",
-            d.flaps_size,
-            size_of::<abi::FlEffectFlaps>(),
-        ),
-        ("FlEffectWind", d.wind_size, size_of::<abi::FlEffectWind>()),
-        (
-            "FlEffectGeometry",
-            d.geometry_size,
-            size_of::<abi::FlEffectGeometry>(),
-        ),
-    ] {
-        if found as usize != expected {
-            return Err(bad(format!("{what} size {found}, expected {expected}")));
-        }
-    }
-    let (Some(c), Some(f), Some(e), Some(x)) = (
+fn check(lib: &libloading::Library, path: &Path) -> Result<EffectFns, PluginError> {
+    // SAFETY: the effect ABI's entry returns a `FlEffectDescriptor`.
+    let d: &abi::FlEffectDescriptor = unsafe { descriptor(lib, path, &EFFECT_ABI)? };
+    let v = d.abi_version;
+    check_size(
+        path,
+        "FlEffectState",
+        d.state_size,
+        size_of::<abi::FlEffectState>(),
+        v,
+    )?;
+    check_size(
+        path,
+        "FlEffectFlaps",
+        d.flaps_size,
+        size_of::<abi::FlEffectFlaps>(),
+        v,
+    )?;
+    check_size(
+        path,
+        "FlEffectWind",
+        d.wind_size,
+        size_of::<abi::FlEffectWind>(),
+        v,
+    )?;
+    let g = size_of::<abi::FlEffectGeometry>();
+    check_size(path, "FlEffectGeometry", d.geometry_size, g, v)?;
+    let (Some(create), Some(forces), Some(effectiveness), Some(destroy)) = (
         d.create,
         d.generalized_forces,
         d.flap_effectiveness,
         d.destroy,
     ) else {
-        return Err(bad("a function pointer is null".into()));
+        return Err(PluginError::BadDescriptor {
+            path: path.to_path_buf(),
+            message: "a function pointer is null".into(),
+        });
     };
-    if d.n_params > 0 && d.params.is_null() {
-        return Err(bad("null parameter manifest".into()));
+    // SAFETY: NUL-terminated statics and `n_params` manifest entries by the ABI.
+    unsafe {
+        Ok(EffectFns {
+            name: c_text(d.name, "name", path)?,
+            version: c_text(d.version, "version", path)?,
+            description: c_text(d.description, "description", path)?,
+            params: read_manifest(d.params, d.n_params, path)?,
+            create,
+            forces,
+            effectiveness,
+            destroy,
+        })
     }
-    let specs: &[abi::FlParamSpec] = if d.n_params == 0 {
-        &[]
-    } else {
-        // SAFETY: n_params entries by the ABI.
-        unsafe { std::slice::from_raw_parts(d.params, d.n_params as usize) }
-    };
-    let mut params = Vec::with_capacity(specs.len());
-    for (i, s) in specs.iter().enumerate() {
-        // SAFETY: NUL-terminated statics by the ABI.
-        let info = unsafe {
-            ParamInfo {
-                name: text(s.name, &format!("parameter {i} name"))
-                    .map_err(|e| bad(e.to_string()))?,
-                unit: text(s.unit, "unit").map_err(|e| bad(e.to_string()))?,
-                description: text(s.description, "description").map_err(|e| bad(e.to_string()))?,
-                default_value: s.default_value,
-                min: s.min,
-                max: s.max,
-            }
-        };
-        params.push(info);
-    }
-    // SAFETY: as above.
-    let strings = unsafe {
-        (
-            text(d.name, "name").map_err(|e| bad(e.to_string()))?,
-            text(d.version, "version").map_err(|e| bad(e.to_string()))?,
-            text(d.description, "description").map_err(|e| bad(e.to_string()))?,
-        )
-    };
-    Ok((strings.0, strings.1, strings.2, params, (c, f, e, x)))
 }
 
 /// One instance of an effect plugin (read-only after `create`).
@@ -249,7 +164,7 @@ impl EffectPlugin {
             }
         }
         let mut inst: *mut c_void = std::ptr::null_mut();
-        let mut msg = [0 as c_char; abi::FL_MSG_LEN];
+        let mut msg = MsgBuf::default();
         // SAFETY: per the ABI; buffers outlive the call.
         let st = unsafe {
             (lib.create)(
@@ -262,9 +177,12 @@ impl EffectPlugin {
             )
         };
         if st != abi::FL_OK || inst.is_null() {
-            // SAFETY: the plugin NUL-terminates the message (write_message).
-            let m = unsafe { CStr::from_ptr(msg.as_ptr()) }.to_string_lossy();
-            bail!("effect `{}`: create failed: {m}", lib.name);
+            bail!(
+                "effect `{}`: create failed ({}): {}",
+                lib.name,
+                status_text(st),
+                msg.text()
+            );
         }
         Ok(Self {
             lib,
@@ -311,7 +229,7 @@ impl EffectPlugin {
         let mut buf = [0.0; abi::FL_N_FLAPS];
         let k = out.len().min(buf.len());
         buf[..k].copy_from_slice(&out[..k]);
-        let mut msg = [0 as c_char; abi::FL_MSG_LEN];
+        let mut msg = MsgBuf::default();
         // SAFETY: per the ABI; every buffer outlives the call, `buf` holds 8 ≥ 3 values.
         let st = unsafe {
             f(
@@ -328,10 +246,7 @@ impl EffectPlugin {
             let m = if st == abi::FL_OK {
                 format!("non-finite output {:?}", &buf[..k])
             } else {
-                // SAFETY: NUL-terminated by the plugin.
-                unsafe { CStr::from_ptr(msg.as_ptr()) }
-                    .to_string_lossy()
-                    .into_owned()
+                format!("{} (status {st}): {}", status_text(st), msg.text())
             };
             self.faulted.store(true, Ordering::Relaxed);
             let mut g = self.fault.lock().unwrap_or_else(|p| p.into_inner());

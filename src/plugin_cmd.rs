@@ -88,6 +88,7 @@ pub fn check_scenario(library: &Path, opts: &CheckOptions) -> Result<(Scenario, 
         library: library.to_path_buf(),
         params: opts.params.clone(),
         setpoint_limit_deg: SOFTWARE_LIMIT_DEG,
+        step_budget_s: controllers::plugin::DEFAULT_STEP_BUDGET_S,
     });
     let issues = s.controller.check();
     if !issues.is_empty() {

@@ -24,6 +24,7 @@
 pub mod config;
 pub mod interface;
 pub mod laws;
+pub mod loader;
 pub mod plugin;
 pub mod presets;
 

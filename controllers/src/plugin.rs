@@ -17,10 +17,12 @@
 //! A crash inside the plugin (segfault, abort) takes the process down: plugins run
 //! in-process, without isolation (see docs/plugins.md).
 
-use std::collections::{BTreeMap, HashMap};
-use std::ffi::{CStr, c_char, c_void};
+use std::collections::BTreeMap;
+use std::ffi::c_void;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::Arc;
+use std::sync::mpsc;
+use std::time::Duration;
 
 use flutterlab_plugin_abi as abi;
 use serde::{Deserialize, Serialize};
@@ -29,6 +31,10 @@ use crate::ControlError;
 use crate::config::ConfigIssue;
 use crate::interface::{
     BoardInputs, Controller, FLAP_NAMES, FlapSetpoints, N_FLAPS, SOFTWARE_LIMIT_DEG,
+};
+use crate::loader::{
+    CONTROLLER_ABI, Loaded, MsgBuf, Registry, c_text, check_size, descriptor, read_manifest,
+    status_text,
 };
 
 pub use abi::ABI_VERSION;
@@ -54,6 +60,19 @@ pub struct PluginConfig {
     /// set-points, as the built-in laws do.
     #[serde(default = "default_setpoint_limit_deg")]
     pub setpoint_limit_deg: f64,
+    /// Wall-clock budget of one plugin call (`create`, `step`, `reset`), s: a call that
+    /// does not return within it stops the run as a hung plugin. The plugin then runs on its
+    /// own thread; 0 turns the budget off and calls it on the simulation thread (e.g. under
+    /// a debugger). Default [`DEFAULT_STEP_BUDGET_S`].
+    #[serde(default = "default_step_budget_s")]
+    pub step_budget_s: f64,
+}
+
+/// Default `step_budget_s`, s: 200 control ticks of 5 ms.
+pub const DEFAULT_STEP_BUDGET_S: f64 = 1.0;
+
+fn default_step_budget_s() -> f64 {
+    DEFAULT_STEP_BUDGET_S
 }
 
 fn default_setpoint_limit_deg() -> f64 {
@@ -66,28 +85,26 @@ pub enum PluginError {
     #[error("plugin library {path}: cannot open it: {message}")]
     Open { path: PathBuf, message: String },
     #[error(
-        "plugin library {path}: missing symbol `{symbol}` (not a flutterlab plugin, or built \
-         without `export_plugin!` / the exported C function): {message}"
+        "plugin library {path}: missing symbol `{symbol}` (not a flutterlab plugin of this \
+         kind, or built without the export macro / the exported C function): {message}"
     )]
     MissingSymbol {
         path: PathBuf,
         symbol: &'static str,
         message: String,
     },
-    #[error(
-        "plugin library {path}: `{}` returned a null descriptor",
-        abi::ENTRY_SYMBOL
-    )]
-    NullDescriptor { path: PathBuf },
+    #[error("plugin library {path}: `{symbol}` returned a null descriptor")]
+    NullDescriptor { path: PathBuf, symbol: &'static str },
     #[error(
         "plugin library {path}: ABI version mismatch: the plugin was built for ABI version \
          {found}, this flutterlab speaks ABI version {expected}; rebuild the plugin against \
-         flutterlab-plugin-abi {expected}"
+         {crate_name} {expected}"
     )]
     AbiMismatch {
         path: PathBuf,
         found: u32,
         expected: u32,
+        crate_name: &'static str,
     },
     #[error(
         "plugin library {path}: size of {what} is {found} bytes in the plugin, {expected} in \
@@ -191,264 +208,91 @@ impl Manifest {
     }
 }
 
-/// An opened, checked plugin library. Shared (`Arc`) by its instances and kept loaded for
-/// the process.
-pub struct PluginLibrary {
-    path: PathBuf,
+/// What the checks of a controller plugin library produce: its manifest and functions.
+pub struct ControllerLib {
     manifest: Manifest,
     create: abi::FlCreateFn,
     step: abi::FlStepFn,
     reset: abi::FlResetFn,
     destroy: abi::FlDestroyFn,
-    /// Never dropped while an instance lives (instances hold the `Arc`); the registry keeps
-    /// one `Arc` for the whole process.
-    _lib: libloading::Library,
 }
 
-impl std::fmt::Debug for PluginLibrary {
+impl std::fmt::Debug for ControllerLib {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("PluginLibrary")
-            .field("path", &self.path)
+        f.debug_struct("ControllerLib")
             .field("manifest", &self.manifest)
             .finish()
     }
 }
 
-impl PluginLibrary {
-    pub fn path(&self) -> &Path {
-        &self.path
-    }
+impl ControllerLib {
     pub fn manifest(&self) -> &Manifest {
         &self.manifest
     }
 }
 
-fn registry() -> &'static Mutex<HashMap<PathBuf, Arc<PluginLibrary>>> {
-    static REG: OnceLock<Mutex<HashMap<PathBuf, Arc<PluginLibrary>>>> = OnceLock::new();
-    REG.get_or_init(Default::default)
-}
+/// An opened, checked plugin library. Shared (`Arc`) by its instances and kept loaded for
+/// the process.
+pub type PluginLibrary = Loaded<ControllerLib>;
+
+static REGISTRY: Registry<ControllerLib> = Registry::new();
 
 /// Open and check a plugin library, or return the one already open at the same canonical
-/// path. A library that fails a check is left loaded too (unloading is unreliable), but not
-/// registered, so every attempt reports the error.
+/// path (the shared rules of [`crate::loader`]).
 pub fn load_library(path: &Path) -> Result<Arc<PluginLibrary>, PluginError> {
-    let canon = std::fs::canonicalize(path).map_err(|e| PluginError::Open {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    let mut reg = registry().lock().unwrap_or_else(|p| p.into_inner());
-    if let Some(l) = reg.get(&canon) {
-        return Ok(l.clone());
-    }
-    let lib = open_checked(&canon)?;
-    let lib = Arc::new(lib);
-    reg.insert(canon, lib.clone());
-    Ok(lib)
+    REGISTRY.load(path, check_library)
 }
 
-/// A C string of the descriptor, `what` names it in errors.
-///
-/// # Safety
-/// `p` is null or a NUL-terminated string.
-unsafe fn c_text(p: *const c_char, what: &str, path: &Path) -> Result<String, PluginError> {
-    if p.is_null() {
-        return Err(PluginError::BadDescriptor {
-            path: path.to_path_buf(),
-            message: format!("{what} is null"),
-        });
-    }
-    // SAFETY: by the ABI, a NUL-terminated static string.
-    unsafe { CStr::from_ptr(p) }
-        .to_str()
-        .map(str::to_string)
-        .map_err(|_| PluginError::BadDescriptor {
-            path: path.to_path_buf(),
-            message: format!("{what} is not UTF-8"),
-        })
-}
-
-fn open_checked(path: &Path) -> Result<PluginLibrary, PluginError> {
-    let p = || path.to_path_buf();
-    // SAFETY: loading runs the library's initializers; that is the point of a plugin.
-    let lib = unsafe { libloading::Library::new(path) }.map_err(|e| PluginError::Open {
-        path: p(),
-        message: e.to_string(),
-    })?;
-    let keep = |lib: libloading::Library, e: PluginError| {
-        // Unloading is unreliable (Rust libraries, TLS destructors): keep it mapped.
-        std::mem::forget(lib);
-        e
-    };
-    // SAFETY: the symbol's type is the ABI's entry type.
-    let entry: Result<abi::FlEntryFn, _> =
-        unsafe { lib.get::<abi::FlEntryFn>(abi::ENTRY_SYMBOL_NUL) }.map(|s| *s);
-    let entry = match entry {
-        Ok(f) => f,
-        Err(e) => {
-            let err = PluginError::MissingSymbol {
-                path: p(),
-                symbol: abi::ENTRY_SYMBOL,
-                message: e.to_string(),
-            };
-            return Err(keep(lib, err));
-        }
-    };
-    // SAFETY: calling the plugin's entry function per the ABI.
-    let desc = unsafe { entry() };
-    if desc.is_null() {
-        return Err(keep(lib, PluginError::NullDescriptor { path: p() }));
-    }
-    // First the two fixed fields only, whatever the rest of the plugin's layout is.
-    // SAFETY: every ABI version starts with two u32.
-    let (version, size) = unsafe {
-        let head = desc.cast::<u32>();
-        (head.read_unaligned(), head.add(1).read_unaligned())
-    };
-    if version != abi::ABI_VERSION {
-        let err = PluginError::AbiMismatch {
-            path: p(),
-            found: version,
-            expected: abi::ABI_VERSION,
-        };
-        return Err(keep(lib, err));
-    }
-    let size_err = |what, found: u32, expected: usize| PluginError::SizeMismatch {
-        path: p(),
-        what,
-        found,
-        expected: expected as u32,
-        version,
-    };
-    if size as usize != size_of::<abi::FlPluginDescriptor>() {
-        let e = size_err(
-            "FlPluginDescriptor",
-            size,
-            size_of::<abi::FlPluginDescriptor>(),
-        );
-        return Err(keep(lib, e));
-    }
-    // SAFETY: version and size match: the descriptor has our layout.
-    let d = unsafe { &*desc };
-    if d.board_inputs_size as usize != size_of::<abi::FlBoardInputs>() {
-        let e = size_err(
-            "FlBoardInputs",
-            d.board_inputs_size,
-            size_of::<abi::FlBoardInputs>(),
-        );
-        return Err(keep(lib, e));
-    }
-    if d.setpoints_size as usize != size_of::<abi::FlFlapSetpoints>() {
-        let e = size_err(
-            "FlFlapSetpoints",
-            d.setpoints_size,
-            size_of::<abi::FlFlapSetpoints>(),
-        );
-        return Err(keep(lib, e));
-    }
-    match manifest_of(d, path) {
-        Ok((manifest, create, step, reset, destroy)) => Ok(PluginLibrary {
-            path: path.to_path_buf(),
-            manifest,
-            create,
-            step,
-            reset,
-            destroy,
-            _lib: lib,
-        }),
-        Err(e) => Err(keep(lib, e)),
-    }
-}
-
-type Fns = (
-    Manifest,
-    abi::FlCreateFn,
-    abi::FlStepFn,
-    abi::FlResetFn,
-    abi::FlDestroyFn,
-);
-
-fn manifest_of(d: &abi::FlPluginDescriptor, path: &Path) -> Result<Fns, PluginError> {
-    let bad = |message: String| PluginError::BadDescriptor {
-        path: path.to_path_buf(),
-        message,
-    };
+fn check_library(lib: &libloading::Library, path: &Path) -> Result<ControllerLib, PluginError> {
+    // SAFETY: the controller ABI's entry returns a `FlPluginDescriptor`.
+    let d: &abi::FlPluginDescriptor = unsafe { descriptor(lib, path, &CONTROLLER_ABI)? };
+    let v = d.abi_version;
+    check_size(
+        path,
+        "FlBoardInputs",
+        d.board_inputs_size,
+        size_of::<abi::FlBoardInputs>(),
+        v,
+    )?;
+    check_size(
+        path,
+        "FlFlapSetpoints",
+        d.setpoints_size,
+        size_of::<abi::FlFlapSetpoints>(),
+        v,
+    )?;
     let (Some(create), Some(step), Some(reset), Some(destroy)) =
         (d.create, d.step, d.reset, d.destroy)
     else {
-        return Err(bad(
-            "a function pointer (create/step/reset/destroy) is null".into(),
-        ));
+        return Err(PluginError::BadDescriptor {
+            path: path.to_path_buf(),
+            message: "a function pointer (create/step/reset/destroy) is null".into(),
+        });
     };
-    // SAFETY: descriptor strings are NUL-terminated statics by the ABI.
-    let (name, version, description) = unsafe {
-        (
-            c_text(d.name, "name", path)?,
-            c_text(d.version, "version", path)?,
-            c_text(d.description, "description", path)?,
-        )
-    };
-    if d.n_params > 0 && d.params.is_null() {
-        return Err(bad(format!(
-            "{} parameters but a null manifest",
-            d.n_params
-        )));
-    }
-    let specs: &[abi::FlParamSpec] = if d.n_params == 0 {
-        &[]
-    } else {
-        // SAFETY: n_params entries by the ABI.
-        unsafe { std::slice::from_raw_parts(d.params, d.n_params as usize) }
-    };
-    let mut params: Vec<ParamInfo> = Vec::with_capacity(specs.len());
-    for (i, s) in specs.iter().enumerate() {
-        // SAFETY: as above.
-        let pname = unsafe { c_text(s.name, &format!("parameter {i} name"), path)? };
-        let info = ParamInfo {
-            unit: unsafe { c_text(s.unit, &format!("unit of `{pname}`"), path)? },
-            description: unsafe {
-                c_text(s.description, &format!("description of `{pname}`"), path)?
-            },
-            default_value: s.default_value,
-            min: s.min,
-            max: s.max,
-            name: pname,
-        };
-        if info.name.is_empty() || params.iter().any(|p| p.name == info.name) {
-            return Err(bad(format!(
-                "parameter name `{}` empty or repeated",
-                info.name
-            )));
-        }
-        if !(info.min <= info.max
-            && info.default_value.is_finite()
-            && (info.min..=info.max).contains(&info.default_value))
-        {
-            return Err(bad(format!(
-                "parameter `{}`: default {} not within its range [{}, {}]",
-                info.name, info.default_value, info.min, info.max
-            )));
-        }
-        params.push(info);
-    }
-    Ok((
+    // SAFETY: descriptor strings and manifest are NUL-terminated statics by the ABI.
+    let manifest = unsafe {
         Manifest {
-            name,
-            version,
-            description,
-            abi_version: d.abi_version,
-            params,
-        },
+            name: c_text(d.name, "name", path)?,
+            version: c_text(d.version, "version", path)?,
+            description: c_text(d.description, "description", path)?,
+            abi_version: v,
+            params: read_manifest(d.params, d.n_params, path)?,
+        }
+    };
+    Ok(ControllerLib {
+        manifest,
         create,
         step,
         reset,
         destroy,
-    ))
+    })
 }
 
 impl PluginConfig {
     /// Check the configuration: the library loads and passes the ABI checks, the parameters
-    /// exist and are in range, the set-point limit is sane. Field paths are relative to the
-    /// config (`library`, `params.gain`, `setpoint_limit_deg`).
+    /// exist and are in range, the set-point limit and the step budget are sane. Field paths
+    /// are relative to the config (`library`, `params.gain`, `setpoint_limit_deg`,
+    /// `step_budget_s`).
     pub fn check(&self) -> Vec<ConfigIssue> {
         let mut out = Vec::new();
         if !(self.setpoint_limit_deg.is_finite()
@@ -460,6 +304,18 @@ impl PluginConfig {
                 format!(
                     "must be in (0, 45] (45° is the hard stop), found {}",
                     self.setpoint_limit_deg
+                ),
+            ));
+        }
+        if !(self.step_budget_s.is_finite()
+            && (0.0..=MAX_STEP_BUDGET_S).contains(&self.step_budget_s))
+        {
+            out.push(ConfigIssue::new(
+                "step_budget_s",
+                format!(
+                    "must be in [0, {MAX_STEP_BUDGET_S}] s (0: no budget, the plugin runs on the \
+                     simulation thread), found {}",
+                    self.step_budget_s
                 ),
             ));
         }
@@ -487,111 +343,261 @@ impl PluginConfig {
             .manifest
             .resolve(&self.params)
             .map_err(ControlError::InvalidConfig)?;
-        PluginController::new(lib, &values, tick_s, self.setpoint_limit_deg)
+        PluginController::with_budget(
+            lib,
+            &values,
+            tick_s,
+            self.setpoint_limit_deg,
+            self.step_budget_s,
+        )
     }
 }
 
-/// The host's message buffer.
-struct MsgBuf([c_char; abi::FL_MSG_LEN]);
+/// Largest accepted `step_budget_s`, s.
+pub const MAX_STEP_BUDGET_S: f64 = 3600.0;
 
-impl MsgBuf {
-    fn clear(&mut self) {
-        self.0[0] = 0;
-    }
-    fn text(&mut self) -> String {
-        self.0[abi::FL_MSG_LEN - 1] = 0;
-        // SAFETY: NUL-terminated (forced above).
-        let s = unsafe { CStr::from_ptr(self.0.as_ptr()) };
-        let t = s.to_string_lossy().into_owned();
-        if t.is_empty() {
-            "(no message)".into()
+/// An instance handle moved to the plugin's thread.
+struct Instance(*mut c_void);
+// SAFETY: the ABI requires instances to be movable between threads.
+unsafe impl Send for Instance {}
+
+/// A call the host makes on an instance.
+enum Call {
+    Step(Box<abi::FlBoardInputs>),
+    Reset,
+}
+
+/// What a call returned.
+struct Reply {
+    status: i32,
+    out: abi::FlFlapSetpoints,
+    message: String,
+}
+
+/// Call `step` or `reset` on a live instance.
+///
+/// # Safety
+/// `inst` came from `lib.create` and is not destroyed; no other thread uses it.
+unsafe fn call(lib: &PluginLibrary, inst: *mut c_void, msg: &mut MsgBuf, c: &Call) -> Reply {
+    msg.clear();
+    let mut out = abi::FlFlapSetpoints::default();
+    // SAFETY: per the ABI, with a live instance (caller's contract).
+    let status = unsafe {
+        match c {
+            Call::Step(x) => (lib.step)(inst, &**x, &mut out, msg.as_mut_ptr(), msg.len()),
+            Call::Reset => (lib.reset)(inst, msg.as_mut_ptr(), msg.len()),
+        }
+    };
+    Reply {
+        status,
+        out,
+        message: if status == abi::FL_OK {
+            String::new()
         } else {
-            t
+            msg.text()
+        },
+    }
+}
+
+/// Call `create`; the instance (null on failure, destroyed if create failed but returned one).
+///
+/// # Safety
+/// Per the ABI (`values` in manifest order).
+unsafe fn create(
+    lib: &PluginLibrary,
+    values: &[f64],
+    tick_s: f64,
+    msg: &mut MsgBuf,
+) -> (Instance, Reply) {
+    let mut inst: *mut c_void = std::ptr::null_mut();
+    // SAFETY: per the ABI; `values` and `msg` outlive the call.
+    let status = unsafe {
+        (lib.create)(
+            values.as_ptr(),
+            values.len() as u32,
+            tick_s,
+            &mut inst,
+            msg.as_mut_ptr(),
+            msg.len(),
+        )
+    };
+    let message = if status != abi::FL_OK {
+        format!("create {}: {}", status_text(status), msg.text())
+    } else if inst.is_null() {
+        "create returned no instance".to_string()
+    } else {
+        String::new()
+    };
+    if !message.is_empty() && !inst.is_null() {
+        // SAFETY: the instance came from create; it is not used again.
+        unsafe { (lib.destroy)(inst) };
+        inst = std::ptr::null_mut();
+    }
+    let reply = Reply {
+        status,
+        out: abi::FlFlapSetpoints::default(),
+        message,
+    };
+    (Instance(inst), reply)
+}
+
+/// Where an instance's calls run.
+enum Exec {
+    /// On the caller's (simulation) thread: no budget.
+    Direct { inst: Instance, msg: Box<MsgBuf> },
+    /// On the instance's own thread; the caller waits at most `budget` for each call.
+    Worker {
+        calls: Option<mpsc::Sender<Call>>,
+        replies: mpsc::Receiver<Reply>,
+        thread: Option<std::thread::JoinHandle<()>>,
+        budget: Duration,
+        /// A call overran the budget: the thread is left behind (it destroys the instance
+        /// if the call ever returns).
+        hung: bool,
+    },
+}
+
+/// The plugin's thread: create, then serve calls until the host hangs up, then destroy.
+fn serve(
+    lib: Arc<PluginLibrary>,
+    values: Vec<f64>,
+    tick_s: f64,
+    calls: mpsc::Receiver<Call>,
+    replies: mpsc::Sender<Reply>,
+) {
+    let mut msg = MsgBuf::default();
+    // SAFETY: per the ABI.
+    let (inst, reply) = unsafe { create(&lib, &values, tick_s, &mut msg) };
+    let created = !inst.0.is_null();
+    if replies.send(reply).is_err() || !created {
+        if created {
+            // SAFETY: from create, not used again.
+            unsafe { (lib.destroy)(inst.0) };
+        }
+        return;
+    }
+    while let Ok(c) = calls.recv() {
+        // SAFETY: our live instance, used by this thread only.
+        let r = unsafe { call(&lib, inst.0, &mut msg, &c) };
+        if replies.send(r).is_err() {
+            break;
         }
     }
-}
-
-fn status_text(status: i32) -> &'static str {
-    match status {
-        abi::FL_ERROR => "reported an error",
-        abi::FL_PANIC => "panicked",
-        _ => "returned an unknown status",
-    }
+    // SAFETY: the instance came from create and is destroyed once, after its last call.
+    unsafe { (lib.destroy)(inst.0) };
 }
 
 /// One instance of a plugin controller.
 pub struct PluginController {
     lib: Arc<PluginLibrary>,
-    instance: *mut c_void,
+    exec: Exec,
     name: String,
     limit_rad: f64,
-    msg: Box<MsgBuf>,
     /// Set by the first fault: the instance is not called again.
     fault: Option<String>,
 }
 
 // SAFETY: the ABI requires instances to be movable between threads; one instance is only
-// ever used through `&mut self`, i.e. from one thread at a time.
+// ever used through `&mut self`, i.e. from one thread at a time (or from its own thread).
 unsafe impl Send for PluginController {}
 
 impl PluginController {
-    /// Create an instance with `values` in manifest order (see [`Manifest::resolve`]).
+    /// Create an instance with `values` in manifest order (see [`Manifest::resolve`]),
+    /// called on the caller's thread without a time budget.
     pub fn new(
         lib: Arc<PluginLibrary>,
         values: &[f64],
         tick_s: f64,
         setpoint_limit_deg: f64,
     ) -> Result<Self, ControlError> {
+        Self::with_budget(lib, values, tick_s, setpoint_limit_deg, 0.0)
+    }
+
+    /// Like [`PluginController::new`]; with `budget_s > 0` the instance lives on its own
+    /// thread and every call (`create`, `step`, `reset`) that does not return within
+    /// `budget_s` seconds is a fault (the plugin is hung; see docs/reliability.md).
+    pub fn with_budget(
+        lib: Arc<PluginLibrary>,
+        values: &[f64],
+        tick_s: f64,
+        setpoint_limit_deg: f64,
+        budget_s: f64,
+    ) -> Result<Self, ControlError> {
         let m = &lib.manifest;
         let name = format!(
             "plugin `{}` {} ({})",
             m.name,
             m.version,
-            lib.path.file_name().map_or_else(
-                || lib.path.display().to_string(),
+            lib.path().file_name().map_or_else(
+                || lib.path().display().to_string(),
                 |f| f.to_string_lossy().into()
             )
         );
+        let failed = |message: String| ControlError::Failed {
+            name: name.clone(),
+            message,
+        };
         if values.len() != m.params.len() {
-            return Err(ControlError::Failed {
-                name,
-                message: format!(
-                    "{} parameter values for {} manifest entries",
-                    values.len(),
-                    m.params.len()
-                ),
-            });
+            return Err(failed(format!(
+                "{} parameter values for {} manifest entries",
+                values.len(),
+                m.params.len()
+            )));
         }
         if !(tick_s.is_finite() && tick_s > 0.0) {
             return Err(ControlError::BadTick { tick_s });
         }
-        let mut msg = Box::new(MsgBuf([0; abi::FL_MSG_LEN]));
-        let mut instance: *mut c_void = std::ptr::null_mut();
-        // SAFETY: per the ABI; `values` outlives the call.
-        let status = unsafe {
-            (lib.create)(
-                values.as_ptr(),
-                values.len() as u32,
-                tick_s,
-                &mut instance,
-                msg.0.as_mut_ptr(),
-                abi::FL_MSG_LEN,
-            )
-        };
-        if status != abi::FL_OK || instance.is_null() {
-            let message = if status == abi::FL_OK {
-                "create returned no instance".to_string()
-            } else {
-                format!("create {}: {}", status_text(status), msg.text())
-            };
-            return Err(ControlError::Failed { name, message });
+        if !(budget_s.is_finite() && budget_s >= 0.0) {
+            return Err(failed(format!(
+                "step budget must be finite and ≥ 0, found {budget_s} s"
+            )));
         }
+        let exec = if budget_s == 0.0 {
+            let mut msg = Box::<MsgBuf>::default();
+            // SAFETY: per the ABI.
+            let (inst, reply) = unsafe { create(&lib, values, tick_s, &mut msg) };
+            if inst.0.is_null() {
+                return Err(failed(reply.message));
+            }
+            Exec::Direct { inst, msg }
+        } else {
+            let budget = Duration::from_secs_f64(budget_s);
+            let (call_tx, call_rx) = mpsc::channel();
+            let (reply_tx, reply_rx) = mpsc::channel();
+            let (l, v) = (lib.clone(), values.to_vec());
+            let thread = std::thread::Builder::new()
+                .name(format!("plugin {}", m.name))
+                .spawn(move || serve(l, v, tick_s, call_rx, reply_tx))
+                .map_err(|e| failed(format!("cannot start the plugin's thread: {e}")))?;
+            match reply_rx.recv_timeout(budget) {
+                Ok(r) if r.message.is_empty() => {}
+                Ok(r) => {
+                    let _ = thread.join();
+                    return Err(failed(r.message));
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    return Err(failed(format!(
+                        "create did not return within the budget of {budget_s} s \
+                         (step_budget_s): the plugin is hung; its thread is left behind"
+                    )));
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    return Err(failed("the plugin's thread ended during create".into()));
+                }
+            }
+            Exec::Worker {
+                calls: Some(call_tx),
+                replies: reply_rx,
+                thread: Some(thread),
+                budget,
+                hung: false,
+            }
+        };
         Ok(Self {
             lib,
-            instance,
+            exec,
             name,
             limit_rad: setpoint_limit_deg.to_radians(),
-            msg,
             fault: None,
         })
     }
@@ -606,6 +612,43 @@ impl PluginController {
         ControlError::Failed {
             name: self.name.clone(),
             message,
+        }
+    }
+
+    /// Make a call where the instance lives; `Err` is the fault text (a hang or a lost
+    /// thread), `what` names the call in it.
+    fn invoke(&mut self, c: Call, what: &str) -> Result<Reply, String> {
+        match &mut self.exec {
+            // SAFETY: our live instance, used through `&mut self` only.
+            Exec::Direct { inst, msg } => Ok(unsafe { call(&self.lib, inst.0, msg, &c) }),
+            Exec::Worker {
+                calls,
+                replies,
+                budget,
+                hung,
+                ..
+            } => {
+                let Some(tx) = calls.as_ref() else {
+                    return Err("the plugin's thread is gone".into());
+                };
+                if tx.send(c).is_err() {
+                    return Err("the plugin's thread ended".into());
+                }
+                match replies.recv_timeout(*budget) {
+                    Ok(r) => Ok(r),
+                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                        *hung = true;
+                        Err(format!(
+                            "{what} did not return within the budget of {} s (step_budget_s): \
+                             the plugin is hung; its thread is left behind",
+                            budget.as_secs_f64()
+                        ))
+                    }
+                    Err(mpsc::RecvTimeoutError::Disconnected) => {
+                        Err("the plugin's thread ended".into())
+                    }
+                }
+            }
         }
     }
 }
@@ -635,27 +678,21 @@ impl Controller for PluginController {
         if let Some(field) = inp.first_non_finite() {
             return Err(ControlError::NonFiniteInput { field });
         }
-        let x = to_abi(inp);
-        let mut out = abi::FlFlapSetpoints::default();
-        self.msg.clear();
-        // SAFETY: per the ABI, with our live instance.
-        let status = unsafe {
-            (self.lib.step)(
-                self.instance,
-                &x,
-                &mut out,
-                self.msg.0.as_mut_ptr(),
-                abi::FL_MSG_LEN,
-            )
+        let what = format!("step at t = {:.4} s", inp.t_s);
+        let r = match self.invoke(Call::Step(Box::new(to_abi(inp))), &what) {
+            Ok(r) => r,
+            Err(e) => return Err(self.fail(e)),
         };
-        if status != abi::FL_OK {
-            let text = self.msg.text();
+        if r.status != abi::FL_OK {
             return Err(self.fail(format!(
-                "step {} (status {status}) at t = {:.4} s: {text}",
-                status_text(status),
-                inp.t_s
+                "step {} (status {}) at t = {:.4} s: {}",
+                status_text(r.status),
+                r.status,
+                inp.t_s,
+                r.message
             )));
         }
+        let out = r.out;
         for (i, v) in out.rad.iter().enumerate().take(N_FLAPS) {
             if !v.is_finite() {
                 return Err(self.fail(format!(
@@ -681,17 +718,18 @@ impl Controller for PluginController {
         if self.fault.is_some() {
             return;
         }
-        self.msg.clear();
-        // SAFETY: per the ABI, with our live instance.
-        let status =
-            unsafe { (self.lib.reset)(self.instance, self.msg.0.as_mut_ptr(), abi::FL_MSG_LEN) };
-        if status != abi::FL_OK {
-            let text = self.msg.text();
-            // Reported by the next step.
-            self.fault = Some(format!(
-                "reset {} (status {status}): {text}",
-                status_text(status)
-            ));
+        // Reported by the next step.
+        match self.invoke(Call::Reset, "reset") {
+            Ok(r) if r.status == abi::FL_OK => {}
+            Ok(r) => {
+                self.fault = Some(format!(
+                    "reset {} (status {}): {}",
+                    status_text(r.status),
+                    r.status,
+                    r.message
+                ));
+            }
+            Err(e) => self.fault = Some(e),
         }
     }
 
@@ -702,7 +740,23 @@ impl Controller for PluginController {
 
 impl Drop for PluginController {
     fn drop(&mut self) {
-        // SAFETY: the instance came from create and is destroyed once.
-        unsafe { (self.lib.destroy)(self.instance) };
+        match &mut self.exec {
+            // SAFETY: the instance came from create and is destroyed once.
+            Exec::Direct { inst, .. } => unsafe { (self.lib.destroy)(inst.0) },
+            Exec::Worker {
+                calls,
+                thread,
+                hung,
+                ..
+            } => {
+                // Hanging up ends the thread's loop; it destroys the instance itself.
+                calls.take();
+                if let Some(t) = thread.take()
+                    && !*hung
+                {
+                    let _ = t.join();
+                }
+            }
+        }
     }
 }

@@ -116,6 +116,7 @@ fn plugin(lib: &Path, params: &[(&str, f64)]) -> PluginConfig {
         library: lib.to_path_buf(),
         params: params.iter().map(|(k, v)| (k.to_string(), *v)).collect(),
         setpoint_limit_deg: 30.0,
+        step_budget_s: controllers::plugin::DEFAULT_STEP_BUDGET_S,
     }
 }
 

@@ -234,6 +234,43 @@ impl ParamDef {
     }
 }
 
+/// The C view of a manifest: `N` entries of `defs` (`N == defs.len()`), for a `static` table.
+pub const fn spec_table<const N: usize>(defs: &[ParamDef]) -> [FlParamSpec; N] {
+    assert!(
+        defs.len() == N,
+        "spec_table: N must be the number of ParamDefs"
+    );
+    let mut out = [FlParamSpec {
+        name: std::ptr::null(),
+        unit: std::ptr::null(),
+        description: std::ptr::null(),
+        default_value: 0.0,
+        min: 0.0,
+        max: 0.0,
+    }; N];
+    let mut i = 0;
+    while i < N {
+        out[i] = defs[i].to_spec();
+        i += 1;
+    }
+    out
+}
+
+/// Defines the static `FlParamSpec` table of a manifest (`&[ParamDef]`) and a `const` with
+/// its length, as every export macro of the flutterlab plugin ABIs needs it:
+///
+/// ```ignore
+/// param_spec_table!(static TABLE: [_; N_PARAMS] = &PARAMS);
+/// ```
+#[macro_export]
+macro_rules! param_spec_table {
+    (static $table:ident : [_; $n:ident] = $params:expr) => {
+        const $n: usize = ($params as &[$crate::ParamDef]).len();
+        static $table: [$crate::FlParamSpec; $n] =
+            $crate::spec_table::<$n>($params as &[$crate::ParamDef]);
+    };
+}
+
 /// A controller written in Rust. One value of the implementing type is one instance.
 pub trait Plugin: Sized + Send + 'static {
     /// Build an instance; `params` has one value per manifest entry, in manifest order,
@@ -357,24 +394,7 @@ macro_rules! export_plugin {
         description: $desc:expr,
         params: $params:expr $(,)?
     ) => {
-        const __FL_PARAM_DEFS: &[$crate::ParamDef] = $params;
-        const __FL_N_PARAMS: usize = __FL_PARAM_DEFS.len();
-        static __FL_PARAMS: [$crate::FlParamSpec; __FL_N_PARAMS] = {
-            let mut out = [$crate::FlParamSpec {
-                name: ::std::ptr::null(),
-                unit: ::std::ptr::null(),
-                description: ::std::ptr::null(),
-                default_value: 0.0,
-                min: 0.0,
-                max: 0.0,
-            }; __FL_N_PARAMS];
-            let mut i = 0;
-            while i < __FL_N_PARAMS {
-                out[i] = __FL_PARAM_DEFS[i].to_spec();
-                i += 1;
-            }
-            out
-        };
+        $crate::param_spec_table!(static __FL_PARAMS: [_; __FL_N_PARAMS] = $params);
 
         unsafe extern "C" fn __fl_create(
             params: *const f64,

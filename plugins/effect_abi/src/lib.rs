@@ -23,7 +23,7 @@ use std::ffi::{c_char, c_void};
 
 pub use flutterlab_plugin_abi::{
     FL_ERROR, FL_MSG_LEN, FL_N_FLAPS, FL_N_SECTIONS, FL_OK, FL_PANIC, FlParamSpec, ParamDef, guard,
-    panic_text, write_message,
+    panic_text, param_spec_table, spec_table, write_message,
 };
 
 /// Version of this ABI (also in the entry symbol's name).
@@ -254,24 +254,7 @@ macro_rules! export_effect {
         description: $desc:expr,
         params: $params:expr $(,)?
     ) => {
-        const __FLE_PARAM_DEFS: &[$crate::ParamDef] = $params;
-        const __FLE_N_PARAMS: usize = __FLE_PARAM_DEFS.len();
-        static __FLE_PARAMS: [$crate::FlParamSpec; __FLE_N_PARAMS] = {
-            let mut out = [$crate::FlParamSpec {
-                name: ::std::ptr::null(),
-                unit: ::std::ptr::null(),
-                description: ::std::ptr::null(),
-                default_value: 0.0,
-                min: 0.0,
-                max: 0.0,
-            }; __FLE_N_PARAMS];
-            let mut i = 0;
-            while i < __FLE_N_PARAMS {
-                out[i] = __FLE_PARAM_DEFS[i].to_spec();
-                i += 1;
-            }
-            out
-        };
+        $crate::param_spec_table!(static __FLE_PARAMS: [_; __FLE_N_PARAMS] = $params);
 
         unsafe extern "C" fn __fle_create(
             params: *const f64,

@@ -1,0 +1,340 @@
+//! The loading rules every kind of flutterlab plugin shares (controller plugins here in
+//! [`crate::plugin`], effect plugins in the `flutterlab` crate's `effect_plugin`):
+//!
+//! * [`Registry::load`]: a library is opened once per process, keyed by its canonical path,
+//!   and never unloaded (instances hold an `Arc`); a library that fails a check stays mapped
+//!   (unloading Rust libraries is unreliable) but is not registered, so every attempt reports
+//!   the error.
+//! * [`descriptor`]: the entry symbol is looked up and called; the first two `u32` of the
+//!   descriptor (ABI version, struct size) are read and checked before anything else.
+//! * [`check_size`], [`c_text`], [`read_manifest`]: struct sizes, descriptor strings and the
+//!   parameter manifest (`FlParamSpec`, shared by all plugin ABIs), with errors naming the
+//!   library.
+//! * [`MsgBuf`] and [`status_text`]: the host's message buffer and the status codes.
+//!
+//! Panics inside a plugin are caught on the plugin side (`flutterlab_plugin_abi::guard`,
+//! used by every export the macros generate) and arrive here as `FL_PANIC`.
+
+use std::collections::HashMap;
+use std::ffi::{CStr, c_char};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, OnceLock};
+
+use flutterlab_plugin_abi as abi;
+
+use crate::plugin::{ParamInfo, PluginError};
+
+/// An opened, checked library and what its checks produced (`T`: manifest and function
+/// pointers). Dereferences to `T`.
+pub struct Loaded<T> {
+    path: PathBuf,
+    value: T,
+    /// Kept mapped for as long as the value (its function pointers point into it).
+    _lib: libloading::Library,
+}
+
+impl<T> Loaded<T> {
+    /// The canonical path the library was opened from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl<T> std::ops::Deref for Loaded<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.value
+    }
+}
+
+impl<T: std::fmt::Debug> std::fmt::Debug for Loaded<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Loaded")
+            .field("path", &self.path)
+            .field("value", &self.value)
+            .finish()
+    }
+}
+
+/// The process-wide table of the libraries of one plugin kind.
+pub struct Registry<T> {
+    map: OnceLock<Mutex<HashMap<PathBuf, Arc<Loaded<T>>>>>,
+}
+
+impl<T> Default for Registry<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T> Registry<T> {
+    /// An empty registry (for a `static`).
+    pub const fn new() -> Self {
+        Self {
+            map: OnceLock::new(),
+        }
+    }
+
+    /// Open `path` and run `check` on it, or return the library already open at the same
+    /// canonical path.
+    pub fn load(
+        &self,
+        path: &Path,
+        check: impl FnOnce(&libloading::Library, &Path) -> Result<T, PluginError>,
+    ) -> Result<Arc<Loaded<T>>, PluginError> {
+        let canon = std::fs::canonicalize(path).map_err(|e| PluginError::Open {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let mut reg = self
+            .map
+            .get_or_init(Default::default)
+            .lock()
+            .unwrap_or_else(|p| p.into_inner());
+        if let Some(l) = reg.get(&canon) {
+            return Ok(l.clone());
+        }
+        // SAFETY: loading runs the library's initializers; that is the point of a plugin.
+        let lib = unsafe { libloading::Library::new(&canon) }.map_err(|e| PluginError::Open {
+            path: canon.clone(),
+            message: e.to_string(),
+        })?;
+        match check(&lib, &canon) {
+            Ok(value) => {
+                let l = Arc::new(Loaded {
+                    path: canon.clone(),
+                    value,
+                    _lib: lib,
+                });
+                reg.insert(canon, l.clone());
+                Ok(l)
+            }
+            Err(e) => {
+                // Unloading is unreliable (Rust libraries, TLS destructors): keep it mapped.
+                std::mem::forget(lib);
+                Err(e)
+            }
+        }
+    }
+}
+
+/// What identifies one plugin ABI: its entry symbol and version.
+#[derive(Debug, Clone, Copy)]
+pub struct AbiId {
+    /// Entry symbol, without and with its NUL.
+    pub symbol: &'static str,
+    pub symbol_nul: &'static [u8],
+    /// The version this host speaks.
+    pub version: u32,
+    /// The crate a plugin builds against (named in the mismatch error).
+    pub crate_name: &'static str,
+}
+
+/// The controller plugin ABI.
+pub const CONTROLLER_ABI: AbiId = AbiId {
+    symbol: abi::ENTRY_SYMBOL,
+    symbol_nul: abi::ENTRY_SYMBOL_NUL,
+    version: abi::ABI_VERSION,
+    crate_name: "flutterlab-plugin-abi",
+};
+
+/// Look up the entry symbol of `id`, call it and check the descriptor's first two fields
+/// (ABI version, then `size_of::<D>()`).
+///
+/// # Safety
+/// The entry symbol of `id`, if present, is an `extern "C" fn() -> *const D` and `D` is a
+/// `repr(C)` descriptor starting with two `u32` (version, struct size).
+pub unsafe fn descriptor<'l, D>(
+    lib: &'l libloading::Library,
+    path: &Path,
+    id: &AbiId,
+) -> Result<&'l D, PluginError> {
+    // SAFETY: the symbol's type is the ABI's entry type (caller's contract).
+    let entry = unsafe { lib.get::<unsafe extern "C" fn() -> *const D>(id.symbol_nul) }
+        .map(|s| *s)
+        .map_err(|e| PluginError::MissingSymbol {
+            path: path.to_path_buf(),
+            symbol: id.symbol,
+            message: e.to_string(),
+        })?;
+    // SAFETY: calling the plugin's entry function per the ABI.
+    let desc = unsafe { entry() };
+    if desc.is_null() {
+        return Err(PluginError::NullDescriptor {
+            path: path.to_path_buf(),
+            symbol: id.symbol,
+        });
+    }
+    // First the two fixed fields only, whatever the rest of the plugin's layout is.
+    // SAFETY: every ABI version starts with two u32.
+    let (version, size) = unsafe {
+        let head = desc.cast::<u32>();
+        (head.read_unaligned(), head.add(1).read_unaligned())
+    };
+    if version != id.version {
+        return Err(PluginError::AbiMismatch {
+            path: path.to_path_buf(),
+            found: version,
+            expected: id.version,
+            crate_name: id.crate_name,
+        });
+    }
+    check_size(
+        path,
+        std::any::type_name::<D>(),
+        size,
+        size_of::<D>(),
+        version,
+    )?;
+    // SAFETY: version and size match: the descriptor has our layout; it is static data of
+    // the library, which stays loaded.
+    Ok(unsafe { &*desc })
+}
+
+/// A struct size as the plugin was compiled against the host's.
+pub fn check_size(
+    path: &Path,
+    what: &'static str,
+    found: u32,
+    expected: usize,
+    version: u32,
+) -> Result<(), PluginError> {
+    if found as usize == expected {
+        return Ok(());
+    }
+    Err(PluginError::SizeMismatch {
+        path: path.to_path_buf(),
+        what: what.rsplit("::").next().unwrap_or(what),
+        found,
+        expected: expected as u32,
+        version,
+    })
+}
+
+/// A C string of the descriptor, `what` names it in errors.
+///
+/// # Safety
+/// `p` is null or a NUL-terminated string.
+pub unsafe fn c_text(p: *const c_char, what: &str, path: &Path) -> Result<String, PluginError> {
+    if p.is_null() {
+        return Err(PluginError::BadDescriptor {
+            path: path.to_path_buf(),
+            message: format!("{what} is null"),
+        });
+    }
+    // SAFETY: by the ABI, a NUL-terminated static string.
+    unsafe { CStr::from_ptr(p) }
+        .to_str()
+        .map(str::to_string)
+        .map_err(|_| PluginError::BadDescriptor {
+            path: path.to_path_buf(),
+            message: format!("{what} is not UTF-8"),
+        })
+}
+
+/// The parameter manifest: `n` entries at `specs`, each with a non-empty unique name and a
+/// finite default within its inclusive range.
+///
+/// # Safety
+/// `specs` is null or points at `n` valid entries whose strings are null or NUL-terminated.
+pub unsafe fn read_manifest(
+    specs: *const abi::FlParamSpec,
+    n: u32,
+    path: &Path,
+) -> Result<Vec<ParamInfo>, PluginError> {
+    let bad = |message: String| PluginError::BadDescriptor {
+        path: path.to_path_buf(),
+        message,
+    };
+    if n > 0 && specs.is_null() {
+        return Err(bad(format!("{n} parameters but a null manifest")));
+    }
+    let specs: &[abi::FlParamSpec] = if n == 0 {
+        &[]
+    } else {
+        // SAFETY: n entries (caller's contract).
+        unsafe { std::slice::from_raw_parts(specs, n as usize) }
+    };
+    let mut params: Vec<ParamInfo> = Vec::with_capacity(specs.len());
+    for (i, s) in specs.iter().enumerate() {
+        // SAFETY: NUL-terminated statics (caller's contract).
+        let info = unsafe {
+            let name = c_text(s.name, &format!("parameter {i} name"), path)?;
+            ParamInfo {
+                unit: c_text(s.unit, &format!("unit of `{name}`"), path)?,
+                description: c_text(s.description, &format!("description of `{name}`"), path)?,
+                default_value: s.default_value,
+                min: s.min,
+                max: s.max,
+                name,
+            }
+        };
+        if info.name.is_empty() || params.iter().any(|p| p.name == info.name) {
+            return Err(bad(format!(
+                "parameter name `{}` empty or repeated",
+                info.name
+            )));
+        }
+        if !(info.min <= info.max
+            && info.default_value.is_finite()
+            && (info.min..=info.max).contains(&info.default_value))
+        {
+            return Err(bad(format!(
+                "parameter `{}`: default {} not within its range [{}, {}]",
+                info.name, info.default_value, info.min, info.max
+            )));
+        }
+        params.push(info);
+    }
+    Ok(params)
+}
+
+/// The host's message buffer of `FL_MSG_LEN` bytes.
+pub struct MsgBuf([c_char; abi::FL_MSG_LEN]);
+
+impl Default for MsgBuf {
+    fn default() -> Self {
+        Self([0; abi::FL_MSG_LEN])
+    }
+}
+
+impl MsgBuf {
+    /// Empty the buffer before a call.
+    pub fn clear(&mut self) {
+        self.0[0] = 0;
+    }
+    /// The pointer and length to pass to the plugin.
+    pub fn as_mut_ptr(&mut self) -> *mut c_char {
+        self.0.as_mut_ptr()
+    }
+    /// The buffer's length, bytes.
+    pub const fn len(&self) -> usize {
+        abi::FL_MSG_LEN
+    }
+    /// Never empty (a fixed-size buffer).
+    pub const fn is_empty(&self) -> bool {
+        false
+    }
+    /// The message the plugin wrote (`(no message)` if none).
+    pub fn text(&mut self) -> String {
+        self.0[abi::FL_MSG_LEN - 1] = 0;
+        // SAFETY: NUL-terminated (forced above).
+        let s = unsafe { CStr::from_ptr(self.0.as_ptr()) };
+        let t = s.to_string_lossy().into_owned();
+        if t.is_empty() {
+            "(no message)".into()
+        } else {
+            t
+        }
+    }
+}
+
+/// A status code in words.
+pub fn status_text(status: i32) -> &'static str {
+    match status {
+        abi::FL_OK => "succeeded",
+        abi::FL_ERROR => "reported an error",
+        abi::FL_PANIC => "panicked",
+        _ => "returned an unknown status",
+    }
+}
