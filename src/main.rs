@@ -247,7 +247,7 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            ExitCode::from(run::error_exit_code(&e))
         }
     }
 }
@@ -306,11 +306,11 @@ fn real_main() -> Result<ExitCode> {
             } else {
                 print!("{}", report.to_text());
             }
-            Ok(if report.completed {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            })
+            let code = report.stop_kind.exit_code();
+            if !report.completed {
+                eprintln!("flutterlab run: {} (exit code {code})", report.stop_reason);
+            }
+            Ok(ExitCode::from(code))
         }
         Command::Identify {
             campaign,

@@ -7,13 +7,13 @@ use std::sync::atomic::AtomicBool;
 
 use analysis::{ClassifyOptions, RunClassification, Verdict, classify_run};
 use analysis::{MetricParams, Metrics, Window, metrics};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use recorder::{DeckSample, DerivedSample, EventKind, FlapSample, Frame, WindSample};
 use recorder::{Recorder, RecorderOptions, RunInfo};
 use scenarios::schema::Scenario;
 use serde::Serialize;
 use sim_core::engine::{Engine, RunSummary, StopReason};
-use sim_core::system::{Event, Observer, View};
+use sim_core::system::{Event, Flow, Observer, Phase, View};
 
 use crate::build;
 use crate::rig::{DeckPlant, N_FLAPS, RigParts};
@@ -25,6 +25,8 @@ pub struct RunReport {
     pub recording: Option<PathBuf>,
     /// Why the run ended (`completed`, or the reason it stopped early).
     pub stop_reason: String,
+    /// The class of that reason (decides the exit code of `flutterlab run`).
+    pub stop_kind: StopKind,
     pub completed: bool,
     pub simulated_s: f64,
     /// Largest |h|, mm; |α|, |β|, deg; largest |laser|, mm; largest |flap angle|, deg.
@@ -100,6 +102,100 @@ impl RunReport {
         }
         s
     }
+}
+
+/// Why a run ended, as a class: each has its own exit code of `flutterlab run`
+/// (docs/reliability.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopKind {
+    /// All steps were done (exit 0).
+    Completed,
+    /// The controller (a plugin: error status, caught panic, non-finite or out-of-range
+    /// set-point), an effect plugin or an actuator failed during the run (exit 1).
+    ComponentFault,
+    /// The scenario could not be started: a plugin's `create` failed or panicked (exit 2,
+    /// like every other refused input).
+    NotStarted,
+    /// The state became non-finite (numerical blow-up) or the adaptive solver failed (exit 3).
+    Numerical,
+    /// The recording could not be written (disk full, I/O error) (exit 4).
+    Output,
+    /// A plugin call did not return within its budget, `step_budget_s` (exit 5).
+    Hang,
+    /// Ctrl-C (exit 130, the shell's 128 + SIGINT).
+    Interrupted,
+}
+
+impl StopKind {
+    /// The exit code of `flutterlab run` for a run that ended this way.
+    pub fn exit_code(self) -> u8 {
+        match self {
+            StopKind::Completed => 0,
+            StopKind::ComponentFault => 1,
+            StopKind::NotStarted => 2,
+            StopKind::Numerical => 3,
+            StopKind::Output => 4,
+            StopKind::Hang => 5,
+            StopKind::Interrupted => 130,
+        }
+    }
+
+    fn of(reason: &StopReason) -> Self {
+        match reason {
+            StopReason::Completed => StopKind::Completed,
+            StopReason::NonFinite { .. } | StopReason::SolverFailed { .. } => StopKind::Numerical,
+            StopReason::Interrupted { .. } => StopKind::Interrupted,
+            StopReason::Requested { phase, reason, .. } => match phase {
+                Phase::Observe => StopKind::Output,
+                _ if reason.contains(controllers::plugin::HUNG) => StopKind::Hang,
+                _ => StopKind::ComponentFault,
+            },
+        }
+    }
+}
+
+/// A run that could not start or whose recording failed; `flutterlab run` exits with
+/// [`RunError::exit_code`]. Other errors (a bad scenario) are plain `anyhow` errors (exit 2).
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The run could not start (e.g. a plugin's `create` failed); the recording, if one was
+    /// asked for, holds the reason.
+    #[error("{message}{}", recording_note(.recording))]
+    NotStarted {
+        message: String,
+        recording: Option<PathBuf>,
+    },
+    /// The output folder or the recording could not be created or written.
+    #[error("{message}")]
+    Output {
+        message: String,
+        /// The run's own end, if it ran.
+        stop_reason: Option<String>,
+    },
+}
+
+fn recording_note(r: &Option<PathBuf>) -> String {
+    r.as_ref()
+        .map(|p| format!(" (recording {} says why)", p.display()))
+        .unwrap_or_default()
+}
+
+impl RunError {
+    /// Exit code of `flutterlab run`.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            RunError::NotStarted { .. } => StopKind::NotStarted.exit_code(),
+            RunError::Output { .. } => StopKind::Output.exit_code(),
+        }
+    }
+}
+
+/// The exit code of `flutterlab run` for an error returned by [`run`]: a [`RunError`]'s own,
+/// otherwise 2 (refused input).
+pub fn error_exit_code(e: &anyhow::Error) -> u8 {
+    e.downcast_ref::<RunError>()
+        .map_or(StopKind::NotStarted.exit_code(), RunError::exit_code)
 }
 
 /// Options of a run.
@@ -219,7 +315,11 @@ impl Observer<DeckPlant, RigParts> for RunObserver {
                 self.viewer_error.get_or_insert(e.to_string());
             }
         }
-        sim_core::system::Flow::Continue
+        // Running on without a recording would lose the run: stop at the first failure.
+        if let Some(e) = &self.record_error {
+            return Flow::Stop(format!("the recording failed: {e}"));
+        }
+        Flow::Continue
     }
 
     fn on_event(&mut self, ev: &Event) {
@@ -289,8 +389,6 @@ pub fn run_with(
     let (deck, fit) = build::deck(s)?;
     let x0 = build::initial_state(s, &deck)?;
     let plant = DeckPlant { deck };
-    let mut parts = build::parts(s, &plant)?;
-    customize(&mut parts);
     let mut engine = Engine::new(s.run.engine).map_err(|e| anyhow::anyhow!("run.engine: {e}"))?;
     if let Some(flag) = &opts.interrupt {
         engine = engine.with_interrupt(flag.clone());
@@ -311,19 +409,29 @@ pub fn run_with(
         scenario_text: text.to_string(),
         step_ns,
     };
-    let recorder = match &recording {
-        Some(path) => {
-            if let Some(dir) = path.parent() {
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("creating the output folder {}", dir.display()))?;
-            }
-            Some(
-                Recorder::create(path, &info, &RecorderOptions::default())
-                    .with_context(|| format!("creating the recording {}", path.display()))?,
-            )
-        }
+    let mut recorder = match &recording {
+        Some(path) => Some(create_recorder(path, &info)?),
         None => None,
     };
+    // The discrete parts create the controller (a plugin's `create` runs here): a failure is
+    // recorded as a run that did not start.
+    let mut parts = match build::parts(s, &plant) {
+        Ok(p) => p,
+        Err(e) => {
+            let message = format!("{e:#}");
+            if let Some(mut r) = recorder.take() {
+                let report = not_started(s, &message, recording.clone(), fit.worst_max_rel());
+                let res = r
+                    .write_summary(&report)
+                    .and_then(|_| r.abort(0, format!("not started: {message}")));
+                if let Err(w) = res {
+                    return Err(output_error(&w, Some(&message)).into());
+                }
+            }
+            return Err(RunError::NotStarted { message, recording }.into());
+        }
+    };
+    customize(&mut parts);
     let viewer = match &opts.viewer {
         Some(sink) => Some(
             viewer::Viewer::open(
@@ -394,12 +502,65 @@ pub fn run_with(
         anyhow::bail!("the Rerun stream failed: {e} (run: {})", report.stop_reason);
     }
     if let Some(e) = obs.record_error {
-        anyhow::bail!(
-            "the recording could not be written: {e} (run: {})",
-            report.stop_reason
-        );
+        return Err(RunError::Output {
+            message: format!(
+                "the recording could not be written: {e} (run: {})",
+                report.stop_reason
+            ),
+            stop_reason: Some(report.stop_reason),
+        }
+        .into());
     }
     Ok(report)
+}
+
+/// The output folder and the recording's header; errors name the folder or file.
+fn create_recorder(path: &Path, info: &RunInfo) -> Result<Recorder, RunError> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| RunError::Output {
+            message: format!("cannot create the output folder {}: {e}", dir.display()),
+            stop_reason: None,
+        })?;
+    }
+    Recorder::create(path, info, &RecorderOptions::default()).map_err(|e| RunError::Output {
+        message: format!("cannot create the recording {}: {e}", path.display()),
+        stop_reason: None,
+    })
+}
+
+fn output_error(e: &recorder::RecorderError, run: Option<&str>) -> RunError {
+    RunError::Output {
+        message: format!(
+            "the recording could not be written: {e}{}",
+            run.map(|r| format!(" (run: {r})")).unwrap_or_default()
+        ),
+        stop_reason: run.map(str::to_string),
+    }
+}
+
+/// The summary of a run that did not start.
+fn not_started(s: &Scenario, reason: &str, recording: Option<PathBuf>, fit_err: f64) -> RunReport {
+    RunReport {
+        scenario: s.name.clone(),
+        recording,
+        stop_reason: format!("not started: {reason}"),
+        stop_kind: StopKind::NotStarted,
+        completed: false,
+        simulated_s: 0.0,
+        peak_h_mm: 0.0,
+        peak_alpha_deg: 0.0,
+        peak_beta_deg: 0.0,
+        peak_laser_mm: 0.0,
+        peak_flap_deg: 0.0,
+        verdict: Verdict::Neutral,
+        fluttered: false,
+        diverged: false,
+        classification: None,
+        safety_trip_s: None,
+        control_trigger_s: None,
+        metrics: None,
+        rfa_fit_max_rel_error: fit_err,
+    }
 }
 
 /// The deck's geometry for the viewer, from the scenario's sections and lasers.
@@ -489,6 +650,7 @@ fn summarize(
         scenario: s.name.clone(),
         recording,
         stop_reason: stop_text(&summary.reason),
+        stop_kind: StopKind::of(&summary.reason),
         completed: summary.reason == StopReason::Completed,
         simulated_s: summary.t_end_s,
         peak_h_mm: peak(&ser.h) * 1e3,

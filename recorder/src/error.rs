@@ -15,7 +15,7 @@ pub enum RecorderError {
         source: std::io::Error,
     },
     /// The MCAP library reported an error while writing.
-    #[error("MCAP error on {path}: {source}")]
+    #[error("MCAP error on {path}: {}", chain(.source))]
     Mcap {
         /// The file concerned.
         path: PathBuf,
@@ -66,12 +66,35 @@ pub enum RecorderError {
         /// The JSON type that was given.
         found: &'static str,
     },
+    /// A write after an earlier I/O or MCAP error: the recorder writes nothing more (the file
+    /// holds what was on disk before the first failure, readable up to its last chunk).
+    #[error("{path}: nothing more is written after an earlier error: {first}")]
+    AfterFailure {
+        /// The file.
+        path: PathBuf,
+        /// The first error.
+        first: String,
+    },
     /// A recording does not start with the `/scenario` run header.
     #[error("{path}: the recording has no /scenario run header before its first frame")]
     MissingHeader {
         /// The recording.
         path: PathBuf,
     },
+}
+
+/// An error and its sources (the MCAP library's I/O error hides the OS error in its source).
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        let t = c.to_string();
+        if !s.contains(&t) {
+            s += &format!(": {t}");
+        }
+        cur = c.source();
+    }
+    s
 }
 
 /// Result alias of the recorder crate.

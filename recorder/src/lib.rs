@@ -28,5 +28,8 @@ pub use frame::{
     DeckSample, DerivedSample, Event, EventKind, FLAP_NAMES, FlapSample, Frame, WindSample,
     step_time_s,
 };
-pub use reader::{Columns, EndOfData, Record, Recording, RecordingReader, collect, read_recording};
+pub use reader::{
+    Columns, EndOfData, McapCheck, Record, Recording, RecordingReader, collect, mcap_check,
+    read_recording,
+};
 pub use writer::{Recorder, RecorderOptions, RecordingStats, RunInfo};

@@ -78,11 +78,22 @@ fn decode<T: DeserializeOwned>(topic: &str, data: &[u8]) -> Result<T> {
     })
 }
 
+/// Longest MCAP record the reader accepts (flutterlab writes chunks of
+/// `RecorderOptions::chunk_size_bytes`, 256 KiB by default). Without a limit a damaged length
+/// field overflowed inside the mcap crate (a panic in debug builds, an allocation of
+/// ~8 EB that aborts the process in release; found by fuzzing, measurements/tests/corpus/mcap/).
+/// A longer record ends the readable data like a cut-off file.
+pub const MAX_RECORD_BYTES: usize = 64 << 20;
+
 impl<R: Read> RecordingReader<R> {
     /// Reads from any byte source; `label` names it in errors.
     pub fn from_reader(r: R, label: impl AsRef<Path>) -> Self {
         Self {
-            inner: mcap::io::MessageReader::new(r),
+            inner: mcap::io::MessageReader::new_with_options(
+                r,
+                mcap::sans_io::LinearReaderOptions::default()
+                    .with_record_length_limit(MAX_RECORD_BYTES),
+            ),
             path: label.as_ref().to_path_buf(),
             pending: Pending::default(),
             end: None,
@@ -172,7 +183,27 @@ impl<R: Read> Iterator for RecordingReader<R> {
             return None;
         }
         loop {
-            match self.inner.next() {
+            // mcap 0.26.0 panics on some damaged files (an uncompressed chunk whose inner
+            // record is longer than the chunk: "attempt to subtract with overflow" in its
+            // sans_io/linear_reader.rs; found by fuzzing, measurements/tests/corpus/mcap/).
+            // That ends the readable data like a cut-off file; the reader is not used again.
+            let next = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                self.inner.next()
+            })) {
+                Ok(next) => next,
+                Err(p) => {
+                    let what = p
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| p.downcast_ref::<String>().cloned())
+                        .unwrap_or_default();
+                    self.end = Some(EndOfData::Truncated {
+                        reason: format!("damaged data (the MCAP library failed: {what})"),
+                    });
+                    return None;
+                }
+            };
+            match next {
                 None => {
                     self.end = Some(EndOfData::Complete);
                     return None;
@@ -328,4 +359,60 @@ impl Recording {
         let i = self.frames.partition_point(|f| f.step < step);
         (i < self.frames.len()).then_some(i)
     }
+}
+
+/// What the `mcap` crate's own readers find in a recording: its indexed summary reader
+/// (summary section, statistics, chunk indexes: present only in a finalized file) and its
+/// linear message stream. A check independent of [`RecordingReader`].
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct McapCheck {
+    /// The file has a readable summary section with statistics (it was finished).
+    pub finalized: bool,
+    /// Messages counted by the summary's statistics (0 without a summary).
+    pub summary_message_count: u64,
+    /// Chunk indexes in the summary.
+    pub chunk_indexes: usize,
+    /// Messages the linear stream read, per topic, before the end or the first error.
+    pub streamed: std::collections::BTreeMap<String, u64>,
+    /// The stream's error, if it stopped on one (a cut-off file).
+    pub stream_error: Option<String>,
+}
+
+impl McapCheck {
+    /// All messages the linear stream read.
+    pub fn streamed_total(&self) -> u64 {
+        self.streamed.values().sum()
+    }
+}
+
+/// Read `path` with the `mcap` crate's summary reader and message stream.
+pub fn mcap_check(path: impl AsRef<Path>) -> Result<McapCheck> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|source| RecorderError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut c = McapCheck::default();
+    if let Ok(Some(s)) = mcap::Summary::read(&bytes)
+        && let Some(st) = &s.stats
+    {
+        c.finalized = true;
+        c.summary_message_count = st.message_count;
+        c.chunk_indexes = s.chunk_indexes.len();
+    }
+    match mcap::MessageStream::new(&bytes) {
+        Ok(stream) => {
+            for m in stream {
+                match m {
+                    Ok(m) => *c.streamed.entry(m.channel.topic.clone()).or_default() += 1,
+                    Err(e) => {
+                        c.stream_error = Some(e.to_string());
+                        break;
+                    }
+                }
+            }
+        }
+        Err(e) => c.stream_error = Some(e.to_string()),
+    }
+    Ok(c)
 }

@@ -91,6 +91,8 @@ pub struct Recorder<W: Write + Seek = BufWriter<File>> {
     stats: RecordingStats,
     sequence: u32,
     buf: Vec<u8>,
+    /// The first I/O or MCAP error: after it nothing more is written.
+    failed: Option<String>,
 }
 
 impl Recorder<BufWriter<File>> {
@@ -191,6 +193,7 @@ impl<W: Write + Seek> Recorder<W> {
             stats: RecordingStats::default(),
             sequence: 0,
             buf: Vec::with_capacity(4096),
+            failed: None,
         };
         let header = ScenarioMsg {
             name: info.scenario_name.clone(),
@@ -237,6 +240,7 @@ impl<W: Write + Seek> Recorder<W> {
         time_ns: u64,
         body: &T,
     ) -> Result<()> {
+        self.usable()?;
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, body).map_err(|source| RecorderError::Json {
             topic: topic.to_string(),
@@ -246,7 +250,7 @@ impl<W: Write + Seek> Recorder<W> {
             .writer
             .as_mut()
             .expect("the writer is present until finish consumes the recorder");
-        writer
+        let res = writer
             .write_to_known_channel(
                 &MessageHeader {
                     channel_id,
@@ -259,7 +263,8 @@ impl<W: Write + Seek> Recorder<W> {
             .map_err(|source| RecorderError::Mcap {
                 path: self.path.clone(),
                 source,
-            })?;
+            });
+        self.mark(res)?;
         self.sequence = self.sequence.wrapping_add(1);
         self.stats.messages += 1;
         Ok(())
@@ -375,14 +380,41 @@ impl<W: Write + Seek> Recorder<W> {
     /// Closes the current chunk and flushes it to the underlying writer, so that everything
     /// written so far is readable even if the file is cut off later.
     pub fn flush(&mut self) -> Result<()> {
+        self.usable()?;
         let writer = self
             .writer
             .as_mut()
             .expect("the writer is present until finish consumes the recorder");
-        writer.flush().map_err(|source| RecorderError::Mcap {
+        let res = writer.flush().map_err(|source| RecorderError::Mcap {
             path: self.path.clone(),
             source,
-        })
+        });
+        self.mark(res)
+    }
+
+    /// The first write error, if one occurred (nothing is written after it).
+    pub fn failure(&self) -> Option<&str> {
+        self.failed.as_deref()
+    }
+
+    fn usable(&self) -> Result<()> {
+        match &self.failed {
+            Some(first) => Err(RecorderError::AfterFailure {
+                path: self.path.clone(),
+                first: first.clone(),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Remember the first I/O or MCAP error.
+    fn mark<T>(&mut self, r: Result<T>) -> Result<T> {
+        if let Err(e @ (RecorderError::Io { .. } | RecorderError::Mcap { .. })) = &r
+            && self.failed.is_none()
+        {
+            self.failed = Some(e.to_string());
+        }
+        r
     }
 
     /// Writes the end-of-run summary (any value serializing to a JSON object) at the latest
@@ -429,15 +461,29 @@ impl<W: Write + Seek> Recorder<W> {
     }
 
     fn finish_inner(&mut self) -> Result<(RecordingStats, W)> {
-        let mut writer = self
-            .writer
-            .take()
-            .expect("the writer is present until finish consumes the recorder");
+        let r = self.finish_writer();
+        let r = self.mark(r);
+        if r.is_err() {
+            // A failed finish wrote part of the summary section at most; write no more.
+            if let Some(w) = self.writer.take() {
+                drop(w.into_inner());
+            }
+        }
+        r
+    }
+
+    fn finish_writer(&mut self) -> Result<(RecordingStats, W)> {
+        self.usable()?;
         let mcap_err = |source| RecorderError::Mcap {
             path: self.path.clone(),
             source,
         };
+        let writer = self
+            .writer
+            .as_mut()
+            .expect("the writer is present until finish consumes the recorder");
         writer.finish().map_err(mcap_err)?;
+        let writer = self.writer.take().expect("present (above)");
         let mut inner = writer.into_inner();
         inner.flush().map_err(|source| RecorderError::Io {
             path: self.path.clone(),
@@ -449,7 +495,12 @@ impl<W: Write + Seek> Recorder<W> {
 
 impl<W: Write + Seek> Drop for Recorder<W> {
     fn drop(&mut self) {
-        if self.writer.is_some() {
+        if self.failed.is_some() {
+            // Write nothing after a failure (mcap's own Drop would try to finish).
+            if let Some(w) = self.writer.take() {
+                drop(w.into_inner());
+            }
+        } else if self.writer.is_some() {
             let step = self.last_step;
             let _ = self.write_event(step, EventKind::Abort, "recorder dropped without finish()");
             let _ = self.finish_inner();

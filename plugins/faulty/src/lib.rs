@@ -1,19 +1,21 @@
 //! A test plugin that misbehaves on purpose, to show the host survives plugin faults. It
 //! holds every flap at `angle_deg` until `t_s > fault_time_s`, then, by `fault`:
 //! 0 nothing, 1 panics, 2 returns NaN set-points, 3 returns an error status,
-//! 4 returns a set-point of 60° (beyond the 45° hard stop), 5 panics in `create`.
+//! 4 returns a set-point of 60° (beyond the 45° hard stop), 5 panics in `create`,
+//! 6 hangs in `step` (sleeps `hang_s`), 7 hangs in `create` (sleeps `hang_s`).
 //! Not an example to copy: see `plugins/template`.
 
 use flutterlab_plugin_abi::{FlBoardInputs, FlFlapSetpoints, ParamDef, Plugin, export_plugin};
 
-pub const PARAMS: [ParamDef; 3] = [
+pub const PARAMS: [ParamDef; 4] = [
     ParamDef {
         name: c"fault",
         unit: c"1",
-        description: c"0 none, 1 panic, 2 NaN, 3 error status, 4 out of range, 5 panic in create",
+        description: c"0 none, 1 panic, 2 NaN, 3 error status, 4 out of range, 5 panic in create, \
+            6 hang in step, 7 hang in create",
         default_value: 0.0,
         min: 0.0,
-        max: 5.0,
+        max: 7.0,
     },
     ParamDef {
         name: c"fault_time_s",
@@ -31,12 +33,21 @@ pub const PARAMS: [ParamDef; 3] = [
         min: -30.0,
         max: 30.0,
     },
+    ParamDef {
+        name: c"hang_s",
+        unit: c"s",
+        description: c"how long a hang (fault 6 or 7) sleeps before returning",
+        default_value: 3600.0,
+        min: 0.0,
+        max: 1e6,
+    },
 ];
 
 pub struct Faulty {
     fault: u32,
     fault_time_s: f64,
     angle_rad: f64,
+    hang_s: f64,
 }
 
 impl Plugin for Faulty {
@@ -47,10 +58,14 @@ impl Plugin for Faulty {
         if p[0] == 5.0 {
             panic!("faulty plugin: panic in create as asked (fault = 5)");
         }
+        if p[0] == 7.0 {
+            std::thread::sleep(std::time::Duration::from_secs_f64(p[3]));
+        }
         Ok(Self {
             fault: p[0] as u32,
             fault_time_s: p[1],
             angle_rad: p[2].to_radians(),
+            hang_s: p[3],
         })
     }
 
@@ -69,6 +84,7 @@ impl Plugin for Faulty {
                     ));
                 }
                 4 => out.rad[5] = 60f64.to_radians(),
+                6 => std::thread::sleep(std::time::Duration::from_secs_f64(self.hang_s)),
                 _ => {}
             }
         }
