@@ -9,6 +9,7 @@ pub mod effect_plugin;
 pub mod flutter_cmd;
 pub mod identify;
 pub mod plugin_cmd;
+pub mod regress;
 pub mod report;
 pub mod rig;
 pub mod run;

@@ -5,7 +5,9 @@ mod it_diagnose;
 mod it_effects;
 mod it_flutter_cli;
 mod it_identify;
+mod it_invariants;
 mod it_plugins;
+mod it_regress;
 mod it_report;
 mod it_scenario_errors;
 #[path = "it/sim_common.rs"]
