@@ -187,6 +187,21 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run the regression suite against the stored baselines (regression/<name>.csv).
+    Regress {
+        /// Rewrite the baselines (deliberately) and say what changed.
+        #[arg(long)]
+        rebaseline: bool,
+        /// Only the case of this name.
+        #[arg(long)]
+        only: Option<String>,
+        /// Tolerance on each channel's max error normalized by the baseline channel's range.
+        #[arg(long, default_value_t = flutterlab::regress::DEFAULT_TOLERANCE)]
+        tolerance: f64,
+        /// Folder of the baselines.
+        #[arg(long, default_value = "regression")]
+        dir: PathBuf,
+    },
     /// Export a recording as the rig-style measurement table.
     Export {
         /// Recording (.mcap).
@@ -426,6 +441,27 @@ fn real_main() -> Result<ExitCode> {
             };
             flutterlab::diagnose::cli_fit(&campaign, &effects, out, &outputs)?;
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Regress {
+            rebaseline,
+            only,
+            tolerance,
+            dir,
+        } => {
+            let opts = flutterlab::regress::RegressOptions {
+                dir,
+                only,
+                tolerance,
+                rebaseline,
+                ..Default::default()
+            };
+            let report = flutterlab::regress::regress(&opts)?;
+            print!("{}", report.to_text());
+            Ok(if report.pass() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            })
         }
         Command::Export {
             recording,
