@@ -233,10 +233,14 @@ impl LoadedCampaign {
     /// Reads and validates a manifest.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| MeasurementError::Io {
-            path: path.to_path_buf(),
-            what: "cannot read the campaign manifest",
-            source,
+        let text = scenarios::read_text(path).map_err(|e| match e {
+            scenarios::ScenarioError::Io { source, .. } => MeasurementError::Io {
+                path: path.to_path_buf(),
+                what: "cannot read the campaign manifest",
+                source,
+            },
+            // Not UTF-8: located at the first bad byte.
+            source => MeasurementError::Scenario { run: None, source },
         })?;
         Self::from_str(&text, path)
     }
@@ -319,12 +323,7 @@ impl LoadedCampaign {
         };
         let path = self.scenario_path(run);
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(&path).map_err(|source| {
-            wrap(scenarios::ScenarioError::Io {
-                file: name.clone(),
-                source,
-            })
-        })?;
+        let text = scenarios::read_text(&path).map_err(wrap)?;
         let overrides = self
             .overrides(run)
             .iter()

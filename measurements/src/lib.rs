@@ -42,7 +42,22 @@ pub fn read(path: &Path, opts: &ReadOptions) -> Result<Measurement> {
 /// Reads a flutterlab recording: its frames' lasers, encoder angles and pitot wind. A
 /// cut-off recording is accepted with a note in the repairs.
 pub fn read_mcap(path: &Path, opts: &ReadOptions) -> Result<Measurement> {
-    let rec = recorder::read_recording(path).map_err(|source| MeasurementError::Recording {
+    let file = std::fs::File::open(path).map_err(|source| MeasurementError::Io {
+        path: path.to_path_buf(),
+        what: "cannot open",
+        source,
+    })?;
+    read_mcap_from(std::io::BufReader::new(file), path, opts)
+}
+
+/// [`read_mcap`] from any reader; `path` names it in messages.
+pub fn read_mcap_from<R: std::io::Read>(
+    r: R,
+    path: &Path,
+    opts: &ReadOptions,
+) -> Result<Measurement> {
+    let reader = recorder::RecordingReader::from_reader(r, path);
+    let rec = recorder::collect(reader).map_err(|source| MeasurementError::Recording {
         path: path.to_path_buf(),
         source,
     })?;

@@ -252,10 +252,14 @@ pub(crate) fn assemble(path: &Path, raw: RawTable, opts: &ReadOptions) -> Result
     // 1. Valid times must increase; the period is the median step between them.
     let valid: Vec<usize> = (0..n).filter(|&i| raw.cols[0][i].is_some()).collect();
     if valid.len() < 2 {
+        // Located at the only valid time, else at the first row.
         return Err(err(
-            None,
+            Some(valid.first().map_or(lines[0], |&i| lines[i])),
             Some(t_col),
-            format!("{} valid time(s): at least 2 are needed", valid.len()),
+            format!(
+                "{} valid time(s) in the whole column: at least 2 are needed",
+                valid.len()
+            ),
         ));
     }
     let t_of = |i: usize| raw.cols[0][i].unwrap_or(f64::NAN);
@@ -278,7 +282,12 @@ pub(crate) fn assemble(path: &Path, raw: RawTable, opts: &ReadOptions) -> Result
     }
     let dt = median(steps);
     if !(dt.is_finite() && dt > 0.0) {
-        return Err(err(None, Some(t_col), format!("bad sample period {dt} s")));
+        // Times too far apart to subtract (e.g. ±1e308): located at the first valid time.
+        return Err(err(
+            Some(lines[valid[0]]),
+            Some(t_col),
+            format!("bad sample period {dt} s (median step between valid times)"),
+        ));
     }
 
     // 2. Rebuild missing times from the neighbours.

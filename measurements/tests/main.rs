@@ -4,3 +4,5 @@
 #![allow(clippy::needless_range_loop)]
 
 mod cases;
+#[path = "../../scenarios/tests/fuzz_support/mod.rs"]
+mod fuzz_support;

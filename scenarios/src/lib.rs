@@ -20,7 +20,7 @@ pub mod schema;
 
 pub use load::{
     from_str_named, from_str_named_with, from_str_validated, load_ron, load_ron_with,
-    load_validated,
+    load_validated, read_text,
 };
 pub use overrides::Override;
 

@@ -233,9 +233,34 @@ pub fn from_str_validated<T: DeserializeOwned + Validate>(
 
 fn read(path: &Path) -> Result<(String, String), ScenarioError> {
     let name = path.display().to_string();
-    std::fs::read_to_string(path)
-        .map(|t| (t, name.clone()))
-        .map_err(|source| ScenarioError::Io { file: name, source })
+    read_text(path).map(|t| (t, name))
+}
+
+/// Reads a text file; bytes that are not UTF-8 are an error located at their line and
+/// column (not only "stream did not contain valid UTF-8").
+pub fn read_text(path: impl AsRef<Path>) -> Result<String, ScenarioError> {
+    let path = path.as_ref();
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| ScenarioError::Io {
+        file: name.clone(),
+        source,
+    })?;
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        // The prefix before `at` is valid UTF-8.
+        let before = std::str::from_utf8(&bytes[..at]).unwrap_or_default();
+        let (line, col) = line_col(before, at);
+        ScenarioError::Parse(Box::new(Diagnostic {
+            line: Some(line),
+            col: Some(col),
+            message: format!(
+                "the file is not UTF-8 text: byte 0x{:02x} cannot start or continue a character here",
+                bytes[at]
+            ),
+            ..Diagnostic::file_only(&name)
+        }))
+    })
 }
 
 /// Read and deserialize a RON file.

@@ -125,7 +125,14 @@ struct Parser<'a> {
     s: &'a [u8],
     text: &'a str,
     pos: usize,
+    /// Values open around `pos` (see [`MAX_DEPTH`]).
+    depth: usize,
 }
+
+/// Deepest nesting of values the span parser follows. It recurses per level, so without a
+/// bound a deeply nested file (fuzzing: 20 000 `[`) overflowed the stack and aborted the
+/// process; ron itself stops at 128 levels, so no document ron accepts is refused here.
+pub(crate) const MAX_DEPTH: usize = 256;
 
 fn is_ident_start(c: u8) -> bool {
     c.is_ascii_alphabetic() || c == b'_'
@@ -140,6 +147,7 @@ impl<'a> Parser<'a> {
             s: text.as_bytes(),
             text,
             pos: 0,
+            depth: 0,
         }
     }
     fn err<T>(&self, msg: impl Into<String>) -> Result<T, SyntaxError> {
@@ -317,6 +325,16 @@ impl<'a> Parser<'a> {
         Ok(())
     }
     fn value(&mut self) -> Result<Node, SyntaxError> {
+        if self.depth >= MAX_DEPTH {
+            self.skip_ws()?;
+            return self.err(format!("values nested deeper than {MAX_DEPTH} levels"));
+        }
+        self.depth += 1;
+        let v = self.value_inner();
+        self.depth -= 1;
+        v
+    }
+    fn value_inner(&mut self) -> Result<Node, SyntaxError> {
         self.skip_ws()?;
         let start = self.pos;
         let Some(c) = self.peek() else {

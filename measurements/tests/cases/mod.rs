@@ -2,5 +2,6 @@
 
 mod campaign;
 mod damaged;
+mod fuzz;
 mod mcap;
 mod process;
