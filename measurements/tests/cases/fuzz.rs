@@ -16,7 +16,7 @@ use recorder::{Frame, Recorder, RecorderOptions, RunInfo};
 
 use crate::fuzz_support::{
     assert_starts, check_error, config, corpus_files, guarded, mutate_binary, mutate_text, ops,
-    random_bytes, saving_on_failure,
+    random_bytes, save_if_asked_named, saving_on_failure,
 };
 
 fn root() -> PathBuf {
@@ -331,4 +331,32 @@ fn corpus_recordings_replay() {
             &f.display().to_string(),
         );
     }
+}
+
+/// The input that made mcap 0.26.0 panic ("attempt to subtract with overflow"): an
+/// uncompressed chunk whose first inner record claims more bytes than the chunk holds (its
+/// CRC zeroed, as a writer without CRCs leaves it). Now the readable data ends there.
+#[test]
+fn a_chunk_record_longer_than_its_chunk_ends_the_readable_data() {
+    let mut b = small_chunk_recording();
+    let u64_at = |b: &[u8], i: usize| u64::from_le_bytes(b[i..i + 8].try_into().expect("8"));
+    let mut i = 8; // after the magic
+    let chunk = loop {
+        let (op, len) = (b[i], u64_at(&b, i + 1) as usize);
+        if op == 0x06 {
+            break i + 9;
+        }
+        i += 9 + len;
+    };
+    // start, end, uncompressed size (u64 each), CRC (u32), compression (u32 length + text),
+    // then the records' length (u64) and the records.
+    let crc = chunk + 24;
+    let comp_len = u32::from_le_bytes(b[crc + 4..crc + 8].try_into().expect("4")) as usize;
+    let records_len_at = crc + 8 + comp_len;
+    let records_len = u64_at(&b, records_len_at);
+    let first = records_len_at + 8;
+    b[crc..crc + 4].copy_from_slice(&0u32.to_le_bytes());
+    b[first + 1..first + 9].copy_from_slice(&(records_len + 1000).to_le_bytes());
+    save_if_asked_named("chunk_record_longer_than_chunk.mcap", &b);
+    check_mcap(&b, "a chunk record longer than its chunk");
 }

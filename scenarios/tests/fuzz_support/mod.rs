@@ -86,6 +86,14 @@ pub fn save_if_asked(prefix: &str, ext: &str, bytes: &[u8]) {
     let _ = std::fs::write(dir.join(format!("{prefix}_{h:016x}.{ext}")), bytes);
 }
 
+/// Writes `bytes` to `$FUZZ_SAVE_CORPUS/<name>` when that variable is set.
+pub fn save_if_asked_named(name: &str, bytes: &[u8]) {
+    if let Some(dir) = std::env::var_os("FUZZ_SAVE_CORPUS") {
+        let _ = std::fs::create_dir_all(&dir);
+        let _ = std::fs::write(Path::new(&dir).join(name), bytes);
+    }
+}
+
 /// The files of a corpus folder, sorted (empty if it does not exist).
 pub fn corpus_files(dir: &Path) -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
