@@ -150,10 +150,10 @@ fn deck_state() -> impl Strategy<Value = [f64; 6]> {
 }
 
 proptest! {
-    #![proptest_config(cfg(6, 0x0e11))]
+    #![proptest_config(cfg(8, 0x0e11))]
 
     /// (i) No wind, no damping, flaps fixed: energy conserved over 60 s to RK4's bound, for
-    /// random initial displacements and rates, with and without eccentricity (6 cases).
+    /// random initial displacements and rates, with and without eccentricity (8 cases).
     #[test]
     fn energy_is_conserved_without_wind_and_damping(
         q0 in deck_state(),
@@ -256,12 +256,13 @@ fn the_deck_is_symmetric_about_midspan() {
 }
 
 proptest! {
-    #![proptest_config(cfg(6, 0x5e11))]
+    #![proptest_config(cfg(12, 0x5e11))]
 
-    /// (ii) A negated release gives the negated response bit for bit (every operation of the
-    /// model with fixed zero flaps, linear laws and round-half-away quantization is odd), and
-    /// the release mirrored about midspan gives the mirrored response to round-off
-    /// (1e-13 of the peak, about 450 ε; measured ≤ 1.5e-15: the section sums run in the other order). 6 cases.
+    /// (ii) A negated release gives the negated response bit for bit: every operation of
+    /// this model (RFA aerodynamics, the linear pitch law and its delay line, ideal actuators,
+    /// round-half-away laser quantization) is odd. The release mirrored about midspan gives the
+    /// mirrored response to round-off: 1e-13 of the peak (about 450 ε; measured ≤ 1.5e-15),
+    /// since the section sums run in the other order. 12 cases.
     #[test]
     fn negated_and_mirrored_releases_give_negated_and_mirrored_responses(q0 in deck_state()) {
         let s = controlled(&[]);
@@ -289,12 +290,12 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(cfg(6, 0x5a9e))]
+    #![proptest_config(cfg(12, 0x5a9e))]
 
     /// (iii) Superposition in the linear case (8 m/s, RFA aerodynamics, leading-edge pitch law,
     /// no laser quantization, no safety trip, flaps far from their limit): the response to
-    /// a + b equals the sum of the responses to a and to b within 1e-13 of their peaks (about 450 ε;
-    /// measured ≤ 4.4e-15). 6 cases.
+    /// a + b equals the sum of the responses to a and to b within 1e-13 of their peaks
+    /// (about 450 ε; measured ≤ 4.4e-15). 12 cases.
     #[test]
     fn linear_responses_superpose(a in deck_state(), b in deck_state()) {
         let mut s = controlled(&[]);
