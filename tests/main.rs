@@ -3,6 +3,7 @@
 mod it_compare;
 mod it_diagnose;
 mod it_effects;
+mod it_faults;
 mod it_flutter_cli;
 mod it_identify;
 mod it_invariants;
