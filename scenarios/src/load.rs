@@ -290,7 +290,9 @@ pub fn load_validated<T: DeserializeOwned + Validate>(
 /// Locate each issue's field in the document: the line of the field's value, or of its
 /// struct when the file leaves the field to its default, or the override that set it. A
 /// path the document does not contain (e.g. computed by the validator) falls back to the
-/// first line writing its last segment as a field (`name:`), else to the file alone.
+/// first line writing its last segment as a field (`name:`), else to the innermost value
+/// of the path that the document writes (or the override that wrote it), else to the file
+/// alone.
 fn locate_issues(
     name: &str,
     original: &str,
@@ -302,7 +304,13 @@ fn locate_issues(
     issues
         .iter()
         .map(|issue| {
-            let segs: Vec<String> = issue.field.split('.').map(str::to_string).collect();
+            // Dots, and list indices also as `name[i]` (effect validation writes
+            // `effects[0].wake_shadowing.strength`).
+            let segs: Vec<String> = issue
+                .field
+                .split(['.', '['])
+                .map(|s| s.strip_suffix(']').unwrap_or(s).to_string())
+                .collect();
             let found = doc
                 .as_ref()
                 .and_then(|d| overrides::locate(&edited.text, &d.root, &segs).ok());
@@ -315,8 +323,17 @@ fn locate_issues(
                 }
                 None => {
                     let last = segs.last().map(String::as_str).unwrap_or("");
-                    match find_field_text(original, last) {
-                        Some(o) => {
+                    // The innermost value of the path that the document does write.
+                    let prefix = doc.as_ref().and_then(|d| {
+                        (1..segs.len()).rev().find_map(|k| {
+                            match overrides::locate(&edited.text, &d.root, &segs[..k]) {
+                                Ok(Target::Value(n)) => Some(n.start),
+                                _ => None,
+                            }
+                        })
+                    });
+                    match (find_field_text(original, last), prefix) {
+                        (Some(o), _) => {
                             let (line, col) = line_col(original, o);
                             Diagnostic {
                                 line: Some(line),
@@ -324,7 +341,8 @@ fn locate_issues(
                                 ..Diagnostic::file_only(name)
                             }
                         }
-                        None => Diagnostic::file_only(name),
+                        (None, Some(o)) => locate_offset(name, original, edited, overrides, o),
+                        (None, None) => Diagnostic::file_only(name),
                     }
                 }
             };

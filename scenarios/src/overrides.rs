@@ -572,6 +572,23 @@ fn seg_index(seg: &str) -> Option<usize> {
     seg.parse().ok()
 }
 
+/// `seg` names the variant `name`, as written (`WakeShadowing`) or in snake case
+/// (`wake_shadowing`, as effect validation names it).
+fn names_variant(name: Option<&str>, seg: &str) -> bool {
+    let Some(name) = name else { return false };
+    if name == seg {
+        return true;
+    }
+    let mut snake = String::with_capacity(name.len() + 4);
+    for (k, c) in name.chars().enumerate() {
+        if c.is_ascii_uppercase() && k > 0 {
+            snake.push('_');
+        }
+        snake.push(c.to_ascii_lowercase());
+    }
+    snake == seg
+}
+
 /// Follow `segs` from `node`; errors say which prefix of the path failed and why.
 pub(crate) fn locate<'n>(
     text: &str,
@@ -595,7 +612,7 @@ pub(crate) fn locate<'n>(
                 if let Some(f) = fields.iter().find(|f| f.name == seg) {
                     node = &f.value;
                     i += 1;
-                } else if name.as_deref() == Some(seg) {
+                } else if names_variant(name.as_deref(), seg) {
                     i += 1;
                 } else if i + 1 == segs.len() {
                     return Ok(Target::Missing {
@@ -619,7 +636,7 @@ pub(crate) fn locate<'n>(
                 items,
                 bracket,
             } => {
-                if name.as_deref() == Some(seg) {
+                if names_variant(name.as_deref(), seg) {
                     i += 1;
                 } else if name.is_some() && !bracket && items.len() == 1 {
                     node = &items[0]; // newtype wrapper: transparent
