@@ -19,6 +19,7 @@ use crate::adaptive;
 use crate::error::SimError;
 use crate::rk4::Rk4;
 use crate::schedule::{EngineConfig, IntegratorConfig, Schedule};
+use crate::snapshot::{EngineSnapshot, Snapshot};
 use crate::system::{ContinuousSystem, Ctx, DiscreteParts, Event, Flow, Observer, Phase, View};
 
 /// Why a run ended.
@@ -201,19 +202,8 @@ impl Engine {
         }
         match self.cfg.integrator {
             IntegratorConfig::Rk4 { dt_s } => {
-                let substeps = crate::schedule::integer_ratio(
-                    "base_step_s",
-                    self.schedule.dt_s,
-                    "integrator.dt_s",
-                    dt_s,
-                )?;
-                let mut stepper = Rk4Stepper {
-                    rk4: Rk4::new(n),
-                    substeps,
-                    h_s: self.schedule.dt_s / substeps as f64,
-                    count: 0,
-                };
-                Ok(self.run_loop(&mut stepper, plant, parts, x0, n_steps, observers))
+                let mut stepper = self.rk4_stepper(n, dt_s, 0)?;
+                Ok(self.run_loop(&mut stepper, plant, parts, x0, 0, n_steps, observers))
             }
             IntegratorConfig::Adaptive {
                 method,
@@ -231,18 +221,102 @@ impl Engine {
                     rtol,
                     atol,
                     max_steps,
-                    |stepper| self.run_loop(stepper, plant, parts, x0, n_steps, observers),
+                    |stepper| self.run_loop(stepper, plant, parts, x0, 0, n_steps, observers),
                 )
             }
         }
     }
 
+    /// The complete dynamic state at the end of a run (`summary` of a run of `parts`), to be
+    /// continued with [`Self::resume`] ([`crate::snapshot`]).
+    pub fn snapshot<D: Snapshot>(
+        &self,
+        summary: &RunSummary,
+        parts: &D,
+    ) -> EngineSnapshot<D::State> {
+        EngineSnapshot {
+            step: summary.steps,
+            state: summary.final_state.clone(),
+            integrator_steps: summary.integrator_steps,
+            parts: parts.snapshot(),
+        }
+    }
+
+    /// Continue a run from `snap` up to step `n_steps` (the same end step count as a run
+    /// from 0 would be given): `parts` (built from the same configuration) are restored
+    /// from the snapshot first. Observers see the steps after `snap.step` (the snapshot's
+    /// own step was seen by the run that took it). RK4 only.
+    pub fn resume<P, D>(
+        &self,
+        plant: &P,
+        parts: &mut D,
+        snap: &EngineSnapshot<D::State>,
+        n_steps: u64,
+        observers: &mut [&mut dyn Observer<P, D>],
+    ) -> Result<RunSummary, SimError>
+    where
+        P: ContinuousSystem,
+        D: DiscreteParts<P> + Snapshot,
+    {
+        let n = plant.n_states();
+        if snap.state.len() != n {
+            return Err(SimError::StateLength {
+                expected: n,
+                got: snap.state.len(),
+            });
+        }
+        if snap.step > n_steps {
+            return Err(SimError::Snapshot(format!(
+                "snapshot at step {} is past the end step {n_steps}",
+                snap.step
+            )));
+        }
+        let IntegratorConfig::Rk4 { dt_s } = self.cfg.integrator else {
+            return Err(SimError::Snapshot(
+                "resuming needs the RK4 integrator (the adaptive solver's history is not \
+                 part of a snapshot)"
+                    .into(),
+            ));
+        };
+        parts
+            .restore(&snap.parts)
+            .map_err(|e| SimError::Snapshot(format!("parts: {e}")))?;
+        let mut stepper = self.rk4_stepper(n, dt_s, snap.integrator_steps)?;
+        Ok(self.run_loop(
+            &mut stepper,
+            plant,
+            parts,
+            &snap.state,
+            snap.step,
+            n_steps,
+            observers,
+        ))
+    }
+
+    /// RK4 at `dt_s` (dividing the base step) for `n` states, `count` steps already taken.
+    fn rk4_stepper(&self, n: usize, dt_s: f64, count: u64) -> Result<Rk4Stepper, SimError> {
+        let substeps = crate::schedule::integer_ratio(
+            "base_step_s",
+            self.schedule.dt_s,
+            "integrator.dt_s",
+            dt_s,
+        )?;
+        Ok(Rk4Stepper {
+            rk4: Rk4::new(n),
+            substeps,
+            h_s: self.schedule.dt_s / substeps as f64,
+            count,
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
     fn run_loop<P, D>(
         &self,
         stepper: &mut dyn Advance<P>,
         plant: &P,
         parts: &mut D,
         x0: &[f64],
+        k0: u64,
         n_steps: u64,
         observers: &mut [&mut dyn Observer<P, D>],
     ) -> RunSummary
@@ -253,17 +327,20 @@ impl Engine {
         let s = self.schedule;
         let mut x = x0.to_vec();
         let mut events: Vec<Event> = Vec::with_capacity(64);
-        let mut k: u64 = 0;
+        let mut k: u64 = k0;
 
         let reason = 'run: {
             if let Some(index) = first_non_finite(&x) {
                 break 'run StopReason::NonFinite {
-                    step: 0,
-                    t_s: 0.0,
+                    step: k0,
+                    t_s: s.time_s(k0),
                     index,
                 };
             }
-            if let Some(r) = observe(0, 0.0, &x, plant, parts, observers) {
+            // A resumed run's first step was observed by the run that took the snapshot.
+            if k0 == 0
+                && let Some(r) = observe(0, 0.0, &x, plant, parts, observers)
+            {
                 break 'run r;
             }
             while k < n_steps {

@@ -51,6 +51,10 @@ pub enum SimError {
     /// The adaptive solver could not be set up.
     #[error("adaptive solver setup failed: {0}")]
     SolverSetup(String),
+    /// A snapshot that cannot be resumed (wrong integrator, step past the end, parts that do
+    /// not fit).
+    #[error("snapshot: {0}")]
+    Snapshot(String),
     /// An invalid wind configuration.
     #[error("wind configuration: {0}")]
     Wind(String),

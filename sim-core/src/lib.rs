@@ -12,6 +12,7 @@ pub mod error;
 pub mod rk4;
 pub mod safety;
 pub mod schedule;
+pub mod snapshot;
 pub mod system;
 pub mod wind;
 
@@ -20,5 +21,6 @@ pub use error::SimError;
 pub use rk4::Rk4;
 pub use safety::{SafetyConfig, SafetySwitch};
 pub use schedule::{AdaptiveMethod, EngineConfig, IntegratorConfig, Schedule};
+pub use snapshot::{EngineSnapshot, Snapshot};
 pub use system::{ContinuousSystem, Ctx, DiscreteParts, Event, Flow, Observer, Phase, View};
 pub use wind::{WindConfig, WindField, WindSample};

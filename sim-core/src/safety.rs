@@ -28,8 +28,9 @@ impl Default for SafetyConfig {
     }
 }
 
-/// The record of a trip.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The record of a trip (the switch's dynamic state, [`crate::Snapshot::State`] of
+/// [`SafetySwitch`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Trip {
     /// Step at which it tripped.
     pub step: u64,
@@ -44,6 +45,17 @@ pub struct Trip {
 pub struct SafetySwitch {
     threshold_m: f64,
     trip: Option<Trip>,
+}
+
+impl crate::snapshot::Snapshot for SafetySwitch {
+    type State = Option<Trip>;
+    fn snapshot(&self) -> Self::State {
+        self.trip
+    }
+    fn restore(&mut self, state: &Self::State) -> Result<(), String> {
+        self.trip = *state;
+        Ok(())
+    }
 }
 
 impl SafetySwitch {

@@ -283,12 +283,25 @@ struct Mode {
     phase_cycles: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct SwitchOff {
+/// The wind's dynamic state: the switch-off, if it happened (turbulence is a function of the
+/// step alone). [`crate::Snapshot::State`] of [`WindField`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SwitchOff {
     step: u64,
     t_s: f64,
     speed_mps: f64,
     distance_m: f64,
+}
+
+impl crate::snapshot::Snapshot for WindField {
+    type State = Option<SwitchOff>;
+    fn snapshot(&self) -> Self::State {
+        self.off
+    }
+    fn restore(&mut self, state: &Self::State) -> Result<(), String> {
+        self.off = *state;
+        Ok(())
+    }
 }
 
 /// The wind field, built from a [`WindConfig`]. `sample` does not allocate.

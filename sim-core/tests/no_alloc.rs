@@ -1,7 +1,8 @@
-//! The step loop (RK4) and wind sampling do not allocate: counted with a global allocator.
+//! The step loop (RK4) and wind sampling do not allocate: counted with a global allocator,
+//! per thread (the test harness's own threads allocate at any time).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use sim_core::wind::{SpanwiseCoherence, TurbulenceConfig, WindConfig, WindField};
 use sim_core::{
@@ -10,11 +11,17 @@ use sim_core::{
 };
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocs() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        let _ = ALLOCS.try_with(|a| a.set(a.get() + 1));
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -90,11 +97,11 @@ fn allocations_of_run(n_steps: u64) -> usize {
         seen: 0.0,
     };
     let mut obs = Sum(0.0);
-    let before = ALLOCS.load(Ordering::Relaxed);
+    let before = allocs();
     let s = e
         .run(&Sys, &mut parts, &[0.01, 0.0], n_steps, &mut [&mut obs])
         .unwrap();
-    let after = ALLOCS.load(Ordering::Relaxed);
+    let after = allocs();
     assert_eq!(s.steps, n_steps);
     assert!(obs.0.is_finite());
     after - before
