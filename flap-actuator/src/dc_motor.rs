@@ -9,6 +9,8 @@
 use crate::config::{AntiWindup, DcMotorConfig, MotionProfile};
 use crate::error::{ActuatorError, steps_per};
 use crate::plant::{MotorPlant, PlantState};
+use crate::snapshot::{ActuatorSnapshot, DcMotorSnapshot};
+use crate::torque::HeldTorque;
 use crate::{FlapActuator, FlapEnvironment, FlapState};
 
 /// Largest magnitudes seen since the last reset, over every internal tick.
@@ -240,7 +242,20 @@ impl DcMotorActuator {
             .max(self.profile.position_rad.abs());
     }
 
-    fn current_tick(&mut self, env: &FlapEnvironment) {
+    /// The external torque of `env` as a function of the flap angle, for one advance.
+    fn held_torque(&self, env: &FlapEnvironment) -> HeldTorque {
+        HeldTorque::new(
+            self.cfg.gravity,
+            self.cfg.wind,
+            self.cfg.edge,
+            env.wind_mps,
+            env.flow_angle_offset_rad,
+            env.deck_pitch_rad,
+            env.reaction_torque_nm,
+        )
+    }
+
+    fn current_tick(&mut self, torque: &HeldTorque) {
         let c = self.cfg.controller;
         let t = c.current_period_s;
         // PI current loop.
@@ -259,7 +274,7 @@ impl DcMotorActuator {
         let eta = self.cfg.gear.efficiency;
         let flap_angle = self.x.angle_rad / n;
         let flap_rate = self.x.speed_rad_s / n;
-        let tau_ext = self.external_torque_nm(flap_angle, env);
+        let tau_ext = torque.at(flap_angle);
         let tau_load = if tau_ext * flap_rate > 0.0 {
             eta * tau_ext / n // the load drives the motor
         } else {
@@ -321,11 +336,12 @@ impl FlapActuator for DcMotorActuator {
     ) -> Result<FlapState, ActuatorError> {
         steps_per(dt_s, self.cfg.controller.position_period_s, "position loop")?;
         let ticks = steps_per(dt_s, self.cfg.controller.current_period_s, "current loop")?;
+        let torque = self.held_torque(env);
         for _ in 0..ticks {
             if self.tick.is_multiple_of(self.ticks_per_position) {
                 self.position_update(setpoint_rad);
             }
-            self.current_tick(env);
+            self.current_tick(&torque);
             self.tick += 1;
         }
         Ok(self.state())
@@ -347,5 +363,63 @@ impl FlapActuator for DcMotorActuator {
 
     fn reset(&mut self) {
         self.reset_at(0.0);
+    }
+
+    fn snapshot(&self) -> ActuatorSnapshot {
+        let (x, p, e) = (self.x, self.profile, self.extremes);
+        ActuatorSnapshot::DcMotor(DcMotorSnapshot {
+            plant: [x.current_a, x.speed_rad_s, x.angle_rad],
+            tick: self.tick,
+            current_integral_v: self.current_integral_v,
+            voltage_v: self.voltage_v,
+            position_integral_a: self.position_integral_a,
+            derivative_a: self.derivative_a,
+            previous_error_rad: self.previous_error_rad,
+            first_update: self.first_update,
+            current_command_a: self.current_command_a,
+            measured_flap_rad: self.measured_flap_rad,
+            profile: [p.position_rad, p.velocity_rad_s, p.acceleration_rad_s2],
+            accel_flap_rad_s2: self.accel_flap_rad_s2,
+            extremes: [
+                e.voltage_v,
+                e.current_command_a,
+                e.angle_rad,
+                e.reference_rad,
+            ],
+        })
+    }
+
+    fn restore(&mut self, s: &ActuatorSnapshot) -> Result<(), ActuatorError> {
+        let ActuatorSnapshot::DcMotor(d) = s else {
+            return Err(ActuatorError::SnapshotModel {
+                actuator: "DcMotor",
+                snapshot: s.model(),
+            });
+        };
+        self.x = d.plant_state();
+        self.tick = d.tick;
+        self.current_integral_v = d.current_integral_v;
+        self.voltage_v = d.voltage_v;
+        self.position_integral_a = d.position_integral_a;
+        self.derivative_a = d.derivative_a;
+        self.previous_error_rad = d.previous_error_rad;
+        self.first_update = d.first_update;
+        self.current_command_a = d.current_command_a;
+        self.measured_flap_rad = d.measured_flap_rad;
+        let [position_rad, velocity_rad_s, acceleration_rad_s2] = d.profile;
+        self.profile = ProfileState {
+            position_rad,
+            velocity_rad_s,
+            acceleration_rad_s2,
+        };
+        self.accel_flap_rad_s2 = d.accel_flap_rad_s2;
+        let [voltage_v, current_command_a, angle_rad, reference_rad] = d.extremes;
+        self.extremes = Extremes {
+            voltage_v,
+            current_command_a,
+            angle_rad,
+            reference_rad,
+        };
+        Ok(())
     }
 }

@@ -21,6 +21,12 @@ pub enum ActuatorError {
         period_s: f64,
         loop_name: &'static str,
     },
+    /// A snapshot of another actuator model was given to `restore`.
+    #[error("cannot restore a {actuator} actuator from a snapshot of model {snapshot}")]
+    SnapshotModel {
+        actuator: &'static str,
+        snapshot: &'static str,
+    },
     /// Calibration of the reduced model failed.
     #[error("calibration failed: {0}")]
     Calibration(String),

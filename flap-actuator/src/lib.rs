@@ -17,6 +17,7 @@ pub mod error;
 pub mod metrics;
 pub mod plant;
 pub mod reduced;
+pub mod snapshot;
 pub mod torque;
 
 use serde::{Deserialize, Serialize};
@@ -30,7 +31,8 @@ pub use dc_motor::DcMotorActuator;
 pub use error::ActuatorError;
 pub use plant::{MotorPlant, PlantState};
 pub use reduced::{IdealActuator, SecondOrderLagActuator, SecondOrderLagConfig};
-pub use torque::{FlapEdge, GravityTorque, LiftModel, WindTorque};
+pub use snapshot::{ActuatorSnapshot, DcMotorSnapshot};
+pub use torque::{FlapEdge, GravityTorque, HeldTorque, LiftModel, WindTorque};
 
 /// What the flap's surroundings impose on it during one plant step (held over the step).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -83,6 +85,11 @@ pub trait FlapActuator: Send {
     fn state(&self) -> FlapState;
     /// Back to rest at 0 rad with all controller states cleared.
     fn reset(&mut self);
+    /// Its complete dynamic state (plant, loops, counters).
+    fn snapshot(&self) -> ActuatorSnapshot;
+    /// Back into a state from [`Self::snapshot`] of an actuator of the same model and
+    /// configuration.
+    fn restore(&mut self, s: &ActuatorSnapshot) -> Result<(), ActuatorError>;
 }
 
 /// The actuator model of a scenario.

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::Limits;
 use crate::error::{ActuatorError, check_positive};
+use crate::snapshot::ActuatorSnapshot;
 use crate::{FlapActuator, FlapEnvironment, FlapState};
 
 /// θ̈ = ω² (r − θ) − 2 ζ ω θ̇, with r the setpoint after the software limit and an optional
@@ -133,6 +134,28 @@ impl FlapActuator for SecondOrderLagActuator {
     fn reset(&mut self) {
         self.reset_at(0.0);
     }
+
+    fn snapshot(&self) -> ActuatorSnapshot {
+        ActuatorSnapshot::SecondOrderLag([
+            self.x[0],
+            self.x[1],
+            self.reference_rad,
+            self.accel_rad_s2,
+        ])
+    }
+
+    fn restore(&mut self, s: &ActuatorSnapshot) -> Result<(), ActuatorError> {
+        let ActuatorSnapshot::SecondOrderLag([angle, rate, reference, accel]) = *s else {
+            return Err(ActuatorError::SnapshotModel {
+                actuator: "SecondOrderLag",
+                snapshot: s.model(),
+            });
+        };
+        self.x = Vector2::new(angle, rate);
+        self.reference_rad = reference;
+        self.accel_rad_s2 = accel;
+        Ok(())
+    }
 }
 
 /// Follows the (software-limited) setpoint exactly; rate and acceleration are backward
@@ -194,5 +217,22 @@ impl FlapActuator for IdealActuator {
 
     fn reset(&mut self) {
         self.reset_at(0.0);
+    }
+
+    fn snapshot(&self) -> ActuatorSnapshot {
+        ActuatorSnapshot::Ideal([self.angle_rad, self.rate_rad_s, self.accel_rad_s2])
+    }
+
+    fn restore(&mut self, s: &ActuatorSnapshot) -> Result<(), ActuatorError> {
+        let ActuatorSnapshot::Ideal([angle, rate, accel]) = *s else {
+            return Err(ActuatorError::SnapshotModel {
+                actuator: "Ideal",
+                snapshot: s.model(),
+            });
+        };
+        self.angle_rad = angle;
+        self.rate_rad_s = rate;
+        self.accel_rad_s2 = accel;
+        Ok(())
     }
 }

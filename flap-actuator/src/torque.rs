@@ -197,3 +197,105 @@ impl WindTorque {
         Ok(())
     }
 }
+
+/// The external hinge torque (gravity + wind + a constant torque) as a function of the flap
+/// angle alone, for an environment held over an actuator step: everything that does not
+/// depend on the angle is computed once in [`HeldTorque::new`], and [`HeldTorque::at`] needs
+/// one `sin_cos` per call instead of five transcendental calls. It equals the sum of
+/// [`GravityTorque::torque_nm`], [`WindTorque::torque_nm`] and the constant to rounding
+/// (gravity through cos(θ_w − ψ) = cos θ_w cos ψ + sin θ_w sin ψ with ψ = θ_w − δ − α_deck;
+/// the seed's stall sine at θ_s = 30° through sin 3θ = sin θ (3 − 4 sin² θ)); beyond ±90°
+/// of flow angle it falls back to the direct formulas.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldTorque {
+    gravity: Option<(GravityTorque, FlapEdge)>,
+    wind: Option<WindTorque>,
+    /// e · r_G · m · g.
+    g_coef: f64,
+    /// −x_W · ½ ρ U² A.
+    w_coef: f64,
+    /// Flow angle minus flap angle (deck pitch + incidence), rad.
+    offset_rad: f64,
+    /// Deck pitch, rad.
+    pitch_rad: f64,
+    /// sin, cos of ψ = offset − pitch.
+    sin_psi: f64,
+    cos_psi: f64,
+    wind_mps: f64,
+    constant_nm: f64,
+}
+
+impl HeldTorque {
+    /// The torque of `gravity` and `wind` (either may be absent) on a flap on `edge`, with
+    /// wind speed `wind_mps`, flow angle offset `offset_rad` (deck pitch + incidence), deck
+    /// pitch `pitch_rad`, plus `constant_nm`.
+    pub fn new(
+        gravity: Option<GravityTorque>,
+        wind: Option<WindTorque>,
+        edge: FlapEdge,
+        wind_mps: f64,
+        offset_rad: f64,
+        pitch_rad: f64,
+        constant_nm: f64,
+    ) -> Self {
+        let g_coef = gravity.map_or(0.0, |g| edge.sign() * g.cg_offset_m * g.mass_kg * g.g_m_s2);
+        let w_coef = wind.map_or(0.0, |w| {
+            -w.aero_center_downwind_of_hinge_m
+                * (0.5 * w.air_density_kg_m3 * wind_mps * wind_mps * w.area_m2)
+        });
+        let (sin_psi, cos_psi) = (offset_rad - pitch_rad).sin_cos();
+        HeldTorque {
+            gravity: gravity.map(|g| (g, edge)),
+            wind,
+            g_coef,
+            w_coef,
+            offset_rad,
+            pitch_rad,
+            sin_psi,
+            cos_psi,
+            wind_mps,
+            constant_nm,
+        }
+    }
+
+    /// The torque at flap angle `angle_rad`, N m, positive towards +δ.
+    #[inline]
+    pub fn at(&self, angle_rad: f64) -> f64 {
+        let theta = angle_rad + self.offset_rad;
+        if theta.abs() > std::f64::consts::FRAC_PI_2 {
+            return self.direct(angle_rad);
+        }
+        let (s, c) = theta.sin_cos();
+        let mut tau = self.constant_nm;
+        if self.gravity.is_some() {
+            // cos(δ + α_deck) = cos(θ − ψ)
+            tau += self.g_coef * (c * self.cos_psi + s * self.sin_psi);
+        }
+        if let Some(w) = &self.wind {
+            let cl = match w.lift {
+                // the seed's θ_s = 30°: sin(π θ / (2 θ_s)) = sin 3θ
+                LiftModel::StallSine {
+                    cl_max,
+                    stall_angle_deg,
+                } if stall_angle_deg == 30.0 && theta.abs() < 2.0 * 30f64.to_radians() => {
+                    cl_max * s * (3.0 - 4.0 * s * s)
+                }
+                lift => lift.cl(theta),
+            };
+            // F_L |cos θ| + F_D |sin θ| with C_D = C_D90 sin θ, |θ| ≤ 90°.
+            tau += self.w_coef * (cl * c + w.cd_90 * s * s.abs());
+        }
+        tau
+    }
+
+    /// The direct formulas (any angle).
+    pub fn direct(&self, angle_rad: f64) -> f64 {
+        let g = self
+            .gravity
+            .map_or(0.0, |(g, e)| g.torque_nm(e, angle_rad, self.pitch_rad));
+        let w = self.wind.map_or(0.0, |w| {
+            w.torque_nm(self.wind_mps, angle_rad + self.offset_rad)
+        });
+        g + w + self.constant_nm
+    }
+}
