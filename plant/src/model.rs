@@ -33,7 +33,7 @@
 //!   this runs.
 
 use aero_rfa::rfa::RogerRfa;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{LU, Matrix3, U3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::effects::{ActiveEffects, Effect, MAX_SECTIONS};
@@ -190,7 +190,16 @@ pub struct AeroelasticDeck {
     aero: AeroParams,
     /// Right-hand-side effects; `None`: the baseline model.
     effects: Option<Box<ActiveEffects>>,
+    /// Apparent-mass matrix M_a of every section (independent of U).
+    apparent_mass: Vec<Matrix3<f64>>,
+    /// LU of the locked (M_s − Σ_{j loaded} M_a,j) for every set of loaded sections (bit j of
+    /// the index: U_j > 0), up to [`MAX_CACHED_SECTIONS`] sections; `None` if singular.
+    lhs_lu: Vec<Option<LU<f64, U3, U3>>>,
 }
+
+/// Decks with up to this many sections keep the LU of their left-hand side for every set of
+/// loaded sections (2^n matrices); larger decks factor it at every evaluation.
+const MAX_CACHED_SECTIONS: usize = 8;
 
 impl AeroelasticDeck {
     /// Build and validate the model: one `RogerRfa` per section, in section order.
@@ -232,7 +241,12 @@ impl AeroelasticDeck {
             locks[ROLL] = true;
         }
         let couplings = sections.iter().map(Section::flap_coupling).collect();
-        Ok(Self {
+        let apparent_mass = sections
+            .iter()
+            .zip(&rfa)
+            .map(|(sec, r)| apparent_mass(sec, r, &aero))
+            .collect();
+        let mut deck = Self {
             matrices: StructuralMatrices {
                 mass: structure.mass_matrix(),
                 damping: structure.damping_matrix(),
@@ -247,7 +261,39 @@ impl AeroelasticDeck {
             n_states: n,
             aero,
             effects: None,
-        })
+            apparent_mass,
+            lhs_lu: Vec::new(),
+        };
+        if deck.sections.len() <= MAX_CACHED_SECTIONS {
+            deck.lhs_lu = (0..1usize << deck.sections.len())
+                .map(|mask| {
+                    let lu = deck.lhs(mask).lu();
+                    lu.is_invertible().then_some(lu)
+                })
+                .collect();
+        }
+        Ok(deck)
+    }
+
+    /// The locked left-hand side M_s − Σ M_a,j over the sections in `mask` (bit j: U_j > 0),
+    /// subtracted in section order.
+    fn lhs(&self, mask: usize) -> Matrix3<f64> {
+        let mut lhs = self.matrices.mass;
+        for (j, ma) in self.apparent_mass.iter().enumerate() {
+            if mask & (1 << j) != 0 {
+                lhs -= ma;
+            }
+        }
+        for (i, &locked) in self.locks.iter().enumerate() {
+            if locked {
+                for k in 0..3 {
+                    lhs[(i, k)] = 0.0;
+                    lhs[(k, i)] = 0.0;
+                }
+                lhs[(i, i)] = 1.0;
+            }
+        }
+        lhs
     }
 
     /// Install effects: the damping coupling is added to C (c_hα in the heave row, pitch
@@ -379,8 +425,8 @@ impl AeroelasticDeck {
         let v = Vector3::new(x[3], x[4], x[5]);
         let b = self.aero.width_m;
         let rho = self.aero.air_density_kg_m3;
-        let mut lhs = self.matrices.mass;
         let mut f = -(self.matrices.stiffness * q) - self.matrices.damping * v;
+        let mut mask = 0usize;
         let n_sec = self.sections.len();
         // Flap effectiveness l1..ln, t1..tn (exactly 1 without effects).
         let mut eta = [1.0; 2 * MAX_SECTIONS];
@@ -435,27 +481,8 @@ impl AeroelasticDeck {
                 f[HEAVE] += lift;
                 f[PITCH] += moment;
                 f[ROLL] += y * lift;
-                // Apparent mass of the deck columns: force = M_a · (ḧ, α̈, β̈), with
-                // q_d B (B/U)² / B = ½ρB² per unit span for ḧ_j, ½ρB³ for α̈ (lift row),
-                // one more B for the moment row.
-                let kl = 0.5 * rho * b * b * sec.span_m;
-                let a2 = &rfa.a2;
-                let l_h = kl * a2[0][0];
-                let l_a = kl * b * a2[0][1];
-                let m_h = kl * b * a2[1][0];
-                let m_a = kl * b * b * a2[1][1];
-                let ma = Matrix3::new(
-                    l_h,
-                    l_a,
-                    y * l_h,
-                    m_h,
-                    m_a,
-                    y * m_h,
-                    y * l_h,
-                    y * l_a,
-                    y * y * l_h,
-                );
-                lhs -= ma;
+                // Apparent mass of the deck columns: on the left-hand side (`Self::lhs`).
+                mask |= 1 << j;
                 if let Some(d) = dlag.as_deref_mut() {
                     let o = range.start - N_DECK_STATES;
                     rfa.lag_derivatives(u, b, &qd, lag, &mut d[o..o + range.len()]);
@@ -472,16 +499,18 @@ impl AeroelasticDeck {
 
         for (i, &locked) in self.locks.iter().enumerate() {
             if locked {
-                for k in 0..3 {
-                    lhs[(i, k)] = 0.0;
-                    lhs[(k, i)] = 0.0;
-                }
-                lhs[(i, i)] = 1.0;
                 f[i] = 0.0;
             }
         }
-        lhs.lu().solve(&f).unwrap_or_else(|| {
-            panic!("singular deck mass matrix (structure + apparent mass): {lhs}")
+        let solved = match self.lhs_lu.get(mask) {
+            Some(lu) => lu.as_ref().and_then(|lu| lu.solve(&f)),
+            None => self.lhs(mask).lu().solve(&f),
+        };
+        solved.unwrap_or_else(|| {
+            panic!(
+                "singular deck mass matrix (structure + apparent mass): {}",
+                self.lhs(mask)
+            )
         })
     }
 
@@ -569,6 +598,30 @@ impl AeroelasticDeck {
             o.leading = -(c.s_l_kg_m * hdd + c.i_l_kg_m2 * acc[PITCH]);
         }
     }
+}
+
+/// Apparent mass of the deck columns of one section: force = M_a · (ḧ, α̈, β̈), with
+/// q_d B (B/U)² / B = ½ρB² per unit span for ḧ_j, ½ρB³ for α̈ (lift row), one more B for the
+/// moment row; independent of U.
+fn apparent_mass(sec: &Section, rfa: &RogerRfa, aero: &AeroParams) -> Matrix3<f64> {
+    let (b, rho, y) = (aero.width_m, aero.air_density_kg_m3, sec.y_m);
+    let kl = 0.5 * rho * b * b * sec.span_m;
+    let a2 = &rfa.a2;
+    let l_h = kl * a2[0][0];
+    let l_a = kl * b * a2[0][1];
+    let m_h = kl * b * a2[1][0];
+    let m_a = kl * b * b * a2[1][1];
+    Matrix3::new(
+        l_h,
+        l_a,
+        y * l_h,
+        m_h,
+        m_a,
+        y * m_h,
+        y * l_h,
+        y * l_a,
+        y * y * l_h,
+    )
 }
 
 /// The sections of a deck as a scenario gives them.
