@@ -1,13 +1,21 @@
 //! `flutterlab bench`: simulated seconds per wall second of the rig, as a ratio (machines are
 //! shared and noisy: the ratio, the median of several repeats, is what to compare).
+//!
+//! What is timed is the engine's step loop on a built model ([`Prepared`]): the deck (with its
+//! RFA fit), the initial state and the engine are built once, the discrete parts (controller,
+//! actuators, wind) are rebuilt before every repeat outside the timing, and no observer runs.
+//! `docs/performance.md` has the figures and the criterion benches (`benches/speed.rs`).
 
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use scenarios::schema::{ActuatorsConfig, Scenario};
 use serde::Serialize;
+use sim_core::engine::{Engine, RunSummary, StopReason};
+use sim_core::system::Observer;
 
-use crate::run::{RunOptions, run};
+use crate::build;
+use crate::rig::{DeckPlant, RigParts};
 
 /// One benchmark case.
 #[derive(Debug, Clone, Serialize)]
@@ -20,29 +28,109 @@ pub struct BenchCase {
     pub realtime_ratio: f64,
 }
 
-/// Run `s` with full DC-motor actuators and with ideal actuators, no recording, `repeats`
-/// times each; report the median real-time ratio.
-pub fn bench(s: &Scenario, duration_s: f64, repeats: usize) -> Result<Vec<BenchCase>> {
-    let mut out = Vec::new();
-    for (name, act) in [
+/// A scenario built for timing its step loop.
+pub struct Prepared {
+    scenario: Scenario,
+    plant: DeckPlant,
+    x0: Vec<f64>,
+    engine: Engine,
+    n_steps: u64,
+}
+
+impl Prepared {
+    /// Build the deck, the initial state and the engine of `s` for `s.run.duration_s`.
+    pub fn new(s: &Scenario) -> Result<Self> {
+        let (deck, _) = build::deck(s)?;
+        let x0 = build::initial_state(s, &deck)?;
+        let engine = Engine::new(s.run.engine).map_err(|e| anyhow::anyhow!("run.engine: {e}"))?;
+        let n_steps = engine
+            .schedule()
+            .steps_for(s.run.duration_s)
+            .map_err(|e| anyhow::anyhow!("run.duration_s: {e}"))?;
+        Ok(Self {
+            scenario: s.clone(),
+            plant: DeckPlant { deck },
+            x0,
+            engine,
+            n_steps,
+        })
+    }
+
+    /// Fresh discrete parts (controller, actuators, wind, sensors) at step 0.
+    pub fn parts(&self) -> Result<RigParts> {
+        build::parts(&self.scenario, &self.plant)
+    }
+
+    /// Simulated duration, s.
+    pub fn duration_s(&self) -> f64 {
+        self.scenario.run.duration_s
+    }
+
+    /// Run the step loop with `parts` (from [`Self::parts`]) and no observer; an error if the
+    /// run did not complete.
+    pub fn run(&self, parts: &mut RigParts) -> Result<RunSummary> {
+        self.run_observed(parts, &mut [])
+    }
+
+    /// [`Self::run`] with observers.
+    pub fn run_observed(
+        &self,
+        parts: &mut RigParts,
+        observers: &mut [&mut dyn Observer<DeckPlant, RigParts>],
+    ) -> Result<RunSummary> {
+        let summary = self
+            .engine
+            .run(&self.plant, parts, &self.x0, self.n_steps, observers)
+            .with_context(|| format!("simulating {}", self.scenario.name))?;
+        anyhow::ensure!(
+            summary.reason == StopReason::Completed,
+            "{}: {:?}",
+            self.scenario.name,
+            summary.reason
+        );
+        Ok(summary)
+    }
+
+    /// Median wall time of `repeats` runs, s (parts rebuilt outside the timing).
+    pub fn median_wall_s(&self, repeats: usize) -> Result<f64> {
+        let mut walls = Vec::with_capacity(repeats.max(1));
+        for _ in 0..repeats.max(1) {
+            let mut parts = self.parts()?;
+            let t0 = Instant::now();
+            self.run(&mut parts)?;
+            walls.push(t0.elapsed().as_secs_f64());
+        }
+        walls.sort_by(f64::total_cmp);
+        Ok(walls[walls.len() / 2])
+    }
+}
+
+/// `s` with every flap on `actuators` and `duration_s` of run.
+pub fn with_actuators(s: &Scenario, actuators: ActuatorsConfig, duration_s: f64) -> Scenario {
+    let mut sc = s.clone();
+    sc.actuators = actuators;
+    sc.run.duration_s = duration_s;
+    sc
+}
+
+/// The two cases: full DC-motor actuators and ideal actuators.
+pub fn cases() -> [(&'static str, ActuatorsConfig); 2] {
+    [
         (
             "full SmartBridge (8 DC-motor actuators)",
             ActuatorsConfig::SmartBridgeFull,
         ),
         ("ideal actuators", ActuatorsConfig::Ideal),
-    ] {
-        let mut sc = s.clone();
-        sc.actuators = act;
-        sc.run.duration_s = duration_s;
-        let mut walls = Vec::with_capacity(repeats);
-        for _ in 0..repeats.max(1) {
-            let t0 = Instant::now();
-            let r = run(&sc, "", &RunOptions::default())?;
-            anyhow::ensure!(r.completed, "{name}: {}", r.stop_reason);
-            walls.push(t0.elapsed().as_secs_f64());
-        }
-        walls.sort_by(f64::total_cmp);
-        let wall_s = walls[walls.len() / 2];
+    ]
+}
+
+/// Run `s` with full DC-motor actuators and with ideal actuators, no recording, `repeats`
+/// times each; report the median real-time ratio of the step loop.
+pub fn bench(s: &Scenario, duration_s: f64, repeats: usize) -> Result<Vec<BenchCase>> {
+    let mut out = Vec::new();
+    for (name, act) in cases() {
+        let p = Prepared::new(&with_actuators(s, act, duration_s))?;
+        let wall_s = p.median_wall_s(repeats)?;
         out.push(BenchCase {
             name: name.into(),
             simulated_s: duration_s,
