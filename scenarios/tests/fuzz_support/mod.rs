@@ -500,13 +500,10 @@ pub fn check_error(e: &ScenarioError, name: &str, overrides: bool, label: &str) 
         !ds.is_empty(),
         "{label}: an error without a diagnostic: {text}"
     );
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(
-        lines.len(),
-        ds.len(),
-        "{label}: one line per diagnostic: {text}"
-    );
-    for (d, line) in ds.iter().zip(lines) {
+    // One diagnostic a line (a diagnostic quoting text with a line break spans more).
+    let each: Vec<String> = ds.iter().map(|d| d.to_string()).collect();
+    assert_eq!(text, each.join("\n"), "{label}: one diagnostic a line");
+    for (d, line) in ds.iter().zip(each.iter().map(String::as_str)) {
         assert!(
             !d.message.trim().is_empty(),
             "{label}: empty message: {text}"
