@@ -263,6 +263,152 @@ pub fn nrmse_fit(y: &[f64], yhat: &[f64]) -> f64 {
     analysis::sysid::fit_percent(y, yhat).unwrap_or(f64::NEG_INFINITY)
 }
 
+/// One run's free decay as a sum of modes: two damped oscillations (the deck's coupled
+/// modes) and `n` real exponentials (the aerodynamic lag states' decays that the release
+/// excites), plus an offset per channel:
+///
+///   y_c(t) = o_c + Σ_j Re(R_cj e^{s_j t}) + Σ_k r_ck e^{−λ_k t},  c ∈ {h, α}.
+///
+/// The 4-state model of [`fit_state_matrix`] has no room for the real poles; near flutter,
+/// where the heave-like mode decays faster than the slow lag pole, it bends its modes to
+/// absorb the tail (measured: at 90 % of U_f its heave-like mode is 3.9 % high in ω and 20 %
+/// high in ζ; this fit is within 0.1 %). The mode shapes are the residue ratios
+/// (the displacement part of each eigenvector), which is all the derivative inversion needs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModalFit {
+    /// s_j = −σ_j + iω_j of the lower (heave-like) and the higher (pitch-like) mode, 1/s.
+    pub s: [Complex<f64>; 2],
+    /// Residues R_hj, R_αj of each mode (m, rad).
+    pub residues: [[Complex<f64>; 2]; 2],
+    /// Decay rates λ_k of the real exponentials, 1/s.
+    pub real_rates: Vec<f64>,
+    /// NRMSE fit of (h, α), %.
+    pub fit_pct: [f64; 2],
+    /// Levenberg–Marquardt iterations used.
+    pub iterations: usize,
+}
+
+impl ModalFit {
+    /// The modes as [`mode_shapes`] gives them: (s_j, α/h of the lower mode, h/α of the
+    /// higher mode).
+    pub fn shapes(&self) -> [(Complex<f64>, Complex<f64>); 2] {
+        let r = &self.residues;
+        [
+            (self.s[0], r[0][1] / r[0][0]),
+            (self.s[1], r[1][0] / r[1][1]),
+        ]
+    }
+}
+
+/// The design matrix of [`ModalFit`] for nonlinear parameters θ = (σ₁, ω₁, σ₂, ω₂, λ…).
+fn modal_basis(theta: &[f64], dt_s: f64, n: usize) -> DMatrix<f64> {
+    let n_real = theta.len() - 4;
+    DMatrix::from_fn(n, 5 + n_real, |i, c| {
+        let t = i as f64 * dt_s;
+        match c {
+            0 => 1.0,
+            1..=4 => {
+                let j = (c - 1) / 2;
+                let (sigma, omega) = (theta[2 * j], theta[2 * j + 1]);
+                let e = (-sigma * t).exp();
+                if c % 2 == 1 {
+                    e * (omega * t).cos()
+                } else {
+                    e * (omega * t).sin()
+                }
+            }
+            _ => (-theta[4 + c - 5] * t).exp(),
+        }
+    })
+}
+
+/// Linear least squares of each channel on the basis (SVD, small singular values dropped).
+fn modal_coefficients(basis: &DMatrix<f64>, q: [&[f64]; 2]) -> Option<[DVector<f64>; 2]> {
+    let svd = basis.clone().svd(true, true);
+    let tol = 1e-10 * svd.singular_values.max();
+    let solve = |y: &[f64]| svd.solve(&DVector::from_column_slice(y), tol).ok();
+    Some([solve(q[0])?, solve(q[1])?])
+}
+
+/// Fit [`ModalFit`] by variable projection: Levenberg–Marquardt on the decay rates and
+/// frequencies, the residues and offsets by linear least squares at every step, each channel
+/// scaled by its RMS. `start` gives the two modes (e.g. from [`fit_state_matrix`]);
+/// `real_rates` the starts of the real exponentials' rates (bounded to [0.02, 100] 1/s).
+pub fn fit_modal(
+    dt_s: f64,
+    q: [&[f64]; 2],
+    start: [Complex<f64>; 2],
+    real_rates: &[f64],
+    opts: &FitOptions,
+) -> Result<ModalFit> {
+    let n = q[0].len();
+    if n < 20 || q[1].len() != n {
+        bail!("a modal fit needs at least 20 samples of equal-length channels (got {n})");
+    }
+    let scale = [rms(q[0]), rms(q[1])];
+    if scale.iter().any(|s| !(*s > 0.0)) {
+        bail!("a channel is constant over the identification window");
+    }
+    let qs: [Vec<f64>; 2] = std::array::from_fn(|c| q[c].iter().map(|v| v / scale[c]).collect());
+    let qs_ref = [qs[0].as_slice(), qs[1].as_slice()];
+    let mut theta0 = vec![-start[0].re, start[0].im, -start[1].re, start[1].im];
+    theta0.extend_from_slice(real_rates);
+    let mut bounds = vec![
+        (-10.0, 50.0),
+        (0.5 * start[0].im, 2.0 * start[0].im),
+        (-10.0, 50.0),
+        (0.5 * start[1].im, 2.0 * start[1].im),
+    ];
+    bounds.extend(real_rates.iter().map(|_| (0.02, 100.0)));
+    let residual = |theta: &[f64], out: &mut [f64]| {
+        let basis = modal_basis(theta, dt_s, n);
+        match modal_coefficients(&basis, qs_ref) {
+            Some(coef) => {
+                for c in 0..2 {
+                    let fit = &basis * &coef[c];
+                    for i in 0..n {
+                        out[c * n + i] = qs[c][i] - fit[i];
+                    }
+                }
+            }
+            None => out.fill(1e150),
+        }
+    };
+    let lm_opts = analysis::sysid::LmOptions {
+        max_iterations: opts.max_iterations,
+        ftol: opts.tolerance,
+        fd_abs_floor: 1e-2,
+        ..Default::default()
+    };
+    let res = analysis::sysid::lm(residual, 2 * n, &theta0, &bounds, &lm_opts)
+        .map_err(|e| anyhow::anyhow!("modal fit: {e}"))?;
+    let theta = res.p;
+    let basis = modal_basis(&theta, dt_s, n);
+    let coef = modal_coefficients(&basis, qs_ref)
+        .ok_or_else(|| anyhow::anyhow!("modal fit: singular least squares"))?;
+    let mut modes: Vec<(Complex<f64>, [Complex<f64>; 2])> = (0..2)
+        .map(|j| {
+            let s = Complex::new(-theta[2 * j], theta[2 * j + 1]);
+            let r = std::array::from_fn(|c| {
+                Complex::new(coef[c][1 + 2 * j], -coef[c][2 + 2 * j]) * scale[c]
+            });
+            (s, r)
+        })
+        .collect();
+    modes.sort_by(|a, b| a.0.im.total_cmp(&b.0.im));
+    let fit_pct = std::array::from_fn(|c| {
+        let y: Vec<f64> = (&basis * &coef[c]).iter().map(|v| v * scale[c]).collect();
+        nrmse_fit(q[c], &y)
+    });
+    Ok(ModalFit {
+        s: [modes[0].0, modes[1].0],
+        residues: [modes[0].1, modes[1].1],
+        real_rates: theta[4..].to_vec(),
+        fit_pct,
+        iterations: res.iterations,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

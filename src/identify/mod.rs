@@ -50,7 +50,7 @@ use recorder::Frame;
 use scenarios::schema::Scenario;
 use serde::Serialize;
 
-pub use fit::{FitOptions, StateMatrixFit, fit_state_matrix};
+pub use fit::{FitOptions, ModalFit, StateMatrixFit, fit_modal, fit_state_matrix};
 
 /// Which flaps follow the deck pitch in a run (the seed's cases I–IV).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
@@ -185,6 +185,18 @@ pub struct IdentifyConfig {
     /// Passes of the mode-coupling correction of the derivatives (0: the seed's plain
     /// Eq 10.15, each column at its mode's K).
     pub mode_correction_passes: usize,
+    /// In the correction passes, also account for each mode's decay: the identified forces
+    /// equal the transfer matrix at the mode's complex eigenvalue s, not at iω
+    /// ([`corrected_derivatives`]).
+    pub decay_correction: bool,
+    /// Solve both modes of a run together for the two columns ([`coupled_derivatives`])
+    /// instead of Eq 10.15 and its correction; `mode_correction_passes` then counts the
+    /// passes that shift the modes' frequencies by the previous pass's fits.
+    pub coupled_inversion: bool,
+    /// Starts of the decay rates (1/s) of the real exponentials of the per-run modal fit
+    /// ([`fit::fit_modal`]), whose modes then replace the 4-state fit's in the wind runs;
+    /// empty: the 4-state fit's modes (the seed's).
+    pub lag_rate_starts_per_s: Vec<f64>,
     /// The window starts this long after the release, s (0: the seed's choice).
     pub window_delay_s: f64,
     /// The per-run fit.
@@ -192,6 +204,18 @@ pub struct IdentifyConfig {
 }
 
 impl IdentifyConfig {
+    /// The seed's own method on top of [`Self::from_scenario`]: the 4-state fit's modes and
+    /// the plain Eq 10.15 (biased near flutter, docs/identify.md).
+    pub fn seed_method(self) -> Self {
+        Self {
+            mode_correction_passes: 0,
+            decay_correction: false,
+            coupled_inversion: false,
+            lag_rate_starts_per_s: Vec::new(),
+            ..self
+        }
+    }
+
     /// The settings for a deck described by a scenario: its ρ and B, and its spring
     /// stiffness (the one structural value assumed known) per unit of the reference span.
     pub fn from_scenario(s: &Scenario) -> Result<Self> {
@@ -206,7 +230,10 @@ impl IdentifyConfig {
             orders: TABLE_10_6_ORDERS,
             u_red_margin: 0.25,
             release_threshold_rad: 3e-4,
-            mode_correction_passes: 0,
+            mode_correction_passes: 3,
+            decay_correction: false,
+            coupled_inversion: true,
+            lag_rate_starts_per_s: vec![1.0, 5.0],
             window_delay_s: 0.0,
             fit: FitOptions::default(),
         })
@@ -289,6 +316,8 @@ pub struct RunEstimate {
     pub repeat: u32,
     /// The state-matrix fit.
     pub fit: StateMatrixFit,
+    /// The modal fit with real exponentials (wind runs, when configured).
+    pub modal: Option<ModalFit>,
     /// K of the heave-like and the pitch-like mode (wind runs), –.
     pub k: Option<[f64; 2]>,
     /// H1*, H2*, H3*, H4*, A1*, A2*, A3*, A4* (modified for controlled runs).
@@ -508,6 +537,9 @@ struct WindRun {
     u: f64,
     k: [f64; 2],
     shapes: [(Complex<f64>, Complex<f64>); 2],
+    /// The aerodynamic forces along each mode, G_j = Q(s_j) φ_j = M (s_j² + s_j C̄_mech +
+    /// K̄_mech) φ_j, φ₁ = (1, ρ₁), φ₂ = (μ₂, 1).
+    g: [[Complex<f64>; 2]; 2],
 }
 
 /// Weighted polynomial fits of one case's deck derivatives.
@@ -536,43 +568,111 @@ fn fit_deck(
         .collect()
 }
 
-/// Eq 10.15 with the other mode's share removed. Along mode j the identified linear forces
-/// equal the true ones: (iω_j C_ae + K_ae) φ_j = Q(K_j) φ_j. With φ₁ = (1, ρ₁) (heave-like)
-/// the h column at K₁ is Q_·h = (iω₁C + K)_·h + ((iω₁C + K)_·α − Q_·α(K₁)) ρ₁, the α column at
-/// K₂ likewise with φ₂ = (μ₂, 1); Q_·α(K₁) and Q_·h(K₂) come from the previous pass's fits.
-/// With ρ₁ = μ₂ = 0 this is Eq 10.15.
-fn corrected_derivatives(w: &WindRun, fits: &[FittedDerivative], cfg: &IdentifyConfig) -> [f64; 8] {
+/// One column of the aerodynamic transfer matrix from the previous pass's fits: the loads
+/// per unit span (lift, moment) per unit h (`col` 0) or α (`col` 1) for harmonic motion at
+/// ω (Eq 9.2 with ḣ = iωh): h column q K² (H4* + iH1*), q B K² (A4* + iA1*); α column
+/// q B K² (H3* + iH2*), q B² K² (A3* + iA2*), q = ½ρU², K = Bω/U.
+fn fitted_column(
+    fits: &[FittedDerivative],
+    col: usize,
+    u: f64,
+    omega: f64,
+    cfg: &IdentifyConfig,
+) -> [Complex<f64>; 2] {
+    use DerivativeName as N;
     let b = cfg.width_m;
-    let q = 0.5 * cfg.air_density_kg_m3 * w.u * w.u;
-    let val = |name: DerivativeName, k: f64| {
+    let k = b * omega / u;
+    let val = |name: DerivativeName| {
         fits.iter().find(|f| f.name == name).map_or(0.0, |f| {
             f.polynomial
                 .eval_with(2.0 * PI / k, Extrapolation::Polynomial)
         })
     };
-    let lin = |k: f64, r: usize, c: usize| {
-        let omega = k * w.u / b;
-        Complex::new(w.fk[(r, c)], omega * w.fc[(r, c)])
+    let s = 0.5 * cfg.air_density_kg_m3 * u * u * k * k;
+    if col == 0 {
+        [
+            Complex::new(val(N::H4), val(N::H1)) * s,
+            Complex::new(val(N::A4), val(N::A1)) * (s * b),
+        ]
+    } else {
+        [
+            Complex::new(val(N::H3), val(N::H2)) * (s * b),
+            Complex::new(val(N::A3), val(N::A2)) * (s * b * b),
+        ]
+    }
+}
+
+/// The fitted column at the complex frequency s = −σ + iω of a decaying mode, by the Taylor
+/// series of the (analytic) transfer function about iω to second order:
+/// Q(s) ≈ Q(iω) + iσ ∂Q/∂ω − ½σ² ∂²Q/∂ω² (exact for the apparent-mass term Q ∝ s²).
+fn fitted_column_at(
+    fits: &[FittedDerivative],
+    col: usize,
+    u: f64,
+    s: Complex<f64>,
+    cfg: &IdentifyConfig,
+) -> [Complex<f64>; 2] {
+    let (omega, sigma) = (s.im, -s.re);
+    let d = 1e-3 * omega;
+    let q0 = fitted_column(fits, col, u, omega, cfg);
+    let qp = fitted_column(fits, col, u, omega + d, cfg);
+    let qm = fitted_column(fits, col, u, omega - d, cfg);
+    let i = Complex::new(0.0, 1.0);
+    std::array::from_fn(|r| {
+        let d1 = (qp[r] - qm[r]) / (2.0 * d);
+        let d2 = (qp[r] - 2.0 * q0[r] + qm[r]) / (d * d);
+        q0[r] + i * sigma * d1 - 0.5 * sigma * sigma * d2
+    })
+}
+
+/// Eq 10.15 with the other mode's share removed and, with `decay`, the modes' decay rate
+/// accounted for.
+///
+/// Along mode j (eigenvalue s_j, shape φ_j) the identified linear forces equal the true
+/// ones: (s_j C_ae + K_ae) φ_j = Q(s_j) φ_j, where Q(s) is the aerodynamic transfer matrix
+/// at the Laplace variable s. With φ₁ = (1, ρ₁) (heave-like) the h column at K₁ is
+/// Q_·h(iω₁) = (s₁C + K)_·h + ((s₁C + K)_·α − Q_·α(s₁)) ρ₁ − (Q_·h(s₁) − Q_·h(iω₁)), the α
+/// column at K₂ likewise with φ₂ = (μ₂, 1). The other column and the frequency slope of the
+/// own column come from the previous pass's fits ([`fitted_column_at`]). Without `decay`,
+/// s_j is replaced by iω_j everywhere (the last term vanishes); with ρ₁ = μ₂ = 0 as well
+/// this is Eq 10.15. Eq 10.15 reads the damping derivatives from C_ae alone, which is
+/// biased by −ζ_j ∂K_ae/∂ω when the mode decays (e.g. H1* by the apparent mass of heave).
+fn corrected_derivatives(
+    w: &WindRun,
+    fits: &[FittedDerivative],
+    decay: bool,
+    cfg: &IdentifyConfig,
+) -> [f64; 8] {
+    let b = cfg.width_m;
+    let q = 0.5 * cfg.air_density_kg_m3 * w.u * w.u;
+    // The column of mode j: own column `own`, shape ratio r of the other column.
+    let column = |j: usize, own: usize| -> [Complex<f64>; 2] {
+        let (s_mode, r) = w.shapes[j];
+        let omega = s_mode.im;
+        let s = if decay {
+            s_mode
+        } else {
+            Complex::new(0.0, omega)
+        };
+        let other = 1 - own;
+        let lin = |row: usize, c: usize| Complex::new(w.fk[(row, c)], 0.0) + s * w.fc[(row, c)];
+        let q_other = fitted_column_at(fits, other, w.u, s, cfg);
+        let (q_own_s, q_own_iw) = if decay {
+            (
+                fitted_column_at(fits, own, w.u, s, cfg),
+                fitted_column(fits, own, w.u, omega, cfg),
+            )
+        } else {
+            let zero = [Complex::new(0.0, 0.0); 2];
+            (zero, zero)
+        };
+        std::array::from_fn(|row| {
+            lin(row, own) + (lin(row, other) - q_other[row]) * r - (q_own_s[row] - q_own_iw[row])
+        })
     };
-    use DerivativeName as N;
-    // Heave-like mode: h column.
-    let k1 = w.k[0];
-    let rho1 = w.shapes[0].1;
-    let qa = [
-        Complex::new(val(N::H3, k1), val(N::H2, k1)) * (q * b * k1 * k1),
-        Complex::new(val(N::A3, k1), val(N::A2, k1)) * (q * b * b * k1 * k1),
-    ];
-    let g_lh = lin(k1, 0, 0) + (lin(k1, 0, 1) - qa[0]) * rho1;
-    let g_mh = lin(k1, 1, 0) + (lin(k1, 1, 1) - qa[1]) * rho1;
-    // Pitch-like mode: α column.
-    let k2 = w.k[1];
-    let mu2 = w.shapes[1].1;
-    let qh = [
-        Complex::new(val(N::H4, k2), val(N::H1, k2)) * (q * k2 * k2),
-        Complex::new(val(N::A4, k2), val(N::A1, k2)) * (q * b * k2 * k2),
-    ];
-    let g_la = lin(k2, 0, 1) + (lin(k2, 0, 0) - qh[0]) * mu2;
-    let g_ma = lin(k2, 1, 1) + (lin(k2, 1, 0) - qh[1]) * mu2;
+    let [g_lh, g_mh] = column(0, 0);
+    let [g_la, g_ma] = column(1, 1);
+    let (k1, k2) = (w.k[0], w.k[1]);
     let (s1, s2) = (q * k1 * k1, q * k2 * k2);
     [
         g_lh.im / s1,
@@ -583,6 +683,65 @@ fn corrected_derivatives(w: &WindRun, fits: &[FittedDerivative], cfg: &IdentifyC
         g_ma.im / (s2 * b * b),
         g_ma.re / (s2 * b * b),
         g_mh.re / (s1 * b),
+    ]
+}
+
+/// Both modes of one run solved together for the h column at K₁ and the α column at K₂.
+///
+/// Along mode j (eigenvalue s_j, shape φ₁ = (1, ρ₁), φ₂ = (μ₂, 1)) the identified forces
+/// G_j = (s_j C_ae + K_ae) φ_j equal Q(s_j) φ_j. Writing Q_·h(s) = Q_·h(iω₁) + D_h(s) and
+/// Q_·α(s) = Q_·α(iω₂) + D_α(s), per row
+///
+///   G₁ = x + D_h(s₁) + ρ₁ (y + D_α(s₁)),   G₂ = μ₂ (x + D_h(s₂)) + y + D_α(s₂)
+///
+/// (G_j from the mode's s_j and φ_j and the no-wind structure, [`WindRun::g`])
+/// for x = Q_·h(iω₁), y = Q_·α(iω₂): a 2×2 system with determinant 1 − ρ₁μ₂ (the mode shapes
+/// stay independent as the frequencies merge near flutter). The shifts D (to the other
+/// mode's frequency and to the decaying s) are differences of the previous pass's fits
+/// ([`fitted_column_at`]), so only their slopes in ω enter, not their values; without fits
+/// (the first pass) they are 0. Unlike Eq 10.15 this neither drops the other column nor
+/// reads the transfer function at iω where the run saw it at s.
+fn coupled_derivatives(
+    w: &WindRun,
+    fits: Option<&[FittedDerivative]>,
+    cfg: &IdentifyConfig,
+) -> [f64; 8] {
+    let b = cfg.width_m;
+    let q = 0.5 * cfg.air_density_kg_m3 * w.u * w.u;
+    let zero = [Complex::new(0.0, 0.0); 2];
+    let (s1, rho1) = w.shapes[0];
+    let (s2, mu2) = w.shapes[1];
+    let shift = |col: usize, s: Complex<f64>, omega_ref: f64| match fits {
+        Some(f) => {
+            let at = fitted_column_at(f, col, w.u, s, cfg);
+            let re = fitted_column(f, col, w.u, omega_ref, cfg);
+            [at[0] - re[0], at[1] - re[1]]
+        }
+        None => zero,
+    };
+    let (dh1, da1) = (shift(0, s1, s1.im), shift(1, s1, s2.im));
+    let (dh2, da2) = (shift(0, s2, s1.im), shift(1, s2, s2.im));
+    let one = Complex::new(1.0, 0.0);
+    let det = one - rho1 * mu2;
+    let mut x = zero;
+    let mut y = zero;
+    for row in 0..2 {
+        let r1 = w.g[0][row] - dh1[row] - rho1 * da1[row];
+        let r2 = w.g[1][row] - da2[row] - mu2 * dh2[row];
+        x[row] = (r1 - rho1 * r2) / det;
+        y[row] = (r2 - mu2 * r1) / det;
+    }
+    let (k1, k2) = (w.k[0], w.k[1]);
+    let (q1, q2) = (q * k1 * k1, q * k2 * k2);
+    [
+        x[0].im / q1,
+        y[0].im / (q2 * b),
+        y[0].re / (q2 * b),
+        x[0].re / q1,
+        x[1].im / (q1 * b),
+        y[1].im / (q2 * b * b),
+        y[1].re / (q2 * b * b),
+        x[1].re / (q1 * b),
     ]
 }
 
@@ -614,6 +773,7 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
                 wind_mps: r.wind_mps,
                 repeat: r.repeat,
                 fit: f,
+                modal: None,
                 k: None,
                 derivatives: None,
                 flap_law: None,
@@ -695,17 +855,58 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             }
         };
         let u = e.wind_mps;
+        let shapes = if cfg.lag_rate_starts_per_s.is_empty() {
+            fit::mode_shapes(&e.fit.kbar, &e.fit.cbar)
+        } else {
+            let start = fit::mode_shapes(&e.fit.kbar, &e.fit.cbar).map(|m| m.0);
+            let m = fit::fit_modal(
+                runs[i].dt_s,
+                [&p.q[0], &p.q[1]],
+                start,
+                &cfg.lag_rate_starts_per_s,
+                &cfg.fit,
+            )
+            .with_context(|| format!("run {}", e.id))?;
+            let sh = m.shapes();
+            e.modal = Some(m);
+            sh
+        };
         let k = [
-            cfg.width_m * e.fit.modes[0].0 / u,
-            cfg.width_m * e.fit.modes[1].0 / u,
+            cfg.width_m * shapes[0].0.im / u,
+            cfg.width_m * shapes[1].0.im / u,
         ];
         e.k = Some(k);
+        let one = Complex::new(1.0, 0.0);
+        let force = |s: Complex<f64>, phi: [Complex<f64>; 2]| -> [Complex<f64>; 2] {
+            let z = |r: usize| -> Complex<f64> {
+                (0..2)
+                    .map(|c| {
+                        let d = if r == c {
+                            s * s
+                        } else {
+                            Complex::new(0.0, 0.0)
+                        };
+                        (d + s * cm[(r, c)] + km[(r, c)]) * phi[c]
+                    })
+                    .sum()
+            };
+            let (z0, z1) = (z(0), z(1));
+            [
+                z0 * mass[(0, 0)] + z1 * mass[(0, 1)],
+                z0 * mass[(1, 0)] + z1 * mass[(1, 1)],
+            ]
+        };
+        let g = [
+            force(shapes[0].0, [one, shapes[0].1]),
+            force(shapes[1].0, [shapes[1].1, one]),
+        ];
         aero[i] = Some(WindRun {
             fk: mass * (km - e.fit.kbar),
             fc: mass * (cm - e.fit.cbar),
             u,
             k,
-            shapes: fit::mode_shapes(&e.fit.kbar, &e.fit.cbar),
+            shapes,
+            g,
         });
         let run = runs
             .iter()
@@ -717,8 +918,8 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             _ => None,
         };
         if let Some(fl) = flap.filter(|f| f.len() == run.alpha_rad.len()) {
-            let a_dot = &p.qd[1];
-            e.flap_law = flap_law(&fl[p.i0..p.i0 + p.n], &p.q[1], a_dot, e.fit.modes[1].0);
+            let fl = &fl[p.i0..p.i0 + p.n];
+            e.flap_law = flap_law(fl, &p.q[1], &p.qd[1], e.fit.modes[1].0);
         }
     }
 
@@ -744,8 +945,10 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
                 .get(&case)
                 .filter(|f| f.len() == 8)
                 .or_else(|| case_fits.get(&ControlCase::None));
-            est[i].0.derivatives = Some(match fits.filter(|_| pass > 0) {
-                Some(f) => corrected_derivatives(w, f, cfg),
+            let fits = fits.filter(|_| pass > 0).map(|f| f.as_slice());
+            est[i].0.derivatives = Some(match fits {
+                _ if cfg.coupled_inversion => coupled_derivatives(w, fits, cfg),
+                Some(f) => corrected_derivatives(w, f, cfg.decay_correction, cfg),
                 None => deck_derivatives(&w.fk, &w.fc, w.u, w.k, cfg),
             });
         }
@@ -1187,7 +1390,9 @@ impl RunSeries {
 /// Identify a campaign manifest: every run's data read (gaps repaired as `measurements`
 /// does), its control case from the manifest (`Scenario` counts as case I when the
 /// scenario's flaps are fixed). Returns the identification, the scenario of the first
-/// case-I run (the base of [`identified_scenario`]) and the settings used.
+/// case-I run (the base of [`identified_scenario`]) and the settings used. The method is
+/// [`IdentifyConfig::from_scenario`]'s (modal fit, coupled inversion); `passes` > 0 sets its
+/// number of frequency-shift passes (0: the default, 3).
 pub fn identify_campaign(
     path: &std::path::Path,
     passes: usize,
@@ -1226,9 +1431,14 @@ pub fn identify_campaign(
         }
     }
     let base = base.context("the campaign has no case-I (uncontrolled) run")?;
+    let default = IdentifyConfig::from_scenario(&base)?;
     let cfg = IdentifyConfig {
-        mode_correction_passes: passes,
-        ..IdentifyConfig::from_scenario(&base)?
+        mode_correction_passes: if passes == 0 {
+            default.mode_correction_passes
+        } else {
+            passes
+        },
+        ..default
     };
     Ok((identify(&series, &cfg)?, base, cfg))
 }
