@@ -284,7 +284,7 @@ pub struct ModeComparison {
     pub model: Modal,
     /// Identified from the data (median over the operating point's runs); null when not found.
     pub data: Option<Modal>,
-    /// How: `era` or `envelope`.
+    /// How: `envelope`, `era`, `envelope+era` (runs differ) or `none` (not found).
     pub method: String,
 }
 
@@ -908,10 +908,95 @@ fn envelope_modal(x: &[f64], dt: f64, f0_hz: f64) -> Option<(Modal, Vec<Amplitud
     Some((overall, amp))
 }
 
+/// ERA model order for the deck's free decays: 2 states per deck mode, the rest absorbs the
+/// noise (see `EraOptions::block_rows`); the modes of largest amplitude are kept.
+const ERA_ORDER: usize = 12;
+/// Band searched for the deck's modes, Hz.
+const MODE_BAND_HZ: (f64, f64) = (0.3, 15.0);
+
+/// The mode each channel of a multi-channel free decay shows most, by ERA ([`sysid::era`],
+/// order [`ERA_ORDER`], band [`MODE_BAND_HZ`]; the 2 × channels modes of largest amplitude
+/// are candidates): for channel i the mode of largest energy in that channel over the
+/// record, (a |shape_i|)² ∫₀ᵀ e^(−2σt) dt with σ = ζ ω_n — what a one-channel method on
+/// channel i would see (a heavily damped mode with a large start loses to a lightly damped
+/// one that lasts). Scale the channels to comparable units first (e.g. by their noise RMS).
+/// `None` for every channel when ERA fails.
+pub fn era_channel_modes(series: &[&[f64]], dt_s: f64) -> Vec<Option<sysid::Mode>> {
+    let opts = sysid::EraOptions {
+        min_freq_hz: MODE_BAND_HZ.0,
+        max_freq_hz: MODE_BAND_HZ.1,
+        ..sysid::EraOptions::default()
+    };
+    let Ok(era) = sysid::era(series, dt_s, ERA_ORDER, &opts) else {
+        return vec![None; series.len()];
+    };
+    let mut modes = era.modes;
+    modes.sort_by(|a, b| b.amplitude.total_cmp(&a.amplitude));
+    modes.truncate(2 * series.len());
+    let t_s = series.first().map_or(0.0, |x| x.len() as f64 * dt_s);
+    let energy = |m: &sysid::Mode, i: usize| {
+        let sigma = m.damping_ratio * std::f64::consts::TAU * m.freq_hz;
+        let x = 2.0 * sigma * t_s;
+        let duration = if x.abs() < 1e-9 {
+            t_s
+        } else {
+            -(-x).exp_m1() / (2.0 * sigma)
+        };
+        (m.amplitude * m.shape[i].norm()).powi(2) * duration
+    };
+    (0..series.len())
+        .map(|i| {
+            modes
+                .iter()
+                .max_by(|a, b| energy(a, i).total_cmp(&energy(b, i)))
+                .cloned()
+        })
+        .collect()
+}
+
+/// [`era_channel_modes`] of the deck channels `y[0..3]` with signal, scaled by `scale`
+/// (samples `range`).
+fn era_by_channel(
+    y: &[Vec<f64>],
+    range: std::ops::Range<usize>,
+    scale: &[f64; 3],
+    signal: &[bool; 3],
+    dt: f64,
+) -> [Option<Modal>; 3] {
+    let deck: Vec<usize> = (0..3).filter(|&i| signal[i]).collect();
+    let scaled: Vec<Vec<f64>> = deck
+        .iter()
+        .map(|&i| y[i][range.clone()].iter().map(|v| v / scale[i]).collect())
+        .collect();
+    let refs: Vec<&[f64]> = scaled.iter().map(Vec::as_slice).collect();
+    let mut out = [None; 3];
+    for (k, m) in era_channel_modes(&refs, dt).into_iter().enumerate() {
+        out[deck[k]] = m.map(|m| Modal {
+            freq_hz: m.damped_freq_hz,
+            damping: m.damping_ratio,
+        });
+    }
+    out
+}
+
 /// Heave on h, pitch on α, roll on β (where the channel carries signal): the model replay's
-/// spectral peak sets the band; the same envelope method runs on data and model.
+/// spectral peak sets the band; the same envelope method runs on data and model. Where the
+/// record is too short for the envelope (about 6 s at the deck's frequencies), ERA on the
+/// deck channels (scaled by their noise RMS) gives the mode the channel shows most, again
+/// the same on data and model.
 fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
     let (n, off, dt) = (a.n, a.offset, a.data.dt_s);
+    let signal = [0, 1, 2].map(|i| channels[i].has_signal);
+    let scale = [0, 1, 2].map(|i| channels[i].noise_rms.max(f64::MIN_POSITIVE));
+    let mut era: Option<[[Option<Modal>; 3]; 2]> = None;
+    let mut era_of = || {
+        *era.get_or_insert_with(|| {
+            [
+                era_by_channel(&a.data.q, 0..n, &scale, &signal, dt),
+                era_by_channel(&a.model.q, off..off + n, &scale, &signal, dt),
+            ]
+        })
+    };
     let mut out = Vec::new();
     for (i, ch) in channels.iter().enumerate().take(3) {
         if !ch.has_signal {
@@ -933,6 +1018,17 @@ fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
         };
         let d = envelope_modal(y, dt, *f0);
         let m = envelope_modal(ym, dt, *f0);
+        if d.is_none() || m.is_none() {
+            let [de, me] = era_of();
+            out.push(ModeEstimate {
+                channel: ch.name.clone(),
+                method: "era".into(),
+                data: de[i],
+                model_replay: me[i],
+                amplitude_dependence: Vec::new(),
+            });
+            continue;
+        }
         out.push(ModeEstimate {
             channel: ch.name.clone(),
             method: "envelope".into(),
@@ -944,7 +1040,8 @@ fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
     out
 }
 
-fn median(mut v: Vec<f64>) -> Option<f64> {
+/// Median; `None` for an empty set.
+pub(crate) fn median(mut v: Vec<f64>) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
@@ -958,7 +1055,9 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 }
 
 /// The model's eigen modes at `wind` (linear interpolation in the V–g table) against the
-/// envelope estimates of the operating point's runs (median), matched by channel.
+/// estimates of the operating point's runs (median): an estimate (on any deck channel) counts
+/// for the eigen mode nearest to it in frequency, within 25 %, one per run (the nearest), so
+/// a mode no channel shows is reported as not found rather than matched to its neighbour.
 fn mode_comparisons(
     runs: &[RunComparison],
     members: &[usize],
@@ -974,50 +1073,68 @@ fn mode_comparisons(
         .position(|r| r.speed_m_s >= wind)
         .unwrap_or(rows.len().saturating_sub(1));
     let i = j.saturating_sub(1);
-    vg.modes
+    let (Some(a), Some(b)) = (rows.get(i), rows.get(j)) else {
+        return Vec::new();
+    };
+    let w = if b.speed_m_s > a.speed_m_s {
+        ((wind - a.speed_m_s) / (b.speed_m_s - a.speed_m_s)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let lerp = |x: f64, y: f64| x + w * (y - x);
+    let models: Vec<(&String, Modal)> = vg
+        .modes
         .iter()
         .enumerate()
         .filter_map(|(k, name)| {
-            let (a, b) = (rows.get(i)?, rows.get(j)?);
-            let w = if b.speed_m_s > a.speed_m_s {
-                ((wind - a.speed_m_s) / (b.speed_m_s - a.speed_m_s)).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let lerp = |x: f64, y: f64| x + w * (y - x);
             let (ma, mb) = (a.modes.get(k)?, b.modes.get(k)?);
-            let model = Modal {
-                freq_hz: lerp(ma.damped_rad_s, mb.damped_rad_s) / std::f64::consts::TAU,
-                damping: lerp(ma.damping_ratio, mb.damping_ratio),
-            };
-            let channel = match name.as_str() {
-                "heave" => "h",
-                "pitch" => "alpha",
-                "roll" => "beta",
-                _ => "",
-            };
-            let est: Vec<Modal> = members
+            Some((
+                name,
+                Modal {
+                    freq_hz: lerp(ma.damped_rad_s, mb.damped_rad_s) / std::f64::consts::TAU,
+                    damping: lerp(ma.damping_ratio, mb.damping_ratio),
+                },
+            ))
+        })
+        .collect();
+    let gap = |m: &Modal, k: usize| (m.freq_hz / models[k].1.freq_hz - 1.0).abs();
+    let nearest = |m: &Modal| {
+        (0..models.len())
+            .min_by(|&x, &y| gap(m, x).total_cmp(&gap(m, y)))
+            .unwrap_or(0)
+    };
+    (0..models.len())
+        .map(|k| {
+            let (name, model) = (models[k].0, models[k].1);
+            let found: Vec<(Modal, &str)> = members
                 .iter()
                 .filter_map(|&r| {
                     runs[r]
                         .modes
                         .iter()
-                        .find(|m| m.channel == channel)
-                        .and_then(|m| m.data)
+                        .filter_map(|m| Some((m.data?, m.method.as_str())))
+                        .filter(|(m, _)| nearest(m) == k && gap(m, k) < 0.25)
+                        .min_by(|x, y| gap(&x.0, k).total_cmp(&gap(&y.0, k)))
                 })
-                // Only estimates near this mode (a channel can be dominated by another).
-                .filter(|m| (m.freq_hz / model.freq_hz - 1.0).abs() < 0.25)
                 .collect();
+            let est: Vec<Modal> = found.iter().map(|x| x.0).collect();
+            let mut methods: Vec<&str> = found.iter().map(|x| x.1).collect();
+            methods.sort_unstable();
+            methods.dedup();
             let data = median(est.iter().map(|m| m.freq_hz).collect()).map(|f| Modal {
                 freq_hz: f,
                 damping: median(est.iter().map(|m| m.damping).collect()).unwrap_or(f64::NAN),
             });
-            Some(ModeComparison {
+            ModeComparison {
                 mode: name.clone(),
                 model,
                 data,
-                method: "envelope".into(),
-            })
+                method: if methods.is_empty() {
+                    "none".into()
+                } else {
+                    methods.join("+")
+                },
+            }
         })
         .collect()
 }

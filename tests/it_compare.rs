@@ -157,3 +157,49 @@ fn damaged_data_give_a_located_error() {
     );
     assert!(msg.contains(&name), "{msg}");
 }
+
+/// A campaign across the flutter speed, compared with its own model: the modes identified
+/// from 4 s records (ERA: too short for the envelope) match the model's eigenvalues, and the
+/// flutter speed seen in the data (damping crossing zero between operating points, or a
+/// safety trip) is the predicted one within 5 %.
+#[test]
+fn flutter_seen_in_the_data_matches_the_prediction() {
+    let mut spec = synth::load_spec(&spec_path("nominal.ron")).unwrap();
+    spec.duration_s = 4.0;
+    spec.runs[0].wind_mps = vec![8.0, 9.0, 10.0, 10.5, 11.0];
+    spec.runs[0].control = vec![measurements::ControlCase::None];
+    spec.runs[0].repeats = 1;
+    let dir = tempfile::tempdir().unwrap();
+    let out = synth_into(&spec, "nominal.ron", dir.path());
+    let report = compare::compare(&out.manifest, &CompareOptions::default()).unwrap();
+    let fl = &report.flutter[0];
+    let predicted = fl.predicted_mps.expect("the model flutters below 40 m/s");
+    assert!((9.0..11.0).contains(&predicted), "{fl:?}");
+    let seen = fl
+        .seen_mps
+        .unwrap_or_else(|| panic!("flutter not seen: {fl:?}"));
+    assert!(
+        (seen / predicted - 1.0).abs() < 0.05,
+        "seen {seen:.2} m/s ({}) vs predicted {predicted:.2} m/s",
+        fl.seen_basis
+    );
+    for o in report.operating_points.iter().filter(|o| o.wind_mps < 9.5) {
+        // The edge release excites heave and pitch; the lightly damped pitch branch is what
+        // the channels show over 4 s (heave, ζ > 0.09 here, and roll may be not found).
+        for m in &o.modes {
+            let Some(d) = m.data else {
+                assert_ne!(m.mode, "pitch", "{}: pitch not found", o.label);
+                continue;
+            };
+            assert!(
+                (d.freq_hz / m.model.freq_hz - 1.0).abs() < 0.02,
+                "{} {}: data {:.3} Hz vs model {:.3} Hz ({})",
+                o.label,
+                m.mode,
+                d.freq_hz,
+                m.model.freq_hz,
+                m.method
+            );
+        }
+    }
+}

@@ -225,6 +225,28 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
     )
     .unwrap();
     assert_eq!(d.ladder.len(), 2);
+    // Modal errors: the drag wire stiffens heave, so the baseline's heave mode is too low;
+    // the fitted model's is right.
+    // Measured: baseline −4.75 / −4.92 % at 6 m/s, fitted +0.03 / −0.35 %.
+    let heave_at_6 = |m: &diagnose::ModelScore| -> Vec<f64> {
+        m.operating_points
+            .iter()
+            .filter(|o| o.wind_mps == 6.0)
+            .flat_map(|o| o.modes.iter().filter(|e| e.channel == "h"))
+            .map(|e| e.freq_error_pct)
+            .collect()
+    };
+    let (base, fitted) = (heave_at_6(&d.ladder[0]), heave_at_6(&d.ladder[1]));
+    assert_eq!(base.len(), 2, "heave mode at 6 m/s in both cases");
+    assert_eq!(fitted.len(), 2);
+    for (b, f) in base.iter().zip(&fitted) {
+        assert!(*b < -2.0, "baseline heave frequency error {b:+.2} %");
+        assert!(
+            f.abs() < 0.3 * b.abs(),
+            "fitted {f:+.2} % vs baseline {b:+.2} %"
+        );
+    }
+    assert!(d.ladder[1].max_freq_error_pct.is_some());
     // The ladder report: one self-contained page with plots, the JSON, the Rerun overlay.
     let rep = dir.path().join("report");
     diagnose::ladder::write_report(&d, &rep).unwrap();

@@ -1,5 +1,6 @@
 //! The model ladder for people: one row per model (baseline, then each added effect) with
-//! its parameters, train and held-out fit per operating point, ΔBIC and residual whiteness,
+//! its parameters, train and held-out fit per operating point, ΔBIC, residual whiteness and
+//! modal errors (frequency and damping of the deck's modes against the data's),
 //! as one self-contained HTML page (the plot helpers of [`crate::report::plots`]), the
 //! [`Diagnosis`] JSON beside it, and a Rerun overlay of measured against each model's traces.
 //!
@@ -88,7 +89,7 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
     h.push_str("<section id=\"ladder\"><h2>Ladder</h2>\n");
     h.push_str(&plots::bar_chart(&ratio).map_err(|e| anyhow!("{e}"))?);
     h.push_str(&plots::bar_chart(&bic).map_err(|e| anyhow!("{e}"))?);
-    h.push_str("<table><tr><th class=\"l\">model</th><th>train</th><th>held out</th><th>ΔBIC</th><th>n_eff</th><th>white %</th><th class=\"l\">worst</th><th class=\"l\">parameters (95 %)</th></tr>\n");
+    h.push_str("<table><tr><th class=\"l\">model</th><th>train</th><th>held out</th><th>ΔBIC</th><th>n_eff</th><th>white %</th><th>max |Δf| %</th><th>max |Δζ|</th><th class=\"l\">worst</th><th class=\"l\">parameters (95 %)</th></tr>\n");
     for m in &d.ladder {
         let params: Vec<String> = m
             .parameters
@@ -110,7 +111,7 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
             .collect();
         let _ = writeln!(
             h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{} ({}×)</td><td class=\"l\">{}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{} ({}×)</td><td class=\"l\">{}</td></tr>",
             escape(&m.label),
             f(m.train_ratio, 3),
             if m.within_noise { "ok" } else { "bad" },
@@ -118,6 +119,8 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
             f(m.delta_bic, 0),
             f(m.n_eff, 0),
             f(100.0 * m.white_fraction, 0),
+            f(m.max_freq_error_pct.unwrap_or(f64::NAN), 2),
+            f(m.max_damping_error.unwrap_or(f64::NAN), 4),
             escape(&m.worst.0),
             f(m.worst.1, 2),
             escape(&params.join("; "))
@@ -156,6 +159,34 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                 f(o.train_ratio, 3),
                 f(o.heldout_ratio, 3)
             );
+        }
+        h.push_str("</table>\n");
+    }
+    h.push_str("</section>\n");
+
+    h.push_str("<section id=\"modes\"><h2>Modal errors per operating point</h2><p class=\"note\">Deck modes identified by ERA from the measured free decays and, by the same method, from each model's held-out prediction (medians over the runs); a mode is listed under the deck channel that shows it most.</p>\n");
+    for m in &d.ladder {
+        let _ = writeln!(
+            h,
+            "<table><tr><th class=\"l\">{}</th><th class=\"l\">mode</th><th>f data Hz</th><th>f model Hz</th><th>Δf %</th><th>ζ data</th><th>ζ model</th><th>Δζ</th><th>runs</th></tr>",
+            escape(&m.label)
+        );
+        for o in &m.operating_points {
+            for e in &o.modes {
+                let _ = writeln!(
+                    h,
+                    "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                    escape(&o.label),
+                    escape(&e.channel),
+                    f(e.data_freq_hz, 3),
+                    f(e.model_freq_hz, 3),
+                    f(e.freq_error_pct, 2),
+                    f(e.data_damping, 4),
+                    f(e.model_damping, 4),
+                    f(e.damping_error, 4),
+                    e.runs
+                );
+            }
         }
         h.push_str("</table>\n");
     }

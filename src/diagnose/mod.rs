@@ -33,6 +33,7 @@
 pub mod evaluate;
 pub mod fit;
 pub mod ladder;
+pub mod modes;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -173,6 +174,8 @@ pub struct OperatingScore {
     pub train_fit_pct: Vec<(String, f64)>,
     /// Mean held-out fit % of each channel.
     pub heldout_fit_pct: Vec<(String, f64)>,
+    /// The deck's modes, data against the model's held-out prediction ([`modes`]).
+    pub modes: Vec<modes::ModalError>,
 }
 
 /// A model of the ladder: its effects, fitted parameters and scores.
@@ -212,6 +215,11 @@ pub struct ModelScore {
     pub runs: Vec<RunScore>,
     /// Per operating point.
     pub operating_points: Vec<OperatingScore>,
+    /// Largest |frequency error| of a deck mode over the operating points, % (null: no mode
+    /// identified).
+    pub max_freq_error_pct: Option<f64>,
+    /// Largest |damping-ratio error| of a deck mode over the operating points.
+    pub max_damping_error: Option<f64>,
     /// LM iterations (0 for the baseline).
     pub iterations: usize,
 }
@@ -430,13 +438,25 @@ fn score(
             }
         }
     }
-    let operating_points = keys
+    let pairs: Vec<_> = ev
+        .runs
+        .par_iter()
+        .zip(heldout)
+        .map(|(r, ho)| modes::run_pairs(r, ho))
+        .collect();
+    let operating_points: Vec<OperatingScore> = keys
         .iter()
         .enumerate()
         .map(|(o, (control, wind))| {
             let members: Vec<usize> = (0..runs.len())
                 .filter(|&i| runs[i].operating_point == o)
                 .collect();
+            let modes = modes::operating_point(
+                &members
+                    .iter()
+                    .map(|&i| pairs[i].clone())
+                    .collect::<Vec<_>>(),
+            );
             let pooled = |res: &[Vec<f64>]| {
                 let (s, m) = members.iter().fold((0.0, 0usize), |acc, &i| {
                     let v = &res[i];
@@ -470,9 +490,20 @@ fn score(
                 heldout_ratio: pooled(heldout),
                 train_fit_pct: fits(&|c| c.train_fit_pct),
                 heldout_fit_pct: fits(&|c| c.heldout_fit_pct),
+                modes,
             }
         })
         .collect();
+    let modal_max = |f: &dyn Fn(&modes::ModalError) -> f64| {
+        operating_points
+            .iter()
+            .flat_map(|o| o.modes.iter())
+            .map(|m| f(m).abs())
+            .filter(|v| v.is_finite())
+            .reduce(f64::max)
+    };
+    let max_freq_error_pct = modal_max(&|m| m.freq_error_pct);
+    let max_damping_error = modal_max(&|m| m.damping_error);
     let rss_heldout = rss(heldout);
     Ok(ModelScore {
         label,
@@ -492,6 +523,8 @@ fn score(
         worst,
         runs,
         operating_points,
+        max_freq_error_pct,
+        max_damping_error,
         iterations: train.iterations,
     })
 }
