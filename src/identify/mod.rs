@@ -11,7 +11,12 @@
 //!   r_e, ω_h = √(k_h/m), ω_α = √(k_α/I) and, from C_s = M C̄_mech, ζ_h, ζ_α (Table 10.2). For a
 //!   small r_e this is the seed's Eq 10.8/10.9 reading (ω_h² = K̄₁₁, ω_α² = K̄₂₂, …: its factor
 //!   1/(1 − m r_e²/I) is 1.0001);
-//! * **wind runs** → K_ae = M (K̄_mech − K̄), C_ae = M (C̄_mech − C̄) (forces per unit span; the
+//! * **wind runs** (default): the modes s_j, φ_j from a modal fit with two real exponentials
+//!   for the aerodynamic lag decays ([`fit::fit_modal`]; the 4-state fit's modes are biased
+//!   near flutter), the forces along each mode G_j = M (s_j² + s_j C̄_mech + K̄_mech) φ_j, and
+//!   both modes solved together for the h and α columns ([`coupled_derivatives`]);
+//!   docs/identify.md has the measurements. The seed's route ([`IdentifyConfig::seed_method`]):
+//! * **wind runs (seed)** → K_ae = M (K̄_mech − K̄), C_ae = M (C̄_mech − C̄) (forces per unit span; the
 //!   seed's Eq 10.15 divides by diag(m, I), the same when r_e = 0), and Eq 10.15 gives
 //!   H1*..H4*, A1*..A4* at the run's reduced frequency K = Bω/U. The identified aero matrices
 //!   reproduce the true transfer matrix along each mode shape at that mode's frequency; the h
