@@ -185,6 +185,9 @@ impl RunError {
     /// Exit code of `flutterlab run`.
     pub fn exit_code(&self) -> u8 {
         match self {
+            RunError::NotStarted { message, .. } if message.contains(controllers::plugin::HUNG) => {
+                StopKind::Hang.exit_code()
+            }
             RunError::NotStarted { .. } => StopKind::NotStarted.exit_code(),
             RunError::Output { .. } => StopKind::Output.exit_code(),
         }

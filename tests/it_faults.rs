@@ -123,7 +123,8 @@ fn finalized(path: &Path, why: &str, kind: &str) -> Recording {
     assert_eq!(m.stream_error, None);
     assert_eq!(m.summary_message_count, m.streamed_total(), "{m:?}");
     assert_eq!(m.streamed["/summary"], 1);
-    assert_eq!(m.streamed["/deck/state"], rec.frames.len() as u64);
+    let deck = m.streamed.get("/deck/state").copied().unwrap_or(0);
+    assert_eq!(deck, rec.frames.len() as u64);
 
     let csv = path.with_extension("csv");
     let out = cli(bin()
@@ -232,7 +233,7 @@ fn a_hung_plugin_step_ends_the_run_after_its_budget_with_exit_5() {
         &[],
     );
     assert_eq!(r.code, Some(5), "{}{}", r.stdout, r.stderr);
-    let want = "create did not return within the budget of 0.3 s";
+    let want = "create did not return within its budget of 10 s";
     assert!(r.stderr.contains(want), "{}", r.stderr);
     finalized(&tmp.path().join("out").join(RECORDING), want, "not_started");
 }

@@ -60,16 +60,21 @@ pub struct PluginConfig {
     /// set-points, as the built-in laws do.
     #[serde(default = "default_setpoint_limit_deg")]
     pub setpoint_limit_deg: f64,
-    /// Wall-clock budget of one plugin call (`create`, `step`, `reset`), s: a call that
-    /// does not return within it stops the run as a hung plugin. The plugin then runs on its
+    /// Wall-clock budget of one plugin call (`step`, `reset`; `create` gets at least
+    /// [`MIN_CREATE_BUDGET_S`]), s: a call that does not return within it stops the run as a
+    /// hung plugin. The plugin then runs on its
     /// own thread; 0 turns the budget off and calls it on the simulation thread (e.g. under
     /// a debugger). Default [`DEFAULT_STEP_BUDGET_S`].
     #[serde(default = "default_step_budget_s")]
     pub step_budget_s: f64,
 }
 
-/// Default `step_budget_s`, s: 200 control ticks of 5 ms.
-pub const DEFAULT_STEP_BUDGET_S: f64 = 1.0;
+/// Default `step_budget_s`, s (1000 control ticks of 5 ms: generous, so that a slow
+/// machine or a panic printing its backtrace is not taken for a hang).
+pub const DEFAULT_STEP_BUDGET_S: f64 = 5.0;
+
+/// `create` runs once and may load tables: its budget is `step_budget_s` but at least this, s.
+pub const MIN_CREATE_BUDGET_S: f64 = 10.0;
 
 fn default_step_budget_s() -> f64 {
     DEFAULT_STEP_BUDGET_S
@@ -353,6 +358,9 @@ impl PluginConfig {
     }
 }
 
+/// The words every hang fault's message contains (a call over `step_budget_s`).
+pub const HUNG: &str = "the plugin is hung";
+
 /// Largest accepted `step_budget_s`, s.
 pub const MAX_STEP_BUDGET_S: f64 = 3600.0;
 
@@ -569,7 +577,8 @@ impl PluginController {
                 .name(format!("plugin {}", m.name))
                 .spawn(move || serve(l, v, tick_s, call_rx, reply_tx))
                 .map_err(|e| failed(format!("cannot start the plugin's thread: {e}")))?;
-            match reply_rx.recv_timeout(budget) {
+            let create_s = budget_s.max(MIN_CREATE_BUDGET_S);
+            match reply_rx.recv_timeout(Duration::from_secs_f64(create_s)) {
                 Ok(r) if r.message.is_empty() => {}
                 Ok(r) => {
                     let _ = thread.join();
@@ -577,8 +586,9 @@ impl PluginController {
                 }
                 Err(mpsc::RecvTimeoutError::Timeout) => {
                     return Err(failed(format!(
-                        "create did not return within the budget of {budget_s} s \
-                         (step_budget_s): the plugin is hung; its thread is left behind"
+                        "create did not return within its budget of {create_s} s \
+                         (step_budget_s, at least {MIN_CREATE_BUDGET_S} s for create): {HUNG}; \
+                         its thread is left behind"
                     )));
                 }
                 Err(mpsc::RecvTimeoutError::Disconnected) => {
@@ -640,7 +650,7 @@ impl PluginController {
                         *hung = true;
                         Err(format!(
                             "{what} did not return within the budget of {} s (step_budget_s): \
-                             the plugin is hung; its thread is left behind",
+                             {HUNG}; its thread is left behind",
                             budget.as_secs_f64()
                         ))
                     }
