@@ -84,6 +84,18 @@ pub struct DcMotorActuator {
     profile: ProfileState,
     accel_flap_rad_s2: f64,
     extremes: Extremes,
+    /// Reciprocals of the current-loop tick (divisions are the slowest operations of a tick).
+    recip: Reciprocals,
+}
+
+/// 1/N, η/N, 1/(η N) and 1/(T N) of the gearhead ratio N, its efficiency η and the current
+/// period T.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Reciprocals {
+    n: f64,
+    eta_n: f64,
+    n_eta: f64,
+    t_n: f64,
 }
 
 impl DcMotorActuator {
@@ -100,6 +112,13 @@ impl DcMotorActuator {
             cfg.controller.current_period_s,
             "current loop",
         )?;
+        let (gear, t) = (cfg.gear, cfg.controller.current_period_s);
+        let recip = Reciprocals {
+            n: 1.0 / gear.ratio,
+            eta_n: gear.efficiency / gear.ratio,
+            n_eta: 1.0 / (gear.efficiency * gear.ratio),
+            t_n: 1.0 / (t * gear.ratio),
+        };
         let mut a = DcMotorActuator {
             cfg,
             plant,
@@ -117,6 +136,7 @@ impl DcMotorActuator {
             profile: ProfileState::default(),
             accel_flap_rad_s2: 0.0,
             extremes: Extremes::default(),
+            recip,
         };
         a.reset_at(0.0);
         Ok(a)
@@ -271,14 +291,14 @@ impl DcMotorActuator {
 
         // Loads on the motor shaft.
         let n = self.cfg.gear.ratio;
-        let eta = self.cfg.gear.efficiency;
-        let flap_angle = self.x.angle_rad / n;
-        let flap_rate = self.x.speed_rad_s / n;
+        let r = self.recip;
+        let flap_angle = self.x.angle_rad * r.n;
+        let flap_rate = self.x.speed_rad_s * r.n;
         let tau_ext = torque.at(flap_angle);
         let tau_load = if tau_ext * flap_rate > 0.0 {
-            eta * tau_ext / n // the load drives the motor
+            tau_ext * r.eta_n // the load drives the motor
         } else {
-            tau_ext / (eta * n) // the motor drives the load (or holds it)
+            tau_ext * r.n_eta // the motor drives the load (or holds it)
         };
         let kt = self.cfg.motor.torque_constant_nm_per_a;
         let w0 = self.x.speed_rad_s;
@@ -321,9 +341,9 @@ impl DcMotorActuator {
                 }
             }
         }
-        self.accel_flap_rad_s2 = (x.speed_rad_s - w0) / t / n;
+        self.accel_flap_rad_s2 = (x.speed_rad_s - w0) * r.t_n;
         self.x = x;
-        self.extremes.angle_rad = self.extremes.angle_rad.max((x.angle_rad / n).abs());
+        self.extremes.angle_rad = self.extremes.angle_rad.max((x.angle_rad * r.n).abs());
     }
 }
 
