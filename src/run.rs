@@ -505,11 +505,13 @@ pub fn run_with(
         anyhow::bail!("the Rerun stream failed: {e} (run: {})", report.stop_reason);
     }
     if let Some(e) = obs.record_error {
+        let run = if report.stop_kind == StopKind::Output {
+            format!("the run stopped at t = {:.4} s", report.simulated_s)
+        } else {
+            format!("run: {}", report.stop_reason)
+        };
         return Err(RunError::Output {
-            message: format!(
-                "the recording could not be written: {e} (run: {})",
-                report.stop_reason
-            ),
+            message: format!("the recording could not be written: {e} ({run})"),
             stop_reason: Some(report.stop_reason),
         }
         .into());
