@@ -313,10 +313,10 @@ impl Observer<DeckPlant, RigParts> for RunObserver {
             let res = r.write_frame(&f);
             self.record(res);
         }
-        if let Some(v) = self.viewer.as_mut() {
-            if let Err(e) = v.frame(&f) {
-                self.viewer_error.get_or_insert(e.to_string());
-            }
+        if let Some(v) = self.viewer.as_mut()
+            && let Err(e) = v.frame(&f)
+        {
+            self.viewer_error.get_or_insert(e.to_string());
         }
         // Running on without a recording would lose the run: stop at the first failure.
         if let Some(e) = &self.record_error {
@@ -346,10 +346,10 @@ impl Observer<DeckPlant, RigParts> for RunObserver {
             }
             other => (EventKind::Note, other.to_string()),
         };
-        if let Some(v) = self.viewer.as_mut() {
-            if let Err(e) = v.event(ev.step, kind, &text) {
-                self.viewer_error.get_or_insert(e.to_string());
-            }
+        if let Some(v) = self.viewer.as_mut()
+            && let Err(e) = v.event(ev.step, kind, &text)
+        {
+            self.viewer_error.get_or_insert(e.to_string());
         }
         if let Some(r) = self.recorder.as_mut() {
             let res = r.write_event(ev.step, kind, text);
@@ -462,10 +462,10 @@ pub fn run_with(
         let res = r.write_event(0, EventKind::Release, release_text(s));
         obs.record(res);
     }
-    if let Some(v) = obs.viewer.as_mut() {
-        if let Err(e) = v.event(0, EventKind::Release, &release_text(s)) {
-            obs.viewer_error.get_or_insert(e.to_string());
-        }
+    if let Some(v) = obs.viewer.as_mut()
+        && let Err(e) = v.event(0, EventKind::Release, &release_text(s))
+    {
+        obs.viewer_error.get_or_insert(e.to_string());
     }
     let result = engine.run(&plant, &mut parts, &x0, n_steps, &mut [&mut obs]);
     let summary = match result {
@@ -496,10 +496,10 @@ pub fn run_with(
         };
         obs.record(res);
     }
-    if let Some(v) = obs.viewer.take() {
-        if let Err(e) = v.finish() {
-            obs.viewer_error.get_or_insert(e.to_string());
-        }
+    if let Some(v) = obs.viewer.take()
+        && let Err(e) = v.finish()
+    {
+        obs.viewer_error.get_or_insert(e.to_string());
     }
     if let Some(e) = obs.viewer_error {
         anyhow::bail!("the Rerun stream failed: {e} (run: {})", report.stop_reason);
