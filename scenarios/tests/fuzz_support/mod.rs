@@ -10,6 +10,7 @@
 #![allow(dead_code)] // each test binary uses its own subset
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
@@ -21,6 +22,15 @@ use scenarios::ScenarioError;
 pub const TIME_LIMIT: Duration = Duration::from_secs(2);
 /// Mutated inputs are cut to this many bytes.
 pub const MAX_INPUT: usize = 1 << 20;
+/// Parses slower than this are printed when they are the slowest so far.
+const SLOW_NOTE: Duration = Duration::from_millis(20);
+static SLOWEST_NS: AtomicU64 = AtomicU64::new(0);
+
+/// The first 120 characters of a label.
+fn short(label: &str) -> String {
+    label.chars().take(120).collect()
+}
+
 /// Stack of the thread a parse runs in (the test harness's default).
 const STACK: usize = 2 << 20;
 
@@ -52,6 +62,11 @@ pub fn guarded<T: Send + 'static>(
     match rx.recv_timeout(TIME_LIMIT) {
         Ok(v) => {
             let _ = handle.join();
+            // The slowest parses, for `--nocapture` runs (docs/reliability.md quotes them).
+            let ns = u64::try_from(v.1.as_nanos()).unwrap_or(u64::MAX);
+            if ns > SLOWEST_NS.fetch_max(ns, Ordering::Relaxed) && v.1 > SLOW_NOTE {
+                eprintln!("slowest parse so far: {:?} for {}", v.1, short(label));
+            }
             v
         }
         Err(mpsc::RecvTimeoutError::Timeout) => {
