@@ -307,6 +307,21 @@ fn synth_campaign_flap_derivatives() {
         );
     }
     let set = base.aero.derivative_set().unwrap();
+    // The truth: the simulated aerodynamics is the RFA of this set, exact for the flat
+    // plate with Jones' C (so the errors below are the estimate's, not the truth's).
+    let (rfa, _) = base.aero.rfa().unwrap();
+    for k in [0.4, 0.8, 1.6, 3.2] {
+        let (q, t) = (
+            rfa.evaluate(k),
+            aero_rfa::derivatives::transfer_matrix(&set.at(k), k),
+        );
+        for r in 0..2 {
+            for c in 0..4 {
+                assert!((q[r][c] - t[r][c]).norm() < 1e-6 * t[r][c].norm().max(1e-3));
+            }
+        }
+    }
+    let mut bad = Vec::new();
     for case in [ControlCase::Trailing, ControlCase::Leading] {
         for p in id.flap_derivatives.iter().filter(|p| p.case == case) {
             let fd = set.at(2.0 * std::f64::consts::PI / p.u_red.mean);
@@ -332,14 +347,14 @@ fn synth_campaign_flap_derivatives() {
             };
             for &(d, tol) in dominant {
                 let tru = p.names[d].get(&fd);
-                assert!(
-                    rel(p.values[d].mean, tru) < tol,
-                    "{case:?} {:.1} m/s {:?}: {} vs {tru}",
-                    p.wind_mps,
-                    p.names[d],
-                    p.values[d].mean
-                );
+                if rel(p.values[d].mean, tru) >= tol {
+                    bad.push(format!(
+                        "{case:?} {:.1} m/s {:?}: {} vs {tru}",
+                        p.wind_mps, p.names[d], p.values[d].mean
+                    ));
+                }
             }
         }
     }
+    assert!(bad.is_empty(), "{bad:#?}");
 }
