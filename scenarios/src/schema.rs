@@ -156,10 +156,10 @@ impl Validate for Scenario {
         for issue in self.controller.check() {
             issues.push(format!("controller.{}", issue.field), issue.message);
         }
-        if let Some(r) = &self.release {
-            if let Err(e) = r.validate() {
-                issues.push(format!("release.{}", e.field()), e.to_string());
-            }
+        if let Some(r) = &self.release
+            && let Err(e) = r.validate()
+        {
+            issues.push(format!("release.{}", e.field()), e.to_string());
         }
         if let Err(e) = self.sensors.lasers.validate() {
             issues.push(format!("sensors.lasers.{}", e.field()), e.to_string());

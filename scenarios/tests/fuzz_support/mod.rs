@@ -305,7 +305,7 @@ pub fn mutate_text(seed: &[u8], ops: &[Op]) -> Vec<u8> {
                 t[i] ^= 1u8 << (op.b % 8);
             }
             1 => t.truncate(pick(op.a, n + 1)),
-            2 | 3 | 4 => {
+            2..=4 => {
                 let lb = line_bounds(&t);
                 let nl = lb.len() - 1;
                 if nl == 0 {
@@ -474,9 +474,9 @@ pub fn mutate_binary(seed: &[u8], ops: &[Op]) -> Vec<u8> {
                 let s = pick(op.a, n);
                 let len = 1 + pick(op.b, 64);
                 let mut x = op.c;
-                for k in s..(s + len).min(n) {
+                for b in &mut t[s..(s + len).min(n)] {
                     x = x.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
-                    t[k] = (x >> 56) as u8;
+                    *b = (x >> 56) as u8;
                 }
             }
             6 => {
