@@ -413,6 +413,53 @@ pub fn fit_modal(
 mod tests {
     use super::*;
 
+    /// Two damped modes plus two real exponentials and offsets, sampled exactly: the modal
+    /// fit recovers the eigenvalues, residues and rates from a start 3 % off.
+    #[test]
+    fn modal_fit_recovers_modes_and_real_exponentials() {
+        let dt = 0.005;
+        let n = 1200;
+        let s = [Complex::new(-0.9, 10.8), Complex::new(-0.45, 12.3)];
+        let res = [
+            [Complex::new(0.012, -0.004), Complex::new(0.002, 0.001)],
+            [Complex::new(-0.001, 0.0005), Complex::new(0.02, -0.01)],
+        ];
+        let rates = [0.9, 5.6];
+        let real_res = [[0.0008, -0.0005], [0.001, 0.0007]];
+        let y: [Vec<f64>; 2] = std::array::from_fn(|c| {
+            (0..n)
+                .map(|i| {
+                    let t = i as f64 * dt;
+                    let mut v = 1e-4 * (c as f64 + 1.0);
+                    for j in 0..2 {
+                        v += (res[j][c] * (s[j] * t).exp()).re;
+                        v += real_res[j][c] * (-rates[j] * t).exp();
+                    }
+                    v
+                })
+                .collect()
+        });
+        let start = [s[0] * 1.03, s[1] * 0.97];
+        let fit = fit_modal(
+            dt,
+            [&y[0], &y[1]],
+            start,
+            &[1.0, 5.0],
+            &FitOptions::default(),
+        )
+        .unwrap();
+        for j in 0..2 {
+            assert!((fit.s[j] - s[j]).norm() < 1e-6, "{fit:?}");
+            for c in 0..2 {
+                assert!((fit.residues[j][c] - res[j][c]).norm() < 1e-7, "{fit:?}");
+            }
+        }
+        let mut r = fit.real_rates.clone();
+        r.sort_by(f64::total_cmp);
+        assert!((r[0] - rates[0]).abs() < 1e-5 && (r[1] - rates[1]).abs() < 1e-5);
+        assert!(fit.fit_pct.iter().all(|f| *f > 99.999));
+    }
+
     /// A known 2-DOF system simulated exactly is recovered exactly by both stages.
     #[test]
     fn recovers_a_known_state_matrix() {
