@@ -201,12 +201,12 @@ fn plugin_panic_in_create_is_refused_with_exit_2_and_recorded() {
 #[test]
 fn a_hung_plugin_step_ends_the_run_after_its_budget_with_exit_5() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = scenario(&faulty_ctl(6, ", step_budget_s: 0.3"), 2.0);
+    let text = scenario(&faulty_ctl(6, ", step_budget_s: 1.0"), 2.0);
     let t0 = Instant::now();
     let r = run_cli(tmp.path(), &text, &[]);
     let wall = t0.elapsed();
     assert_eq!(r.code, Some(5), "{}{}", r.stdout, r.stderr);
-    let want = "step at t = 0.5050 s did not return within the budget of 0.3 s (step_budget_s)";
+    let want = "step at t = 0.5050 s did not return within the budget of 1 s (step_budget_s)";
     assert!(r.stdout.contains(want), "{}", r.stdout);
     // The plugin sleeps 20 s; the process ends long before (the hung thread is left behind).
     assert!(wall < Duration::from_secs(15), "took {wall:?}");
