@@ -5,9 +5,12 @@
 //! numbers in Rust's shortest round-trip form) and compared channel by channel with the stored
 //! baseline. The error of a channel is its largest deviation normalized by the baseline
 //! channel's range, max|new − base| / (max base − min base); a channel that is constant in the
-//! baseline is normalized by its largest magnitude instead, and an all-zero one absolutely. A
-//! channel passes when that error is at most the tolerance (default 1e-6). `--rebaseline`
-//! rewrites the baselines deliberately and says, per scenario, what changed.
+//! baseline is normalized by its largest magnitude instead. The normalization is never below
+//! [`RANGE_FLOOR`] (in the channel's own unit): a channel whose whole range is smaller is zero
+//! up to round-off, e.g. the roll of a symmetric release (about 1e-19 rad, driven by the 1-ulp
+//! asymmetry of the section centres), and its range is no scale to compare with. A channel
+//! passes when that error is at most the tolerance (default 1e-6). `--rebaseline` rewrites the
+//! baselines deliberately and says, per scenario, what changed.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -34,6 +37,9 @@ pub struct Case {
     /// Overrides (`--set` syntax) applied on load.
     pub set: &'static [&'static str],
 }
+
+/// Smallest normalization of a channel, in its own unit (m, rad, mm, A, m/s …).
+pub const RANGE_FLOOR: f64 = 1e-9;
 
 /// Simulated time of every case, s.
 pub const DURATION_S: f64 = 3.0;
@@ -278,13 +284,7 @@ pub fn compare(case: &str, base: &Channels, new: &Channels, tolerance: f64) -> C
                 (l.min(v), h.max(v))
             });
         let peak = b.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let norm = if hi > lo {
-            hi - lo
-        } else if peak > 0.0 {
-            peak
-        } else {
-            1.0
-        };
+        let norm = if hi > lo { hi - lo } else { peak }.max(RANGE_FLOOR);
         let mut dev = 0.0f64;
         for (rb, rn) in base.rows.iter().zip(&new.rows) {
             let d = (rn[j] - rb[i]).abs();
@@ -413,7 +413,7 @@ impl Report {
             .count();
         let _ = writeln!(
             s,
-            "{} cases, {n_fail} failed (tolerance {:e} of each baseline channel's range)",
+            "{} cases, {n_fail} failed (tolerance {:e} of each baseline channel's range, at least {RANGE_FLOOR:e})",
             self.cases.len(),
             self.tolerance
         );
@@ -522,7 +522,7 @@ mod tests {
     }
 
     /// Range normalization: a deviation of 1e-3 on a channel spanning 2 → 5e-4; a constant
-    /// channel by its magnitude; NaN fails.
+    /// channel by its magnitude; a round-off channel (range 1e-19) by the floor; NaN fails.
     #[test]
     fn errors_are_normalized_by_the_baseline_range() {
         let base = table(&["a", "c"], vec![vec![-1.0, 4.0], vec![1.0, 4.0]]);
@@ -531,6 +531,12 @@ mod tests {
         assert!((r.channels[0].error - 5e-4).abs() < 1e-12);
         assert!(r.channels[0].pass);
         assert!((r.channels[1].error - 1e-3).abs() < 1e-12);
+        let tiny = table(&["b"], vec![vec![1e-19], vec![-1e-19]]);
+        let moved = table(&["b"], vec![vec![2e-19], vec![-1e-19]]);
+        let r = compare("x", &tiny, &moved, 1e-6);
+        assert!((r.channels[0].error - 1e-10).abs() < 1e-22 && r.pass());
+        let grown = table(&["b"], vec![vec![1e-14], vec![-1e-19]]);
+        assert!(!compare("x", &tiny, &grown, 1e-6).pass());
         let nan = table(&["a", "c"], vec![vec![f64::NAN, 4.0], vec![1.0, 4.0]]);
         let r = compare("x", &base, &nan, 1e-3);
         assert!(!r.channels[0].pass);
