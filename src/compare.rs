@@ -217,9 +217,10 @@ pub struct EquationError {
     pub dof: String,
     /// RMS of r = q̈_measured − q̈_model(q, q̇, flaps, wind), m/s² or rad/s².
     pub rms: f64,
-    /// The same for the model replay's own processed trajectory (what processing alone leaves).
+    /// The same for the model replay's processed trajectory (what processing alone leaves).
     pub model_rms: f64,
-    /// rms / model_rms: how much worse the data satisfies this equation than the model itself.
+    /// rms / model_rms: how much worse the data satisfy this equation than the model's own
+    /// trajectory (the data's noise raises it: compare DOFs and campaigns, not with 1).
     pub ratio: f64,
 }
 
@@ -347,6 +348,9 @@ use analysis::sysid::{self, fit_percent, noise_ceiling_percent, rms};
 use anyhow::{Context, Result, anyhow};
 use measurements::campaign::{CaseInput, ControlCase};
 use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
+use plant::model::{
+    AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, N_DECK_STATES, SectionWinds,
+};
 use rayon::prelude::*;
 use scenarios::schema::Scenario;
 
@@ -611,8 +615,8 @@ fn compare_run(
         })
         .collect::<Result<Vec<_>>>()?;
     let (deck, _) = crate::build::deck(&s)?;
-    let signal = [0, 1, 2].map(|i| channels[i].has_signal);
-    let equation_error = equation_errors(deck.structure(), &a, signal);
+    let equation_error = equation_errors(&deck, &a, run.wind_mps, &channels, &opts.process)
+        .context("equation-error residuals")?;
     let thr = s.run.safety.threshold_mm;
     let data_trip_s = (0..data.len())
         .find(|&k| data.lasers_mm.iter().any(|l| l[k].abs() > thr))
@@ -805,43 +809,144 @@ fn residual_spectrum(resid: &[f64], dt: f64, noise_rms: f64) -> Result<ResidualS
     })
 }
 
-/// Equation-error residuals r = M Δq̈ + C Δq̇ + K Δq with Δ = data − model replay, both
-/// processed the same way (module docs of [`EquationError`]).
-///
-/// The aero and flap forces are not re-evaluated along the measured trajectory (that needs
-/// the RFA lag states driven by the measured motion); they are taken along the model replay,
-/// which satisfies the model's equations by construction, so r is exact where the two
-/// trajectories agree and otherwise also carries the aerodynamic coupling of the difference.
-/// `ratio` is 0 for a DOF without signal (its model force is only numerical noise).
-fn equation_errors(
-    st: &plant::structure::DeckStructure,
-    a: &Aligned,
-    signal: [bool; 3],
-) -> Vec<EquationError> {
-    let (m, c, k) = (st.mass_matrix(), st.damping_matrix(), st.stiffness_matrix());
-    let (n, off) = (a.n, a.offset);
-    let force = |p: &Processed, i: usize, t: usize| -> f64 {
-        (0..3)
-            .map(|j| m[(i, j)] * p.q_ddot[j][t] + c[(i, j)] * p.q_dot[j][t] + k[(i, j)] * p.q[j][t])
-            .sum()
+/// The model's deck accelerations along a processed trajectory (samples `range` of `p`):
+/// the state is the measured one, (q + bias, q̇) with the processing's bias added back, and the
+/// RFA lag states are driven by it (Heun's method at the sample period, from rest at the
+/// release: the lag states obey ẋ_lag = A x_lag + B q̇, and the deck is held still before
+/// it); the flaps' rates and accelerations are formed as the deck's (central differences, the
+/// same zero-phase low-pass), the wind is the run's mean wind at every section.
+fn forced_accelerations(
+    deck: &AeroelasticDeck,
+    p: &Processed,
+    range: std::ops::Range<usize>,
+    wind_mps: f64,
+    filter: &analysis::filter::Iir,
+) -> Result<[Vec<f64>; 3]> {
+    let dt = p.dt_s;
+    let n_sec = deck.n_sections();
+    let rate = |x: &[f64]| -> Result<Vec<f64>> {
+        Ok(filter.filtfilt(&analysis::filter::differentiate(x, dt)?))
     };
-    ["h", "alpha", "beta"]
+    let mut flaps = Vec::with_capacity(8);
+    for f in &p.flaps_rad {
+        let angle = &f[range.clone()];
+        let r = rate(angle)?;
+        let acc = rate(&r)?;
+        flaps.push((angle.to_vec(), r, acc));
+    }
+    let inputs_at = |k: usize| -> FlapInputs {
+        let motion = |i: usize| FlapMotion {
+            angle_rad: flaps[i].0[k],
+            rate_rad_s: flaps[i].1[k],
+            accel_rad_s2: flaps[i].2[k],
+        };
+        FlapInputs {
+            sections: (0..n_sec)
+                .map(|j| {
+                    if j < 4 {
+                        FlapPair {
+                            leading: motion(j),
+                            trailing: motion(4 + j),
+                        }
+                    } else {
+                        FlapPair::default()
+                    }
+                })
+                .collect(),
+        }
+    };
+    let wind = SectionWinds::uniform(n_sec, wind_mps);
+    let ns = deck.n_states();
+    let state_at = |k: usize, lag: &[f64], x: &mut Vec<f64>| {
+        for i in 0..3 {
+            x[i] = p.q[i][k] + p.bias[i];
+            x[3 + i] = p.q_dot[i][k];
+        }
+        x[N_DECK_STATES..].copy_from_slice(lag);
+    };
+    let (mut x, mut dx, mut x1, mut dx1) =
+        (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
+    let mut lag = vec![0.0; ns - N_DECK_STATES];
+    let mut out: [Vec<f64>; 3] = Default::default();
+    let ks: Vec<usize> = range.collect();
+    for (idx, &k) in ks.iter().enumerate() {
+        state_at(k, &lag, &mut x);
+        let fl = inputs_at(idx);
+        let acc = deck.accelerations(&x, &fl, &wind);
+        for i in 0..3 {
+            out[i].push(acc[i]);
+        }
+        if let Some(&k1) = ks.get(idx + 1) {
+            deck.rhs(&x, &fl, &wind, &mut dx);
+            let pred: Vec<f64> = lag
+                .iter()
+                .zip(&dx[N_DECK_STATES..])
+                .map(|(l, d)| l + dt * d)
+                .collect();
+            state_at(k1, &pred, &mut x1);
+            deck.rhs(&x1, &inputs_at(idx + 1), &wind, &mut dx1);
+            for (j, l) in lag.iter_mut().enumerate() {
+                *l += 0.5 * dt * (dx[N_DECK_STATES + j] + dx1[N_DECK_STATES + j]);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Upper edge of the band in which equation errors are measured, Hz (the SmartBridge's
+/// modes are at 1.7–2.2 Hz).
+const EQUATION_ERROR_BAND_HZ: f64 = 4.0;
+
+/// Equation-error residuals per DOF along the measured trajectory: r = q̈_measured −
+/// q̈_model(q, q̇, lag states, flaps, wind) ([`forced_accelerations`]), low-passed to the
+/// deck's band ([`EQUATION_ERROR_BAND_HZ`]: differentiation puts the noise of q̈ at high
+/// frequency), against the same computed on the model replay's processed trajectory, which
+/// satisfies the model's equations before processing: its residual is what differentiation,
+/// filtering and the release transient alone leave. The data's noise adds to `rms` and not to
+/// `model_rms`: compare the DOFs' ratios with each other and with a same-model campaign, not
+/// with 1. Only the mean wind is reproduced (turbulence and spanwise profiles are not).
+/// `ratio` is 0 for a DOF without signal.
+fn equation_errors(
+    deck: &AeroelasticDeck,
+    a: &Aligned,
+    wind_mps: f64,
+    channels: &[ChannelComparison],
+    opts: &ProcessOptions,
+) -> Result<Vec<EquationError>> {
+    let filter =
+        analysis::filter::Iir::butterworth_lowpass(opts.butterworth_order, opts.cutoff_normalized)?;
+    let (n, off) = (a.n, a.offset);
+    let model = &a.model;
+    let ad = forced_accelerations(deck, &a.data, 0..n, wind_mps, &filter)?;
+    let am = forced_accelerations(deck, model, off..off + n, wind_mps, &filter)?;
+    // The deck's band: differentiation puts the noise of q̈ at high frequency (∝ f²), a
+    // model error lives at the deck's modes.
+    let band = analysis::filter::Iir::butterworth_lowpass(
+        4,
+        (EQUATION_ERROR_BAND_HZ * 2.0 * a.data.dt_s).min(0.99),
+    )?;
+    Ok(["h", "alpha", "beta"]
         .iter()
         .enumerate()
         .map(|(i, dof)| {
-            let r: Vec<f64> = (0..n)
-                .map(|t| force(&a.data, i, t) - force(&a.model, i, t + off))
+            let rd: Vec<f64> = (0..n).map(|t| a.data.q_ddot[i][t] - ad[i][t]).collect();
+            let rm: Vec<f64> = (0..n)
+                .map(|t| model.q_ddot[i][t + off] - am[i][t])
                 .collect();
-            let f: Vec<f64> = (0..n).map(|t| force(&a.model, i, t + off)).collect();
-            let (rr, fr) = (rms(&r), rms(&f));
+            let (rd, rm) = (band.filtfilt(&rd), band.filtfilt(&rm));
+            let (rr, fr) = (rms(&rd), rms(&rm));
             EquationError {
                 dof: dof.to_string(),
                 rms: rr,
                 model_rms: fr,
-                ratio: if signal[i] && fr > 0.0 { rr / fr } else { 0.0 },
+                ratio: if channels[i].has_signal && fr > 0.0 {
+                    rr / fr
+                } else {
+                    0.0
+                },
             }
         })
-        .collect()
+        .collect())
 }
 
 /// Frequency and damping of the dominant mode of `x` by the Hilbert envelope: the series is
@@ -1390,9 +1495,9 @@ fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> 
             .collect();
         if let Some((d, r)) = eq.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
             evidence.push(format!(
-                "equation error largest in the {} equation ({:.1} % of its model force)",
+                "equation error largest in the {} equation ({:.1}× what processing alone leaves)",
                 channel_label(d),
-                100.0 * r
+                r
             ));
         }
         out.push(Finding {
