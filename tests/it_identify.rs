@@ -177,12 +177,8 @@ fn case_i_structure_and_derivatives_recovered() {
             100.0 * worst[d]
         );
     }
-    // The fits end at the 9 m/s point (U_red 6.4 of the pitch-like mode); flutter at
-    // 10.5 m/s sits near U_red 7.8: the written polynomials must extrapolate that far.
-    let cfg = IdentifyConfig {
-        u_red_margin: 0.5,
-        ..cfg
-    };
+    // The fits end at the 10 m/s point; flutter at 10.5 m/s sits near U_red 7.8: the
+    // written polynomials extrapolate (default u_red_margin 0.5).
     let s = identified_scenario(base, &id, &cfg).unwrap();
     let text = scenario_ron(&s).unwrap();
     let back: Scenario = scenarios::from_str_validated(&text, "identified.ron", &[]).unwrap();
@@ -293,7 +289,7 @@ fn synth_campaign_flap_derivatives() {
         },
     )
     .unwrap();
-    let (id, base, _) = flutterlab::identify::identify_campaign(&out.manifest, 0).unwrap();
+    let (id, base, cfg) = flutterlab::identify::identify_campaign(&out.manifest, 0).unwrap();
     println!("{}", id.to_text());
     check_structure(&id, &base);
     let worst = worst_errors(&id, &base, 9.5, true);
@@ -306,6 +302,19 @@ fn synth_campaign_flap_derivatives() {
             100.0 * worst[d]
         );
     }
+    let uf = analyze(
+        &identified_scenario(&base, &id, &cfg).unwrap(),
+        FlutterMethod::Theodorsen,
+        &[],
+    )
+    .unwrap()
+    .flutter_speed_mps;
+    let uf_true = analyze(&base, FlutterMethod::Theodorsen, &[])
+        .unwrap()
+        .flutter_speed_mps
+        .unwrap();
+    println!("flutter: identified scenario {uf:?} m/s, truth {uf_true:.3} m/s");
+    assert!(rel(uf.unwrap(), uf_true) < 0.08);
     let set = base.aero.derivative_set().unwrap();
     // The truth: the simulated aerodynamics is the RFA of this set, exact for the flat
     // plate with Jones' C (so the errors below are the estimate's, not the truth's).

@@ -233,7 +233,9 @@ impl IdentifyConfig {
             pitch_stiffness_n_m_per_rad_per_m: st.pitch_stiffness_n_m_per_rad / span,
             still_air_mps: 0.5,
             orders: TABLE_10_6_ORDERS,
-            u_red_margin: 0.25,
+            // Flutter lies beyond the last sub-flutter run in U_red (campaigns/identify:
+            // data to U_red 6.4, flutter at 7.8): 25 % held the fits short of it.
+            u_red_margin: 0.5,
             release_threshold_rad: 3e-4,
             mode_correction_passes: 3,
             decay_correction: false,
@@ -984,7 +986,12 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
     }
     if cfg.mode_correction_passes > 0 {
         notes.push(format!(
-            "deck derivatives corrected for the other mode's share of each mode shape ({} passes)",
+            "deck derivatives: {} ({} passes)",
+            if cfg.coupled_inversion {
+                "both modes solved together, shifted to each mode's iω by the fits' slopes"
+            } else {
+                "corrected for the other mode's share of each mode shape"
+            },
             cfg.mode_correction_passes
         ));
     }
