@@ -142,6 +142,28 @@ fn a_bad_path_in_an_axis_names_the_sweep_file_and_the_axis() {
     assert!(msg.contains("axis 1 `release_mm`"), "{msg}");
 }
 
+/// A grid too large to hold (a typo in `n`) and a file that is not UTF-8 are refused with
+/// the file named, before anything is allocated.
+#[test]
+fn a_huge_grid_and_a_non_utf8_file_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tiny_sweep(dir.path(), "wind.mean_speed.0.speed_mps");
+    let text = std::fs::read_to_string(&p)
+        .unwrap()
+        .replace("n: 2)", "n: 100000000000)");
+    std::fs::write(&p, text).unwrap();
+    let msg = LoadedSweep::load(&p).unwrap_err().to_string();
+    assert!(
+        msg.starts_with(&p.display().to_string()) && msg.contains("200000000000 points"),
+        "{msg}"
+    );
+    let mut bytes = std::fs::read(tiny_sweep(dir.path(), "wind.mean_speed.0.speed_mps")).unwrap();
+    bytes.splice(40..40, [0xff, 0xfe]);
+    std::fs::write(&p, bytes).unwrap();
+    let msg = LoadedSweep::load(&p).unwrap_err().to_string();
+    assert!(msg.contains(&format!("{}:", p.display())), "{msg}");
+}
+
 #[test]
 fn a_table_of_another_sweep_is_refused() {
     let dir = tempfile::tempdir().unwrap();

@@ -58,6 +58,9 @@ pub enum SweepError {
     },
 }
 
+/// Most points a sweep file may expand to (rows are this times the seeds).
+pub const MAX_POINTS: usize = 10_000_000;
+
 /// A sweep file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -379,6 +382,15 @@ impl Axis {
         }
     }
 
+    /// Number of values.
+    fn len(&self) -> usize {
+        match self {
+            Axis::Values { values, .. } => values.len(),
+            Axis::Range { n, .. } => *n,
+            Axis::Choice { options, .. } => options.len(),
+        }
+    }
+
     /// The axis's values as (cell, overrides).
     fn expand(&self) -> Vec<(String, Vec<String>)> {
         match self {
@@ -437,8 +449,7 @@ impl LoadedSweep {
     /// value on the base scenario (an error names the sweep file and the axis).
     pub fn load(path: impl AsRef<Path>) -> Result<LoadedSweep, SweepError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SweepError::File(format!("{}: cannot read: {e}", path.display())))?;
+        let text = scenarios::read_text(path).map_err(|e| SweepError::File(e.to_string()))?;
         let file: SweepFile = scenarios::from_str_named(&text, &path.display().to_string())
             .map_err(|e| SweepError::File(e.to_string()))?;
         Self::from_file(path, file)
@@ -460,6 +471,16 @@ impl LoadedSweep {
                 if axes.is_empty() {
                     return Err(SweepError::File(format!(
                         "{fname}: field points: a grid needs at least one axis"
+                    )));
+                }
+                // Count before expanding: a typo like n: 100000000000 must not allocate.
+                let total = axes
+                    .iter()
+                    .try_fold(1usize, |acc, a| acc.checked_mul(a.len()));
+                if total.is_none_or(|t| t > MAX_POINTS) {
+                    return Err(SweepError::File(format!(
+                        "{fname}: field points: the grid has {} points, more than the {MAX_POINTS} a sweep file may hold (split it with --shard or into several files)",
+                        total.map_or("too many".to_string(), |t| t.to_string())
                     )));
                 }
                 let mut sources = Vec::new();
