@@ -70,7 +70,8 @@ enum Command {
         /// Output folder for the identified scenario and the JSON.
         #[arg(long, default_value = "out")]
         out: PathBuf,
-        /// Passes of the mode-coupling correction (0: the seed's Eq 10.15).
+        /// Passes that shift the modes' frequencies by the previous pass's fits in the coupled
+        /// inversion (0: the default, 3; the seed's Eq 10.15 is `IdentifyConfig::seed_method`).
         #[arg(long, default_value_t = 0)]
         mode_correction_passes: usize,
         /// Print the JSON instead of the tables.
