@@ -486,7 +486,15 @@ pub fn run_with(
         recording.clone(),
     );
     if let Some(mut r) = obs.recorder.take() {
-        let res = r.write_summary(&report);
+        // The recording names itself by file name only: its bytes do not depend on the
+        // output folder (same scenario and seed, same recording).
+        let mut stored = report.clone();
+        stored.recording = stored
+            .recording
+            .as_ref()
+            .and_then(|p| p.file_name())
+            .map(PathBuf::from);
+        let res = r.write_summary(&stored);
         obs.record(res);
         let res = if summary.reason == StopReason::Completed {
             r.finish().map(|_| ())

@@ -14,8 +14,7 @@ fn refs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
-/// The recording's bytes; every run writes to the same folder (the summary stores the
-/// recording's path), the file is removed after reading.
+/// The recording's bytes (the file is removed after reading).
 fn bytes_of(dir: &std::path::Path, set: &[&str]) -> Vec<u8> {
     let (s, text) = load("smartbridge_ch10.ron", set);
     let r = run_recorded(&s, &text, dir);
@@ -32,6 +31,11 @@ fn same_scenario_gives_identical_recording_bytes() {
     let plain = ["run.duration_s=1"];
     let a = bytes_of(d, &plain);
     assert!(a == bytes_of(d, &plain), "same scenario: same bytes");
+    let other = tempfile::tempdir().unwrap();
+    assert!(
+        a == bytes_of(&other.path().join("elsewhere"), &plain),
+        "another output folder: same bytes"
+    );
     let turb = |seed: &str| {
         vec![
             "run.duration_s=1".to_string(),
