@@ -81,7 +81,10 @@ fn check_overrides(text: &str, name: &str, specs: &[String], label: &str) {
             assert_starts(&t, "override `", label);
             let spec_lines: usize = specs.iter().map(|s| s.matches('\n').count()).sum();
             // One line, unless the override itself holds a line break (it is quoted).
-            assert!(spec_lines > 0 || !t.contains('\n'), "{label}: one line: {t}");
+            assert!(
+                spec_lines > 0 || !t.contains('\n'),
+                "{label}: one line: {t}"
+            );
         }
         Err((e, false)) => {
             saving_on_failure("override", "txt", specs.join("\n").as_bytes(), || {
