@@ -20,14 +20,17 @@
 //! sees each flap through a first-order lag of the actuator output (advanced exactly for an
 //! output moving linearly over the actuator period), while the encoders read the actuator.
 
-use controllers::{BoardInputs, Controller, FlapSetpoints};
-use flap_actuator::{FlapActuator, FlapEdge, FlapEnvironment, FlapState};
+use controllers::interface::ControllerState;
+use controllers::{BoardInputs, ControlEvent, Controller, FlapSetpoints};
+use flap_actuator::{ActuatorSnapshot, FlapActuator, FlapEdge, FlapEnvironment, FlapState};
 use plant::effects::{Effect, FirstOrderLag, coulomb_torque_nm};
 use plant::model::{AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, SectionWinds};
 use plant::sensors::{Encoder, LaserArray};
+use serde::{Deserialize, Serialize};
 use sim_core::safety::SafetySwitch;
+use sim_core::snapshot::Snapshot;
 use sim_core::system::{ContinuousSystem, Ctx, DiscreteParts, Flow};
-use sim_core::wind::{WindField, WindSample};
+use sim_core::wind::{SectionSample, WindField, WindSample};
 
 /// Number of flaps (order l1..l4, t1..t4).
 pub const N_FLAPS: usize = 8;
@@ -302,6 +305,206 @@ impl DiscreteParts<DeckPlant> for RigParts {
 
     fn input(&self) -> &DeckInput {
         &self.input
+    }
+}
+
+/// The complete dynamic state of [`RigParts`] between two base steps
+/// ([`sim_core::snapshot`]); configuration (geometry, periods, friction, lag τ, delay length)
+/// is not in it and comes from the scenario the parts are rebuilt from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigState {
+    /// The controller's state; `None` for a controller with opaque state (a plugin): such a
+    /// snapshot cannot be restored.
+    pub controller: Option<ControllerState>,
+    /// The controller's name, for the error when its state is opaque.
+    pub controller_name: String,
+    /// One per flap, l1..l4, t1..t4.
+    pub actuators: Vec<ActuatorSnapshot>,
+    pub wind: <WindField as Snapshot>::State,
+    pub safety: <SafetySwitch as Snapshot>::State,
+    pub board: BoardInputs,
+    pub lasers_m: [f64; 4],
+    pub setpoints: FlapSetpoints,
+    pub flap_states: [FlapState; N_FLAPS],
+    /// The last wind sample: mean speed, pitot, switched off, and per section (speed,
+    /// incidence, lift scale, moment scale).
+    pub wind_mean_mps: f64,
+    pub wind_pitot_mps: f64,
+    pub wind_switched_off: bool,
+    pub wind_sections: Vec<[f64; 4]>,
+    /// The deck input held over the next interval: flap motion, section wind speed and
+    /// incidence.
+    pub input_flaps: Vec<FlapPair<FlapMotion>>,
+    pub input_speed_m_s: Vec<f64>,
+    pub input_incidence_rad: Vec<f64>,
+    pub reactions: Vec<FlapPair<f64>>,
+    pub pending_events: Vec<ControlEvent>,
+    pub trigger_step: Option<u64>,
+    pub delay_ring: Vec<FlapSetpoints>,
+    pub delay_pos: usize,
+    /// Output and rate of each flap's actuation lag, when there is one.
+    pub lag: Option<Vec<[f64; 2]>>,
+}
+
+impl RigParts {
+    /// [`Snapshot::snapshot`], refused with a message when the controller's state is opaque
+    /// (a plugin controller).
+    pub fn try_snapshot(&self) -> Result<RigState, String> {
+        let s = self.snapshot();
+        match s.controller {
+            Some(_) => Ok(s),
+            None => Err(opaque(&s.controller_name)),
+        }
+    }
+}
+
+fn opaque(name: &str) -> String {
+    format!(
+        "controller `{name}` has opaque state (a plugin controller or one without \
+         `snapshot_state`): a run with it cannot be saved and restored"
+    )
+}
+
+/// `what` must have `expected` entries in a saved state.
+fn check_len(what: &str, got: usize, expected: usize) -> Result<(), String> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what}: {got} saved, the rig has {expected} (a rig built from another scenario?)"
+        ))
+    }
+}
+
+impl Snapshot for RigParts {
+    type State = RigState;
+
+    fn snapshot(&self) -> RigState {
+        let w = &self.wind_sample;
+        RigState {
+            controller: self.controller.snapshot_state(),
+            controller_name: self.controller.name().to_string(),
+            actuators: self.actuators.iter().map(|a| a.snapshot()).collect(),
+            wind: self.wind.snapshot(),
+            safety: self.safety.snapshot(),
+            board: self.board,
+            lasers_m: self.lasers_m,
+            setpoints: self.setpoints,
+            flap_states: self.flap_states,
+            wind_mean_mps: w.mean_mps,
+            wind_pitot_mps: w.pitot_mps,
+            wind_switched_off: w.switched_off,
+            wind_sections: w
+                .per_section
+                .iter()
+                .map(|p| [p.speed_mps, p.incidence_rad, p.lift_scale, p.moment_scale])
+                .collect(),
+            input_flaps: self.input.flaps.sections.clone(),
+            input_speed_m_s: self.input.winds.speed_m_s.clone(),
+            input_incidence_rad: self.input.winds.incidence_rad.clone(),
+            reactions: self.reactions.clone(),
+            pending_events: self.control_events.clone(),
+            trigger_step: self.trigger_step,
+            delay_ring: self.delay_ring.clone(),
+            delay_pos: self.delay_pos,
+            lag: self
+                .lag
+                .as_ref()
+                .map(|l| l.iter().map(|l| [l.y, l.rate]).collect()),
+        }
+    }
+
+    fn restore(&mut self, s: &RigState) -> Result<(), String> {
+        let Some(ctl) = &s.controller else {
+            return Err(opaque(&s.controller_name));
+        };
+        let n = self.section_y_m.len();
+        check_len("actuators", s.actuators.len(), self.actuators.len())?;
+        check_len(
+            "wind sections",
+            s.wind_sections.len(),
+            self.wind_sample.per_section.len(),
+        )?;
+        check_len("input flap sections", s.input_flaps.len(), n)?;
+        check_len(
+            "input wind speeds",
+            s.input_speed_m_s.len(),
+            self.input.winds.speed_m_s.len(),
+        )?;
+        check_len(
+            "input wind incidences",
+            s.input_incidence_rad.len(),
+            self.input.winds.incidence_rad.len(),
+        )?;
+        check_len("flap reactions", s.reactions.len(), n)?;
+        check_len(
+            "control delay ring",
+            s.delay_ring.len(),
+            self.delay_ring.len(),
+        )?;
+        if s.delay_pos >= self.delay_ring.len() {
+            return Err(format!(
+                "control delay ring position {} outside its {} entries",
+                s.delay_pos,
+                self.delay_ring.len()
+            ));
+        }
+        match (&mut self.lag, &s.lag) {
+            (Some(lags), Some(saved)) => {
+                check_len("actuation lags", saved.len(), N_FLAPS)?;
+                for (l, [y, rate]) in lags.iter_mut().zip(saved) {
+                    l.y = *y;
+                    l.rate = *rate;
+                }
+            }
+            (None, None) => {}
+            (Some(_), None) => return Err("actuation lag: the saved state has none".into()),
+            (None, Some(_)) => return Err("actuation lag: the rig has none".into()),
+        }
+        self.controller
+            .restore_state(ctl)
+            .map_err(|e| format!("controller: {e}"))?;
+        for (i, (a, saved)) in self.actuators.iter_mut().zip(&s.actuators).enumerate() {
+            a.restore(saved)
+                .map_err(|e| format!("actuator {}: {e}", flap_name(i)))?;
+        }
+        self.wind
+            .restore(&s.wind)
+            .map_err(|e| format!("wind: {e}"))?;
+        self.safety
+            .restore(&s.safety)
+            .map_err(|e| format!("safety switch: {e}"))?;
+        self.board = s.board;
+        self.lasers_m = s.lasers_m;
+        self.setpoints = s.setpoints;
+        self.flap_states = s.flap_states;
+        self.wind_sample = WindSample {
+            mean_mps: s.wind_mean_mps,
+            pitot_mps: s.wind_pitot_mps,
+            switched_off: s.wind_switched_off,
+            per_section: std::array::from_fn(|j| {
+                let [speed_mps, incidence_rad, lift_scale, moment_scale] = s.wind_sections[j];
+                SectionSample {
+                    speed_mps,
+                    incidence_rad,
+                    lift_scale,
+                    moment_scale,
+                }
+            }),
+        };
+        self.input.flaps.sections.clone_from(&s.input_flaps);
+        self.input.winds.speed_m_s.clone_from(&s.input_speed_m_s);
+        self.input
+            .winds
+            .incidence_rad
+            .clone_from(&s.input_incidence_rad);
+        self.reactions.clone_from(&s.reactions);
+        self.control_events.clone_from(&s.pending_events);
+        self.trigger_step = s.trigger_step;
+        self.delay_ring.clone_from(&s.delay_ring);
+        self.delay_pos = s.delay_pos;
+        Ok(())
     }
 }
 

@@ -23,6 +23,7 @@ mod it_sim_metrics;
 mod it_sim_recording;
 #[path = "it/sim_scenarios.rs"]
 mod it_sim_scenarios;
+mod it_snapshot;
 mod it_speed;
 mod it_sweep;
 mod it_synth;

@@ -156,6 +156,34 @@ pub enum ControlEvent {
     },
 }
 
+/// The dynamic state of a built-in controller between two ticks, plain serde data, to save a
+/// run and continue it bit for bit ([`Controller::snapshot_state`]). Configuration (gains,
+/// delays, thresholds) is not in it: it is restored into a controller built from the same
+/// configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum ControllerState {
+    /// [`crate::FixedFlaps`]: nothing changes.
+    Fixed,
+    /// [`crate::AmplitudePhase`]: the delay line of each flap (l1..l4, t1..t4), `None` for a
+    /// flap held at 0.
+    AmplitudePhase { delays: Vec<Option<DelayLineState>> },
+    /// [`crate::Triggered`]: the tick counter, the tick at which it fired, the events not yet
+    /// drained, and the inner controller's state.
+    Triggered {
+        tick: u64,
+        fired_at: Option<u64>,
+        pending: Vec<ControlEvent>,
+        inner: Box<ControllerState>,
+    },
+}
+
+/// A delay line's ring buffer and its head ([`crate::DelayLine`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DelayLineState {
+    pub buffer: Vec<f64>,
+    pub head: usize,
+}
+
 /// A flap controller, stepped once per control tick (200 Hz on the rig; the tick period is
 /// fixed when the controller is built).
 pub trait Controller: Send {
@@ -167,4 +195,18 @@ pub trait Controller: Send {
     fn name(&self) -> &str;
     /// Move the events raised since the last call into `out` (default: none).
     fn drain_events(&mut self, _out: &mut Vec<ControlEvent>) {}
+    /// Its dynamic state, to continue a run later ([`ControllerState`]). Default: `None`, the
+    /// state is opaque (plugin controllers, user implementations): a run with it cannot be
+    /// saved and restored.
+    fn snapshot_state(&self) -> Option<ControllerState> {
+        None
+    }
+    /// Back into `state`, taken from a controller built from the same configuration. The
+    /// error says what does not fit. Default: refused (opaque state).
+    fn restore_state(&mut self, _state: &ControllerState) -> Result<(), String> {
+        Err(format!(
+            "controller `{}` does not support saving and restoring its state",
+            self.name()
+        ))
+    }
 }

@@ -5,7 +5,8 @@ use crate::config::{
     AmplitudePhaseConfig, ControlInput, ControllerConfig, FixedConfig, TriggerConfig,
 };
 use crate::interface::{
-    BoardInputs, ControlEvent, Controller, Edge, FlapSetpoints, N_FLAPS, flap_of_index,
+    BoardInputs, ControlEvent, Controller, ControllerState, DelayLineState, Edge, FlapSetpoints,
+    N_FLAPS, flap_of_index,
 };
 
 /// The longest delay a law may ask for, s (a guard against unit mistakes such as ms in a
@@ -61,6 +62,33 @@ impl DelayLine {
         self.buf.fill(0.0);
         self.head = 0;
     }
+    /// Its buffer and head.
+    pub fn state(&self) -> DelayLineState {
+        DelayLineState {
+            buffer: self.buf.clone(),
+            head: self.head,
+        }
+    }
+    /// Back into `s`, taken from a line of the same delay.
+    pub fn restore(&mut self, s: &DelayLineState) -> Result<(), String> {
+        if s.buffer.len() != self.buf.len() {
+            return Err(format!(
+                "delay line of {} ticks, the saved one has {}",
+                self.buf.len(),
+                s.buffer.len()
+            ));
+        }
+        if s.head >= self.buf.len().max(1) {
+            return Err(format!(
+                "delay line head {} outside its {} ticks",
+                s.head,
+                self.buf.len()
+            ));
+        }
+        self.buf.copy_from_slice(&s.buffer);
+        self.head = s.head;
+        Ok(())
+    }
 }
 
 /// All flaps held at fixed angles.
@@ -87,6 +115,15 @@ impl Controller for FixedFlaps {
     fn reset(&mut self) {}
     fn name(&self) -> &str {
         "fixed"
+    }
+    fn snapshot_state(&self) -> Option<ControllerState> {
+        Some(ControllerState::Fixed)
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<(), String> {
+        match state {
+            ControllerState::Fixed => Ok(()),
+            other => Err(mismatch("fixed", other)),
+        }
     }
 }
 
@@ -175,6 +212,46 @@ impl Controller for AmplitudePhase {
     fn name(&self) -> &str {
         &self.name
     }
+    fn snapshot_state(&self) -> Option<ControllerState> {
+        let delays = self
+            .flaps
+            .iter()
+            .map(|f| f.as_ref().map(|f| f.delay.state()))
+            .collect();
+        Some(ControllerState::AmplitudePhase { delays })
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<(), String> {
+        let ControllerState::AmplitudePhase { delays } = state else {
+            return Err(mismatch("amplitude-phase", state));
+        };
+        if delays.len() != N_FLAPS {
+            return Err(format!(
+                "amplitude-phase: {} saved delay lines, expected {N_FLAPS}",
+                delays.len()
+            ));
+        }
+        for (i, (slot, saved)) in self.flaps.iter_mut().zip(delays).enumerate() {
+            let flap = crate::FLAP_NAMES[i];
+            match (slot, saved) {
+                (Some(f), Some(d)) => f
+                    .delay
+                    .restore(d)
+                    .map_err(|e| format!("amplitude-phase {flap}: {e}"))?,
+                (None, None) => {}
+                (Some(_), None) => {
+                    return Err(format!(
+                        "amplitude-phase {flap}: controlled here, held at 0 in the saved state"
+                    ));
+                }
+                (None, Some(_)) => {
+                    return Err(format!(
+                        "amplitude-phase {flap}: held at 0 here, controlled in the saved state"
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Flaps at 0 until any |laser| exceeds the threshold, then the inner controller.
@@ -261,6 +338,49 @@ impl Controller for Triggered {
         out.append(&mut self.events);
         self.inner.drain_events(out);
     }
+    /// `None` when the inner controller's state is opaque.
+    fn snapshot_state(&self) -> Option<ControllerState> {
+        Some(ControllerState::Triggered {
+            tick: self.tick,
+            fired_at: self.fired_at,
+            pending: self.events.clone(),
+            inner: Box::new(self.inner.snapshot_state()?),
+        })
+    }
+    fn restore_state(&mut self, state: &ControllerState) -> Result<(), String> {
+        let ControllerState::Triggered {
+            tick,
+            fired_at,
+            pending,
+            inner,
+        } = state
+        else {
+            return Err(mismatch("triggered", state));
+        };
+        if fired_at.is_some_and(|f| f >= *tick) {
+            return Err(format!(
+                "triggered: fired at tick {} but only {tick} ticks taken",
+                fired_at.unwrap_or_default()
+            ));
+        }
+        self.inner
+            .restore_state(inner)
+            .map_err(|e| format!("triggered, inner controller: {e}"))?;
+        self.tick = *tick;
+        self.fired_at = *fired_at;
+        self.events = pending.clone();
+        Ok(())
+    }
+}
+
+/// The error for a saved state of another kind of controller than `kind`.
+fn mismatch(kind: &str, saved: &ControllerState) -> String {
+    let saved = match saved {
+        ControllerState::Fixed => "fixed",
+        ControllerState::AmplitudePhase { .. } => "amplitude-phase",
+        ControllerState::Triggered { .. } => "triggered",
+    };
+    format!("a {kind} controller cannot take the state of a {saved} controller")
 }
 
 fn check_inputs(inp: &BoardInputs) -> Result<(), ControlError> {

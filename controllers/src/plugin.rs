@@ -746,6 +746,19 @@ impl Controller for PluginController {
     fn name(&self) -> &str {
         &self.name
     }
+
+    /// A plugin's state lives inside the library and the C ABI has no call to save it: opaque.
+    fn snapshot_state(&self) -> Option<crate::interface::ControllerState> {
+        None
+    }
+
+    fn restore_state(&mut self, _state: &crate::interface::ControllerState) -> Result<(), String> {
+        Err(format!(
+            "plugin controller `{}`: its state is opaque (the plugin ABI cannot save or \
+             restore it)",
+            self.name
+        ))
+    }
 }
 
 impl Drop for PluginController {
