@@ -1,7 +1,7 @@
 //! Modal errors of a model in the ladder: the deck's modes identified by ERA
-//! ([`crate::compare::era_modes`]) from each run's measured free decay and, by the same method,
-//! from the model's held-out prediction of that run; the model's frequency and damping
-//! against the data's, per operating point (medians over its runs).
+//! ([`crate::compare::era_channel_modes`]) from each run's measured free decay and, by the
+//! same method, from the model's held-out prediction of that run; the model's frequency and
+//! damping against the data's, per operating point (medians over its runs).
 //!
 //! The same identification on both sides makes the comparison independent of the method's
 //! own bias (the record length, the noise), and it works for every effect, linear or not.
