@@ -8,7 +8,6 @@ use std::sync::Arc;
 
 use aero_rfa::flat_plate::FlatPlate;
 use aero_rfa::rfa::{KWeighting, PoleSearch, RfaData, RfaFitOptions, fit_roger_optimized};
-use nalgebra::DMatrix;
 use plant::effects::{
     ActiveEffects, Effect, ExternalEffect, FirstOrderLag, coulomb_torque_nm, library,
 };
@@ -208,28 +207,6 @@ fn drag_wire_stiffness_raises_the_heave_frequency_to_the_closed_form() {
     assert!(f > f0 * 1.05, "raised from {f0}");
 }
 
-fn max_real_part(deck: &AeroelasticDeck, u: f64) -> f64 {
-    let n = deck.n_states();
-    let (flaps, wind) = (FlapInputs::zeros(4), SectionWinds::uniform(4, u));
-    let mut a = DMatrix::zeros(n, n);
-    let mut x = vec![0.0; n];
-    let mut dx = vec![0.0; n];
-    for i in 0..n {
-        x.fill(0.0);
-        x[i] = 1.0;
-        deck.rhs(&x, &flaps, &wind, &mut dx);
-        for r in 0..n {
-            a[(r, i)] = dx[r];
-        }
-    }
-    nalgebra::linalg::Schur::try_new(a, 1e-13, 100_000)
-        .expect("Schur")
-        .complex_eigenvalues()
-        .iter()
-        .map(|l| l.re)
-        .fold(f64::NEG_INFINITY, f64::max)
-}
-
 #[test]
 fn eccentricity_effect_reproduces_table_10_8_with_eccentricity() {
     let data = RfaData::sample(
@@ -262,10 +239,10 @@ fn eccentricity_effect_reproduces_table_10_8_with_eccentricity() {
     );
     assert!((m1 - m2).abs().max() < 1e-15, "{m1} vs {m2}");
     let (mut lo, mut hi) = (9.0, 12.0);
-    assert!(max_real_part(&deck, lo) < 0.0 && max_real_part(&deck, hi) > 0.0);
+    assert!(common::max_real_part(&deck, lo) < 0.0 && common::max_real_part(&deck, hi) > 0.0);
     for _ in 0..14 {
         let mid = 0.5 * (lo + hi);
-        if max_real_part(&deck, mid) < 0.0 {
+        if common::max_real_part(&deck, mid) < 0.0 {
             lo = mid;
         } else {
             hi = mid;

@@ -10,40 +10,14 @@ mod common;
 
 use aero_rfa::flat_plate::FlatPlate;
 use aero_rfa::rfa::{KWeighting, PoleSearch, RfaData, RfaFitOptions, fit_roger_optimized};
-use nalgebra::DMatrix;
-use plant::{
-    AeroelasticDeck, DofLocks, Eccentricity, FlapInputs, IdentifiedStructure, SectionWinds,
-};
-
-fn max_real_part(deck: &AeroelasticDeck, u: f64) -> f64 {
-    let n = deck.n_states();
-    let n4 = deck.n_sections();
-    let (flaps, wind) = (FlapInputs::zeros(n4), SectionWinds::uniform(n4, u));
-    let mut a = DMatrix::zeros(n, n);
-    let mut x = vec![0.0; n];
-    let mut dx = vec![0.0; n];
-    for i in 0..n {
-        x.fill(0.0);
-        x[i] = 1.0;
-        deck.rhs(&x, &flaps, &wind, &mut dx);
-        for r in 0..n {
-            a[(r, i)] = dx[r];
-        }
-    }
-    nalgebra::linalg::Schur::try_new(a, 1e-13, 100_000)
-        .expect("Schur decomposition converges")
-        .complex_eigenvalues()
-        .iter()
-        .map(|l| l.re)
-        .fold(f64::NEG_INFINITY, f64::max)
-}
+use plant::{AeroelasticDeck, DofLocks, Eccentricity, IdentifiedStructure};
 
 fn flutter_speed(deck: &AeroelasticDeck) -> f64 {
     let (mut lo, mut hi) = (6.0, 16.0);
-    assert!(max_real_part(deck, lo) < 0.0 && max_real_part(deck, hi) > 0.0);
+    assert!(common::max_real_part(deck, lo) < 0.0 && common::max_real_part(deck, hi) > 0.0);
     for _ in 0..30 {
         let mid = 0.5 * (lo + hi);
-        if max_real_part(deck, mid) < 0.0 {
+        if common::max_real_part(deck, mid) < 0.0 {
             lo = mid;
         } else {
             hi = mid;

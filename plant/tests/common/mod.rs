@@ -108,3 +108,29 @@ pub fn zero_crossing_frequency_hz(samples: &[f64], dt: f64) -> f64 {
     let span = crossings[crossings.len() - 1] - crossings[0];
     (crossings.len() - 1) as f64 / (2.0 * span)
 }
+
+/// Largest real part of the eigenvalues of the deck's state matrix at wind `u` (m/s, all
+/// sections), flaps fixed: the state matrix column by column from `rhs` at unit states, then a
+/// capped real Schur decomposition (an uncapped one did not return on these matrices).
+pub fn max_real_part(deck: &AeroelasticDeck, u: f64) -> f64 {
+    let n = deck.n_states();
+    let n4 = deck.n_sections();
+    let (flaps, wind) = (FlapInputs::zeros(n4), SectionWinds::uniform(n4, u));
+    let mut a = nalgebra::DMatrix::zeros(n, n);
+    let mut x = vec![0.0; n];
+    let mut dx = vec![0.0; n];
+    for i in 0..n {
+        x.fill(0.0);
+        x[i] = 1.0;
+        deck.rhs(&x, &flaps, &wind, &mut dx);
+        for r in 0..n {
+            a[(r, i)] = dx[r];
+        }
+    }
+    nalgebra::linalg::Schur::try_new(a, 1e-13, 100_000)
+        .expect("Schur decomposition converges")
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.re)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
