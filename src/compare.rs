@@ -344,7 +344,7 @@ pub struct Finding {
 
 use std::path::{Path, PathBuf};
 
-use analysis::sysid::{self, fit_percent, noise_ceiling_percent, rms};
+use analysis::sysid::{self, fit_percent, median, noise_ceiling_percent, rms};
 use anyhow::{Context, Result, anyhow};
 use measurements::campaign::{CaseInput, ControlCase};
 use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
@@ -1143,20 +1143,6 @@ fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
         });
     }
     out
-}
-
-/// Median; `None` for an empty set.
-pub(crate) fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
 }
 
 /// The model's eigen modes at `wind` (linear interpolation in the V–g table) against the

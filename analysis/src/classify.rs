@@ -157,17 +157,6 @@ pub fn classify_run(
     })
 }
 
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    let n = s.len();
-    if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    }
-}
-
 /// Least-squares slope and intercept of y against x.
 fn line_fit(x: &[f64], y: &[f64]) -> (f64, f64) {
     let n = x.len() as f64;
@@ -254,7 +243,7 @@ pub fn analyze_dof(x: &[f64], dt_s: f64, opts: &DofOptions) -> Result<DofAnalysi
         });
     }
     let peak_abs = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let baseline = median(&x[x.len() / 2..]);
+    let baseline = crate::sysid::median(x[x.len() / 2..].to_vec()).unwrap_or(f64::NAN);
     let peak_excursion = x.iter().fold(0.0f64, |m, v| m.max((v - baseline).abs()));
     let mut out = DofAnalysis {
         peak_abs,

@@ -220,17 +220,6 @@ impl RawTable {
 /// Relative tolerance on "a whole number of sample periods".
 const PERIOD_TOLERANCE: f64 = 0.25;
 
-/// Median of a non-empty slice of finite values.
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 /// Rebuilds missing times, inserts rows lost entirely, fills short gaps and refuses long
 /// ones (see the module documentation).
 pub(crate) fn assemble(path: &Path, raw: RawTable, opts: &ReadOptions) -> Result<Measurement> {
@@ -280,7 +269,7 @@ pub(crate) fn assemble(path: &Path, raw: RawTable, opts: &ReadOptions) -> Result
         }
         steps.push((t_of(b) - t_of(a)) / (b - a) as f64);
     }
-    let dt = median(steps);
+    let dt = analysis::sysid::median(steps).unwrap_or(f64::NAN);
     if !(dt.is_finite() && dt > 0.0) {
         // Times too far apart to subtract (e.g. ±1e308): located at the first valid time.
         return Err(err(

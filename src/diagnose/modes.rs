@@ -7,11 +7,11 @@
 //! own bias (the record length, the noise), and it works for every effect, linear or not.
 //! Channels are scaled by their noise RMS, so each enters ERA by its signal-to-noise ratio.
 
-use analysis::sysid::Mode;
+use analysis::sysid::{Mode, median};
 use serde::{Deserialize, Serialize};
 
 use super::evaluate::RunData;
-use crate::compare::{CHANNELS, era_channel_modes, median};
+use crate::compare::{CHANNELS, era_channel_modes};
 
 /// One deck mode at one operating point: data against the model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

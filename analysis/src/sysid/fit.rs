@@ -23,6 +23,21 @@ fn nonempty(what: &str, x: &[f64]) -> Result<()> {
     }
 }
 
+/// Median (the mean of the two middle values for an even count), in the unit of the values;
+/// `None` for an empty set. Sorts `v` in place (NaN last, by `f64::total_cmp`).
+pub fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
 /// Root mean square √(Σ x² / n), in the unit of `x`. 0 for an empty series.
 pub fn rms(x: &[f64]) -> f64 {
     if x.is_empty() {

@@ -21,7 +21,7 @@ pub mod residual;
 pub mod spectrum;
 
 pub use equation_error::{SecondOrderFit, equation_error_residuals, fit_second_order};
-pub use fit::{bic, delta_bic, fit_percent, noise_ceiling_percent, rms};
+pub use fit::{bic, delta_bic, fit_percent, median, noise_ceiling_percent, rms};
 pub use lm::{LmOptions, LmResult, Termination, lm};
 pub use modal::{Decay, DecayPoint, EnvelopeOptions, Era, EraOptions, Mode, envelope_decay, era};
 pub use residual::{
