@@ -867,22 +867,21 @@ fn forced_accelerations(
     let (mut x, mut dx, mut x1, mut dx1) =
         (vec![0.0; ns], vec![0.0; ns], vec![0.0; ns], vec![0.0; ns]);
     let mut lag = vec![0.0; ns - N_DECK_STATES];
+    let mut pred = lag.clone();
     let mut out: [Vec<f64>; 3] = Default::default();
     let ks: Vec<usize> = range.collect();
     for (idx, &k) in ks.iter().enumerate() {
         state_at(k, &lag, &mut x);
         let fl = inputs_at(idx);
-        let acc = deck.accelerations(&x, &fl, &wind);
+        // One right-hand side gives the accelerations (dx[3..6]) and the lag derivatives.
+        deck.rhs(&x, &fl, &wind, &mut dx);
         for i in 0..3 {
-            out[i].push(acc[i]);
+            out[i].push(dx[3 + i]);
         }
         if let Some(&k1) = ks.get(idx + 1) {
-            deck.rhs(&x, &fl, &wind, &mut dx);
-            let pred: Vec<f64> = lag
-                .iter()
-                .zip(&dx[N_DECK_STATES..])
-                .map(|(l, d)| l + dt * d)
-                .collect();
+            for (p, (l, d)) in pred.iter_mut().zip(lag.iter().zip(&dx[N_DECK_STATES..])) {
+                *p = l + dt * d;
+            }
             state_at(k1, &pred, &mut x1);
             deck.rhs(&x1, &inputs_at(idx + 1), &wind, &mut dx1);
             for (j, l) in lag.iter_mut().enumerate() {
