@@ -55,6 +55,12 @@ pub enum SimError {
     /// not fit).
     #[error("snapshot: {0}")]
     Snapshot(String),
+    /// The exact integrator was asked for a system that is not affine in its state.
+    #[error(
+        "integrator LinearExact needs a model that is linear in its state (no amplitude \
+         damping, no effect plugin); use Rk4"
+    )]
+    NotAffine,
     /// An invalid wind configuration.
     #[error("wind configuration: {0}")]
     Wind(String),

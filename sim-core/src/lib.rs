@@ -9,6 +9,7 @@
 mod adaptive;
 pub mod engine;
 pub mod error;
+mod exact;
 pub mod rk4;
 pub mod safety;
 pub mod schedule;

@@ -32,6 +32,13 @@ pub enum IntegratorConfig {
         #[serde(default = "default_max_steps")]
         max_steps: usize,
     },
+    /// Exact discretization of a system affine in its state and independent of time
+    /// (`dx/dt = A(u) x + b(u)`, [`crate::ContinuousSystem::is_affine_in_state`]): each interval
+    /// between discrete events is one step `x ← Φ x + Ψ b(u)` with `Φ = e^{A h}` and
+    /// `Ψ = ∫₀ʰ e^{A s} ds`, exact for the held input up to rounding. `A` is probed from the
+    /// right-hand side and rebuilt whenever the input changes it
+    /// ([`crate::ContinuousSystem::same_state_matrix`], e.g. a new wind speed).
+    LinearExact,
 }
 
 fn default_max_steps() -> usize {
@@ -145,6 +152,7 @@ impl Schedule {
                     return Err(SimError::Tolerance { rtol, atol });
                 }
             }
+            IntegratorConfig::LinearExact => {}
         }
         Ok(s)
     }

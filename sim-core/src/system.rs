@@ -13,6 +13,17 @@ pub trait ContinuousSystem {
     /// Write `dx/dt` at `(t_s, x)` with input `u` into `dx` (len `n_states()`). Must not
     /// allocate: it is called in the step loop.
     fn rhs(&self, t_s: f64, x: &[f64], u: &Self::Input, dx: &mut [f64]);
+    /// Whether `rhs` is affine in `x` and independent of `t` for every held input,
+    /// `dx/dt = A(u) x + b(u)`: what the exact integrator
+    /// ([`crate::IntegratorConfig::LinearExact`]) needs. Default `false`.
+    fn is_affine_in_state(&self) -> bool {
+        false
+    }
+    /// Whether the held inputs `a` and `b` give the same state matrix `A(u)` (only asked when
+    /// [`Self::is_affine_in_state`] holds). Default `false`: rebuilt at every interval.
+    fn same_state_matrix(&self, _a: &Self::Input, _b: &Self::Input) -> bool {
+        false
+    }
 }
 
 /// What a hook returns: go on, or stop the run with a reason.
