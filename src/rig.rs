@@ -49,10 +49,24 @@ pub struct DeckPlant {
 }
 
 /// What the discrete parts hold over an integration interval.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct DeckInput {
     pub flaps: FlapInputs,
     pub winds: SectionWinds,
+}
+
+// `clone_from` reuses the allocations (the exact integrator keeps the last input).
+impl Clone for DeckInput {
+    fn clone(&self) -> Self {
+        Self {
+            flaps: self.flaps.clone(),
+            winds: self.winds.clone(),
+        }
+    }
+    fn clone_from(&mut self, source: &Self) {
+        self.flaps.clone_from(&source.flaps);
+        self.winds.clone_from(&source.winds);
+    }
 }
 
 impl ContinuousSystem for DeckPlant {
@@ -62,6 +76,14 @@ impl ContinuousSystem for DeckPlant {
     }
     fn rhs(&self, _t_s: f64, x: &[f64], u: &DeckInput, dx: &mut [f64]) {
         self.deck.rhs(x, &u.flaps, &u.winds, dx);
+    }
+    fn is_affine_in_state(&self) -> bool {
+        self.deck.is_affine_in_state()
+    }
+    /// The state matrix depends on the section wind speeds only (flap motion and incidence
+    /// enter the constant term).
+    fn same_state_matrix(&self, a: &DeckInput, b: &DeckInput) -> bool {
+        a.winds.speed_m_s == b.winds.speed_m_s
     }
 }
 

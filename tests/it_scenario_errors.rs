@@ -130,3 +130,26 @@ fn bad_override_names_the_override() {
     assert!(!out.status.success());
     assert!(err.contains("deck.aero.air_density_kg_m3=-1"), "{err}");
 }
+
+#[test]
+fn exact_integrator_with_a_nonlinear_effect_is_named_with_its_line() {
+    let text = BASE
+        .replace(
+            "run: (duration_s: 10.0),",
+            "run: (duration_s: 10.0, engine: (base_step_s: 0.001, sensor_period_s: 0.005, \
+             control_period_s: 0.005, actuator_period_s: 0.001, record_period_s: 0.005,\n        \
+             integrator: LinearExact)),",
+        )
+        .replace(
+            "    actuators: Ideal,",
+            "    effects: [AmplitudeDamping(heave_coefficient: 0.5, pitch_coefficient: 0.1)],\n    \
+             actuators: Ideal,",
+        );
+    check(
+        "exact_nonlinear.ron",
+        &text,
+        "integrator: LinearExact",
+        "run.engine.integrator",
+        "effects[0] (amplitude_damping)",
+    );
+}

@@ -119,10 +119,22 @@ pub struct FlapPair<T> {
 }
 
 /// Motion of every flap, one pair per section (section order of the model).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, PartialEq, Default)]
 pub struct FlapInputs {
     /// `sections[j]`: the flaps of section j.
     pub sections: Vec<FlapPair<FlapMotion>>,
+}
+
+// `clone_from` reuses the allocation (the exact integrator keeps the last input in the step loop).
+impl Clone for FlapInputs {
+    fn clone(&self) -> Self {
+        Self {
+            sections: self.sections.clone(),
+        }
+    }
+    fn clone_from(&mut self, source: &Self) {
+        self.sections.clone_from(&source.sections);
+    }
 }
 
 impl FlapInputs {
@@ -135,7 +147,7 @@ impl FlapInputs {
 }
 
 /// Local mean wind of every section (U = 0: no aerodynamic load).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, PartialEq, Default)]
 pub struct SectionWinds {
     /// `speed_m_s[j]`: wind speed at section j, m/s, ≥ 0.
     pub speed_m_s: Vec<f64>,
@@ -144,6 +156,20 @@ pub struct SectionWinds {
     /// section's angle of attack in the quasi-steady (A0) term of its RFA, so its steady load
     /// is Q(0)·ψ. Empty: zero everywhere.
     pub incidence_rad: Vec<f64>,
+}
+
+// `clone_from` reuses the allocations, as for [`FlapInputs`].
+impl Clone for SectionWinds {
+    fn clone(&self) -> Self {
+        Self {
+            speed_m_s: self.speed_m_s.clone(),
+            incidence_rad: self.incidence_rad.clone(),
+        }
+    }
+    fn clone_from(&mut self, source: &Self) {
+        self.speed_m_s.clone_from(&source.speed_m_s);
+        self.incidence_rad.clone_from(&source.incidence_rad);
+    }
 }
 
 impl SectionWinds {
@@ -540,6 +566,15 @@ impl AeroelasticDeck {
                 *fi += o;
             }
         }
+    }
+
+    /// Whether [`Self::rhs`] is affine in the state for held flaps and winds, with a state
+    /// matrix that depends on the winds' speeds only: true unless amplitude damping (quadratic
+    /// in the rates) or an effect plugin (opaque) is on. What the exact integrator needs.
+    pub fn is_affine_in_state(&self) -> bool {
+        self.effects
+            .as_ref()
+            .is_none_or(|e| e.amplitude_damping.is_none() && e.external.is_empty())
     }
 
     /// Time derivative of the state: `dx = f(x, flaps, wind)`; no allocation.

@@ -172,6 +172,21 @@ impl Validate for Scenario {
                 issues.push(format!("effects[{i}].{}", err.field()), err.to_string());
             }
         }
+        if self.run.engine.integrator == sim_core::IntegratorConfig::LinearExact
+            && let Some((i, e)) =
+                self.effects.iter().enumerate().find(|(_, e)| {
+                    matches!(e, Effect::AmplitudeDamping { .. } | Effect::Plugin { .. })
+                })
+        {
+            issues.push(
+                "run.engine.integrator",
+                format!(
+                    "LinearExact needs a model linear in its state, but effects[{i}] ({}) is \
+                     not; use Rk4(dt_s: ...)",
+                    e.name()
+                ),
+            );
+        }
         if !(self.run.duration_s.is_finite() && self.run.duration_s > 0.0) {
             issues.push(
                 "run.duration_s",

@@ -207,7 +207,7 @@ impl Engine {
                 Ok(self.run_loop(&mut stepper, plant, parts, x0, 0, n_steps, observers))
             }
             IntegratorConfig::LinearExact => {
-                let mut stepper = self.exact_stepper(plant, 0)?;
+                let mut stepper = self.exact_stepper(plant)?;
                 Ok(self.run_loop(&mut stepper, plant, parts, x0, 0, n_steps, observers))
             }
             IntegratorConfig::Adaptive {
@@ -250,7 +250,7 @@ impl Engine {
     /// Continue a run from `snap` up to step `n_steps` (the same end step count as a run
     /// from 0 would be given): `parts` (built from the same configuration) are restored
     /// from the snapshot first. Observers see the steps after `snap.step` (the snapshot's
-    /// own step was seen by the run that took it). RK4 and the exact integrator only.
+    /// own step was seen by the run that took it). RK4 only.
     pub fn resume<P, D>(
         &self,
         plant: &P,
@@ -261,7 +261,6 @@ impl Engine {
     ) -> Result<RunSummary, SimError>
     where
         P: ContinuousSystem,
-        P::Input: Clone,
         D: DiscreteParts<P> + Snapshot,
     {
         let n = plant.n_states();
@@ -277,26 +276,20 @@ impl Engine {
                 snap.step
             )));
         }
-        let mut stepper: Box<dyn Advance<P>> = match self.cfg.integrator {
-            IntegratorConfig::Rk4 { dt_s } => {
-                Box::new(self.rk4_stepper(n, dt_s, snap.integrator_steps)?)
-            }
-            IntegratorConfig::LinearExact => {
-                Box::new(self.exact_stepper(plant, snap.integrator_steps)?)
-            }
-            IntegratorConfig::Adaptive { .. } => {
-                return Err(SimError::Snapshot(
-                    "resuming needs the RK4 or the exact integrator (the adaptive solver's \
-                     history is not part of a snapshot)"
-                        .into(),
-                ));
-            }
+        let IntegratorConfig::Rk4 { dt_s } = self.cfg.integrator else {
+            return Err(SimError::Snapshot(
+                "resuming needs the RK4 integrator (the adaptive solver's history is not part \
+                 of a snapshot, and the exact integrator would re-probe its state matrix at \
+                 another input, which is not bit-identical)"
+                    .into(),
+            ));
         };
         parts
             .restore(&snap.parts)
             .map_err(|e| SimError::Snapshot(format!("parts: {e}")))?;
+        let mut stepper = self.rk4_stepper(n, dt_s, snap.integrator_steps)?;
         Ok(self.run_loop(
-            stepper.as_mut(),
+            &mut stepper,
             plant,
             parts,
             &snap.state,
@@ -306,20 +299,16 @@ impl Engine {
         ))
     }
 
-    /// The exact integrator for `plant`, `count` intervals already taken; refused for a
-    /// system that does not declare itself affine in its state.
-    fn exact_stepper<P>(
-        &self,
-        plant: &P,
-        count: u64,
-    ) -> Result<LinearExact<P::Input>, SimError>
+    /// The exact integrator for `plant`; refused for a system that does not declare itself
+    /// affine in its state.
+    fn exact_stepper<P>(&self, plant: &P) -> Result<LinearExact<P::Input>, SimError>
     where
         P: ContinuousSystem,
     {
         if !plant.is_affine_in_state() {
             return Err(SimError::NotAffine);
         }
-        Ok(LinearExact::new(plant.n_states(), self.schedule.dt_s, count))
+        Ok(LinearExact::new(plant.n_states(), self.schedule.dt_s))
     }
 
     /// RK4 at `dt_s` (dividing the base step) for `n` states, `count` steps already taken.

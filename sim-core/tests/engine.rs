@@ -297,6 +297,9 @@ impl ContinuousSystem for Integrator1 {
     fn rhs(&self, _t: f64, _x: &[f64], u: &f64, dx: &mut [f64]) {
         dx[0] = *u;
     }
+    fn is_affine_in_state(&self) -> bool {
+        true
+    }
 }
 struct TickCounter {
     u: f64,
@@ -443,6 +446,7 @@ fn early_stop_on_nan_is_reported_to_observers() {
             atol: 1e-9,
             max_steps: 100_000,
         },
+        IntegratorConfig::LinearExact,
     ] {
         let e = Engine::new(cfg(1e-3, integrator)).unwrap();
         let mut rec = Recorder::default();
@@ -457,7 +461,8 @@ fn early_stop_on_nan_is_reported_to_observers() {
             .unwrap();
         let expect_step = match integrator {
             IntegratorConfig::Rk4 { .. } => 38,
-            IntegratorConfig::Adaptive { .. } => 37,
+            // both see the non-finite input before stepping: reported at the interval's start
+            IntegratorConfig::Adaptive { .. } | IntegratorConfig::LinearExact => 37,
         };
         assert_eq!(
             s.reason,

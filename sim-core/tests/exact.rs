@@ -1,8 +1,8 @@
 //! Known-answer tests of the exact integrator (`IntegratorConfig::LinearExact`).
 
 use sim_core::{
-    ContinuousSystem, Ctx, DiscreteParts, Engine, EngineConfig, Flow, IntegratorConfig,
-    SimError, StopReason,
+    ContinuousSystem, Ctx, DiscreteParts, Engine, EngineConfig, Flow, IntegratorConfig, SimError,
+    StopReason,
 };
 
 /// x'' + 2ζω x' + ω² x = F/m with the force F (N per kg) held: (x, v). The stiffness scale
@@ -29,7 +29,9 @@ impl ContinuousSystem for Forced {
     fn rhs(&self, _t: f64, x: &[f64], u: &ForceInput, dx: &mut [f64]) {
         let w2 = self.omega * self.omega * u.stiffness_scale;
         dx[0] = x[1];
-        dx[1] = u.force - 2.0 * self.zeta * self.omega * x[1] - w2 * x[0]
+        dx[1] = u.force
+            - 2.0 * self.zeta * self.omega * x[1]
+            - w2 * x[0]
             - self.quadratic * x[1] * x[1].abs();
     }
     fn is_affine_in_state(&self) -> bool {
@@ -128,7 +130,10 @@ fn exact_steps_match_the_closed_form_through_input_and_matrix_changes() {
         .unwrap();
     let err_rk4 = (r.final_state[0] - x[0]).abs();
     eprintln!("RK4 at 1 ms vs closed form: {err_rk4:e}");
-    assert!(err_rk4 > 100.0 * err, "RK4 {err_rk4:e} against exact {err:e}");
+    assert!(
+        err_rk4 > 100.0 * err,
+        "RK4 {err_rk4:e} against exact {err:e}"
+    );
     assert!(err_rk4 < 1e-8, "RK4 {err_rk4:e}");
 }
 
@@ -151,7 +156,9 @@ fn intervals_longer_than_a_base_step_are_one_exact_step() {
     })
     .unwrap();
     let u = input_at(0);
-    let s = e.run(&SYS, &mut Held(u), &[0.0, 0.0], 2000, &mut []).unwrap();
+    let s = e
+        .run(&SYS, &mut Held(u), &[0.0, 0.0], 2000, &mut [])
+        .unwrap();
     assert_eq!(s.integrator_steps, 400);
     let ex = SYS.exact(0.0, 0.0, u, 2.0);
     assert!((s.final_state[0] - ex[0]).abs() < 1e-12 * ex[0].abs());
@@ -189,7 +196,13 @@ fn a_system_that_is_not_affine_is_refused() {
         ..SYS
     };
     let s = engine(IntegratorConfig::LinearExact)
-        .run(&sys, &mut Schedule { u: input_at(0) }, &[0.0, 0.0], 10, &mut [])
+        .run(
+            &sys,
+            &mut Schedule { u: input_at(0) },
+            &[0.0, 0.0],
+            10,
+            &mut [],
+        )
         .unwrap();
     match s.reason {
         StopReason::SolverFailed { step, message, .. } => {
