@@ -131,25 +131,35 @@ fn bad_override_names_the_override() {
     assert!(err.contains("deck.aero.air_density_kg_m3=-1"), "{err}");
 }
 
+/// The exact integrator is refused where it cannot or should not run: a model that is not
+/// linear in its state, and turbulence (a new matrix exponential at every actuator tick).
 #[test]
-fn exact_integrator_with_a_nonlinear_effect_is_named_with_its_line() {
-    let text = BASE
-        .replace(
-            "run: (duration_s: 10.0),",
-            "run: (duration_s: 10.0, engine: (base_step_s: 0.001, sensor_period_s: 0.005, \
-             control_period_s: 0.005, actuator_period_s: 0.001, record_period_s: 0.005,\n        \
-             integrator: LinearExact)),",
-        )
-        .replace(
-            "    actuators: Ideal,",
-            "    effects: [AmplitudeDamping(heave_coefficient: 0.5, pitch_coefficient: 0.1)],\n    \
-             actuators: Ideal,",
-        );
-    check(
-        "exact_nonlinear.ron",
-        &text,
-        "integrator: LinearExact",
-        "run.engine.integrator",
-        "effects[0] (amplitude_damping)",
+fn exact_integrator_where_it_does_not_apply_is_named_with_its_line() {
+    let exact = BASE.replace(
+        "run: (duration_s: 10.0),",
+        "run: (duration_s: 10.0, engine: (base_step_s: 0.001, sensor_period_s: 0.005, \
+         control_period_s: 0.005, actuator_period_s: 0.001, record_period_s: 0.005,\n        \
+         integrator: LinearExact)),",
     );
+    let nonlinear = exact.replace(
+        "    actuators: Ideal,",
+        "    effects: [AmplitudeDamping(heave_coefficient: 0.5, pitch_coefficient: 0.1)],\n    \
+         actuators: Ideal,",
+    );
+    let turbulent = exact.replace(
+        "wind: (mean_speed: [(t_s: 0.0, speed_mps: 10.0)]),",
+        "wind: (mean_speed: [(t_s: 0.0, speed_mps: 10.0)], turbulence: Some((seed: 3))),",
+    );
+    for (name, text, what) in [
+        ("exact_nonlinear.ron", nonlinear, "effects[0] (amplitude_damping)"),
+        ("exact_turbulent.ron", turbulent, "wind.turbulence"),
+    ] {
+        check(
+            name,
+            &text,
+            "integrator: LinearExact",
+            "run.engine.integrator",
+            what,
+        );
+    }
 }

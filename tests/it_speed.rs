@@ -71,11 +71,15 @@ fn measure<T>(f: impl FnOnce() -> T) -> (u64, i64, T) {
 /// Table 14.3's full SmartBridge: eight DC-motor actuators under the synchronized heave law,
 /// with the tunnel's turbulence, 30 mm release at 9.7 m/s.
 fn full_smartbridge(duration_s: f64) -> Scenario {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/table14_3_all.ron");
-    let set = [
+    table14_3_all(&[
         "wind.turbulence=Some((seed: 3))".to_string(),
         format!("run.duration_s={duration_s}"),
-    ];
+    ])
+}
+
+/// `table14_3_all.ron` with the overrides `set`.
+fn table14_3_all(set: &[String]) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/table14_3_all.ron");
     let ov: Vec<scenarios::Override> = set
         .iter()
         .map(|o| scenarios::Override::parse(o).unwrap())
@@ -88,22 +92,44 @@ fn full_smartbridge(duration_s: f64) -> Scenario {
     s
 }
 
+/// Allocations of the step loop of `s`.
+fn step_loop_allocations(s: &Scenario) -> u64 {
+    let p = Prepared::new(s).unwrap();
+    let mut parts = p.parts().unwrap();
+    let (n, _, summary) = measure(|| p.run(&mut parts).unwrap());
+    assert!(summary.steps > 0);
+    n
+}
+
 #[test]
 fn full_smartbridge_step_loop_does_not_allocate() {
-    let count = |duration_s: f64| {
-        let p = Prepared::new(&full_smartbridge(duration_s)).unwrap();
-        let mut parts = p.parts().unwrap();
-        let (n, _, summary) = measure(|| p.run(&mut parts).unwrap());
-        assert!(summary.steps > 0);
-        n
-    };
-    let short = count(0.05);
-    let long = count(2.0);
+    let short = step_loop_allocations(&full_smartbridge(0.05));
+    let long = step_loop_allocations(&full_smartbridge(2.0));
     assert_eq!(
         short, long,
         "allocations: {short} for 50 steps, {long} for 2000 steps"
     );
     assert!(short < 20, "{short} set-up allocations");
+}
+
+/// The exact integrator allocates its matrices once (the held wind is steady): the same count
+/// for 50 and 2000 steps, with the flap input changing at every step.
+#[test]
+fn exact_integrator_step_loop_does_not_allocate() {
+    let exact = |duration_s: f64| {
+        table14_3_all(&[format!(
+            "run=(duration_s: {duration_s}, engine: (base_step_s: 0.001, sensor_period_s: \
+             0.005, control_period_s: 0.005, actuator_period_s: 0.001, record_period_s: 0.005, \
+             integrator: LinearExact))"
+        )])
+    };
+    let short = step_loop_allocations(&exact(0.05));
+    let long = step_loop_allocations(&exact(2.0));
+    assert_eq!(
+        short, long,
+        "allocations: {short} for 50 steps, {long} for 2000 steps"
+    );
+    assert!(short < 100, "{short} set-up allocations");
 }
 
 /// Writes every frame to an MCAP recording (what `flutterlab run` records).

@@ -187,6 +187,16 @@ impl Validate for Scenario {
                 ),
             );
         }
+        if self.run.engine.integrator == sim_core::IntegratorConfig::LinearExact
+            && self.wind.turbulence.is_some()
+        {
+            issues.push(
+                "run.engine.integrator",
+                "LinearExact with wind.turbulence would rebuild its matrix exponential at \
+                 every actuator tick (the wind speed changes the state matrix), about 100x \
+                 slower than Rk4(dt_s: 0.001); use Rk4",
+            );
+        }
         if !(self.run.duration_s.is_finite() && self.run.duration_s > 0.0) {
             issues.push(
                 "run.duration_s",
