@@ -2,8 +2,10 @@
 //!
 //! * `realtime/*`: the step loop of `scenarios/smartbridge_ch10.ron` (the `flutterlab bench`
 //!   default) over 2 simulated seconds, (a) with the eight full DC-motor actuators and (b)
-//!   with ideal actuators; one iteration = one run (parts rebuilt outside the timing). The
-//!   throughput is in base steps (1 ms): simulated s per wall s = steps/s ÷ 1000.
+//!   with ideal actuators, then (b) with the exact integrator at the scenario's actuator rate
+//!   and with the actuators at the control rate (`flutterlab::bench::cases`); one iteration =
+//!   one run (parts rebuilt outside the timing). The throughput is in base steps (1 ms):
+//!   simulated s per wall s = steps/s ÷ 1000.
 //! * `sweep/*`: a 16-point time-domain sweep (wind 6..9.75 m/s × 2 s, ideal actuators, every
 //!   metric) on a rayon pool of 1 and of 2 threads.
 //! * `flutter/*`: frequency-domain flutter solves (Theodorsen's method and the V–g eigenvalue
@@ -16,7 +18,7 @@ use std::path::Path;
 use std::time::Duration;
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use flutterlab::bench::{Prepared, cases, with_actuators};
+use flutterlab::bench::{Prepared, cases};
 use flutterlab::flutter_cmd::{FlutterMethod, analyze};
 use flutterlab::sweep::{LoadedSweep, SweepOptions, run_sweep};
 use scenarios::schema::Scenario;
@@ -32,10 +34,10 @@ fn realtime(c: &mut Criterion) {
     g.sample_size(10);
     g.warm_up_time(Duration::from_millis(500));
     g.measurement_time(Duration::from_secs(3));
-    for ((name, act), short) in cases().into_iter().zip(["full_dc_motor", "ideal"]) {
-        let p = Prepared::new(&with_actuators(&s, act, 2.0)).expect(name);
+    for case in cases() {
+        let p = Prepared::new(&case.scenario(&s, 2.0)).expect(case.name);
         g.throughput(Throughput::Elements(2000));
-        g.bench_function(short, |b| {
+        g.bench_function(case.id, |b| {
             b.iter_batched(
                 || p.parts().expect("parts"),
                 |mut parts| p.run(&mut parts).expect("run"),

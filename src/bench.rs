@@ -11,6 +11,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use scenarios::schema::{ActuatorsConfig, Scenario};
 use serde::Serialize;
+use sim_core::IntegratorConfig;
 use sim_core::engine::{Engine, RunSummary, StopReason};
 use sim_core::system::Observer;
 
@@ -105,34 +106,84 @@ impl Prepared {
     }
 }
 
-/// `s` with every flap on `actuators` and `duration_s` of run.
-pub fn with_actuators(s: &Scenario, actuators: ActuatorsConfig, duration_s: f64) -> Scenario {
-    let mut sc = s.clone();
-    sc.actuators = actuators;
-    sc.run.duration_s = duration_s;
-    sc
+/// One way of running a scenario for timing: its actuators, integrator and actuator rate.
+#[derive(Debug, Clone)]
+pub struct Case {
+    /// Name in the report.
+    pub name: &'static str,
+    /// Short name (criterion's benchmark id).
+    pub id: &'static str,
+    /// The actuators of every flap.
+    pub actuators: ActuatorsConfig,
+    /// The exact integrator ([`IntegratorConfig::LinearExact`]) instead of the scenario's.
+    pub exact: bool,
+    /// Actuators stepped at the controller's rate instead of the scenario's actuator rate
+    /// (ideal actuators have no inner loop: their set-point only changes at a control tick).
+    pub actuators_at_control_rate: bool,
 }
 
-/// The two cases: full DC-motor actuators and ideal actuators.
-pub fn cases() -> [(&'static str, ActuatorsConfig); 2] {
+impl Case {
+    /// `s` run this way for `duration_s`.
+    pub fn scenario(&self, s: &Scenario, duration_s: f64) -> Scenario {
+        let mut sc = s.clone();
+        sc.actuators = self.actuators.clone();
+        sc.run.duration_s = duration_s;
+        if self.exact {
+            sc.run.engine.integrator = IntegratorConfig::LinearExact;
+        }
+        if self.actuators_at_control_rate {
+            sc.run.engine.actuator_period_s = sc.run.engine.control_period_s;
+        }
+        sc
+    }
+}
+
+/// The cases: (a) full DC-motor actuators and (b) ideal actuators on the scenario's RK4 and
+/// rates, then (b) with the exact integrator, at the scenario's actuator rate and at the
+/// control rate.
+pub fn cases() -> [Case; 4] {
+    let case = |name, id, actuators, exact, actuators_at_control_rate| Case {
+        name,
+        id,
+        actuators,
+        exact,
+        actuators_at_control_rate,
+    };
     [
-        (
+        case(
             "full SmartBridge (8 DC-motor actuators)",
+            "full_dc_motor",
             ActuatorsConfig::SmartBridgeFull,
+            false,
+            false,
         ),
-        ("ideal actuators", ActuatorsConfig::Ideal),
+        case("ideal actuators", "ideal", ActuatorsConfig::Ideal, false, false),
+        case(
+            "ideal actuators, exact integrator",
+            "ideal_exact",
+            ActuatorsConfig::Ideal,
+            true,
+            false,
+        ),
+        case(
+            "ideal, exact, actuators at control rate",
+            "ideal_exact_control_rate",
+            ActuatorsConfig::Ideal,
+            true,
+            true,
+        ),
     ]
 }
 
-/// Run `s` with full DC-motor actuators and with ideal actuators, no recording, `repeats`
-/// times each; report the median real-time ratio of the step loop.
+/// Run `s` in every [`cases`] way, no recording, `repeats` times each; report the median
+/// real-time ratio of the step loop.
 pub fn bench(s: &Scenario, duration_s: f64, repeats: usize) -> Result<Vec<BenchCase>> {
     let mut out = Vec::new();
-    for (name, act) in cases() {
-        let p = Prepared::new(&with_actuators(s, act, duration_s))?;
+    for case in cases() {
+        let p = Prepared::new(&case.scenario(s, duration_s))?;
         let wall_s = p.median_wall_s(repeats)?;
         out.push(BenchCase {
-            name: name.into(),
+            name: case.name.into(),
             simulated_s: duration_s,
             wall_s,
             realtime_ratio: duration_s / wall_s,

@@ -269,13 +269,16 @@ impl DiscreteParts<DeckPlant> for RigParts {
             self.input.winds.speed_m_s[j] = ws.speed_mps;
             self.input.winds.incidence_rad[j] = ws.incidence_rad;
         }
-        // Deck accelerations with the flap motion held so far: the reaction on the flaps.
-        let acc = plant
-            .deck
-            .accelerations(x, &self.input.flaps, &self.input.winds);
-        plant
-            .deck
-            .flap_reactions_from_accelerations(&acc, &mut self.reactions);
+        // Deck accelerations with the flap motion held so far: the reaction on the flaps (a
+        // deck solve, skipped when no actuator reads its environment, e.g. all ideal).
+        if self.actuators.iter().any(|a| a.uses_environment()) {
+            let acc = plant
+                .deck
+                .accelerations(x, &self.input.flaps, &self.input.winds);
+            plant
+                .deck
+                .flap_reactions_from_accelerations(&acc, &mut self.reactions);
+        }
         let dt = self.actuator_period_s;
         for j in 0..n {
             for edge in [FlapEdge::Leading, FlapEdge::Trailing] {

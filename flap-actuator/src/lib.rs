@@ -83,6 +83,11 @@ pub trait FlapActuator: Send {
     ) -> Result<FlapState, ActuatorError>;
     /// The current state.
     fn state(&self) -> FlapState;
+    /// Whether [`Self::advance`] reads its [`FlapEnvironment`] (the rig skips computing the
+    /// deck's reaction on the flaps when no actuator does). Default `true`.
+    fn uses_environment(&self) -> bool {
+        true
+    }
     /// Back to rest at 0 rad with all controller states cleared.
     fn reset(&mut self);
     /// Its complete dynamic state (plant, loops, counters).

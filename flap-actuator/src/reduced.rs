@@ -131,6 +131,11 @@ impl FlapActuator for SecondOrderLagActuator {
         }
     }
 
+    /// Follows its set-point whatever the loads: the environment is not read.
+    fn uses_environment(&self) -> bool {
+        false
+    }
+
     fn reset(&mut self) {
         self.reset_at(0.0);
     }
@@ -213,6 +218,11 @@ impl FlapActuator for IdealActuator {
             reference_angle_rad: self.angle_rad,
             ..Default::default()
         }
+    }
+
+    /// Follows its set-point whatever the loads: the environment is not read.
+    fn uses_environment(&self) -> bool {
+        false
     }
 
     fn reset(&mut self) {
