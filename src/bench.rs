@@ -157,7 +157,13 @@ pub fn cases() -> [Case; 4] {
             false,
             false,
         ),
-        case("ideal actuators", "ideal", ActuatorsConfig::Ideal, false, false),
+        case(
+            "ideal actuators",
+            "ideal",
+            ActuatorsConfig::Ideal,
+            false,
+            false,
+        ),
         case(
             "ideal actuators, exact integrator",
             "ideal_exact",

@@ -151,7 +151,11 @@ fn exact_integrator_where_it_does_not_apply_is_named_with_its_line() {
         "wind: (mean_speed: [(t_s: 0.0, speed_mps: 10.0)], turbulence: Some((seed: 3))),",
     );
     for (name, text, what) in [
-        ("exact_nonlinear.ron", nonlinear, "effects[0] (amplitude_damping)"),
+        (
+            "exact_nonlinear.ron",
+            nonlinear,
+            "effects[0] (amplitude_damping)",
+        ),
         ("exact_turbulent.ron", turbulent, "wind.turbulence"),
     ] {
         check(

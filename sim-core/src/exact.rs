@@ -23,8 +23,8 @@ const AFFINE_TOL: f64 = 1e-9;
 /// `Φ` and `Ψ` for one interval length.
 struct Map {
     steps: u64,
-    phi: DMatrix<f64>,
-    psi: DMatrix<f64>,
+    phi: Padded,
+    psi: Padded,
 }
 
 /// The exact stepper; `I` is the held input type.
@@ -135,38 +135,83 @@ impl<I: Clone> LinearExact<I> {
         let e = m.exp();
         self.maps.push(Map {
             steps,
-            phi: e.view((0, 0), (n, n)).into_owned(),
-            psi: e.view((0, n), (n, n)).into_owned(),
+            phi: Padded::new(&e.view((0, 0), (n, n)).into_owned()),
+            psi: Padded::new(&e.view((0, n), (n, n)).into_owned()),
         });
         self.maps.len() - 1
     }
 }
 
-/// `out = g w` for a column-major `g`, rows in blocks of 8 accumulated in registers (the
-/// product is the whole cost of an interval; nalgebra's generic `gemv` loads and stores `out`
-/// once per column: 1.5x slower here).
-fn mat_vec(g: &DMatrix<f64>, w: &[f64], out: &mut [f64]) {
-    const R: usize = 8;
-    let n = g.nrows();
-    let data = g.as_slice();
-    let mut r0 = 0;
-    while r0 + R <= n {
-        let mut acc = [0.0; R];
-        for (k, &wk) in w.iter().enumerate() {
-            let col = &data[k * n + r0..k * n + r0 + R];
-            for (a, c) in acc.iter_mut().zip(col) {
-                *a += c * wk;
+/// Rows per block of the product kernel (held in registers).
+const R: usize = 8;
+
+/// A square matrix stored column-major with its row count padded with zeros to a multiple of
+/// [`R`], so that the product kernel only sees whole blocks.
+struct Padded {
+    rows: usize,
+    data: Vec<f64>,
+}
+
+impl Padded {
+    fn new(m: &DMatrix<f64>) -> Self {
+        let rows = m.nrows().div_ceil(R) * R;
+        let mut data = vec![0.0; rows * m.ncols()];
+        for (j, col) in m.column_iter().enumerate() {
+            data[j * rows..j * rows + m.nrows()].copy_from_slice(col.as_slice());
+        }
+        Self { rows, data }
+    }
+}
+
+/// `out = g w` (the first `out.len()` rows). This product is nearly the whole cost of an
+/// interval: rows in blocks of [`R`] accumulated in registers, even and odd columns in two
+/// sets of accumulators to halve the dependency chains (nalgebra's `gemv` loads and stores
+/// `out` once per column: 1.5× slower here). With AVX2 present (detected at run time) the same
+/// code is compiled 4 lanes wide (≈ 1.5× faster again; AVX-512 measured no faster: the adds'
+/// latency bounds it); no fused multiply-add in either, so both give the same bits.
+fn mat_vec(g: &Padded, w: &[f64], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        unsafe { mat_vec_avx2(g, w, out) };
+        return;
+    }
+    mat_vec_kernel(g, w, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn mat_vec_avx2(g: &Padded, w: &[f64], out: &mut [f64]) {
+    mat_vec_kernel(g, w, out);
+}
+
+#[inline(always)]
+fn mat_vec_kernel(g: &Padded, w: &[f64], out: &mut [f64]) {
+    let rows = g.rows;
+    assert_eq!(g.data.len(), rows * w.len(), "matrix and vector sizes");
+    for r0 in (0..out.len()).step_by(R) {
+        let (mut even, mut odd) = ([0.0; R], [0.0; R]);
+        let mut pairs = w.chunks_exact(2);
+        let mut k = 0;
+        for pair in pairs.by_ref() {
+            let c0 = &g.data[k * rows + r0..][..R];
+            let c1 = &g.data[(k + 1) * rows + r0..][..R];
+            for i in 0..R {
+                even[i] += c0[i] * pair[0];
+                odd[i] += c1[i] * pair[1];
+            }
+            k += 2;
+        }
+        if let [wk] = pairs.remainder() {
+            let c0 = &g.data[k * rows + r0..][..R];
+            for i in 0..R {
+                even[i] += c0[i] * wk;
             }
         }
-        out[r0..r0 + R].copy_from_slice(&acc);
-        r0 += R;
-    }
-    for (i, o) in out.iter_mut().enumerate().skip(r0) {
-        *o = w
-            .iter()
-            .enumerate()
-            .map(|(k, &wk)| data[k * n + i] * wk)
-            .sum();
+        let m = R.min(out.len() - r0);
+        for i in 0..m {
+            out[r0 + i] = even[i] + odd[i];
+        }
     }
 }
 
@@ -218,5 +263,29 @@ where
 
     fn integrator_steps(&self) -> u64 {
         self.count
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The dispatched product (AVX2 where present) gives the bits of the portable kernel,
+    /// and both equal the plain sum to rounding, for sizes around the block size.
+    #[test]
+    fn product_kernels_agree_bit_for_bit() {
+        for n in [1, 2, 7, 8, 9, 38, 39] {
+            let m = DMatrix::from_fn(n, n, |i, j| ((i * 31 + j * 17) as f64 * 0.37).sin());
+            let w: Vec<f64> = (0..n).map(|k| (k as f64 * 1.3).cos()).collect();
+            let g = Padded::new(&m);
+            let (mut fast, mut portable) = (vec![0.0; n], vec![0.0; n]);
+            mat_vec(&g, &w, &mut fast);
+            mat_vec_kernel(&g, &w, &mut portable);
+            assert_eq!(fast, portable, "n = {n}");
+            for i in 0..n {
+                let plain: f64 = (0..n).map(|k| m[(i, k)] * w[k]).sum();
+                assert!((plain - fast[i]).abs() < 1e-13, "n = {n}, row {i}");
+            }
+        }
     }
 }
