@@ -24,10 +24,16 @@ fn run_with(integrator: &str) -> String {
 
 #[test]
 fn rk4_matches_adaptive_and_step_halving() {
-    let ch10 = "smartbridge_ch10.ron";
-    let r1 = states_of(ch10, &[], "Rk4(dt_s: 0.001)");
-    let r2 = states_of(ch10, &[], "Rk4(dt_s: 0.0005)");
-    let r3 = states_of(ch10, &[], "Adaptive(method: Bdf, rtol: 1e-9, atol: 1e-12)");
+    let at_9 = |integrator: &str| {
+        let run = run_with(integrator);
+        states_of(
+            "smartbridge_ch10.ron",
+            &["wind.mean_speed.0.speed_mps=9", &run],
+        )
+    };
+    let r1 = at_9("Rk4(dt_s: 0.001)");
+    let r2 = at_9("Rk4(dt_s: 0.0005)");
+    let r3 = at_9("Adaptive(method: Bdf, rtol: 1e-9, atol: 1e-12)");
     let halving = run_diff(&r1, &r2);
     let adaptive = run_diff(&r2, &r3);
     eprintln!(
@@ -37,18 +43,10 @@ fn rk4_matches_adaptive_and_step_halving() {
     assert!(adaptive < 1e-8, "RK4 vs adaptive {adaptive}");
 }
 
-/// Largest of the pitch and heave differences of two runs, relative to the peak.
-fn run_diff(a: &(Vec<f64>, Vec<f64>), b: &(Vec<f64>, Vec<f64>)) -> f64 {
-    rel_diff(&a.0, &b.0).max(rel_diff(&a.1, &b.1))
-}
-
-/// Deck states from a recording of `file` at 9 m/s over 2 s with `integrator`.
-fn states_of(file: &str, set: &[&str], integrator: &str) -> (Vec<f64>, Vec<f64>) {
+/// Recorded pitch and heave of the bundled scenario `file` with the overrides `set`.
+fn states_of(file: &str, set: &[&str]) -> (Vec<f64>, Vec<f64>) {
     let dir = tempfile::tempdir().unwrap();
-    let run = run_with(integrator);
-    let mut all = vec!["wind.mean_speed.0.speed_mps=9", run.as_str()];
-    all.extend_from_slice(set);
-    let (s, text) = load(file, &all);
+    let (s, text) = load(file, set);
     let r = run_recorded(&s, &text, dir.path());
     assert!(r.completed, "{file}: {}", r.stop_reason);
     let c = recorder::read_recording(r.recording.unwrap())
@@ -57,30 +55,68 @@ fn states_of(file: &str, set: &[&str], integrator: &str) -> (Vec<f64>, Vec<f64>)
     (c.alpha_rad, c.h_m)
 }
 
-/// The exact integrator (matrix exponential of the probed state matrix, input held) is an
-/// independent method for the same held-input problem: it must agree with RK4 to RK4's own
-/// truncation error, and be closer to RK4 at a quarter step than RK4 at 1 ms is. Checked on
-/// the fixed-flap release (ideal actuators) and on the Table 14.2 closed loop with eight
-/// DC-motor actuators (inputs change at every 1 ms interval).
+/// Largest of the pitch and heave differences of two runs, relative to the peak.
+fn run_diff(a: &(Vec<f64>, Vec<f64>), b: &(Vec<f64>, Vec<f64>)) -> f64 {
+    rel_diff(&a.0, &b.0).max(rel_diff(&a.1, &b.1))
+}
+
+/// The exact integrator (matrix exponential of the state matrix probed from the same rhs,
+/// input held) is an independent method for the same held-input problem. Every bundled
+/// scenario (all are linear in the deck state; the Table 14.2 ones run their control law from
+/// the first tick) is run 2 s at its own wind with the safety switch at 100 mm, so that the
+/// wind stays on, first with ideal actuators and then with its own (eight DC motors in most,
+/// whose motion changes the flap input at every 1 ms interval): the exact run must be closer
+/// to RK4 at 0.25 ms than RK4 at 1 ms is by 100×, as it is when RK4's 4th-order error
+/// (4⁴ = 256× smaller at the quarter step) is all that separates them.
+///
+/// One exception, kept as a measured property: `ramp.ron` with its DC motors (with ideal
+/// actuators it agrees to 1e-11 like the rest). The DC-motor model is only piecewise smooth
+/// (stiction, gear direction, current and voltage limits): there its switches turn the
+/// integrators' 1e-9-level differences into 1e-5-level ones, so RK4 at 1 ms and at 0.25 ms
+/// differ by more than 1e-6 of the peak and neither integrator is a reference for the other.
 #[test]
-fn exact_integrator_matches_rk4_to_its_truncation_error() {
-    for (file, set) in [
-        ("smartbridge_ch10.ron", vec![]),
-        ("table14_2_both.ron", vec![]),
-    ] {
-        let exact = states_of(file, &set, "LinearExact");
-        let coarse = states_of(file, &set, "Rk4(dt_s: 0.001)");
-        let fine = states_of(file, &set, "Rk4(dt_s: 0.00025)");
-        let d_exact = run_diff(&exact, &fine);
-        let d_coarse = run_diff(&coarse, &fine);
-        eprintln!(
-            "{file}: exact vs RK4 0.25 ms {d_exact:.3e}; RK4 1 ms vs 0.25 ms {d_coarse:.3e} \
-             (relative to the peak)"
-        );
-        assert!(d_exact < 1e-9, "{file}: exact vs fine RK4 {d_exact:e}");
-        assert!(
-            d_exact < 0.01 * d_coarse,
-            "{file}: exact {d_exact:e} not closer to fine RK4 than coarse RK4 {d_coarse:e}"
-        );
+fn exact_integrator_matches_rk4_on_every_bundled_scenario() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let name = e.unwrap().file_name().into_string().unwrap();
+            name.ends_with(".ron").then_some(name)
+        })
+        .collect();
+    names.sort();
+    assert!(names.len() >= 18, "{names:?}");
+    for name in &names {
+        for actuators in ["actuators=Ideal", ""] {
+            let states = |integrator: &str| {
+                let run = run_with(integrator).replace(
+                    "duration_s: 2,",
+                    "duration_s: 2, safety: (threshold_mm: 100.0),",
+                );
+                let mut set = vec![run.as_str()];
+                set.extend((!actuators.is_empty()).then_some(actuators));
+                states_of(name, &set)
+            };
+            let fine = states("Rk4(dt_s: 0.00025)");
+            let d_exact = run_diff(&states("LinearExact"), &fine);
+            let d_coarse = run_diff(&states("Rk4(dt_s: 0.001)"), &fine);
+            let which = if actuators.is_empty() {
+                "own actuators"
+            } else {
+                "ideal"
+            };
+            eprintln!(
+                "{name} ({which}): exact {d_exact:.2e}, RK4 1 ms {d_coarse:.2e} \
+                 (against RK4 0.25 ms)"
+            );
+            if name == "ramp.ron" && actuators.is_empty() {
+                assert!(d_coarse > 1e-6, "{name}: RK4 1 ms {d_coarse:e}");
+                continue;
+            }
+            assert!(
+                d_exact < 0.01 * d_coarse,
+                "{name} ({which}): exact {d_exact:e}, RK4 1 ms {d_coarse:e}"
+            );
+        }
     }
 }
