@@ -3,9 +3,9 @@
 //! * `realtime/*`: the step loop of `scenarios/smartbridge_ch10.ron` (the `flutterlab bench`
 //!   default) over 2 simulated seconds, (a) with the eight full DC-motor actuators and (b)
 //!   with ideal actuators, then (b) with the exact integrator at the scenario's actuator rate
-//!   and with the actuators at the control rate (`flutterlab::bench::cases`); one iteration =
-//!   one run (parts rebuilt outside the timing). The throughput is in base steps (1 ms):
-//!   simulated s per wall s = steps/s ÷ 1000.
+//!   and with the actuators at the control rate, over 20 s (`flutterlab::bench::cases`); one
+//!   iteration = one run (parts rebuilt outside the timing). The throughput is in base steps
+//!   (1 ms): simulated s per wall s = steps/s ÷ 1000.
 //! * `sweep/*`: a 16-point time-domain sweep (wind 6..9.75 m/s × 2 s, ideal actuators, every
 //!   metric) on a rayon pool of 1 and of 2 threads.
 //! * `flutter/*`: frequency-domain flutter solves (Theodorsen's method and the V–g eigenvalue
@@ -35,8 +35,11 @@ fn realtime(c: &mut Criterion) {
     g.warm_up_time(Duration::from_millis(500));
     g.measurement_time(Duration::from_secs(3));
     for case in cases() {
-        let p = Prepared::new(&case.scenario(&s, 2.0)).expect(case.name);
-        g.throughput(Throughput::Elements(2000));
+        // The exact cases run 20 s so that their one-off matrix exponential (≈ 0.35 ms) does
+        // not dominate the figure.
+        let duration_s = if case.exact { 20.0 } else { 2.0 };
+        let p = Prepared::new(&case.scenario(&s, duration_s)).expect(case.name);
+        g.throughput(Throughput::Elements((duration_s * 1000.0) as u64));
         g.bench_function(case.id, |b| {
             b.iter_batched(
                 || p.parts().expect("parts"),
