@@ -35,12 +35,13 @@ pub(crate) struct LinearExact<I> {
     a: DMatrix<f64>,
     /// `Φ`, `Ψ` for each interval length (in base steps) met since `A` was probed.
     maps: Vec<Map>,
-    /// `b(u)` and `c = Ψ b` of the input and interval length in `forced_by`: an interval with
-    /// the same input and length (fixed flaps, the steps between two control ticks) reuses
-    /// them and costs one `n × n` product.
+    /// `b(u)` and `c = Ψ b` of the input `forced_by` over `forced_steps` base steps: an
+    /// interval with the same input and length (fixed flaps, the steps between two control
+    /// ticks) reuses them and costs one `n × n` product.
     b: Vec<f64>,
     c: Vec<f64>,
-    forced_by: Option<(I, u64)>,
+    forced_by: Option<I>,
+    forced_steps: u64,
     /// Scratch: a state and its derivative.
     e: Vec<f64>,
     f: Vec<f64>,
@@ -57,6 +58,7 @@ impl<I> LinearExact<I> {
             b: vec![0.0; n],
             c: vec![0.0; n],
             forced_by: None,
+            forced_steps: 0,
             e: vec![0.0; n],
             f: vec![0.0; n],
             count: 0,
@@ -229,7 +231,7 @@ where
         x: &mut [f64],
     ) -> Result<(), String> {
         let steps = k1 - k0;
-        let fresh = matches!(&self.forced_by, Some((p, s)) if *s == steps && p == u);
+        let fresh = self.forced_steps == steps && self.forced_by.as_ref() == Some(u);
         if !fresh {
             let t_s = k0 as f64 * self.base_dt_s;
             self.e.fill(0.0);
@@ -241,19 +243,16 @@ where
             if !same {
                 self.probe(plant, t_s, u)?;
             }
-            let i = self.map_index(steps);
-            mat_vec(&self.maps[i].psi, &self.b, &mut self.c);
-            match &mut self.forced_by {
-                Some((p, s)) => {
-                    p.clone_from(u);
-                    *s = steps;
-                }
-                None => self.forced_by = Some((u.clone(), steps)),
-            }
         }
         let i = self.map_index(steps);
+        let map = &self.maps[i];
+        if !fresh {
+            mat_vec(&map.psi, &self.b, &mut self.c);
+            keep(&mut self.forced_by, u);
+            self.forced_steps = steps;
+        }
         self.e.copy_from_slice(x);
-        mat_vec(&self.maps[i].phi, &self.e, x);
+        mat_vec(&map.phi, &self.e, x);
         for (xi, ci) in x.iter_mut().zip(&self.c) {
             *xi += ci;
         }
