@@ -297,40 +297,31 @@ fn the_seeds_read() {
     LoadedCampaign::load(example_manifest()).unwrap_or_else(|e| panic!("{e}"));
 }
 
-#[test]
-fn corpus_campaigns_replay() {
-    let files = corpus("campaign");
-    assert!(files.len() >= 5, "the corpus is missing: {files:?}");
+/// Replays every file of the corpus folder `kind` (at least `min` of them) through `check`.
+fn replay(kind: &str, min: usize, check: fn(&[u8], &str)) {
+    let files = corpus(kind);
+    assert!(files.len() >= min, "the corpus is missing: {files:?}");
     for f in files {
-        check_campaign(
+        check(
             &std::fs::read(&f).expect("corpus"),
             &f.display().to_string(),
         );
     }
+}
+
+#[test]
+fn corpus_campaigns_replay() {
+    replay("campaign", 5, check_campaign);
 }
 
 #[test]
 fn corpus_rig_tables_replay() {
-    let files = corpus("csv");
-    assert!(files.len() >= 5, "the corpus is missing: {files:?}");
-    for f in files {
-        check_csv(
-            &std::fs::read(&f).expect("corpus"),
-            &f.display().to_string(),
-        );
-    }
+    replay("csv", 5, check_csv);
 }
 
 #[test]
 fn corpus_recordings_replay() {
-    let files = corpus("mcap");
-    assert!(files.len() >= 3, "the corpus is missing: {files:?}");
-    for f in files {
-        check_mcap(
-            &std::fs::read(&f).expect("corpus"),
-            &f.display().to_string(),
-        );
-    }
+    replay("mcap", 3, check_mcap);
 }
 
 /// The input that made mcap 0.26.0 panic ("attempt to subtract with overflow"): an

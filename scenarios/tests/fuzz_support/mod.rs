@@ -290,6 +290,24 @@ fn splice(t: &mut Vec<u8>, start: usize, end: usize, with: &[u8]) {
     t.splice(start..end, with.iter().copied());
 }
 
+/// Deletes up to `max` bytes from a position of `op.a` (`t` not empty).
+fn delete_range(t: &mut Vec<u8>, op: &Op, max: usize) {
+    let n = t.len();
+    let s = pick(op.a, n);
+    let e = (s + 1 + pick(op.b, max)).min(n);
+    t.drain(s..e);
+}
+
+/// Copies up to `max` bytes from a position of `op.a` to a position of `op.c` (`t` not empty).
+fn copy_range(t: &mut Vec<u8>, op: &Op, max: usize) {
+    let n = t.len();
+    let s = pick(op.a, n);
+    let e = (s + 1 + pick(op.b, max)).min(n);
+    let piece = t[s..e].to_vec();
+    let d = pick(op.c, n + 1);
+    splice(t, d, d, &piece);
+}
+
 /// Applies text mutations (RON, CSV) to `seed`; the result is at most [`MAX_INPUT`] bytes.
 /// Kinds: byte flip, truncation, line deletion / duplication / swap, field (identifier)
 /// rename, number replaced by NaN / inf / huge / negative / wrong kind, deep nesting, a very
@@ -394,18 +412,8 @@ pub fn mutate_text(seed: &[u8], ops: &[Op]) -> Vec<u8> {
                     .unwrap_or(n);
                 splice(&mut t, i, i, tok.as_bytes());
             }
-            11 if n > 0 => {
-                let s = pick(op.a, n);
-                let e = (s + 1 + pick(op.b, 64)).min(n);
-                t.drain(s..e);
-            }
-            12 if n > 0 => {
-                let s = pick(op.a, n);
-                let e = (s + 1 + pick(op.b, 256)).min(n);
-                let piece = t[s..e].to_vec();
-                let d = pick(op.c, n + 1);
-                splice(&mut t, d, d, &piece);
-            }
+            11 if n > 0 => delete_range(&mut t, op, 64),
+            12 if n > 0 => copy_range(&mut t, op, 256),
             13 => {
                 // A comma-separated field deleted or doubled.
                 let commas: Vec<usize> = (0..n).filter(|&i| t[i] == b',').collect();
@@ -413,15 +421,12 @@ pub fn mutate_text(seed: &[u8], ops: &[Op]) -> Vec<u8> {
                     continue;
                 }
                 let i = commas[pick(op.a, commas.len())];
+                let e = (i + 1..n)
+                    .find(|&k| matches!(t[k], b',' | b'\n'))
+                    .unwrap_or(n);
                 if op.b % 2 == 0 {
-                    let e = (i + 1..n)
-                        .find(|&k| matches!(t[k], b',' | b'\n'))
-                        .unwrap_or(n);
                     t.drain(i..e);
                 } else {
-                    let e = (i + 1..n)
-                        .find(|&k| matches!(t[k], b',' | b'\n'))
-                        .unwrap_or(n);
                     let piece = t[i..e].to_vec();
                     splice(&mut t, e, e, &piece);
                 }
@@ -446,18 +451,8 @@ pub fn mutate_binary(seed: &[u8], ops: &[Op]) -> Vec<u8> {
                 t[i] ^= 1u8 << (op.b % 8);
             }
             1 => t.truncate(pick(op.a, n + 1)),
-            2 if n > 0 => {
-                let s = pick(op.a, n);
-                let e = (s + 1 + pick(op.b, 4096)).min(n);
-                t.drain(s..e);
-            }
-            3 if n > 0 => {
-                let s = pick(op.a, n);
-                let e = (s + 1 + pick(op.b, 4096)).min(n);
-                let piece = t[s..e].to_vec();
-                let d = pick(op.c, n + 1);
-                splice(&mut t, d, d, &piece);
-            }
+            2 if n > 0 => delete_range(&mut t, op, 4096),
+            3 if n > 0 => copy_range(&mut t, op, 4096),
             4 if n > 0 => {
                 let width = [1usize, 2, 4, 8][pick(op.b, 4)];
                 let i = pick(op.a, n);
