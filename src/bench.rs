@@ -142,42 +142,34 @@ impl Case {
 /// rates, then (b) with the exact integrator, at the scenario's actuator rate and at the
 /// control rate.
 pub fn cases() -> [Case; 4] {
-    let case = |name, id, actuators, exact, actuators_at_control_rate| Case {
-        name,
-        id,
-        actuators,
-        exact,
-        actuators_at_control_rate,
+    let ideal = Case {
+        name: "ideal actuators",
+        id: "ideal",
+        actuators: ActuatorsConfig::Ideal,
+        exact: false,
+        actuators_at_control_rate: false,
     };
     [
-        case(
-            "full SmartBridge (8 DC-motor actuators)",
-            "full_dc_motor",
-            ActuatorsConfig::SmartBridgeFull,
-            false,
-            false,
-        ),
-        case(
-            "ideal actuators",
-            "ideal",
-            ActuatorsConfig::Ideal,
-            false,
-            false,
-        ),
-        case(
-            "ideal actuators, exact integrator",
-            "ideal_exact",
-            ActuatorsConfig::Ideal,
-            true,
-            false,
-        ),
-        case(
-            "ideal, exact, actuators at control rate",
-            "ideal_exact_control_rate",
-            ActuatorsConfig::Ideal,
-            true,
-            true,
-        ),
+        Case {
+            name: "full SmartBridge (8 DC-motor actuators)",
+            id: "full_dc_motor",
+            actuators: ActuatorsConfig::SmartBridgeFull,
+            ..ideal.clone()
+        },
+        ideal.clone(),
+        Case {
+            name: "ideal actuators, exact integrator",
+            id: "ideal_exact",
+            exact: true,
+            ..ideal.clone()
+        },
+        Case {
+            name: "ideal, exact, actuators at control rate",
+            id: "ideal_exact_control_rate",
+            exact: true,
+            actuators_at_control_rate: true,
+            ..ideal
+        },
     ]
 }
 

@@ -172,30 +172,28 @@ impl Validate for Scenario {
                 issues.push(format!("effects[{i}].{}", err.field()), err.to_string());
             }
         }
-        if self.run.engine.integrator == sim_core::IntegratorConfig::LinearExact
-            && let Some((i, e)) =
-                self.effects.iter().enumerate().find(|(_, e)| {
-                    matches!(e, Effect::AmplitudeDamping { .. } | Effect::Plugin { .. })
-                })
-        {
-            issues.push(
-                "run.engine.integrator",
-                format!(
-                    "LinearExact needs a model linear in its state, but effects[{i}] ({}) is \
-                     not; use Rk4(dt_s: ...)",
-                    e.name()
-                ),
-            );
-        }
-        if self.run.engine.integrator == sim_core::IntegratorConfig::LinearExact
-            && self.wind.turbulence.is_some()
-        {
-            issues.push(
-                "run.engine.integrator",
-                "LinearExact with wind.turbulence would rebuild its matrix exponential at \
-                 every actuator tick (the wind speed changes the state matrix), about 100x \
-                 slower than Rk4(dt_s: 0.001); use Rk4",
-            );
+        if self.run.engine.integrator == sim_core::IntegratorConfig::LinearExact {
+            let nonlinear = self.effects.iter().enumerate().find(|(_, e)| {
+                matches!(e, Effect::AmplitudeDamping { .. } | Effect::Plugin { .. })
+            });
+            if let Some((i, e)) = nonlinear {
+                issues.push(
+                    "run.engine.integrator",
+                    format!(
+                        "LinearExact needs a model linear in its state, but effects[{i}] ({}) \
+                         is not; use Rk4(dt_s: ...)",
+                        e.name()
+                    ),
+                );
+            }
+            if self.wind.turbulence.is_some() {
+                issues.push(
+                    "run.engine.integrator",
+                    "LinearExact with wind.turbulence would rebuild its matrix exponential at \
+                     every actuator tick (the wind speed changes the state matrix), about 100x \
+                     slower than Rk4(dt_s: 0.001); use Rk4",
+                );
+            }
         }
         if !(self.run.duration_s.is_finite() && self.run.duration_s > 0.0) {
             issues.push(
