@@ -13,12 +13,13 @@ fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
         / peak
 }
 
-/// The `run` override with the default SmartBridge rates and the given integrator.
+/// The `run` override: 2 s, the default SmartBridge rates, the given integrator and the
+/// safety switch at 100 mm (so that the wind stays on in the released runs).
 fn run_with(integrator: &str) -> String {
     format!(
-        "run=(duration_s: 2, engine: (base_step_s: 0.001, sensor_period_s: 0.005, \
-         control_period_s: 0.005, actuator_period_s: 0.001, record_period_s: 0.005, \
-         integrator: {integrator}))"
+        "run=(duration_s: 2, safety: (threshold_mm: 100.0), engine: (base_step_s: 0.001, \
+         sensor_period_s: 0.005, control_period_s: 0.005, actuator_period_s: 0.001, \
+         record_period_s: 0.005, integrator: {integrator}))"
     )
 }
 
@@ -89,10 +90,7 @@ fn exact_integrator_matches_rk4_on_every_bundled_scenario() {
     for name in &names {
         for actuators in ["actuators=Ideal", ""] {
             let states = |integrator: &str| {
-                let run = run_with(integrator).replace(
-                    "duration_s: 2,",
-                    "duration_s: 2, safety: (threshold_mm: 100.0),",
-                );
+                let run = run_with(integrator);
                 let mut set = vec![run.as_str()];
                 set.extend((!actuators.is_empty()).then_some(actuators));
                 states_of(name, &set)
