@@ -138,10 +138,10 @@ impl Case {
     }
 }
 
-/// The cases: (a) full DC-motor actuators and (b) ideal actuators on the scenario's RK4 and
-/// rates, then (b) with the exact integrator, at the scenario's actuator rate and at the
-/// control rate.
-pub fn cases() -> [Case; 4] {
+/// The cases: (a) full DC-motor actuators on the scenario's RK4 and with the exact deck, and
+/// (b) ideal actuators on the scenario's RK4 and rates, then with the exact integrator, at
+/// the scenario's actuator rate and at the control rate.
+pub fn cases() -> [Case; 5] {
     let ideal = Case {
         name: "ideal actuators",
         id: "ideal",
@@ -154,6 +154,13 @@ pub fn cases() -> [Case; 4] {
             name: "full SmartBridge (8 DC-motor actuators)",
             id: "full_dc_motor",
             actuators: ActuatorsConfig::SmartBridgeFull,
+            ..ideal.clone()
+        },
+        Case {
+            name: "full SmartBridge, exact deck",
+            id: "full_dc_motor_exact",
+            actuators: ActuatorsConfig::SmartBridgeFull,
+            exact: true,
             ..ideal.clone()
         },
         ideal.clone(),
@@ -173,11 +180,27 @@ pub fn cases() -> [Case; 4] {
     ]
 }
 
-/// Run `s` in every [`cases`] way, no recording, `repeats` times each; report the median
-/// real-time ratio of the step loop.
-pub fn bench(s: &Scenario, duration_s: f64, repeats: usize) -> Result<Vec<BenchCase>> {
+/// Run `s` in every [`cases`] way whose id is in `only` (all when `only` is empty), no
+/// recording, `repeats` times each; report the median real-time ratio of the step loop.
+pub fn bench(
+    s: &Scenario,
+    duration_s: f64,
+    repeats: usize,
+    only: &[String],
+) -> Result<Vec<BenchCase>> {
+    let all = cases();
+    for id in only {
+        anyhow::ensure!(
+            all.iter().any(|c| c.id == id),
+            "--case {id}: no such case (the cases: {})",
+            all.map(|c| c.id).join(", ")
+        );
+    }
     let mut out = Vec::new();
-    for case in cases() {
+    for case in all
+        .iter()
+        .filter(|c| only.is_empty() || only.iter().any(|o| o == c.id))
+    {
         let p = Prepared::new(&case.scenario(s, duration_s))?;
         let wall_s = p.median_wall_s(repeats)?;
         out.push(BenchCase {

@@ -6,7 +6,7 @@
 
 use aero_rfa::rfa::{FitReport, RogerRfa};
 use anyhow::{Context, Result};
-use flap_actuator::FlapEdge;
+use flap_actuator::{ActuatorBank, FlapEdge, Member};
 use plant::effects::{Effect, ExternalEffect};
 use plant::model::AeroelasticDeck;
 use scenarios::schema::Scenario;
@@ -154,14 +154,12 @@ pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
     let mut actuators = Vec::with_capacity(8);
     for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
         for j in 0..4 {
-            let a = s
-                .actuators
-                .for_edge(edge)
-                .build()
+            let a = Member::build(&s.actuators.for_edge(edge))
                 .map_err(|e| anyhow::anyhow!("actuators ({edge:?} flap {}): {e}", j + 1))?;
             actuators.push(a);
         }
     }
+    let actuators = ActuatorBank::new(actuators);
     let wind = WindField::new(with_seed(s, with_effects(s.wind.clone(), &s.effects)))
         .map_err(|e| anyhow::anyhow!("wind: {e}"))?;
     let parts = RigParts::new(

@@ -89,6 +89,10 @@ enum Command {
         /// Repeats (the median is reported).
         #[arg(long, default_value_t = 3)]
         repeats: usize,
+        /// Only this case (by id, repeatable; default all): full_dc_motor,
+        /// full_dc_motor_exact, ideal, ideal_exact, ideal_exact_control_rate.
+        #[arg(long = "case")]
+        cases: Vec<String>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -338,10 +342,11 @@ fn real_main() -> Result<ExitCode> {
             scenario,
             duration_s,
             repeats,
+            cases,
             json,
         } => {
             let (s, _) = load(&scenario, &[])?;
-            let cases = flutterlab::bench::bench(&s, duration_s, repeats)?;
+            let cases = flutterlab::bench::bench(&s, duration_s, repeats, &cases)?;
             if json {
                 println!("{}", serde_json::to_string(&cases)?);
             } else {

@@ -22,7 +22,7 @@
 
 use controllers::interface::ControllerState;
 use controllers::{BoardInputs, ControlEvent, Controller, FlapSetpoints};
-use flap_actuator::{ActuatorSnapshot, FlapActuator, FlapEdge, FlapEnvironment, FlapState};
+use flap_actuator::{ActuatorBank, ActuatorSnapshot, FlapEdge, FlapEnvironment, FlapState};
 use plant::effects::{Effect, FirstOrderLag, coulomb_torque_nm};
 use plant::model::{AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, SectionWinds};
 use plant::sensors::{Encoder, LaserArray};
@@ -93,7 +93,7 @@ pub struct RigParts {
     pub encoder: Encoder,
     pub controller: Box<dyn Controller>,
     /// One per flap, l1..l4, t1..t4.
-    pub actuators: Vec<Box<dyn FlapActuator>>,
+    pub actuators: ActuatorBank,
     pub wind: WindField,
     pub safety: SafetySwitch,
     /// Spanwise position of each section, m.
@@ -107,6 +107,9 @@ pub struct RigParts {
     pub setpoints: FlapSetpoints,
     /// Actuator states at the end of the last actuation.
     pub flap_states: [FlapState; N_FLAPS],
+    /// Scratch of an actuation: each flap's environment and new state.
+    envs: [FlapEnvironment; N_FLAPS],
+    next_states: [FlapState; N_FLAPS],
     /// Wind of the last actuation.
     pub wind_sample: WindSample,
     input: DeckInput,
@@ -132,13 +135,13 @@ impl RigParts {
         lasers: LaserArray,
         encoder: Encoder,
         controller: Box<dyn Controller>,
-        actuators: Vec<Box<dyn FlapActuator>>,
+        actuators: ActuatorBank,
         wind: WindField,
         safety: SafetySwitch,
         actuator_period_s: f64,
     ) -> Self {
         let n = deck.n_sections();
-        let flap_states = std::array::from_fn(|i| actuators[i].state());
+        let flap_states = std::array::from_fn(|i| actuators.get(i).state());
         Self {
             lasers,
             encoder,
@@ -152,6 +155,8 @@ impl RigParts {
             lasers_m: [0.0; 4],
             setpoints: FlapSetpoints::ZERO,
             flap_states,
+            envs: [FlapEnvironment::default(); N_FLAPS],
+            next_states: flap_states,
             wind_sample: WindSample::default(),
             input: DeckInput {
                 flaps: FlapInputs::zeros(n),
@@ -271,7 +276,7 @@ impl DiscreteParts<DeckPlant> for RigParts {
         }
         // Deck accelerations with the flap motion held so far: the reaction on the flaps (a
         // deck solve, skipped when no actuator reads its environment, e.g. all ideal).
-        if self.actuators.iter().any(|a| a.uses_environment()) {
+        if self.actuators.uses_environment() {
             let acc = plant
                 .deck
                 .accelerations(x, &self.input.flaps, &self.input.winds);
@@ -281,10 +286,10 @@ impl DiscreteParts<DeckPlant> for RigParts {
         }
         let dt = self.actuator_period_s;
         for j in 0..n {
+            let ws = self.wind_sample.per_section[j];
             for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
                 let i = flap_index(edge, j);
-                let ws = self.wind_sample.per_section[j];
-                let env = FlapEnvironment {
+                self.envs[i] = FlapEnvironment {
                     wind_mps: ws.speed_mps,
                     flow_angle_offset_rad: x[1] + ws.incidence_rad,
                     deck_pitch_rad: x[1],
@@ -296,11 +301,18 @@ impl DiscreteParts<DeckPlant> for RigParts {
                         self.flap_states[i].rate_rad_s,
                     ),
                 };
-                let prev = self.flap_states[i];
-                let next = match self.actuators[i].advance(dt, self.setpoints.rad[i], &env) {
-                    Ok(s) => s,
-                    Err(e) => return Flow::Stop(format!("actuator {}: {e}", flap_name(i))),
-                };
+            }
+        }
+        if let Err(e) =
+            self.actuators
+                .advance(dt, &self.setpoints.rad, &self.envs, &mut self.next_states)
+        {
+            return Flow::Stop(format!("actuator {}: {}", flap_name(e.index), e.error));
+        }
+        for j in 0..n {
+            for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+                let i = flap_index(edge, j);
+                let (prev, next) = (self.flap_states[i], self.next_states[i]);
                 let accel = (next.rate_rad_s - prev.rate_rad_s) / dt;
                 let mut motion = FlapMotion {
                     angle_rad: 0.5 * (prev.angle_rad + next.angle_rad),
@@ -322,9 +334,9 @@ impl DiscreteParts<DeckPlant> for RigParts {
                     FlapEdge::Leading => pair.leading = motion,
                     FlapEdge::Trailing => pair.trailing = motion,
                 }
-                self.flap_states[i] = next;
             }
         }
+        self.flap_states = self.next_states;
         Flow::Continue
     }
 
@@ -410,7 +422,7 @@ impl Snapshot for RigParts {
         RigState {
             controller: self.controller.snapshot_state(),
             controller_name: self.controller.name().to_string(),
-            actuators: self.actuators.iter().map(|a| a.snapshot()).collect(),
+            actuators: self.actuators.snapshots(),
             wind: self.wind.snapshot(),
             safety: self.safety.snapshot(),
             board: self.board,
@@ -490,8 +502,10 @@ impl Snapshot for RigParts {
         self.controller
             .restore_state(ctl)
             .map_err(|e| format!("controller: {e}"))?;
-        for (i, (a, saved)) in self.actuators.iter_mut().zip(&s.actuators).enumerate() {
-            a.restore(saved)
+        for (i, saved) in s.actuators.iter().enumerate() {
+            self.actuators
+                .get_mut(i)
+                .restore(saved)
                 .map_err(|e| format!("actuator {}: {e}", flap_name(i)))?;
         }
         self.wind

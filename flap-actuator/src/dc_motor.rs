@@ -6,6 +6,10 @@
 //! and the friction torque are held and the linear motor is advanced exactly
 //! ([`MotorPlant`]).
 
+mod lanes;
+
+pub(crate) use lanes::{LANES, MotorLanes};
+
 use crate::config::{AntiWindup, DcMotorConfig, MotionProfile};
 use crate::error::{ActuatorError, steps_per};
 use crate::plant::{MotorPlant, PlantState};
@@ -273,6 +277,30 @@ impl DcMotorActuator {
             env.deck_pitch_rad,
             env.reaction_torque_nm,
         )
+        .around(self.x.angle_rad * self.recip.n)
+    }
+
+    /// The current-loop ticks of an advance by `dt_s` and the external torque of `env` held
+    /// over it: [`FlapActuator::advance`] is this, then [`Self::tick`] that many times
+    /// (split so that [`crate::ActuatorBank`] can interleave the ticks of several motors).
+    pub(crate) fn begin(
+        &self,
+        dt_s: f64,
+        env: &FlapEnvironment,
+    ) -> Result<(u64, HeldTorque), ActuatorError> {
+        steps_per(dt_s, self.cfg.controller.position_period_s, "position loop")?;
+        let ticks = steps_per(dt_s, self.cfg.controller.current_period_s, "current loop")?;
+        Ok((ticks, self.held_torque(env)))
+    }
+
+    /// One current-loop tick towards `setpoint_rad` (the position loop first when it is due).
+    #[inline]
+    pub(crate) fn tick(&mut self, setpoint_rad: f64, torque: &HeldTorque) {
+        if self.tick.is_multiple_of(self.ticks_per_position) {
+            self.position_update(setpoint_rad);
+        }
+        self.current_tick(torque);
+        self.tick += 1;
     }
 
     fn current_tick(&mut self, torque: &HeldTorque) {
@@ -354,15 +382,9 @@ impl FlapActuator for DcMotorActuator {
         setpoint_rad: f64,
         env: &FlapEnvironment,
     ) -> Result<FlapState, ActuatorError> {
-        steps_per(dt_s, self.cfg.controller.position_period_s, "position loop")?;
-        let ticks = steps_per(dt_s, self.cfg.controller.current_period_s, "current loop")?;
-        let torque = self.held_torque(env);
+        let (ticks, torque) = self.begin(dt_s, env)?;
         for _ in 0..ticks {
-            if self.tick.is_multiple_of(self.ticks_per_position) {
-                self.position_update(setpoint_rad);
-            }
-            self.current_tick(&torque);
-            self.tick += 1;
+            self.tick(setpoint_rad, &torque);
         }
         Ok(self.state())
     }

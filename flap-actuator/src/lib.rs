@@ -10,6 +10,7 @@
 //! The engine calls [`FlapActuator::advance`] once per plant step `dt_s`, which must be an
 //! integer multiple of the actuator's internal loop periods.
 
+pub mod bank;
 pub mod calibrate;
 pub mod config;
 pub mod dc_motor;
@@ -22,6 +23,7 @@ pub mod torque;
 
 use serde::{Deserialize, Serialize};
 
+pub use bank::{ActuatorBank, Member, MemberError};
 pub use calibrate::{CalibrationOptions, CalibrationSignal, calibrate_second_order_lag};
 pub use config::{
     AntiWindup, CascadeConfig, DcMotorConfig, ENCODER_STEPS_PER_FLAP_REV, FlapInertia, Gearhead,

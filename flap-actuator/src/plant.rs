@@ -13,7 +13,7 @@
 //! of the augmented matrix [[A, B], [0, 0]] h. The electrical time constant (≈ 0.1 ms) is
 //! thereby handled exactly at the 10 kHz current-loop step.
 
-use nalgebra::{Matrix3, Matrix3x2, SMatrix, Vector2, Vector3};
+use nalgebra::{Matrix3, Matrix3x2, SMatrix};
 
 use crate::config::MotorConstants;
 
@@ -76,12 +76,43 @@ impl MotorPlant {
 
     /// One exact step with voltage `voltage_v` and shaft torque `torque_nm` held.
     pub fn step(&self, x: &PlantState, voltage_v: f64, torque_nm: f64) -> PlantState {
-        let v = self.phi * Vector3::new(x.current_a, x.speed_rad_s, x.angle_rad)
-            + self.gamma * Vector2::new(voltage_v, torque_nm);
+        let row = |r: usize| {
+            Self::row(
+                &self.phi,
+                &self.gamma,
+                r,
+                [x.current_a, x.speed_rad_s, x.angle_rad],
+                voltage_v,
+                torque_nm,
+            )
+        };
         PlantState {
-            current_a: v[0],
-            speed_rad_s: v[1],
-            angle_rad: v[2],
+            current_a: row(0),
+            speed_rad_s: row(1),
+            angle_rad: row(2),
         }
+    }
+
+    /// Row `r` of `Φ x + Γ u`, summed left to right (the motor bank's lanes sum the same way,
+    /// for the same bits).
+    #[inline(always)]
+    pub(crate) fn row(
+        phi: &Matrix3<f64>,
+        gamma: &Matrix3x2<f64>,
+        r: usize,
+        x: [f64; 3],
+        voltage_v: f64,
+        torque_nm: f64,
+    ) -> f64 {
+        phi[(r, 0)] * x[0]
+            + phi[(r, 1)] * x[1]
+            + phi[(r, 2)] * x[2]
+            + gamma[(r, 0)] * voltage_v
+            + gamma[(r, 1)] * torque_nm
+    }
+
+    /// Φ and Γ.
+    pub(crate) fn matrices(&self) -> (&Matrix3<f64>, &Matrix3x2<f64>) {
+        (&self.phi, &self.gamma)
     }
 }

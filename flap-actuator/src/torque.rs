@@ -206,6 +206,12 @@ impl WindTorque {
 /// (gravity through cos(θ_w − ψ) = cos θ_w cos ψ + sin θ_w sin ψ with ψ = θ_w − δ − α_deck;
 /// the seed's stall sine at θ_s = 30° through sin 3θ = sin θ (3 − 4 sin² θ)); beyond ±90°
 /// of flow angle it falls back to the direct formulas.
+///
+/// [`HeldTorque::around`] makes it cheaper still for angles near a reference angle δ₀ (the
+/// flap moves ≲ 0.01 rad over an actuator step): sin θ and cos θ are then taken from
+/// sin θ₀, cos θ₀ (one `sin_cos` per step) and the angle-addition formulas, with sin Δ and
+/// 1 − cos Δ of the small Δ = δ − δ₀ from their Taylor series (truncation below 3e-19 for
+/// |Δ| ≤ [`HeldTorque::NEAR_RAD`]; farther angles use `sin_cos`), equal to rounding.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeldTorque {
     gravity: Option<(GravityTorque, FlapEdge)>,
@@ -223,9 +229,14 @@ pub struct HeldTorque {
     cos_psi: f64,
     wind_mps: f64,
     constant_nm: f64,
+    /// δ₀, sin θ₀, cos θ₀ of [`HeldTorque::around`].
+    reference: Option<(f64, f64, f64)>,
 }
 
 impl HeldTorque {
+    /// Largest |δ − δ₀|, rad, taken through the reference angle of [`HeldTorque::around`].
+    pub const NEAR_RAD: f64 = 0.1;
+
     /// The torque of `gravity` and `wind` (either may be absent) on a flap on `edge`, with
     /// wind speed `wind_mps`, flow angle offset `offset_rad` (deck pitch + incidence), deck
     /// pitch `pitch_rad`, plus `constant_nm`.
@@ -255,9 +266,143 @@ impl HeldTorque {
             cos_psi,
             wind_mps,
             constant_nm,
+            reference: None,
         }
     }
 
+    /// The same torque, evaluated through the reference angle `angle_rad` (type doc).
+    pub fn around(self, angle_rad: f64) -> Self {
+        let (s0, c0) = (angle_rad + self.offset_rad).sin_cos();
+        HeldTorque {
+            reference: Some((angle_rad, s0, c0)),
+            ..self
+        }
+    }
+
+    /// sin θ, cos θ of the flow angle θ at flap angle `angle_rad`.
+    #[inline]
+    fn sin_cos(&self, angle_rad: f64, theta: f64) -> (f64, f64) {
+        if let Some((a0, s0, c0)) = self.reference {
+            let d = angle_rad - a0;
+            if d.abs() <= Self::NEAR_RAD {
+                return near_sin_cos(d, s0, c0);
+            }
+        }
+        theta.sin_cos()
+    }
+
+    /// Its coefficients for [`LaneTorque::at`], when it has a reference angle and a lift
+    /// model the lanes handle (the seed's stall sine at θ_s = 30° or thin-airfoil theory).
+    pub(crate) fn lane_form(&self) -> Option<LaneTorque> {
+        let (a0, s0, c0) = self.reference?;
+        let (lift, cl_max, cd_90) = match self.wind {
+            None => (LaneLift::None, 0.0, 0.0),
+            Some(w) => match w.lift {
+                LiftModel::StallSine {
+                    cl_max,
+                    stall_angle_deg,
+                } if stall_angle_deg == 30.0 => (LaneLift::Stall30, cl_max, w.cd_90),
+                LiftModel::ThinAirfoil => (LaneLift::Thin, 0.0, w.cd_90),
+                LiftModel::StallSine { .. } => return None,
+            },
+        };
+        Some(LaneTorque {
+            gravity: self.gravity.is_some(),
+            lift,
+            g_coef: self.g_coef,
+            w_coef: self.w_coef,
+            offset_rad: self.offset_rad,
+            sin_psi: self.sin_psi,
+            cos_psi: self.cos_psi,
+            constant_nm: self.constant_nm,
+            cl_max,
+            cd_90,
+            a0,
+            s0,
+            c0,
+        })
+    }
+}
+
+/// The wind lift of a [`LaneTorque`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum LaneLift {
+    None,
+    Stall30,
+    Thin,
+}
+
+/// [`HeldTorque::at`] near its reference angle, as plain numbers (for the motor bank's
+/// lanes, `dc_motor::lanes`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LaneTorque {
+    pub gravity: bool,
+    pub lift: LaneLift,
+    pub g_coef: f64,
+    pub w_coef: f64,
+    pub offset_rad: f64,
+    pub sin_psi: f64,
+    pub cos_psi: f64,
+    pub constant_nm: f64,
+    pub cl_max: f64,
+    pub cd_90: f64,
+    pub a0: f64,
+    pub s0: f64,
+    pub c0: f64,
+}
+
+impl LaneTorque {
+    /// [`HeldTorque::at`] with the same operations (the same bits), or `None` where that
+    /// takes another path (flow angle beyond ±90° or far from the reference angle). Written
+    /// without branches so that eight of them vectorize.
+    #[inline(always)]
+    pub fn at(&self, angle_rad: f64) -> (f64, bool) {
+        let theta = angle_rad + self.offset_rad;
+        let d = angle_rad - self.a0;
+        let ok = theta.abs() <= std::f64::consts::FRAC_PI_2 && d.abs() <= HeldTorque::NEAR_RAD;
+        let (s, c) = near_sin_cos(d, self.s0, self.c0);
+        let mut tau = self.constant_nm;
+        let g = tau + self.g_coef * (c * self.cos_psi + s * self.sin_psi);
+        tau = if self.gravity { g } else { tau };
+        let stall = if theta.abs() < 2.0 * 30f64.to_radians() {
+            self.cl_max * s * (3.0 - 4.0 * s * s)
+        } else {
+            0.0
+        };
+        let thin = 2.0 * std::f64::consts::PI * theta;
+        let cl = if self.lift == LaneLift::Stall30 {
+            stall
+        } else {
+            thin
+        };
+        let w = tau + self.w_coef * (cl * c + self.cd_90 * s * s.abs());
+        tau = if self.lift == LaneLift::None { tau } else { w };
+        (tau, ok)
+    }
+}
+
+/// sin θ, cos θ at θ = θ₀ + Δ from s₀ = sin θ₀, c₀ = cos θ₀ and the Taylor series of sin Δ
+/// and 1 − cos Δ (exact to rounding for |Δ| ≤ [`HeldTorque::NEAR_RAD`]).
+#[inline(always)]
+fn near_sin_cos(d: f64, s0: f64, c0: f64) -> (f64, f64) {
+    let d2 = d * d;
+    // Δ − Δ³/3! + … − Δ¹¹/11! and 1 − cos Δ = Δ²/2! − Δ⁴/4! + … + Δ¹⁰/10!
+    let sin_d = d
+        * (1.0
+            + d2 * (-1.0 / 6.0
+                + d2 * (1.0 / 120.0
+                    + d2 * (-1.0 / 5040.0 + d2 * (1.0 / 362_880.0 + d2 * (-1.0 / 39_916_800.0))))));
+    let vers_d = d2
+        * (0.5
+            + d2 * (-1.0 / 24.0
+                + d2 * (1.0 / 720.0 + d2 * (-1.0 / 40_320.0 + d2 * (1.0 / 3_628_800.0)))));
+    (
+        s0 + (c0 * sin_d - s0 * vers_d),
+        c0 - (c0 * vers_d + s0 * sin_d),
+    )
+}
+
+impl HeldTorque {
     /// The torque at flap angle `angle_rad`, N m, positive towards +δ.
     #[inline]
     pub fn at(&self, angle_rad: f64) -> f64 {
@@ -265,7 +410,7 @@ impl HeldTorque {
         if theta.abs() > std::f64::consts::FRAC_PI_2 {
             return self.direct(angle_rad);
         }
-        let (s, c) = theta.sin_cos();
+        let (s, c) = self.sin_cos(angle_rad, theta);
         let mut tau = self.constant_nm;
         if self.gravity.is_some() {
             // cos(δ + α_deck) = cos(θ − ψ)

@@ -73,6 +73,35 @@ fn held_torque_equals_direct_formulas() {
     assert!(worst < 1e-13, "{worst}");
 }
 
+/// Through a reference angle (`around`: the angle-addition formulas with the Taylor series
+/// of the small difference, `sin_cos` beyond ±0.1 rad of it) the kernel equals the direct
+/// formulas to 1e-14 of the torque scale, near and far from the reference.
+#[test]
+fn held_torque_around_a_reference_equals_direct_formulas() {
+    let g = GravityTorque {
+        mass_kg: 0.35,
+        cg_offset_m: 0.05,
+        g_m_s2: 9.81,
+    };
+    let mut worst = 0.0f64;
+    for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+        let w = WindTorque::seed(0.4, 0.134, edge);
+        let (wind, pitch, offset) = (14.0, 0.03, 0.05);
+        let scale = g.cg_offset_m * g.mass_kg * g.g_m_s2 + w.seed_torque_nm(wind, 0.5).abs();
+        for r in -10..=10 {
+            let a0 = r as f64 * 0.1;
+            let k = HeldTorque::new(Some(g), Some(w), edge, wind, offset, pitch, 0.0).around(a0);
+            for i in -300..=300 {
+                let a = a0 + i as f64 * 5e-4; // ±0.15 rad: both sides of the 0.1 rad switch
+                let direct = g.torque_nm(edge, a, pitch) + w.torque_nm(wind, a + offset);
+                worst = worst.max((k.at(a) - direct).abs() / scale);
+            }
+        }
+    }
+    println!("worst |Δτ| / scale = {worst:.2e}");
+    assert!(worst < 1e-14, "{worst}");
+}
+
 /// Without gravity or wind the kernel is the constant alone.
 #[test]
 fn held_torque_without_loads_is_the_constant() {

@@ -1,0 +1,226 @@
+//! The rig's flap actuators advanced together.
+//!
+//! A DC motor's current-loop ticks form one long dependency chain (current → voltage →
+//! motor state → angle → torque → next tick), so one motor advanced alone leaves most of the
+//! CPU idle. [`ActuatorBank::advance`] therefore runs the DC motors in lock step, tick by
+//! tick over all motors, so that the processor overlaps their independent chains; each motor
+//! does exactly the arithmetic of [`FlapActuator::advance`], so the results are the same
+//! bits. Other actuator models are advanced one by one.
+
+use crate::dc_motor::{DcMotorActuator, LANES, MotorLanes};
+use crate::torque::HeldTorque;
+use crate::{
+    ActuatorConfig, ActuatorError, ActuatorSnapshot, FlapActuator, FlapEnvironment, FlapState,
+};
+
+/// One flap's actuator.
+pub enum Member {
+    /// The full DC-motor model (advanced in lock step with the bank's other DC motors).
+    DcMotor(DcMotorActuator),
+    /// Any other model, advanced on its own.
+    Other(Box<dyn FlapActuator>),
+}
+
+impl Member {
+    /// Build the actuator of `cfg`.
+    pub fn build(cfg: &ActuatorConfig) -> Result<Self, ActuatorError> {
+        Ok(match cfg {
+            ActuatorConfig::Full(c) => Member::DcMotor(DcMotorActuator::new((**c).clone())?),
+            other => Member::Other(other.build()?),
+        })
+    }
+
+    /// As a [`FlapActuator`].
+    pub fn actuator(&self) -> &dyn FlapActuator {
+        match self {
+            Member::DcMotor(m) => m,
+            Member::Other(a) => a.as_ref(),
+        }
+    }
+
+    /// As a mutable [`FlapActuator`].
+    pub fn actuator_mut(&mut self) -> &mut dyn FlapActuator {
+        match self {
+            Member::DcMotor(m) => m,
+            Member::Other(a) => a.as_mut(),
+        }
+    }
+}
+
+/// The flap actuators of a rig, indexed as built.
+pub struct ActuatorBank {
+    members: Vec<Member>,
+    /// Whether any member is a DC motor.
+    any_dc: bool,
+    /// Whether any member reads its environment.
+    uses_environment: bool,
+    /// Scratch of [`Self::advance`]: the ticks and held torque of each DC motor.
+    plans: Vec<Option<(u64, HeldTorque)>>,
+    /// The lanes of a bank of exactly [`LANES`] DC motors with the same loop periods.
+    lanes: Option<MotorLanes>,
+    /// Advances done in the lanes.
+    lane_advances: u64,
+}
+
+/// An actuator's error in [`ActuatorBank::advance`], with its index.
+#[derive(Debug)]
+pub struct MemberError {
+    pub index: usize,
+    pub error: ActuatorError,
+}
+
+impl ActuatorBank {
+    pub fn new(members: Vec<Member>) -> Self {
+        let lanes = match Self::dc_motors(&members) {
+            Some(m) => MotorLanes::new(m),
+            None => None,
+        };
+        Self {
+            lanes,
+            lane_advances: 0,
+            any_dc: members.iter().any(|m| matches!(m, Member::DcMotor(_))),
+            uses_environment: members.iter().any(|m| m.actuator().uses_environment()),
+            plans: vec![None; members.len()],
+            members,
+        }
+    }
+
+    /// The members as [`LANES`] DC motors, if that is what they are.
+    fn dc_motors(members: &[Member]) -> Option<[&DcMotorActuator; LANES]> {
+        if members.len() != LANES {
+            return None;
+        }
+        let mut out = [None; LANES];
+        for (o, m) in out.iter_mut().zip(members) {
+            *o = match m {
+                Member::DcMotor(a) => Some(a),
+                Member::Other(_) => return None,
+            };
+        }
+        Some(out.map(|o| o.expect("filled above")))
+    }
+
+    /// How many [`Self::advance`] calls stepped the DC motors in SIMD lanes
+    /// (`dc_motor::lanes`) rather than one tick at a time.
+    pub fn lane_advances(&self) -> u64 {
+        self.lane_advances
+    }
+
+    pub fn len(&self) -> usize {
+        self.members.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.members.is_empty()
+    }
+
+    /// Actuator `i`.
+    pub fn get(&self, i: usize) -> &dyn FlapActuator {
+        self.members[i].actuator()
+    }
+
+    /// Actuator `i`, mutable.
+    pub fn get_mut(&mut self, i: usize) -> &mut dyn FlapActuator {
+        self.members[i].actuator_mut()
+    }
+
+    /// Whether any actuator reads its environment ([`FlapActuator::uses_environment`]).
+    pub fn uses_environment(&self) -> bool {
+        self.uses_environment
+    }
+
+    /// Every actuator's snapshot, in order.
+    pub fn snapshots(&self) -> Vec<ActuatorSnapshot> {
+        self.members
+            .iter()
+            .map(|m| m.actuator().snapshot())
+            .collect()
+    }
+
+    /// Advance actuator `i` by `dt_s` towards `setpoints[i]` in `envs[i]`, writing its new
+    /// state to `out[i]`, for every `i`: the same as [`FlapActuator::advance`] on each, with
+    /// the DC motors' ticks interleaved (module doc). On an error, the first failing
+    /// actuator's (the bank is then partly advanced: the run must stop).
+    pub fn advance(
+        &mut self,
+        dt_s: f64,
+        setpoints: &[f64],
+        envs: &[FlapEnvironment],
+        out: &mut [FlapState],
+    ) -> Result<(), MemberError> {
+        let n = self.members.len();
+        assert!(setpoints.len() == n && envs.len() == n && out.len() == n);
+        if self.any_dc {
+            self.tick_dc_motors(dt_s, setpoints, envs)?;
+        }
+        for (i, m) in self.members.iter_mut().enumerate() {
+            out[i] = match m {
+                Member::DcMotor(a) => a.state(),
+                Member::Other(a) => a
+                    .advance(dt_s, setpoints[i], &envs[i])
+                    .map_err(|error| MemberError { index: i, error })?,
+            };
+        }
+        Ok(())
+    }
+
+    /// The DC motors' part of [`Self::advance`].
+    fn tick_dc_motors(
+        &mut self,
+        dt_s: f64,
+        setpoints: &[f64],
+        envs: &[FlapEnvironment],
+    ) -> Result<(), MemberError> {
+        let mut ticks = None;
+        let mut lock_step = true;
+        for (i, (m, plan)) in self.members.iter().zip(&mut self.plans).enumerate() {
+            *plan = match m {
+                Member::DcMotor(a) => {
+                    let p = a
+                        .begin(dt_s, &envs[i])
+                        .map_err(|error| MemberError { index: i, error })?;
+                    lock_step &= *ticks.get_or_insert(p.0) == p.0;
+                    Some(p)
+                }
+                Member::Other(_) => None,
+            };
+        }
+        if lock_step
+            && let Some(ticks) = ticks
+            && let Some(lanes) = &self.lanes
+        {
+            let mut motors = self.members.iter_mut().map(|m| match m {
+                Member::DcMotor(a) => a,
+                Member::Other(_) => unreachable!("a bank with lanes has DC motors only"),
+            });
+            let motors = std::array::from_fn(|_| motors.next().expect("LANES members"));
+            let torques = std::array::from_fn(|i| match &self.plans[i] {
+                Some((_, t)) => t,
+                None => unreachable!("every DC motor has a plan"),
+            });
+            let sp = std::array::from_fn(|i| setpoints[i]);
+            if lanes.advance(motors, ticks, sp, torques) {
+                self.lane_advances += 1;
+                return Ok(());
+            }
+        }
+        if lock_step && let Some(ticks) = ticks {
+            for _ in 0..ticks {
+                for (i, (m, plan)) in self.members.iter_mut().zip(&self.plans).enumerate() {
+                    if let (Member::DcMotor(a), Some((_, torque))) = (m, plan) {
+                        a.tick(setpoints[i], torque);
+                    }
+                }
+            }
+        } else {
+            for (i, (m, plan)) in self.members.iter_mut().zip(&self.plans).enumerate() {
+                if let (Member::DcMotor(a), Some((ticks, torque))) = (m, plan) {
+                    for _ in 0..*ticks {
+                        a.tick(setpoints[i], torque);
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
