@@ -290,94 +290,110 @@ impl HeldTorque {
         }
         theta.sin_cos()
     }
-
-    /// Its coefficients for [`LaneTorque::at`], when it has a reference angle and a lift
-    /// model the lanes handle (the seed's stall sine at θ_s = 30° or thin-airfoil theory).
-    pub(crate) fn lane_form(&self) -> Option<LaneTorque> {
-        let (a0, s0, c0) = self.reference?;
-        let (lift, cl_max, cd_90) = match self.wind {
-            None => (LaneLift::None, 0.0, 0.0),
-            Some(w) => match w.lift {
-                LiftModel::StallSine {
-                    cl_max,
-                    stall_angle_deg,
-                } if stall_angle_deg == 30.0 => (LaneLift::Stall30, cl_max, w.cd_90),
-                LiftModel::ThinAirfoil => (LaneLift::Thin, 0.0, w.cd_90),
-                LiftModel::StallSine { .. } => return None,
-            },
-        };
-        Some(LaneTorque {
-            gravity: self.gravity.is_some(),
-            lift,
-            g_coef: self.g_coef,
-            w_coef: self.w_coef,
-            offset_rad: self.offset_rad,
-            sin_psi: self.sin_psi,
-            cos_psi: self.cos_psi,
-            constant_nm: self.constant_nm,
-            cl_max,
-            cd_90,
-            a0,
-            s0,
-            c0,
-        })
-    }
 }
 
-/// The wind lift of a [`LaneTorque`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) enum LaneLift {
+/// The wind lift of a lane of [`TorqueLanes`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+enum LaneLift {
+    #[default]
     None,
     Stall30,
     Thin,
 }
 
-/// [`HeldTorque::at`] near its reference angle, as plain numbers (for the motor bank's
-/// lanes, `dc_motor::lanes`).
+/// `N` [`HeldTorque`]s near their reference angles, as arrays of plain numbers (one lane
+/// each, for the motor bank's lanes, `dc_motor::lanes`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct LaneTorque {
-    pub gravity: bool,
-    pub lift: LaneLift,
-    pub g_coef: f64,
-    pub w_coef: f64,
-    pub offset_rad: f64,
-    pub sin_psi: f64,
-    pub cos_psi: f64,
-    pub constant_nm: f64,
-    pub cl_max: f64,
-    pub cd_90: f64,
-    pub a0: f64,
-    pub s0: f64,
-    pub c0: f64,
+pub(crate) struct TorqueLanes<const N: usize> {
+    gravity: [bool; N],
+    lift: [LaneLift; N],
+    g_coef: [f64; N],
+    w_coef: [f64; N],
+    offset_rad: [f64; N],
+    sin_psi: [f64; N],
+    cos_psi: [f64; N],
+    constant_nm: [f64; N],
+    cl_max: [f64; N],
+    cd_90: [f64; N],
+    a0: [f64; N],
+    s0: [f64; N],
+    c0: [f64; N],
 }
 
-impl LaneTorque {
-    /// [`HeldTorque::at`] with the same operations (the same bits), or `None` where that
-    /// takes another path (flow angle beyond ±90° or far from the reference angle). Written
-    /// without branches so that eight of them vectorize.
+impl<const N: usize> TorqueLanes<N> {
+    /// The lanes of `torques`, when each has a reference angle ([`HeldTorque::around`]) and a
+    /// lift model the lanes handle (the seed's stall sine at θ_s = 30° or thin-airfoil
+    /// theory).
+    pub(crate) fn new(torques: &[&HeldTorque; N]) -> Option<Self> {
+        let mut t = TorqueLanes {
+            gravity: [false; N],
+            lift: [LaneLift::None; N],
+            g_coef: [0.0; N],
+            w_coef: [0.0; N],
+            offset_rad: [0.0; N],
+            sin_psi: [0.0; N],
+            cos_psi: [0.0; N],
+            constant_nm: [0.0; N],
+            cl_max: [0.0; N],
+            cd_90: [0.0; N],
+            a0: [0.0; N],
+            s0: [0.0; N],
+            c0: [0.0; N],
+        };
+        for (l, h) in torques.iter().enumerate() {
+            (t.a0[l], t.s0[l], t.c0[l]) = h.reference?;
+            (t.lift[l], t.cl_max[l], t.cd_90[l]) = match h.wind {
+                None => (LaneLift::None, 0.0, 0.0),
+                Some(w) => match w.lift {
+                    LiftModel::StallSine {
+                        cl_max,
+                        stall_angle_deg,
+                    } if stall_angle_deg == 30.0 => (LaneLift::Stall30, cl_max, w.cd_90),
+                    LiftModel::ThinAirfoil => (LaneLift::Thin, 0.0, w.cd_90),
+                    LiftModel::StallSine { .. } => return None,
+                },
+            };
+            t.gravity[l] = h.gravity.is_some();
+            t.g_coef[l] = h.g_coef;
+            t.w_coef[l] = h.w_coef;
+            t.offset_rad[l] = h.offset_rad;
+            t.sin_psi[l] = h.sin_psi;
+            t.cos_psi[l] = h.cos_psi;
+            t.constant_nm[l] = h.constant_nm;
+        }
+        Some(t)
+    }
+
+    /// Lane `l`'s [`HeldTorque::at`] with the same operations (the same bits), and `false`
+    /// where that takes another path (flow angle beyond ±90°, or farther than
+    /// [`HeldTorque::NEAR_RAD`] from the reference angle). Without branches, so that a loop
+    /// over the lanes vectorizes.
     #[inline(always)]
-    pub fn at(&self, angle_rad: f64) -> (f64, bool) {
-        let theta = angle_rad + self.offset_rad;
-        let d = angle_rad - self.a0;
+    pub(crate) fn at(&self, l: usize, angle_rad: f64) -> (f64, bool) {
+        let theta = angle_rad + self.offset_rad[l];
+        let d = angle_rad - self.a0[l];
         let ok = theta.abs() <= std::f64::consts::FRAC_PI_2 && d.abs() <= HeldTorque::NEAR_RAD;
-        let (s, c) = near_sin_cos(d, self.s0, self.c0);
-        let mut tau = self.constant_nm;
-        let g = tau + self.g_coef * (c * self.cos_psi + s * self.sin_psi);
-        tau = if self.gravity { g } else { tau };
+        let (s, c) = near_sin_cos(d, self.s0[l], self.c0[l]);
+        let mut tau = self.constant_nm[l];
+        let g = tau + self.g_coef[l] * (c * self.cos_psi[l] + s * self.sin_psi[l]);
+        tau = if self.gravity[l] { g } else { tau };
         let stall = if theta.abs() < 2.0 * 30f64.to_radians() {
-            self.cl_max * s * (3.0 - 4.0 * s * s)
+            self.cl_max[l] * s * (3.0 - 4.0 * s * s)
         } else {
             0.0
         };
         let thin = 2.0 * std::f64::consts::PI * theta;
-        let cl = if self.lift == LaneLift::Stall30 {
+        let cl = if self.lift[l] == LaneLift::Stall30 {
             stall
         } else {
             thin
         };
-        let w = tau + self.w_coef * (cl * c + self.cd_90 * s * s.abs());
-        tau = if self.lift == LaneLift::None { tau } else { w };
-        (tau, ok)
+        let w = tau + self.w_coef[l] * (cl * c + self.cd_90[l] * s * s.abs());
+        if self.lift[l] == LaneLift::None {
+            (tau, ok)
+        } else {
+            (w, ok)
+        }
     }
 }
 

@@ -6,13 +6,13 @@
 //! chosen at run time). It covers the usual advance: every motor at the start of a
 //! position-loop period and the advance one position period long (so the position loop runs
 //! once, first, on each motor as usual), and a torque the lanes can evaluate
-//! ([`HeldTorque::lane_form`]); a tick where a motor's flap leaves the torque's lane form
+//! ([`TorqueLanes::new`]); a tick where a motor's flap leaves the torque's lane form
 //! (flow angle beyond ±90°, far from the reference angle) takes that motor's torque from
 //! [`HeldTorque::at`]. Anything else is left to the scalar ticks.
 
 use super::DcMotorActuator;
 use crate::config::AntiWindup;
-use crate::torque::{HeldTorque, LaneTorque};
+use crate::torque::{HeldTorque, TorqueLanes};
 
 /// Motors per bank of lanes.
 pub const LANES: usize = 8;
@@ -116,14 +116,9 @@ impl MotorLanes {
         {
             return false;
         }
-        let mut lane_torques = [None; LANES];
-        for (lt, t) in lane_torques.iter_mut().zip(torques) {
-            *lt = t.lane_form();
-            if lt.is_none() {
-                return false;
-            }
-        }
-        let lane_torques = lane_torques.map(|t| t.expect("checked above"));
+        let Some(lane_torques) = TorqueLanes::new(&torques) else {
+            return false;
+        };
         let mut motors = motors;
         for (m, sp) in motors.iter_mut().zip(setpoints) {
             m.position_update(sp);
@@ -161,7 +156,7 @@ fn run(
     p: &MotorLanes,
     s: &mut State,
     ticks: u64,
-    lt: &[LaneTorque; LANES],
+    lt: &TorqueLanes<LANES>,
     held: &[&HeldTorque; LANES],
 ) {
     #[cfg(target_arch = "x86_64")]
@@ -186,7 +181,7 @@ unsafe fn ticks_avx512(
     p: &MotorLanes,
     s: &mut State,
     ticks: u64,
-    lt: &[LaneTorque; LANES],
+    lt: &TorqueLanes<LANES>,
     held: &[&HeldTorque; LANES],
 ) {
     ticks_kernel(p, s, ticks, lt, held);
@@ -198,7 +193,7 @@ unsafe fn ticks_avx2(
     p: &MotorLanes,
     s: &mut State,
     ticks: u64,
-    lt: &[LaneTorque; LANES],
+    lt: &TorqueLanes<LANES>,
     held: &[&HeldTorque; LANES],
 ) {
     ticks_kernel(p, s, ticks, lt, held);
@@ -210,7 +205,7 @@ fn ticks_kernel(
     p: &MotorLanes,
     s: &mut State,
     ticks: u64,
-    lt: &[LaneTorque; LANES],
+    lt: &TorqueLanes<LANES>,
     held: &[&HeldTorque; LANES],
 ) {
     for _ in 0..ticks {
@@ -235,7 +230,7 @@ fn ticks_kernel(
             s.volt[l] = v;
             s.ext_v[l] = s.ext_v[l].max(v.abs());
             flap[l] = s.th[l] * p.rn[l];
-            (tau_ext[l], ok[l]) = lt[l].at(flap[l]);
+            (tau_ext[l], ok[l]) = lt.at(l, flap[l]);
         }
         for l in 0..LANES {
             if !ok[l] {
