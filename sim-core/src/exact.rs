@@ -5,9 +5,13 @@
 //! read from one matrix exponential of the augmented matrix `[[A h, I h], [0, 0]]`, whose
 //! top row is `[Φ, Ψ]` (Van Loan). `A` is probed column by column from the right-hand side
 //! (`A e_j = f(e_j) − f(0)`), checked for affinity at one more state, and rebuilt only when
-//! the input changes it; `[Φ, Ψ]` is kept for each interval length met. Per interval the cost
-//! is one `n × n` matrix–vector product (`Φ x`), plus one right-hand side (`b = f(0)`) and a
-//! second product (`Ψ b`) when the input or the interval length changed.
+//! the input changes it; `[Φ, Ψ]` is kept for each interval length met.
+//!
+//! Per interval the cost is one `n × n` matrix–vector product. An interval whose input (or
+//! length) differs from the last one's is stepped as `x + Ψ f(x)`: since `Ψ A = Φ − I`,
+//! `Φ x + Ψ b = x + Ψ (A x + b)`, one right-hand side and one product. A run of intervals
+//! with the same input (fixed flaps, the steps between two control ticks) is stepped as
+//! `Φ x + c` with `c = Ψ b` computed once, at the second interval of the run.
 //!
 //! [`IntegratorConfig::LinearExact`]: crate::IntegratorConfig::LinearExact
 
@@ -35,11 +39,11 @@ pub(crate) struct LinearExact<I> {
     a: DMatrix<f64>,
     /// `Φ`, `Ψ` for each interval length (in base steps) met since `A` was probed.
     maps: Vec<Map>,
-    /// `b(u)` and `c = Ψ b` of the input `forced_by` over `forced_steps` base steps: an
-    /// interval with the same input and length (fixed flaps, the steps between two control
-    /// ticks) reuses them and costs one `n × n` product.
+    /// `b(u)` (scratch), and `c = Ψ b` of the input `forced_by` over `forced_steps` base
+    /// steps once `c_ready` (module doc).
     b: Vec<f64>,
     c: Vec<f64>,
+    c_ready: bool,
     forced_by: Option<I>,
     forced_steps: u64,
     /// Scratch: a state and its derivative.
@@ -57,6 +61,7 @@ impl<I> LinearExact<I> {
             maps: Vec::new(),
             b: vec![0.0; n],
             c: vec![0.0; n],
+            c_ready: false,
             forced_by: None,
             forced_steps: 0,
             e: vec![0.0; n],
@@ -75,7 +80,13 @@ fn keep<T: Clone>(slot: &mut Option<T>, v: &T) {
 }
 
 impl<I: Clone> LinearExact<I> {
-    /// Probe `A(u)` (with `b(u)` already in `self.b`) and check it at one state.
+    /// `b(u) = f(0, u)` into `self.b`.
+    fn forcing<P: ContinuousSystem<Input = I>>(&mut self, plant: &P, t_s: f64, u: &I) {
+        self.e.fill(0.0);
+        plant.rhs(t_s, &self.e, u, &mut self.b);
+    }
+
+    /// Probe `A(u)` and `b(u)` and check them at one state.
     fn probe<P: ContinuousSystem<Input = I>>(
         &mut self,
         plant: &P,
@@ -83,7 +94,7 @@ impl<I: Clone> LinearExact<I> {
         u: &I,
     ) -> Result<(), String> {
         let n = self.e.len();
-        self.e.fill(0.0);
+        self.forcing(plant, t_s, u);
         for j in 0..n {
             self.e[j] = 1.0;
             plant.rhs(t_s, &self.e, u, &mut self.f);
@@ -118,6 +129,7 @@ impl<I: Clone> LinearExact<I> {
         keep(&mut self.probed_at, u);
         self.maps.clear();
         self.forced_by = None;
+        self.c_ready = false;
         Ok(())
     }
 
@@ -169,9 +181,15 @@ impl Padded {
 /// interval: rows in blocks of [`R`] accumulated in registers, even and odd columns in two
 /// sets of accumulators to halve the dependency chains (nalgebra's `gemv` loads and stores
 /// `out` once per column: 1.5× slower here). With AVX2 present (detected at run time) the same
-/// code is compiled 4 lanes wide (≈ 1.5× faster again; AVX-512 measured no faster: the adds'
-/// latency bounds it); no fused multiply-add in either, so both give the same bits.
+/// code is compiled 4 lanes wide (≈ 1.5× faster again); with AVX-512 and at most 64 rows,
+/// [`mat_vec_whole`]. No fused multiply-add in any, so all give the same bits.
 fn mat_vec(g: &Padded, w: &[f64], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if g.rows <= 64 && std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F (checked just above).
+        unsafe { mat_vec_avx512(g, w, out) };
+        return;
+    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2 (checked just above).
@@ -181,10 +199,54 @@ fn mat_vec(g: &Padded, w: &[f64], out: &mut [f64]) {
     mat_vec_kernel(g, w, out);
 }
 
+/// Up to 64 padded rows: the whole column's accumulators fit AVX-512's 32 registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn mat_vec_avx512(g: &Padded, w: &[f64], out: &mut [f64]) {
+    match g.rows {
+        8 => mat_vec_whole::<8>(g, w, out),
+        16 => mat_vec_whole::<16>(g, w, out),
+        24 => mat_vec_whole::<24>(g, w, out),
+        32 => mat_vec_whole::<32>(g, w, out),
+        40 => mat_vec_whole::<40>(g, w, out),
+        48 => mat_vec_whole::<48>(g, w, out),
+        56 => mat_vec_whole::<56>(g, w, out),
+        _ => mat_vec_whole::<64>(g, w, out),
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn mat_vec_avx2(g: &Padded, w: &[f64], out: &mut [f64]) {
     mat_vec_kernel(g, w, out);
+}
+
+/// [`mat_vec_kernel`] for a matrix of exactly `ROWS` padded rows, with the same sums in the
+/// same order: every row's accumulators in registers at once, the columns streamed through
+/// in pairs (with AVX-512, 40 rows: 1.5–2× faster than the blocks of [`R`]).
+#[inline(always)]
+fn mat_vec_whole<const ROWS: usize>(g: &Padded, w: &[f64], out: &mut [f64]) {
+    assert_eq!(g.rows, ROWS);
+    assert_eq!(g.data.len(), ROWS * w.len(), "matrix and vector sizes");
+    let (mut even, mut odd) = ([0.0; ROWS], [0.0; ROWS]);
+    let mut cols = g.data.chunks_exact(2 * ROWS);
+    let mut pairs = w.chunks_exact(2);
+    for (c, pair) in cols.by_ref().zip(pairs.by_ref()) {
+        let (c0, c1) = c.split_at(ROWS);
+        for i in 0..ROWS {
+            even[i] += c0[i] * pair[0];
+            odd[i] += c1[i] * pair[1];
+        }
+    }
+    if let [wk] = pairs.remainder() {
+        let c0 = cols.remainder();
+        for i in 0..ROWS {
+            even[i] += c0[i] * wk;
+        }
+    }
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = even[i] + odd[i];
+    }
 }
 
 #[inline(always)]
@@ -231,11 +293,9 @@ where
         x: &mut [f64],
     ) -> Result<(), String> {
         let steps = k1 - k0;
-        let fresh = self.forced_steps == steps && self.forced_by.as_ref() == Some(u);
-        if !fresh {
-            let t_s = k0 as f64 * self.base_dt_s;
-            self.e.fill(0.0);
-            plant.rhs(t_s, &self.e, u, &mut self.b);
+        let t_s = k0 as f64 * self.base_dt_s;
+        let repeat = self.forced_steps == steps && self.forced_by.as_ref() == Some(u);
+        if !repeat {
             let same = self
                 .probed_at
                 .as_ref()
@@ -243,18 +303,29 @@ where
             if !same {
                 self.probe(plant, t_s, u)?;
             }
-        }
-        let i = self.map_index(steps);
-        let map = &self.maps[i];
-        if !fresh {
-            mat_vec(&map.psi, &self.b, &mut self.c);
             keep(&mut self.forced_by, u);
             self.forced_steps = steps;
-        }
-        self.e.copy_from_slice(x);
-        mat_vec(&map.phi, &self.e, x);
-        for (xi, ci) in x.iter_mut().zip(&self.c) {
-            *xi += ci;
+            self.c_ready = false;
+            // x + Ψ f(x)
+            let i = self.map_index(steps);
+            plant.rhs(t_s, x, u, &mut self.f);
+            mat_vec(&self.maps[i].psi, &self.f, &mut self.e);
+            for (xi, di) in x.iter_mut().zip(&self.e) {
+                *xi += di;
+            }
+        } else {
+            let i = self.map_index(steps);
+            if !self.c_ready {
+                self.forcing(plant, t_s, u);
+                mat_vec(&self.maps[i].psi, &self.b, &mut self.c);
+                self.c_ready = true;
+            }
+            // Φ x + c
+            self.e.copy_from_slice(x);
+            mat_vec(&self.maps[i].phi, &self.e, x);
+            for (xi, ci) in x.iter_mut().zip(&self.c) {
+                *xi += ci;
+            }
         }
         self.count += 1;
         Ok(())
@@ -273,7 +344,7 @@ mod tests {
     /// and both equal the plain sum to rounding, for sizes around the block size.
     #[test]
     fn product_kernels_agree_bit_for_bit() {
-        for n in [1, 2, 7, 8, 9, 38, 39] {
+        for n in [1, 2, 7, 8, 9, 38, 39, 57, 64, 65] {
             let m = DMatrix::from_fn(n, n, |i, j| ((i * 31 + j * 17) as f64 * 0.37).sin());
             let w: Vec<f64> = (0..n).map(|k| (k as f64 * 1.3).cos()).collect();
             let g = Padded::new(&m);
