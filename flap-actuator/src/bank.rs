@@ -1,11 +1,10 @@
 //! The rig's flap actuators advanced together.
 //!
-//! A DC motor's current-loop ticks form one long dependency chain (current → voltage →
-//! motor state → angle → torque → next tick), so one motor advanced alone leaves most of the
-//! CPU idle. [`ActuatorBank::advance`] therefore runs the DC motors in lock step, tick by
-//! tick over all motors, so that the processor overlaps their independent chains; each motor
-//! does exactly the arithmetic of [`FlapActuator::advance`], so the results are the same
-//! bits. Other actuator models are advanced one by one.
+//! A bank of eight DC motors with the same loop periods runs their current-loop ticks side by
+//! side, one motor per SIMD lane (`dc_motor::lanes`): each vector operation does eight
+//! motors' arithmetic. Each lane does exactly the arithmetic of [`FlapActuator::advance`], so
+//! the results are the same bits. Any other bank, or an advance the lanes do not cover, is
+//! advanced actuator by actuator.
 
 use crate::dc_motor::{DcMotorActuator, LANES, MotorLanes};
 use crate::torque::HeldTorque;
@@ -101,7 +100,7 @@ impl ActuatorBank {
     }
 
     /// How many [`Self::advance`] calls stepped the DC motors in SIMD lanes
-    /// (`dc_motor::lanes`) rather than one tick at a time.
+    /// (`dc_motor::lanes`) rather than one by one.
     pub fn lane_advances(&self) -> u64 {
         self.lane_advances
     }
@@ -138,9 +137,9 @@ impl ActuatorBank {
     }
 
     /// Advance actuator `i` by `dt_s` towards `setpoints[i]` in `envs[i]`, writing its new
-    /// state to `out[i]`, for every `i`: the same as [`FlapActuator::advance`] on each, with
-    /// the DC motors' ticks interleaved (module doc). On an error, the first failing
-    /// actuator's (the bank is then partly advanced: the run must stop).
+    /// state to `out[i]`, for every `i`: the same as [`FlapActuator::advance`] on each (module
+    /// doc). On an error, the first failing actuator's (the bank is then partly advanced: the
+    /// run must stop).
     pub fn advance(
         &mut self,
         dt_s: f64,
@@ -204,20 +203,10 @@ impl ActuatorBank {
                 return Ok(());
             }
         }
-        if lock_step && let Some(ticks) = ticks {
-            for _ in 0..ticks {
-                for (i, (m, plan)) in self.members.iter_mut().zip(&self.plans).enumerate() {
-                    if let (Member::DcMotor(a), Some((_, torque))) = (m, plan) {
-                        a.tick(setpoints[i], torque);
-                    }
-                }
-            }
-        } else {
-            for (i, (m, plan)) in self.members.iter_mut().zip(&self.plans).enumerate() {
-                if let (Member::DcMotor(a), Some((ticks, torque))) = (m, plan) {
-                    for _ in 0..*ticks {
-                        a.tick(setpoints[i], torque);
-                    }
+        for (i, (m, plan)) in self.members.iter_mut().zip(&self.plans).enumerate() {
+            if let (Member::DcMotor(a), Some((ticks, torque))) = (m, plan) {
+                for _ in 0..*ticks {
+                    a.tick(setpoints[i], torque);
                 }
             }
         }

@@ -282,7 +282,7 @@ impl DcMotorActuator {
 
     /// The current-loop ticks of an advance by `dt_s` and the external torque of `env` held
     /// over it: [`FlapActuator::advance`] is this, then [`Self::tick`] that many times
-    /// (split so that [`crate::ActuatorBank`] can interleave the ticks of several motors).
+    /// (split so that [`crate::ActuatorBank`] can run several motors' ticks side by side).
     pub(crate) fn begin(
         &self,
         dt_s: f64,

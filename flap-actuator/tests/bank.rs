@@ -1,4 +1,4 @@
-//! The actuator bank (eight DC motors in SIMD lanes, or tick by tick interleaved) gives the
+//! The actuator bank (eight DC motors in SIMD lanes, or one actuator after another) gives the
 //! bits of each actuator advanced on its own.
 
 use flap_actuator::{
@@ -101,7 +101,7 @@ fn mixed_loads_in_lanes_agree_bit_for_bit() {
 }
 
 /// A stall angle the lanes do not handle, a bank of seven, a bank with a reduced model and
-/// motors with different loop periods take the tick-by-tick path, with the same bits.
+/// motors with different loop periods are advanced one by one, with the same bits.
 #[test]
 fn other_banks_agree_bit_for_bit() {
     let stall = configs(|i, c| {
