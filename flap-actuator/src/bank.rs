@@ -10,12 +10,15 @@ use crate::dc_motor::{DcMotorActuator, LANES, MotorLanes};
 use crate::torque::HeldTorque;
 use crate::{
     ActuatorConfig, ActuatorError, ActuatorSnapshot, FlapActuator, FlapEnvironment, FlapState,
+    IdealActuator, Limits,
 };
 
 /// One flap's actuator.
 pub enum Member {
     /// The full DC-motor model (advanced in lock step with the bank's other DC motors).
     DcMotor(DcMotorActuator),
+    /// The ideal actuator (called directly: its advance is a few operations).
+    Ideal(IdealActuator),
     /// Any other model, advanced on its own.
     Other(Box<dyn FlapActuator>),
 }
@@ -25,6 +28,7 @@ impl Member {
     pub fn build(cfg: &ActuatorConfig) -> Result<Self, ActuatorError> {
         Ok(match cfg {
             ActuatorConfig::Full(c) => Member::DcMotor(DcMotorActuator::new((**c).clone())?),
+            ActuatorConfig::Ideal => Member::Ideal(IdealActuator::new(Limits::default())),
             other => Member::Other(other.build()?),
         })
     }
@@ -33,6 +37,7 @@ impl Member {
     pub fn actuator(&self) -> &dyn FlapActuator {
         match self {
             Member::DcMotor(m) => m,
+            Member::Ideal(m) => m,
             Member::Other(a) => a.as_ref(),
         }
     }
@@ -41,6 +46,7 @@ impl Member {
     pub fn actuator_mut(&mut self) -> &mut dyn FlapActuator {
         match self {
             Member::DcMotor(m) => m,
+            Member::Ideal(m) => m,
             Member::Other(a) => a.as_mut(),
         }
     }
@@ -93,7 +99,7 @@ impl ActuatorBank {
         for (o, m) in out.iter_mut().zip(members) {
             *o = match m {
                 Member::DcMotor(a) => Some(a),
-                Member::Other(_) => return None,
+                Member::Ideal(_) | Member::Other(_) => return None,
             };
         }
         Some(out.map(|o| o.expect("filled above")))
@@ -155,6 +161,9 @@ impl ActuatorBank {
         for (i, m) in self.members.iter_mut().enumerate() {
             out[i] = match m {
                 Member::DcMotor(a) => a.state(),
+                Member::Ideal(a) => a
+                    .advance(dt_s, setpoints[i], &envs[i])
+                    .map_err(|error| MemberError { index: i, error })?,
                 Member::Other(a) => a
                     .advance(dt_s, setpoints[i], &envs[i])
                     .map_err(|error| MemberError { index: i, error })?,
@@ -181,7 +190,7 @@ impl ActuatorBank {
                     lock_step &= *ticks.get_or_insert(p.0) == p.0;
                     Some(p)
                 }
-                Member::Other(_) => None,
+                Member::Ideal(_) | Member::Other(_) => None,
             };
         }
         if lock_step
@@ -190,7 +199,7 @@ impl ActuatorBank {
         {
             let mut motors = self.members.iter_mut().map(|m| match m {
                 Member::DcMotor(a) => a,
-                Member::Other(_) => unreachable!("a bank with lanes has DC motors only"),
+                _ => unreachable!("a bank with lanes has DC motors only"),
             });
             let motors = std::array::from_fn(|_| motors.next().expect("LANES members"));
             let torques = std::array::from_fn(|i| match &self.plans[i] {
