@@ -22,18 +22,18 @@ fn configs(tweak: impl Fn(usize, &mut DcMotorConfig)) -> Vec<ActuatorConfig> {
         .collect()
 }
 
-/// Drive `steps` 1 ms steps of set-point steps and sweeps (into the voltage and current
+/// Drive `steps` steps of `dt_s` with set-point steps and sweeps (into the voltage and current
 /// limits and onto the hard stops), wind up to 18 m/s, a pitching deck and reaction torques:
 /// the bank and the single actuators must agree bit for bit at every step. Returns the
 /// bank's lane advances.
-fn agree(configs: &[ActuatorConfig], steps: usize) -> u64 {
+fn agree(configs: &[ActuatorConfig], steps: usize, dt_s: f64) -> u64 {
     let mut bank = ActuatorBank::new(configs.iter().map(|c| Member::build(c).unwrap()).collect());
     let mut single: Vec<Box<dyn FlapActuator>> =
         configs.iter().map(|c| c.build().unwrap()).collect();
     let n = configs.len();
     let mut out = vec![FlapState::default(); n];
     for k in 0..steps {
-        let t = k as f64 * 1e-3;
+        let t = k as f64 * dt_s;
         let envs: Vec<FlapEnvironment> = (0..n)
             .map(|i| {
                 let pitch = 0.05 * (3.0 * t + i as f64).sin();
@@ -56,9 +56,9 @@ fn agree(configs: &[ActuatorConfig], steps: usize) -> u64 {
                 }
             })
             .collect();
-        bank.advance(1e-3, &setpoints, &envs, &mut out).unwrap();
+        bank.advance(dt_s, &setpoints, &envs, &mut out).unwrap();
         for i in 0..n {
-            let s = single[i].advance(1e-3, setpoints[i], &envs[i]).unwrap();
+            let s = single[i].advance(dt_s, setpoints[i], &envs[i]).unwrap();
             assert_eq!(out[i], s, "flap {i} at step {k}");
             assert_eq!(
                 bank.get(i).snapshot(),
@@ -73,8 +73,14 @@ fn agree(configs: &[ActuatorConfig], steps: usize) -> u64 {
 /// The SmartBridge's eight motors run in lanes at every step, with the same bits.
 #[test]
 fn eight_motors_in_lanes_agree_bit_for_bit() {
-    let lanes = agree(&configs(|_, _| {}), 3000);
-    assert_eq!(lanes, 3000);
+    assert_eq!(agree(&configs(|_, _| {}), 3000, 1e-3), 3000);
+}
+
+/// Advances of several position-loop periods (5 ms: the controller's rate) also run in
+/// lanes, with the same bits.
+#[test]
+fn longer_advances_in_lanes_agree_bit_for_bit() {
+    assert_eq!(agree(&configs(|_, _| {}), 600, 5e-3), 600);
 }
 
 /// Thin-airfoil lift, no gravity on some flaps, no Coulomb friction or hard stop on others:
@@ -96,6 +102,7 @@ fn mixed_loads_in_lanes_agree_bit_for_bit() {
             }
         }),
         2000,
+        1e-3,
     );
     assert_eq!(lanes, 2000);
 }
@@ -112,15 +119,15 @@ fn other_banks_agree_bit_for_bit() {
             };
         }
     });
-    assert_eq!(agree(&stall, 1000), 0);
-    assert_eq!(agree(&configs(|_, _| {})[..7], 1000), 0);
+    assert_eq!(agree(&stall, 1000, 1e-3), 0);
+    assert_eq!(agree(&configs(|_, _| {})[..7], 1000, 1e-3), 0);
     let mut mixed = configs(|_, _| {});
     mixed[2] = ActuatorConfig::Ideal;
-    assert_eq!(agree(&mixed, 1000), 0);
+    assert_eq!(agree(&mixed, 1000, 1e-3), 0);
     let periods = configs(|i, c| {
         if i == 0 {
             c.controller.current_period_s = 2e-4;
         }
     });
-    assert_eq!(agree(&periods, 1000), 0);
+    assert_eq!(agree(&periods, 1000, 1e-3), 0);
 }

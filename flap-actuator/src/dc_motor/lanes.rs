@@ -4,9 +4,9 @@
 //! same operations in the same order (so the same bits), written without branches over
 //! arrays of eight so that the compiler vectorizes it (8 lanes of AVX-512 or 2 × 4 of AVX2,
 //! chosen at run time). It covers the usual advance: every motor at the start of a
-//! position-loop period and the advance one position period long (so the position loop runs
-//! once, first, on each motor as usual), and a torque the lanes can evaluate
-//! ([`TorqueLanes::new`]); a tick where a motor's flap leaves the torque's lane form
+//! position-loop period and the advance a whole number of position periods long (so the
+//! position loop runs first in each period, on each motor, as usual), and a torque the lanes
+//! can evaluate ([`TorqueLanes::new`]); a tick where a motor's flap leaves the torque's lane form
 //! (flow angle beyond ±90°, far from the reference angle) takes that motor's torque from
 //! [`HeldTorque::at`]. Anything else is left to the scalar ticks.
 
@@ -109,43 +109,43 @@ impl MotorLanes {
         setpoints: [f64; LANES],
         torques: [&HeldTorque; LANES],
     ) -> bool {
-        if ticks != self.ticks_per_position
-            || motors
-                .iter()
-                .any(|m| !m.tick.is_multiple_of(self.ticks_per_position))
-        {
+        let tpp = self.ticks_per_position;
+        if !ticks.is_multiple_of(tpp) || motors.iter().any(|m| !m.tick.is_multiple_of(tpp)) {
             return false;
         }
         let Some(lane_torques) = TorqueLanes::new(&torques) else {
             return false;
         };
         let mut motors = motors;
-        for (m, sp) in motors.iter_mut().zip(setpoints) {
-            m.position_update(sp);
-        }
-        let mut s = State::default();
-        for (l, m) in motors.iter().enumerate() {
-            s.i[l] = m.x.current_a;
-            s.w[l] = m.x.speed_rad_s;
-            s.th[l] = m.x.angle_rad;
-            s.integ[l] = m.current_integral_v;
-            s.volt[l] = m.voltage_v;
-            s.cmd[l] = m.current_command_a;
-            s.ext_v[l] = m.extremes.voltage_v;
-            s.ext_a[l] = m.extremes.angle_rad;
-            s.accel[l] = m.accel_flap_rad_s2;
-        }
-        run(self, &mut s, ticks, &lane_torques, &torques);
-        for (l, m) in motors.iter_mut().enumerate() {
-            m.x.current_a = s.i[l];
-            m.x.speed_rad_s = s.w[l];
-            m.x.angle_rad = s.th[l];
-            m.current_integral_v = s.integ[l];
-            m.voltage_v = s.volt[l];
-            m.extremes.voltage_v = s.ext_v[l];
-            m.extremes.angle_rad = s.ext_a[l];
-            m.accel_flap_rad_s2 = s.accel[l];
-            m.tick += ticks;
+        // Each position-loop period: the position loop on each motor, then its current ticks.
+        for _ in 0..ticks / tpp {
+            for (m, sp) in motors.iter_mut().zip(setpoints) {
+                m.position_update(sp);
+            }
+            let mut s = State::default();
+            for (l, m) in motors.iter().enumerate() {
+                s.i[l] = m.x.current_a;
+                s.w[l] = m.x.speed_rad_s;
+                s.th[l] = m.x.angle_rad;
+                s.integ[l] = m.current_integral_v;
+                s.volt[l] = m.voltage_v;
+                s.cmd[l] = m.current_command_a;
+                s.ext_v[l] = m.extremes.voltage_v;
+                s.ext_a[l] = m.extremes.angle_rad;
+                s.accel[l] = m.accel_flap_rad_s2;
+            }
+            run(self, &mut s, tpp, &lane_torques, &torques);
+            for (l, m) in motors.iter_mut().enumerate() {
+                m.x.current_a = s.i[l];
+                m.x.speed_rad_s = s.w[l];
+                m.x.angle_rad = s.th[l];
+                m.current_integral_v = s.integ[l];
+                m.voltage_v = s.volt[l];
+                m.extremes.voltage_v = s.ext_v[l];
+                m.extremes.angle_rad = s.ext_a[l];
+                m.accel_flap_rad_s2 = s.accel[l];
+                m.tick += tpp;
+            }
         }
         true
     }
