@@ -208,7 +208,7 @@ impl WindTorque {
 /// of flow angle it falls back to the direct formulas.
 ///
 /// [`HeldTorque::around`] makes it cheaper still for angles near a reference angle δ₀ (the
-/// flap moves ≲ 0.01 rad over an actuator step): sin θ and cos θ are then taken from
+/// flap's angle at the start of the actuator step; it moves ≲ 0.01 rad a millisecond): sin θ and cos θ are then taken from
 /// sin θ₀, cos θ₀ (one `sin_cos` per step) and the angle-addition formulas, with sin Δ and
 /// 1 − cos Δ of the small Δ = δ − δ₀ from their Taylor series (truncation below 3e-19 for
 /// |Δ| ≤ [`HeldTorque::NEAR_RAD`]; farther angles use `sin_cos`), equal to rounding.
@@ -293,9 +293,8 @@ impl HeldTorque {
 }
 
 /// The wind lift of a lane of [`TorqueLanes`].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum LaneLift {
-    #[default]
     None,
     Stall30,
     Thin,
