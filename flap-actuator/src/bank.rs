@@ -10,7 +10,7 @@ use crate::dc_motor::{DcMotorActuator, LANES, MotorLanes};
 use crate::torque::HeldTorque;
 use crate::{
     ActuatorConfig, ActuatorError, ActuatorSnapshot, FlapActuator, FlapEnvironment, FlapState,
-    IdealActuator, Limits,
+    IdealActuator, Limits, SecondOrderLagActuator,
 };
 
 /// One flap's actuator.
@@ -28,9 +28,20 @@ impl Member {
     pub fn build(cfg: &ActuatorConfig) -> Result<Self, ActuatorError> {
         Ok(match cfg {
             ActuatorConfig::Full(c) => Member::DcMotor(DcMotorActuator::new((**c).clone())?),
+            ActuatorConfig::SecondOrderLag(c) => {
+                Member::Other(Box::new(SecondOrderLagActuator::new(*c)?))
+            }
             ActuatorConfig::Ideal => Member::Ideal(IdealActuator::new(Limits::default())),
-            other => Member::Other(other.build()?),
         })
+    }
+
+    /// As a boxed [`FlapActuator`].
+    pub fn into_actuator(self) -> Box<dyn FlapActuator> {
+        match self {
+            Member::DcMotor(m) => Box::new(m),
+            Member::Ideal(m) => Box::new(m),
+            Member::Other(a) => a,
+        }
     }
 
     /// As a [`FlapActuator`].
@@ -179,24 +190,18 @@ impl ActuatorBank {
         setpoints: &[f64],
         envs: &[FlapEnvironment],
     ) -> Result<(), MemberError> {
-        let mut ticks = None;
-        let mut lock_step = true;
         for (i, (m, plan)) in self.members.iter().zip(&mut self.plans).enumerate() {
             *plan = match m {
-                Member::DcMotor(a) => {
-                    let p = a
-                        .begin(dt_s, &envs[i])
-                        .map_err(|error| MemberError { index: i, error })?;
-                    lock_step &= *ticks.get_or_insert(p.0) == p.0;
-                    Some(p)
-                }
+                Member::DcMotor(a) => Some(
+                    a.begin(dt_s, &envs[i])
+                        .map_err(|error| MemberError { index: i, error })?,
+                ),
                 Member::Ideal(_) | Member::Other(_) => None,
             };
         }
-        if lock_step
-            && let Some(ticks) = ticks
-            && let Some(lanes) = &self.lanes
-        {
+        if let Some(lanes) = &self.lanes {
+            // The lanes' motors share their loop periods, so their tick counts are equal.
+            let ticks = self.plans[0].as_ref().map_or(0, |p| p.0);
             let mut motors = self.members.iter_mut().map(|m| match m {
                 Member::DcMotor(a) => a,
                 _ => unreachable!("a bank with lanes has DC motors only"),

@@ -114,10 +114,6 @@ pub enum ActuatorConfig {
 impl ActuatorConfig {
     /// Build the actuator.
     pub fn build(&self) -> Result<Box<dyn FlapActuator>, ActuatorError> {
-        Ok(match self {
-            ActuatorConfig::Full(c) => Box::new(DcMotorActuator::new((**c).clone())?),
-            ActuatorConfig::SecondOrderLag(c) => Box::new(SecondOrderLagActuator::new(*c)?),
-            ActuatorConfig::Ideal => Box::new(IdealActuator::new(Limits::default())),
-        })
+        Member::build(self).map(Member::into_actuator)
     }
 }

@@ -7,16 +7,21 @@ use flap_actuator::{
     SecondOrderLagConfig, WindTorque,
 };
 
+/// The flaps' gravity load of these tests.
+fn gravity() -> GravityTorque {
+    GravityTorque {
+        mass_kg: 0.35,
+        cg_offset_m: 0.05,
+        g_m_s2: 9.81,
+    }
+}
+
 /// Every edge, lift model, wind, pitch and incidence on a grid of flap angles up to the hard
 /// stop and beyond ±90° of flow angle: the kernel equals gravity + wind + constant to 1e-13
 /// of the torque scale.
 #[test]
 fn held_torque_equals_direct_formulas() {
-    let g = GravityTorque {
-        mass_kg: 0.35,
-        cg_offset_m: 0.05,
-        g_m_s2: 9.81,
-    };
+    let g = gravity();
     let mut worst = 0.0f64;
     let mut n = 0usize;
     for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
@@ -78,11 +83,7 @@ fn held_torque_equals_direct_formulas() {
 /// formulas to 1e-14 of the torque scale, near and far from the reference.
 #[test]
 fn held_torque_around_a_reference_equals_direct_formulas() {
-    let g = GravityTorque {
-        mass_kg: 0.35,
-        cg_offset_m: 0.05,
-        g_m_s2: 9.81,
-    };
+    let g = gravity();
     let mut worst = 0.0f64;
     for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
         let w = WindTorque::seed(0.4, 0.134, edge);
