@@ -7,8 +7,10 @@
 //! ([`MotorPlant`]).
 
 mod lanes;
+mod tick;
 
 pub(crate) use lanes::{LANES, MotorLanes};
+use tick::TickConstants;
 
 use crate::config::{AntiWindup, DcMotorConfig, MotionProfile};
 use crate::error::{ActuatorError, steps_per};
@@ -88,18 +90,8 @@ pub struct DcMotorActuator {
     profile: ProfileState,
     accel_flap_rad_s2: f64,
     extremes: Extremes,
-    /// Reciprocals of the current-loop tick (divisions are the slowest operations of a tick).
-    recip: Reciprocals,
-}
-
-/// 1/N, η/N, 1/(η N) and 1/(T N) of the gearhead ratio N, its efficiency η and the current
-/// period T.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Reciprocals {
-    n: f64,
-    eta_n: f64,
-    n_eta: f64,
-    t_n: f64,
+    /// The constants of a current-loop tick.
+    k: TickConstants,
 }
 
 impl DcMotorActuator {
@@ -116,13 +108,7 @@ impl DcMotorActuator {
             cfg.controller.current_period_s,
             "current loop",
         )?;
-        let (gear, t) = (cfg.gear, cfg.controller.current_period_s);
-        let recip = Reciprocals {
-            n: 1.0 / gear.ratio,
-            eta_n: gear.efficiency / gear.ratio,
-            n_eta: 1.0 / (gear.efficiency * gear.ratio),
-            t_n: 1.0 / (t * gear.ratio),
-        };
+        let k = TickConstants::new(&cfg);
         let mut a = DcMotorActuator {
             cfg,
             plant,
@@ -140,7 +126,7 @@ impl DcMotorActuator {
             profile: ProfileState::default(),
             accel_flap_rad_s2: 0.0,
             extremes: Extremes::default(),
-            recip,
+            k,
         };
         a.reset_at(0.0);
         Ok(a)
@@ -277,7 +263,7 @@ impl DcMotorActuator {
             env.deck_pitch_rad,
             env.reaction_torque_nm,
         )
-        .around(self.x.angle_rad * self.recip.n)
+        .around(self.x.angle_rad * self.k.rn)
     }
 
     /// The current-loop ticks of an advance by `dt_s` and the external torque of `env` held
@@ -304,74 +290,26 @@ impl DcMotorActuator {
     }
 
     fn current_tick(&mut self, torque: &HeldTorque) {
-        let c = self.cfg.controller;
-        let t = c.current_period_s;
-        // PI current loop.
-        let e = self.current_command_a - self.x.current_a;
-        let v_free = c.current_kp_v_per_a * e + self.current_integral_v;
-        let v = Self::clamp_sym(v_free, c.voltage_limit_v);
-        let hold = c.anti_windup == AntiWindup::Clamping && v != v_free && e * v_free > 0.0;
-        if !hold {
-            self.current_integral_v += c.current_ki_v_per_a_s * e * t;
-        }
+        let k = &self.k;
+        let (v, integral) = k.pi(
+            self.current_command_a,
+            self.x.current_a,
+            self.current_integral_v,
+        );
+        self.current_integral_v = integral;
         self.voltage_v = v;
         self.extremes.voltage_v = self.extremes.voltage_v.max(v.abs());
-
-        // Loads on the motor shaft.
-        let n = self.cfg.gear.ratio;
-        let r = self.recip;
-        let flap_angle = self.x.angle_rad * r.n;
-        let flap_rate = self.x.speed_rad_s * r.n;
-        let tau_ext = torque.at(flap_angle);
-        let tau_load = if tau_ext * flap_rate > 0.0 {
-            tau_ext * r.eta_n // the load drives the motor
-        } else {
-            tau_ext * r.n_eta // the motor drives the load (or holds it)
+        let x = [self.x.current_a, self.x.speed_rad_s, self.x.angle_rad];
+        let tau_ext = torque.at(x[2] * k.rn);
+        let ([i, w, th], accel) =
+            k.shaft(|r, x, v, t| self.plant.row_of(r, x, v, t), x, v, tau_ext);
+        self.accel_flap_rad_s2 = accel;
+        self.x = PlantState {
+            current_a: i,
+            speed_rad_s: w,
+            angle_rad: th,
         };
-        let kt = self.cfg.motor.torque_constant_nm_per_a;
-        let w0 = self.x.speed_rad_s;
-        let start = self.x;
-        let mut stuck = false;
-        let mut kinetic_sign = 0.0;
-        let tau_fric = match self.cfg.motor.coulomb_friction_nm {
-            None => 0.0,
-            Some(tf) => {
-                if w0 != 0.0 {
-                    kinetic_sign = w0.signum();
-                    -tf * kinetic_sign
-                } else {
-                    let drive = kt * self.x.current_a + tau_load;
-                    if drive.abs() <= tf {
-                        stuck = true;
-                        -drive
-                    } else {
-                        -tf * drive.signum()
-                    }
-                }
-            }
-        };
-        let mut x = self.plant.step(&self.x, v, tau_load + tau_fric);
-        if stuck {
-            x.speed_rad_s = 0.0;
-            x.angle_rad = start.angle_rad;
-        } else if kinetic_sign != 0.0 && x.speed_rad_s * kinetic_sign < 0.0 {
-            // Friction stops the shaft; it cannot reverse it within the step.
-            x.speed_rad_s = 0.0;
-        }
-        // Inelastic hard stop.
-        if let Some(h) = self.cfg.limits.hard_stop_deg {
-            let lim = h.to_radians() * n;
-            if x.angle_rad.abs() > lim {
-                let s = x.angle_rad.signum();
-                x.angle_rad = s * lim;
-                if x.speed_rad_s * s > 0.0 {
-                    x.speed_rad_s = 0.0;
-                }
-            }
-        }
-        self.accel_flap_rad_s2 = (x.speed_rad_s - w0) * r.t_n;
-        self.x = x;
-        self.extremes.angle_rad = self.extremes.angle_rad.max((x.angle_rad * r.n).abs());
+        self.extremes.angle_rad = self.extremes.angle_rad.max((th * k.rn).abs());
     }
 }
 

@@ -76,16 +76,8 @@ impl MotorPlant {
 
     /// One exact step with voltage `voltage_v` and shaft torque `torque_nm` held.
     pub fn step(&self, x: &PlantState, voltage_v: f64, torque_nm: f64) -> PlantState {
-        let row = |r: usize| {
-            Self::row(
-                &self.phi,
-                &self.gamma,
-                r,
-                [x.current_a, x.speed_rad_s, x.angle_rad],
-                voltage_v,
-                torque_nm,
-            )
-        };
+        let x = [x.current_a, x.speed_rad_s, x.angle_rad];
+        let row = |r| self.row_of(r, x, voltage_v, torque_nm);
         PlantState {
             current_a: row(0),
             speed_rad_s: row(1),
@@ -93,22 +85,29 @@ impl MotorPlant {
         }
     }
 
-    /// Row `r` of `Φ x + Γ u`, summed left to right (the motor bank's lanes sum the same way,
-    /// for the same bits).
+    /// Row `r` of `Φ x + Γ u` of this plant ([`Self::row`]).
+    #[inline(always)]
+    pub(crate) fn row_of(&self, r: usize, x: [f64; 3], voltage_v: f64, torque_nm: f64) -> f64 {
+        Self::row(
+            |c| self.phi[(r, c)],
+            |c| self.gamma[(r, c)],
+            x,
+            voltage_v,
+            torque_nm,
+        )
+    }
+
+    /// One row of `Φ x + Γ u` from that row's entries `phi(c)` and `gamma(c)`, summed left
+    /// to right (the one formula of the scalar step and of the motor bank's lanes).
     #[inline(always)]
     pub(crate) fn row(
-        phi: &Matrix3<f64>,
-        gamma: &Matrix3x2<f64>,
-        r: usize,
+        phi: impl Fn(usize) -> f64,
+        gamma: impl Fn(usize) -> f64,
         x: [f64; 3],
         voltage_v: f64,
         torque_nm: f64,
     ) -> f64 {
-        phi[(r, 0)] * x[0]
-            + phi[(r, 1)] * x[1]
-            + phi[(r, 2)] * x[2]
-            + gamma[(r, 0)] * voltage_v
-            + gamma[(r, 1)] * torque_nm
+        phi(0) * x[0] + phi(1) * x[1] + phi(2) * x[2] + gamma(0) * voltage_v + gamma(1) * torque_nm
     }
 
     /// Φ and Γ.

@@ -363,37 +363,75 @@ impl<const N: usize> TorqueLanes<N> {
         Some(t)
     }
 
-    /// Lane `l`'s [`HeldTorque::at`] with the same operations (the same bits), and `false`
-    /// where that takes another path (flow angle beyond ±90°, or farther than
-    /// [`HeldTorque::NEAR_RAD`] from the reference angle). Without branches, so that a loop
-    /// over the lanes vectorizes.
+    /// Lane `l`'s [`HeldTorque::at`] (the same series and [`InRange::torque`], so the same
+    /// bits), and `false` where that takes another path (flow angle beyond ±90°, or farther
+    /// than [`HeldTorque::NEAR_RAD`] from the reference angle). Without branches, so that a
+    /// loop over the lanes vectorizes.
     #[inline(always)]
     pub(crate) fn at(&self, l: usize, angle_rad: f64) -> (f64, bool) {
         let theta = angle_rad + self.offset_rad[l];
         let d = angle_rad - self.a0[l];
         let ok = theta.abs() <= std::f64::consts::FRAC_PI_2 && d.abs() <= HeldTorque::NEAR_RAD;
         let (s, c) = near_sin_cos(d, self.s0[l], self.c0[l]);
-        let mut tau = self.constant_nm[l];
-        let g = tau + self.g_coef[l] * (c * self.cos_psi[l] + s * self.sin_psi[l]);
-        tau = if self.gravity[l] { g } else { tau };
         let stall = if theta.abs() < 2.0 * 30f64.to_radians() {
-            self.cl_max[l] * s * (3.0 - 4.0 * s * s)
+            stall30_cl(self.cl_max[l], s)
         } else {
             0.0
         };
-        let thin = 2.0 * std::f64::consts::PI * theta;
+        let thin = LiftModel::ThinAirfoil.cl(theta);
         let cl = if self.lift[l] == LaneLift::Stall30 {
             stall
         } else {
             thin
         };
-        let w = tau + self.w_coef[l] * (cl * c + self.cd_90[l] * s * s.abs());
-        if self.lift[l] == LaneLift::None {
-            (tau, ok)
-        } else {
-            (w, ok)
-        }
+        let parts = InRange {
+            constant_nm: self.constant_nm[l],
+            gravity: self.gravity[l],
+            g_coef: self.g_coef[l],
+            cos_psi: self.cos_psi[l],
+            sin_psi: self.sin_psi[l],
+            wind: self.lift[l] != LaneLift::None,
+            w_coef: self.w_coef[l],
+            cd_90: self.cd_90[l],
+        };
+        (parts.torque(s, c, cl), ok)
     }
+}
+
+/// The parts of a [`HeldTorque`] at a flow angle within ±90°, as plain numbers.
+#[derive(Debug, Clone, Copy)]
+struct InRange {
+    constant_nm: f64,
+    gravity: bool,
+    g_coef: f64,
+    cos_psi: f64,
+    sin_psi: f64,
+    wind: bool,
+    w_coef: f64,
+    cd_90: f64,
+}
+
+impl InRange {
+    /// The torque from sin θ, cos θ of the flow angle θ (|θ| ≤ 90°) and the lift
+    /// coefficient `cl`: the constant, gravity through cos(δ + α_deck) = cos(θ − ψ), and the
+    /// wind's F_L |cos θ| + F_D |sin θ| with C_D = C_D90 sin θ. The one formula of
+    /// [`HeldTorque::at`] and the lanes' [`TorqueLanes::at`]; selects only, so that it
+    /// vectorizes.
+    #[inline(always)]
+    fn torque(&self, s: f64, c: f64, cl: f64) -> f64 {
+        let tau = self.constant_nm;
+        let g = tau + self.g_coef * (c * self.cos_psi + s * self.sin_psi);
+        let tau = if self.gravity { g } else { tau };
+        let w = tau + self.w_coef * (cl * c + self.cd_90 * s * s.abs());
+        if self.wind { w } else { tau }
+    }
+}
+
+/// The seed's stall sine at θ_s = 30° from s = sin θ: sin(π θ / (2 θ_s)) = sin 3θ =
+/// s (3 − 4 s²).
+#[inline(always)]
+fn stall30_cl(cl_max: f64, s: f64) -> f64 {
+    cl_max * s * (3.0 - 4.0 * s * s)
 }
 
 /// sin θ, cos θ at θ = θ₀ + Δ from s₀ = sin θ₀, c₀ = cos θ₀ and the Taylor series of sin Δ
@@ -426,26 +464,26 @@ impl HeldTorque {
             return self.direct(angle_rad);
         }
         let (s, c) = self.sin_cos(angle_rad, theta);
-        let mut tau = self.constant_nm;
-        if self.gravity.is_some() {
-            // cos(δ + α_deck) = cos(θ − ψ)
-            tau += self.g_coef * (c * self.cos_psi + s * self.sin_psi);
+        let cl = self.wind.map_or(0.0, |w| match w.lift {
+            LiftModel::StallSine {
+                cl_max,
+                stall_angle_deg,
+            } if stall_angle_deg == 30.0 && theta.abs() < 2.0 * 30f64.to_radians() => {
+                stall30_cl(cl_max, s)
+            }
+            lift => lift.cl(theta),
+        });
+        InRange {
+            constant_nm: self.constant_nm,
+            gravity: self.gravity.is_some(),
+            g_coef: self.g_coef,
+            cos_psi: self.cos_psi,
+            sin_psi: self.sin_psi,
+            wind: self.wind.is_some(),
+            w_coef: self.w_coef,
+            cd_90: self.wind.map_or(0.0, |w| w.cd_90),
         }
-        if let Some(w) = &self.wind {
-            let cl = match w.lift {
-                // the seed's θ_s = 30°: sin(π θ / (2 θ_s)) = sin 3θ
-                LiftModel::StallSine {
-                    cl_max,
-                    stall_angle_deg,
-                } if stall_angle_deg == 30.0 && theta.abs() < 2.0 * 30f64.to_radians() => {
-                    cl_max * s * (3.0 - 4.0 * s * s)
-                }
-                lift => lift.cl(theta),
-            };
-            // F_L |cos θ| + F_D |sin θ| with C_D = C_D90 sin θ, |θ| ≤ 90°.
-            tau += self.w_coef * (cl * c + w.cd_90 * s * s.abs());
-        }
-        tau
+        .torque(s, c, cl)
     }
 
     /// The direct formulas (any angle).

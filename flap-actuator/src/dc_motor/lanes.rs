@@ -1,8 +1,9 @@
 //! Eight DC motors' current-loop ticks side by side, one motor per SIMD lane.
 //!
-//! [`MotorLanes::advance`] does what [`DcMotorActuator::tick`] does on each motor, with the
-//! same operations in the same order (so the same bits), written without branches over
-//! arrays of eight so that the compiler vectorizes it (8 lanes of AVX-512 or 2 × 4 of AVX2,
+//! [`MotorLanes::advance`] does what [`DcMotorActuator::tick`] does on each motor: it calls the
+//! same tick formulas (`dc_motor::tick`, [`MotorPlant::row`], `TorqueLanes::at`, so the same
+//! bits), lane by lane over arrays of eight, without branches, so that the compiler
+//! vectorizes it (8 lanes of AVX-512 or 2 × 4 of AVX2,
 //! chosen at run time). It covers the usual advance: every motor at the start of a
 //! position-loop period and the advance a whole number of position periods long (so the
 //! position loop runs first in each period, on each motor, as usual), and a torque the lanes
@@ -11,7 +12,8 @@
 //! [`HeldTorque::at`]. Anything else is left to the scalar ticks.
 
 use super::DcMotorActuator;
-use crate::config::AntiWindup;
+use super::tick::TickConstants;
+use crate::plant::MotorPlant;
 use crate::torque::{HeldTorque, TorqueLanes};
 
 /// Motors per bank of lanes.
@@ -22,20 +24,7 @@ type L = [f64; LANES];
 /// The per-motor constants of the current loop and the motor, one lane each.
 #[derive(Debug, Clone)]
 pub(crate) struct MotorLanes {
-    kp: L,
-    ki: L,
-    t: L,
-    vlim: L,
-    clamping: [bool; LANES],
-    rn: L,
-    eta_n: L,
-    n_eta: L,
-    t_n: L,
-    kt: L,
-    has_fric: [bool; LANES],
-    tf: L,
-    has_stop: [bool; LANES],
-    stop: L,
+    k: [TickConstants; LANES],
     phi: [[L; 3]; 3],
     gamma: [[L; 2]; 3],
     /// Current-loop ticks per position-loop period (the same for all).
@@ -67,34 +56,19 @@ impl MotorLanes {
         {
             return None;
         }
-        let f =
-            |g: &dyn Fn(&DcMotorActuator) -> f64| -> L { std::array::from_fn(|l| g(motors[l])) };
-        let phi =
-            std::array::from_fn(|r| std::array::from_fn(|c| f(&|m| m.plant.matrices().0[(r, c)])));
-        let gamma =
-            std::array::from_fn(|r| std::array::from_fn(|c| f(&|m| m.plant.matrices().1[(r, c)])));
+        let entry = |m: &DcMotorActuator, r, c, gamma: bool| {
+            let (phi_m, gamma_m) = m.plant.matrices();
+            if gamma {
+                gamma_m[(r, c)]
+            } else {
+                phi_m[(r, c)]
+            }
+        };
+        let lanes = |r, c, g| std::array::from_fn(|l| entry(motors[l], r, c, g));
         Some(Self {
-            kp: f(&|m| m.cfg.controller.current_kp_v_per_a),
-            ki: f(&|m| m.cfg.controller.current_ki_v_per_a_s),
-            t: f(&|m| m.cfg.controller.current_period_s),
-            vlim: f(&|m| m.cfg.controller.voltage_limit_v),
-            clamping: motors.map(|m| m.cfg.controller.anti_windup == AntiWindup::Clamping),
-            rn: f(&|m| m.recip.n),
-            eta_n: f(&|m| m.recip.eta_n),
-            n_eta: f(&|m| m.recip.n_eta),
-            t_n: f(&|m| m.recip.t_n),
-            kt: f(&|m| m.cfg.motor.torque_constant_nm_per_a),
-            has_fric: motors.map(|m| m.cfg.motor.coulomb_friction_nm.is_some()),
-            tf: f(&|m| m.cfg.motor.coulomb_friction_nm.unwrap_or(0.0)),
-            has_stop: motors.map(|m| m.cfg.limits.hard_stop_deg.is_some()),
-            stop: f(&|m| {
-                m.cfg
-                    .limits
-                    .hard_stop_deg
-                    .map_or(0.0, |h| h.to_radians() * m.cfg.gear.ratio)
-            }),
-            phi,
-            gamma,
+            k: motors.map(|m| m.k),
+            phi: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, false))),
+            gamma: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, true))),
             ticks_per_position: tpp,
         })
     }
@@ -199,8 +173,10 @@ unsafe fn ticks_avx2(
     ticks_kernel(p, s, ticks, lt, held);
 }
 
-/// `ticks` current ticks of every lane: `DcMotorActuator::current_tick`, lane by lane.
+/// `ticks` current ticks of every lane: [`TickConstants::pi`] and [`TickConstants::shaft`]
+/// (the formulas of `DcMotorActuator::current_tick`), lane by lane.
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // lane loops: one index into several arrays
 fn ticks_kernel(
     p: &MotorLanes,
     s: &mut State,
@@ -214,22 +190,12 @@ fn ticks_kernel(
         let mut ok = [true; LANES];
         // PI current loop, and the external torque at the flap angle.
         for l in 0..LANES {
-            let e = s.cmd[l] - s.i[l];
-            let v_free = p.kp[l] * e + s.integ[l];
-            let vl = p.vlim[l];
-            let v = if v_free < -vl {
-                -vl
-            } else if v_free > vl {
-                vl
-            } else {
-                v_free
-            };
-            let hold = p.clamping[l] && v != v_free && e * v_free > 0.0;
-            let integ = s.integ[l] + p.ki[l] * e * p.t[l];
-            s.integ[l] = if hold { s.integ[l] } else { integ };
+            let k = &p.k[l];
+            let v;
+            (v, s.integ[l]) = k.pi(s.cmd[l], s.i[l], s.integ[l]);
             s.volt[l] = v;
             s.ext_v[l] = s.ext_v[l].max(v.abs());
-            flap[l] = s.th[l] * p.rn[l];
+            flap[l] = s.th[l] * k.rn;
             (tau_ext[l], ok[l]) = lt.at(l, flap[l]);
         }
         for l in 0..LANES {
@@ -239,58 +205,17 @@ fn ticks_kernel(
         }
         // Loads on the shaft, friction, the exact motor step, stops.
         for l in 0..LANES {
-            let flap_rate = s.w[l] * p.rn[l];
-            let te = tau_ext[l];
-            let tau_load = if te * flap_rate > 0.0 {
-                te * p.eta_n[l]
-            } else {
-                te * p.n_eta[l]
+            let k = &p.k[l];
+            let row = |r: usize, x, v, tau| {
+                MotorPlant::row(|c| p.phi[r][c][l], |c| p.gamma[r][c][l], x, v, tau)
             };
-            let w0 = s.w[l];
-            let tf = p.tf[l];
-            let drive = p.kt[l] * s.i[l] + tau_load;
-            let moving = w0 != 0.0;
-            let kinetic_sign = if p.has_fric[l] && moving {
-                w0.signum()
-            } else {
-                0.0
-            };
-            let stuck = p.has_fric[l] && !moving && drive.abs() <= tf;
-            let tau_fric = if !p.has_fric[l] {
-                0.0
-            } else if moving {
-                -tf * kinetic_sign
-            } else if drive.abs() <= tf {
-                -drive
-            } else {
-                -tf * drive.signum()
-            };
-            let x = [s.i[l], w0, s.th[l]];
-            let (v, tau) = (s.volt[l], tau_load + tau_fric);
-            let row = |r: usize| {
-                p.phi[r][0][l] * x[0]
-                    + p.phi[r][1][l] * x[1]
-                    + p.phi[r][2][l] * x[2]
-                    + p.gamma[r][0][l] * v
-                    + p.gamma[r][1][l] * tau
-            };
-            let (i1, mut w1, mut th1) = (row(0), row(1), row(2));
-            if stuck {
-                w1 = 0.0;
-                th1 = x[2];
-            } else if kinetic_sign != 0.0 && w1 * kinetic_sign < 0.0 {
-                w1 = 0.0;
-            }
-            let lim = p.stop[l];
-            let sg = th1.signum();
-            let over = p.has_stop[l] && th1.abs() > lim;
-            th1 = if over { sg * lim } else { th1 };
-            w1 = if over && w1 * sg > 0.0 { 0.0 } else { w1 };
-            s.accel[l] = (w1 - w0) * p.t_n[l];
+            let x = [s.i[l], s.w[l], s.th[l]];
+            let ([i1, w1, th1], accel) = k.shaft(row, x, s.volt[l], tau_ext[l]);
+            s.accel[l] = accel;
             s.i[l] = i1;
             s.w[l] = w1;
             s.th[l] = th1;
-            s.ext_a[l] = s.ext_a[l].max((th1 * p.rn[l]).abs());
+            s.ext_a[l] = s.ext_a[l].max((th1 * k.rn).abs());
         }
     }
 }
