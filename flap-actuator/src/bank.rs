@@ -190,7 +190,7 @@ impl ActuatorBank {
         setpoints: &[f64],
         envs: &[FlapEnvironment],
     ) -> Result<(), MemberError> {
-        for (i, (m, plan)) in self.members.iter().zip(&mut self.plans).enumerate() {
+        for (i, (m, plan)) in self.members.iter_mut().zip(&mut self.plans).enumerate() {
             *plan = match m {
                 Member::DcMotor(a) => Some(
                     a.begin(dt_s, &envs[i])

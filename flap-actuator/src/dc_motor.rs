@@ -92,6 +92,15 @@ pub struct DcMotorActuator {
     extremes: Extremes,
     /// The constants of a current-loop tick.
     k: TickConstants,
+    /// The encoder's step, rad (2π / steps per revolution).
+    encoder_step_rad: Option<f64>,
+    /// The derivative filter's time constant T_f = K_D / (N K_P), s, and T_f + T.
+    derivative_tf_s: f64,
+    derivative_den_s: f64,
+    /// The last advance's step (its bits) and current-loop ticks, and the last sin ψ, cos ψ
+    /// of the held torque (by the bits of ψ): computed again only when they change.
+    last_steps: Option<(u64, u64)>,
+    last_psi: Option<(u64, f64, f64)>,
 }
 
 impl DcMotorActuator {
@@ -109,7 +118,20 @@ impl DcMotorActuator {
             "current loop",
         )?;
         let k = TickConstants::new(&cfg);
+        let c = cfg.controller;
+        let derivative_tf_s = if c.position.kp_a_per_rad > 0.0 {
+            c.position.kd_a_s_per_rad / (c.derivative_filter_n * c.position.kp_a_per_rad)
+        } else {
+            0.0
+        };
         let mut a = DcMotorActuator {
+            encoder_step_rad: cfg
+                .encoder_steps_per_flap_rev
+                .map(|n| std::f64::consts::TAU / n as f64),
+            derivative_tf_s,
+            derivative_den_s: derivative_tf_s + c.position_period_s,
+            last_steps: None,
+            last_psi: None,
             cfg,
             plant,
             ticks_per_position,
@@ -175,11 +197,8 @@ impl DcMotorActuator {
 
     /// The encoder's reading of flap angle `angle_rad` (nearest step).
     pub fn quantize(&self, angle_rad: f64) -> f64 {
-        match self.cfg.encoder_steps_per_flap_rev {
-            Some(n) => {
-                let q = std::f64::consts::TAU / n as f64;
-                (angle_rad / q).round() * q
-            }
+        match self.encoder_step_rad {
+            Some(q) => (angle_rad / q).round() * q,
             None => angle_rad,
         }
     }
@@ -227,14 +246,10 @@ impl DcMotorActuator {
             self.first_update = false;
         }
         let g = c.position;
-        let tf = if g.kp_a_per_rad > 0.0 {
-            g.kd_a_s_per_rad / (c.derivative_filter_n * g.kp_a_per_rad)
-        } else {
-            0.0
-        };
         // Filtered derivative K_D s/(T_f s + 1), backward Euler.
-        self.derivative_a =
-            (tf * self.derivative_a + g.kd_a_s_per_rad * (e - self.previous_error_rad)) / (tf + t);
+        self.derivative_a = (self.derivative_tf_s * self.derivative_a
+            + g.kd_a_s_per_rad * (e - self.previous_error_rad))
+            / self.derivative_den_s;
         self.previous_error_rad = e;
         let ff = g.k_omega_a_s_per_rad * n * self.profile.velocity_rad_s
             + g.k_alpha_a_s2_per_rad * n * self.profile.acceleration_rad_s2;
@@ -253,8 +268,17 @@ impl DcMotorActuator {
     }
 
     /// The external torque of `env` as a function of the flap angle, for one advance.
-    fn held_torque(&self, env: &FlapEnvironment) -> HeldTorque {
-        HeldTorque::new(
+    fn held_torque(&mut self, env: &FlapEnvironment) -> HeldTorque {
+        let psi = HeldTorque::psi(env.flow_angle_offset_rad, env.deck_pitch_rad);
+        let (sin_psi, cos_psi) = match self.last_psi {
+            Some((bits, s, c)) if bits == psi.to_bits() => (s, c),
+            _ => {
+                let (s, c) = psi.sin_cos();
+                self.last_psi = Some((psi.to_bits(), s, c));
+                (s, c)
+            }
+        };
+        HeldTorque::with_psi(
             self.cfg.gravity,
             self.cfg.wind,
             self.cfg.edge,
@@ -262,6 +286,7 @@ impl DcMotorActuator {
             env.flow_angle_offset_rad,
             env.deck_pitch_rad,
             env.reaction_torque_nm,
+            (sin_psi, cos_psi),
         )
         .around(self.x.angle_rad * self.k.rn)
     }
@@ -270,12 +295,20 @@ impl DcMotorActuator {
     /// over it: [`FlapActuator::advance`] is this, then [`Self::tick`] that many times
     /// (split so that [`crate::ActuatorBank`] can run several motors' ticks side by side).
     pub(crate) fn begin(
-        &self,
+        &mut self,
         dt_s: f64,
         env: &FlapEnvironment,
     ) -> Result<(u64, HeldTorque), ActuatorError> {
-        steps_per(dt_s, self.cfg.controller.position_period_s, "position loop")?;
-        let ticks = steps_per(dt_s, self.cfg.controller.current_period_s, "current loop")?;
+        let ticks = match self.last_steps {
+            Some((bits, ticks)) if bits == dt_s.to_bits() => ticks,
+            _ => {
+                let c = &self.cfg.controller;
+                steps_per(dt_s, c.position_period_s, "position loop")?;
+                let ticks = steps_per(dt_s, c.current_period_s, "current loop")?;
+                self.last_steps = Some((dt_s.to_bits(), ticks));
+                ticks
+            }
+        };
         Ok((ticks, self.held_torque(env)))
     }
 
