@@ -7,12 +7,14 @@
 //! ([`MotorPlant`]).
 
 mod lanes;
+mod position;
 mod tick;
 
 pub(crate) use lanes::{LANES, MotorLanes};
+use position::{PositionConstants, PositionState, ProfileState};
 use tick::TickConstants;
 
-use crate::config::{AntiWindup, DcMotorConfig, MotionProfile};
+use crate::config::DcMotorConfig;
 use crate::error::{ActuatorError, steps_per};
 use crate::plant::{MotorPlant, PlantState};
 use crate::snapshot::{ActuatorSnapshot, DcMotorSnapshot};
@@ -32,43 +34,6 @@ pub struct Extremes {
     pub reference_rad: f64,
 }
 
-/// The trajectory generator's state, at the flap.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-struct ProfileState {
-    position_rad: f64,
-    velocity_rad_s: f64,
-    acceleration_rad_s2: f64,
-}
-
-impl ProfileState {
-    /// One step of a time-optimal, velocity- and acceleration-limited approach to `target`:
-    /// the new velocity is the largest from which the generator, integrating the position
-    /// with the trapezoidal rule, can still stop exactly at the target with the profile
-    /// deceleration (v²/(2a) of travel after this step).
-    fn step(&mut self, target: f64, prof: &MotionProfile, t_s: f64) {
-        let a = prof.max_acceleration_rad_s2;
-        let d = target - self.position_rad;
-        let s = if d >= 0.0 { 1.0 } else { -1.0 };
-        let at = a * t_s;
-        // Remaining distance after this step: |d| − (v + v_new) T / 2 = v_new² / (2a).
-        let rest = (d.abs() - 0.5 * self.velocity_rad_s * s * t_s).max(0.0);
-        let v_stop =
-            ((0.25 * at * at + 2.0 * a * rest).sqrt() - 0.5 * at).min(prof.max_velocity_rad_s) * s;
-        let dv = (v_stop - self.velocity_rad_s).clamp(-at, at);
-        let v_new = self.velocity_rad_s + dv;
-        let p_new = self.position_rad + 0.5 * (self.velocity_rad_s + v_new) * t_s;
-        if (target - p_new).abs() <= 0.5 * at * t_s && v_new.abs() <= at {
-            self.acceleration_rad_s2 = -self.velocity_rad_s / t_s;
-            self.position_rad = target;
-            self.velocity_rad_s = 0.0;
-        } else {
-            self.acceleration_rad_s2 = dv / t_s;
-            self.position_rad = p_new;
-            self.velocity_rad_s = v_new;
-        }
-    }
-}
-
 /// The full DC-motor flap actuator.
 #[derive(Debug, Clone)]
 pub struct DcMotorActuator {
@@ -81,22 +46,14 @@ pub struct DcMotorActuator {
     current_integral_v: f64,
     voltage_v: f64,
     // position loop
-    position_integral_a: f64,
-    derivative_a: f64,
-    previous_error_rad: f64,
-    first_update: bool,
-    current_command_a: f64,
-    measured_flap_rad: f64,
-    profile: ProfileState,
+    pos: PositionState,
+    pk: PositionConstants,
     accel_flap_rad_s2: f64,
-    extremes: Extremes,
+    /// max |armature voltage|, V, and max |flap angle|, rad, since the last reset.
+    max_voltage_v: f64,
+    max_angle_rad: f64,
     /// The constants of a current-loop tick.
     k: TickConstants,
-    /// The encoder's step, rad (2π / steps per revolution).
-    encoder_step_rad: Option<f64>,
-    /// The derivative filter's time constant T_f = K_D / (N K_P), s, and T_f + T.
-    derivative_tf_s: f64,
-    derivative_den_s: f64,
     /// The last advance's step (its bits) and current-loop ticks, and the last sin ψ, cos ψ
     /// of the held torque (by the bits of ψ): computed again only when they change.
     last_steps: Option<(u64, u64)>,
@@ -118,18 +75,9 @@ impl DcMotorActuator {
             "current loop",
         )?;
         let k = TickConstants::new(&cfg);
-        let c = cfg.controller;
-        let derivative_tf_s = if c.position.kp_a_per_rad > 0.0 {
-            c.position.kd_a_s_per_rad / (c.derivative_filter_n * c.position.kp_a_per_rad)
-        } else {
-            0.0
-        };
         let mut a = DcMotorActuator {
-            encoder_step_rad: cfg
-                .encoder_steps_per_flap_rev
-                .map(|n| std::f64::consts::TAU / n as f64),
-            derivative_tf_s,
-            derivative_den_s: derivative_tf_s + c.position_period_s,
+            pk: PositionConstants::new(&cfg),
+            pos: PositionState::default(),
             last_steps: None,
             last_psi: None,
             cfg,
@@ -139,15 +87,9 @@ impl DcMotorActuator {
             tick: 0,
             current_integral_v: 0.0,
             voltage_v: 0.0,
-            position_integral_a: 0.0,
-            derivative_a: 0.0,
-            previous_error_rad: 0.0,
-            first_update: true,
-            current_command_a: 0.0,
-            measured_flap_rad: 0.0,
-            profile: ProfileState::default(),
             accel_flap_rad_s2: 0.0,
-            extremes: Extremes::default(),
+            max_voltage_v: 0.0,
+            max_angle_rad: 0.0,
             k,
         };
         a.reset_at(0.0);
@@ -166,7 +108,12 @@ impl DcMotorActuator {
 
     /// Largest magnitudes since the last reset.
     pub fn extremes(&self) -> Extremes {
-        self.extremes
+        Extremes {
+            voltage_v: self.max_voltage_v,
+            current_command_a: self.pos.max_command_a,
+            angle_rad: self.max_angle_rad,
+            reference_rad: self.pos.max_reference_rad,
+        }
     }
 
     /// Rest at flap angle `angle_rad` with all controller states cleared and the trajectory
@@ -181,26 +128,23 @@ impl DcMotorActuator {
         self.tick = 0;
         self.current_integral_v = 0.0;
         self.voltage_v = 0.0;
-        self.position_integral_a = 0.0;
-        self.derivative_a = 0.0;
-        self.previous_error_rad = 0.0;
-        self.first_update = true;
-        self.current_command_a = 0.0;
-        self.measured_flap_rad = self.quantize(angle_rad);
-        self.profile = ProfileState {
-            position_rad: angle_rad,
+        self.pos = PositionState {
+            profile: ProfileState {
+                position_rad: angle_rad,
+                ..Default::default()
+            },
+            measured_flap_rad: self.quantize(angle_rad),
+            first_update: true,
             ..Default::default()
         };
         self.accel_flap_rad_s2 = 0.0;
-        self.extremes = Extremes::default();
+        self.max_voltage_v = 0.0;
+        self.max_angle_rad = 0.0;
     }
 
     /// The encoder's reading of flap angle `angle_rad` (nearest step).
     pub fn quantize(&self, angle_rad: f64) -> f64 {
-        match self.encoder_step_rad {
-            Some(q) => (angle_rad / q).round() * q,
-            None => angle_rad,
-        }
+        self.pk.quantize(angle_rad)
     }
 
     /// External hinge torque at the flap (gravity + wind + deck reaction), N m, positive
@@ -217,54 +161,9 @@ impl DcMotorActuator {
         g + w + env.reaction_torque_nm
     }
 
-    fn clamp_sym(value: f64, limit: f64) -> f64 {
-        value.clamp(-limit, limit)
-    }
-
     fn position_update(&mut self, setpoint_rad: f64) {
-        let c = self.cfg.controller;
-        let t = c.position_period_s;
-        let n = self.cfg.gear.ratio;
-        let target = Self::clamp_sym(
-            setpoint_rad,
-            self.cfg.limits.software_limit_deg.to_radians(),
-        );
-        match &self.cfg.profile {
-            Some(p) => self.profile.step(target, p, t),
-            None => {
-                self.profile = ProfileState {
-                    position_rad: target,
-                    ..Default::default()
-                }
-            }
-        }
-        self.measured_flap_rad = self.quantize(self.x.angle_rad / n);
-        // Controller on the motor shaft.
-        let e = n * (self.profile.position_rad - self.measured_flap_rad);
-        if self.first_update {
-            self.previous_error_rad = e;
-            self.first_update = false;
-        }
-        let g = c.position;
-        // Filtered derivative K_D s/(T_f s + 1), backward Euler.
-        self.derivative_a = (self.derivative_tf_s * self.derivative_a
-            + g.kd_a_s_per_rad * (e - self.previous_error_rad))
-            / self.derivative_den_s;
-        self.previous_error_rad = e;
-        let ff = g.k_omega_a_s_per_rad * n * self.profile.velocity_rad_s
-            + g.k_alpha_a_s2_per_rad * n * self.profile.acceleration_rad_s2;
-        let u_free = g.kp_a_per_rad * e + self.position_integral_a + self.derivative_a + ff;
-        let u = Self::clamp_sym(u_free, c.current_limit_a);
-        let hold = c.anti_windup == AntiWindup::Clamping && u != u_free && e * u_free > 0.0;
-        if !hold {
-            self.position_integral_a += g.ki_a_per_rad_s * e * t;
-        }
-        self.current_command_a = u;
-        self.extremes.current_command_a = self.extremes.current_command_a.max(u.abs());
-        self.extremes.reference_rad = self
-            .extremes
-            .reference_rad
-            .max(self.profile.position_rad.abs());
+        self.pk
+            .update(&mut self.pos, setpoint_rad, self.x.angle_rad);
     }
 
     /// The external torque of `env` as a function of the flap angle, for one advance.
@@ -325,13 +224,13 @@ impl DcMotorActuator {
     fn current_tick(&mut self, torque: &HeldTorque) {
         let k = &self.k;
         let (v, integral) = k.pi(
-            self.current_command_a,
+            self.pos.current_command_a,
             self.x.current_a,
             self.current_integral_v,
         );
         self.current_integral_v = integral;
         self.voltage_v = v;
-        self.extremes.voltage_v = self.extremes.voltage_v.max(v.abs());
+        self.max_voltage_v = self.max_voltage_v.max(v.abs());
         let x = [self.x.current_a, self.x.speed_rad_s, self.x.angle_rad];
         let tau_ext = torque.at(x[2] * k.rn);
         let ([i, w, th], accel) =
@@ -342,7 +241,7 @@ impl DcMotorActuator {
             speed_rad_s: w,
             angle_rad: th,
         };
-        self.extremes.angle_rad = self.extremes.angle_rad.max((th * k.rn).abs());
+        self.max_angle_rad = self.max_angle_rad.max((th * k.rn).abs());
     }
 }
 
@@ -366,10 +265,10 @@ impl FlapActuator for DcMotorActuator {
             angle_rad: self.x.angle_rad / n,
             rate_rad_s: self.x.speed_rad_s / n,
             accel_rad_s2: self.accel_flap_rad_s2,
-            measured_angle_rad: self.measured_flap_rad,
-            reference_angle_rad: self.profile.position_rad,
+            measured_angle_rad: self.pos.measured_flap_rad,
+            reference_angle_rad: self.pos.profile.position_rad,
             current_a: self.x.current_a,
-            current_command_a: self.current_command_a,
+            current_command_a: self.pos.current_command_a,
             voltage_v: self.voltage_v,
         }
     }
@@ -379,18 +278,18 @@ impl FlapActuator for DcMotorActuator {
     }
 
     fn snapshot(&self) -> ActuatorSnapshot {
-        let (x, p, e) = (self.x, self.profile, self.extremes);
+        let (x, p, q, e) = (self.x, self.pos.profile, &self.pos, self.extremes());
         ActuatorSnapshot::DcMotor(DcMotorSnapshot {
             plant: [x.current_a, x.speed_rad_s, x.angle_rad],
             tick: self.tick,
             current_integral_v: self.current_integral_v,
             voltage_v: self.voltage_v,
-            position_integral_a: self.position_integral_a,
-            derivative_a: self.derivative_a,
-            previous_error_rad: self.previous_error_rad,
-            first_update: self.first_update,
-            current_command_a: self.current_command_a,
-            measured_flap_rad: self.measured_flap_rad,
+            position_integral_a: q.integral_a,
+            derivative_a: q.derivative_a,
+            previous_error_rad: q.previous_error_rad,
+            first_update: q.first_update,
+            current_command_a: q.current_command_a,
+            measured_flap_rad: q.measured_flap_rad,
             profile: [p.position_rad, p.velocity_rad_s, p.acceleration_rad_s2],
             accel_flap_rad_s2: self.accel_flap_rad_s2,
             extremes: [
@@ -413,26 +312,26 @@ impl FlapActuator for DcMotorActuator {
         self.tick = d.tick;
         self.current_integral_v = d.current_integral_v;
         self.voltage_v = d.voltage_v;
-        self.position_integral_a = d.position_integral_a;
-        self.derivative_a = d.derivative_a;
-        self.previous_error_rad = d.previous_error_rad;
-        self.first_update = d.first_update;
-        self.current_command_a = d.current_command_a;
-        self.measured_flap_rad = d.measured_flap_rad;
         let [position_rad, velocity_rad_s, acceleration_rad_s2] = d.profile;
-        self.profile = ProfileState {
-            position_rad,
-            velocity_rad_s,
-            acceleration_rad_s2,
+        let [voltage_v, current_command_a, angle_rad, reference_rad] = d.extremes;
+        self.pos = PositionState {
+            profile: ProfileState {
+                position_rad,
+                velocity_rad_s,
+                acceleration_rad_s2,
+            },
+            measured_flap_rad: d.measured_flap_rad,
+            first_update: d.first_update,
+            previous_error_rad: d.previous_error_rad,
+            derivative_a: d.derivative_a,
+            integral_a: d.position_integral_a,
+            current_command_a: d.current_command_a,
+            max_command_a: current_command_a,
+            max_reference_rad: reference_rad,
         };
         self.accel_flap_rad_s2 = d.accel_flap_rad_s2;
-        let [voltage_v, current_command_a, angle_rad, reference_rad] = d.extremes;
-        self.extremes = Extremes {
-            voltage_v,
-            current_command_a,
-            angle_rad,
-            reference_rad,
-        };
+        self.max_voltage_v = voltage_v;
+        self.max_angle_rad = angle_rad;
         Ok(())
     }
 }

@@ -1,17 +1,19 @@
-//! Eight DC motors' current-loop ticks side by side, one motor per SIMD lane.
+//! Eight DC motors' position loops and current-loop ticks side by side, one motor per SIMD
+//! lane.
 //!
 //! [`MotorLanes::advance`] does what [`DcMotorActuator::tick`] does on each motor: it calls the
-//! same tick formulas (`dc_motor::tick`, [`MotorPlant::row`], `TorqueLanes::at`, so the same
-//! bits), lane by lane over arrays of eight, without branches, so that the compiler
-//! vectorizes it (8 lanes of AVX-512 or 2 × 4 of AVX2,
-//! chosen at run time). It covers the usual advance: every motor at the start of a
-//! position-loop period and the advance a whole number of position periods long (so the
-//! position loop runs first in each period, on each motor, as usual), and a torque the lanes
-//! can evaluate ([`TorqueLanes::new`]); a tick where a motor's flap leaves the torque's lane form
-//! (flow angle beyond ±90°, far from the reference angle) takes that motor's torque from
-//! [`HeldTorque::at`]. Anything else is left to the scalar ticks.
+//! same formulas (`dc_motor::position`, `dc_motor::tick`, [`MotorPlant::row`],
+//! `TorqueLanes::at`, so the same bits), lane by lane over arrays of eight, without branches,
+//! so that the compiler vectorizes them (8 lanes of AVX-512 or 2 × 4 of AVX2, chosen at run
+//! time). It covers the usual advance: every motor at the start of a position-loop period
+//! and the advance a whole number of position periods long (so the position loop runs first
+//! in each period, as usual), and a torque the lanes can evaluate ([`TorqueLanes::new`]); a
+//! tick where a motor's flap leaves the torque's lane form (flow angle beyond ±90°, far from
+//! the reference angle) takes that motor's torque from [`HeldTorque::at`]. Anything else is
+//! left to the scalar ticks.
 
 use super::DcMotorActuator;
+use super::position::{PositionConstants, PositionState, ProfileState};
 use super::tick::TickConstants;
 use crate::plant::MotorPlant;
 use crate::torque::{HeldTorque, TorqueLanes};
@@ -24,6 +26,7 @@ type L = [f64; LANES];
 /// The per-motor constants of the current loop and the motor, one lane each.
 #[derive(Debug, Clone)]
 pub(crate) struct MotorLanes {
+    pk: [PositionConstants; LANES],
     k: [TickConstants; LANES],
     phi: [[L; 3]; 3],
     gamma: [[L; 2]; 3],
@@ -39,10 +42,57 @@ struct State {
     th: L,
     integ: L,
     volt: L,
-    cmd: L,
     ext_v: L,
     ext_a: L,
     accel: L,
+    // the position loop's state ([`PositionState`]), lane by lane
+    prof_pos: L,
+    prof_vel: L,
+    prof_acc: L,
+    measured: L,
+    first: [bool; LANES],
+    prev_e: L,
+    deriv: L,
+    pos_integ: L,
+    cmd: L,
+    max_cmd: L,
+    max_ref: L,
+}
+
+impl State {
+    #[inline(always)]
+    fn position(&self, l: usize) -> PositionState {
+        PositionState {
+            profile: ProfileState {
+                position_rad: self.prof_pos[l],
+                velocity_rad_s: self.prof_vel[l],
+                acceleration_rad_s2: self.prof_acc[l],
+            },
+            measured_flap_rad: self.measured[l],
+            first_update: self.first[l],
+            previous_error_rad: self.prev_e[l],
+            derivative_a: self.deriv[l],
+            integral_a: self.pos_integ[l],
+            current_command_a: self.cmd[l],
+            max_command_a: self.max_cmd[l],
+            max_reference_rad: self.max_ref[l],
+        }
+    }
+
+    #[inline(always)]
+    fn set_position(&mut self, l: usize, p: PositionState) {
+        self.prof_pos[l] = p.profile.position_rad;
+        self.prof_vel[l] = p.profile.velocity_rad_s;
+        self.prof_acc[l] = p.profile.acceleration_rad_s2;
+        self.measured[l] = p.measured_flap_rad;
+        self.first[l] = p.first_update;
+        self.prev_e[l] = p.previous_error_rad;
+        self.deriv[l] = p.derivative_a;
+        self.pos_integ[l] = p.integral_a;
+        self.cmd[l] = p.current_command_a;
+        self.max_cmd[l] = p.max_command_a;
+        self.max_ref[l] = p.max_reference_rad;
+    }
 }
 
 impl MotorLanes {
@@ -66,6 +116,7 @@ impl MotorLanes {
         };
         let lanes = |r, c, g| std::array::from_fn(|l| entry(motors[l], r, c, g));
         Some(Self {
+            pk: motors.map(|m| m.pk),
             k: motors.map(|m| m.k),
             phi: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, false))),
             gamma: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, true))),
@@ -91,35 +142,31 @@ impl MotorLanes {
             return false;
         };
         let mut motors = motors;
-        // Each position-loop period: the position loop on each motor, then its current ticks.
-        for _ in 0..ticks / tpp {
-            for (m, sp) in motors.iter_mut().zip(setpoints) {
-                m.position_update(sp);
-            }
-            let mut s = State::default();
-            for (l, m) in motors.iter().enumerate() {
-                s.i[l] = m.x.current_a;
-                s.w[l] = m.x.speed_rad_s;
-                s.th[l] = m.x.angle_rad;
-                s.integ[l] = m.current_integral_v;
-                s.volt[l] = m.voltage_v;
-                s.cmd[l] = m.current_command_a;
-                s.ext_v[l] = m.extremes.voltage_v;
-                s.ext_a[l] = m.extremes.angle_rad;
-                s.accel[l] = m.accel_flap_rad_s2;
-            }
-            run(self, &mut s, tpp, &lane_torques, &torques);
-            for (l, m) in motors.iter_mut().enumerate() {
-                m.x.current_a = s.i[l];
-                m.x.speed_rad_s = s.w[l];
-                m.x.angle_rad = s.th[l];
-                m.current_integral_v = s.integ[l];
-                m.voltage_v = s.volt[l];
-                m.extremes.voltage_v = s.ext_v[l];
-                m.extremes.angle_rad = s.ext_a[l];
-                m.accel_flap_rad_s2 = s.accel[l];
-                m.tick += tpp;
-            }
+        let mut s = State::default();
+        for (l, m) in motors.iter().enumerate() {
+            s.i[l] = m.x.current_a;
+            s.w[l] = m.x.speed_rad_s;
+            s.th[l] = m.x.angle_rad;
+            s.integ[l] = m.current_integral_v;
+            s.volt[l] = m.voltage_v;
+            s.ext_v[l] = m.max_voltage_v;
+            s.ext_a[l] = m.max_angle_rad;
+            s.accel[l] = m.accel_flap_rad_s2;
+            s.set_position(l, m.pos);
+        }
+        let periods = ticks / tpp;
+        run(self, &mut s, &setpoints, periods, &lane_torques, &torques);
+        for (l, m) in motors.iter_mut().enumerate() {
+            m.x.current_a = s.i[l];
+            m.x.speed_rad_s = s.w[l];
+            m.x.angle_rad = s.th[l];
+            m.current_integral_v = s.integ[l];
+            m.voltage_v = s.volt[l];
+            m.max_voltage_v = s.ext_v[l];
+            m.max_angle_rad = s.ext_a[l];
+            m.accel_flap_rad_s2 = s.accel[l];
+            m.pos = s.position(l);
+            m.tick += ticks;
         }
         true
     }
@@ -129,7 +176,8 @@ impl MotorLanes {
 fn run(
     p: &MotorLanes,
     s: &mut State,
-    ticks: u64,
+    setpoints: &L,
+    periods: u64,
     lt: &TorqueLanes<LANES>,
     held: &[&HeldTorque; LANES],
 ) {
@@ -137,16 +185,16 @@ fn run(
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F (checked just above).
-            unsafe { ticks_avx512(p, s, ticks, lt, held) };
+            unsafe { ticks_avx512(p, s, setpoints, periods, lt, held) };
             return;
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { ticks_avx2(p, s, ticks, lt, held) };
+            unsafe { ticks_avx2(p, s, setpoints, periods, lt, held) };
             return;
         }
     }
-    ticks_kernel(p, s, ticks, lt, held);
+    ticks_kernel(p, s, setpoints, periods, lt, held);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -154,11 +202,12 @@ fn run(
 unsafe fn ticks_avx512(
     p: &MotorLanes,
     s: &mut State,
-    ticks: u64,
+    setpoints: &L,
+    periods: u64,
     lt: &TorqueLanes<LANES>,
     held: &[&HeldTorque; LANES],
 ) {
-    ticks_kernel(p, s, ticks, lt, held);
+    ticks_kernel(p, s, setpoints, periods, lt, held);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -166,25 +215,47 @@ unsafe fn ticks_avx512(
 unsafe fn ticks_avx2(
     p: &MotorLanes,
     s: &mut State,
-    ticks: u64,
+    setpoints: &L,
+    periods: u64,
     lt: &TorqueLanes<LANES>,
     held: &[&HeldTorque; LANES],
 ) {
-    ticks_kernel(p, s, ticks, lt, held);
+    ticks_kernel(p, s, setpoints, periods, lt, held);
 }
 
-/// `ticks` current ticks of every lane: [`TickConstants::pi`] and [`TickConstants::shaft`]
-/// (the formulas of `DcMotorActuator::current_tick`), lane by lane.
+/// `periods` position-loop periods of every lane, each the position update
+/// ([`PositionConstants::update`]) and the period's current ticks ([`TickConstants::pi`] and
+/// [`TickConstants::shaft`]): the formulas of `DcMotorActuator::tick`, lane by lane.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // lane loops: one index into several arrays
 fn ticks_kernel(
     p: &MotorLanes,
     s: &mut State,
-    ticks: u64,
+    setpoints: &L,
+    periods: u64,
     lt: &TorqueLanes<LANES>,
     held: &[&HeldTorque; LANES],
 ) {
-    for _ in 0..ticks {
+    for _ in 0..periods {
+        for l in 0..LANES {
+            let mut pos = s.position(l);
+            p.pk[l].update(&mut pos, setpoints[l], s.th[l]);
+            s.set_position(l, pos);
+        }
+        current_ticks(p, s, lt, held);
+    }
+}
+
+/// One position period's current ticks of every lane.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // lane loops: one index into several arrays
+fn current_ticks(
+    p: &MotorLanes,
+    s: &mut State,
+    lt: &TorqueLanes<LANES>,
+    held: &[&HeldTorque; LANES],
+) {
+    for _ in 0..p.ticks_per_position {
         let mut flap = [0.0; LANES];
         let mut tau_ext = [0.0; LANES];
         let mut ok = [true; LANES];
