@@ -23,11 +23,77 @@ pub const LANES: usize = 8;
 
 type L = [f64; LANES];
 
+/// `$soa`: the [`LANES`] lanes' `$aos` field by field (a structure of arrays), so that a loop
+/// over the lanes reads each field as one vector (an array of structs would be gathered, field
+/// by field, at every tick).
+macro_rules! lanes_of {
+    ($soa:ident, $aos:ident { $($f:ident: $t:ty),* $(,)? }) => {
+        #[derive(Debug, Clone)]
+        struct $soa {
+            $($f: [$t; LANES],)*
+        }
+
+        impl $soa {
+            fn new(lanes: &[$aos; LANES]) -> Self {
+                Self { $($f: std::array::from_fn(|l| lanes[l].$f),)* }
+            }
+
+            #[inline(always)]
+            fn lane(&self, l: usize) -> $aos {
+                $aos { $($f: self.$f[l],)* }
+            }
+        }
+    };
+}
+
+lanes_of!(
+    TickLanes,
+    TickConstants {
+        kp: f64,
+        ki: f64,
+        t: f64,
+        vlim: f64,
+        clamping: bool,
+        rn: f64,
+        eta_n: f64,
+        n_eta: f64,
+        t_n: f64,
+        kt: f64,
+        friction: bool,
+        tf: f64,
+        stop: bool,
+        stop_rad: f64,
+    }
+);
+
+lanes_of!(
+    PositionLanes,
+    PositionConstants {
+        t: f64,
+        n: f64,
+        limit_rad: f64,
+        profile: bool,
+        max_acc: f64,
+        max_vel: f64,
+        encoder: bool,
+        step_rad: f64,
+        kp: f64,
+        ki: f64,
+        kd: f64,
+        k_omega: f64,
+        k_alpha: f64,
+        current_limit_a: f64,
+        clamping: bool,
+        tf: f64,
+        tf_t: f64,
+    }
+);
+
 /// The per-motor constants of the current loop and the motor, one lane each.
 #[derive(Debug, Clone)]
 pub(crate) struct MotorLanes {
-    pk: [PositionConstants; LANES],
-    k: [TickConstants; LANES],
+    pk: PositionLanes,
+    k: TickLanes,
     phi: [[L; 3]; 3],
     gamma: [[L; 2]; 3],
     /// Current-loop ticks per position-loop period (the same for all).
@@ -116,8 +182,8 @@ impl MotorLanes {
         };
         let lanes = |r, c, g| std::array::from_fn(|l| entry(motors[l], r, c, g));
         Some(Self {
-            pk: motors.map(|m| m.pk),
-            k: motors.map(|m| m.k),
+            pk: PositionLanes::new(&motors.map(|m| m.pk)),
+            k: TickLanes::new(&motors.map(|m| m.k)),
             phi: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, false))),
             gamma: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, true))),
             ticks_per_position: tpp,
@@ -239,7 +305,7 @@ fn ticks_kernel(
     for _ in 0..periods {
         for l in 0..LANES {
             let mut pos = s.position(l);
-            p.pk[l].update(&mut pos, setpoints[l], s.th[l]);
+            p.pk.lane(l).update(&mut pos, setpoints[l], s.th[l]);
             s.set_position(l, pos);
         }
         current_ticks(p, s, lt, held);
@@ -261,7 +327,7 @@ fn current_ticks(
         let mut ok = [true; LANES];
         // PI current loop, and the external torque at the flap angle.
         for l in 0..LANES {
-            let k = &p.k[l];
+            let k = p.k.lane(l);
             let v;
             (v, s.integ[l]) = k.pi(s.cmd[l], s.i[l], s.integ[l]);
             s.volt[l] = v;
@@ -276,7 +342,7 @@ fn current_ticks(
         }
         // Loads on the shaft, friction, the exact motor step, stops.
         for l in 0..LANES {
-            let k = &p.k[l];
+            let k = p.k.lane(l);
             let row = |r: usize, x, v, tau| {
                 MotorPlant::row(|c| p.phi[r][c][l], |c| p.gamma[r][c][l], x, v, tau)
             };

@@ -37,26 +37,26 @@ pub(crate) struct PositionState {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct PositionConstants {
     /// Period T, s; gear ratio N; software limit, rad (flap).
-    t: f64,
-    n: f64,
-    limit_rad: f64,
+    pub(super) t: f64,
+    pub(super) n: f64,
+    pub(super) limit_rad: f64,
     /// The motion profile on, its acceleration a, rad/s², and velocity limit, rad/s.
-    profile: bool,
-    max_acc: f64,
-    max_vel: f64,
+    pub(super) profile: bool,
+    pub(super) max_acc: f64,
+    pub(super) max_vel: f64,
     /// The encoder on, and its step, rad (2π / steps per revolution).
-    encoder: bool,
-    step_rad: f64,
-    kp: f64,
-    ki: f64,
-    kd: f64,
-    k_omega: f64,
-    k_alpha: f64,
-    current_limit_a: f64,
-    clamping: bool,
+    pub(super) encoder: bool,
+    pub(super) step_rad: f64,
+    pub(super) kp: f64,
+    pub(super) ki: f64,
+    pub(super) kd: f64,
+    pub(super) k_omega: f64,
+    pub(super) k_alpha: f64,
+    pub(super) current_limit_a: f64,
+    pub(super) clamping: bool,
     /// The derivative filter's time constant T_f = K_D / (N K_P), s, and T_f + T.
-    tf: f64,
-    tf_t: f64,
+    pub(super) tf: f64,
+    pub(super) tf_t: f64,
 }
 
 impl PositionConstants {
