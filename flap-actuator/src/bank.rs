@@ -190,6 +190,21 @@ impl ActuatorBank {
         setpoints: &[f64],
         envs: &[FlapEnvironment],
     ) -> Result<(), MemberError> {
+        if let Some(lanes) = &mut self.lanes {
+            let mut motors = self.members.iter_mut().map(|m| match m {
+                Member::DcMotor(a) => a,
+                _ => unreachable!("a bank with lanes has DC motors only"),
+            });
+            let motors = std::array::from_fn(|_| motors.next().expect("LANES members"));
+            match lanes.advance(motors, dt_s, setpoints, envs) {
+                Ok(true) => {
+                    self.lane_advances += 1;
+                    return Ok(());
+                }
+                Ok(false) => {}
+                Err((index, error)) => return Err(MemberError { index, error }),
+            }
+        }
         for (i, (m, plan)) in self.members.iter_mut().zip(&mut self.plans).enumerate() {
             *plan = match m {
                 Member::DcMotor(a) => Some(
@@ -198,24 +213,6 @@ impl ActuatorBank {
                 ),
                 Member::Ideal(_) | Member::Other(_) => None,
             };
-        }
-        if let Some(lanes) = &self.lanes {
-            // The lanes' motors share their loop periods, so their tick counts are equal.
-            let ticks = self.plans[0].as_ref().map_or(0, |p| p.0);
-            let mut motors = self.members.iter_mut().map(|m| match m {
-                Member::DcMotor(a) => a,
-                _ => unreachable!("a bank with lanes has DC motors only"),
-            });
-            let motors = std::array::from_fn(|_| motors.next().expect("LANES members"));
-            let torques = std::array::from_fn(|i| match &self.plans[i] {
-                Some((_, t)) => t,
-                None => unreachable!("every DC motor has a plan"),
-            });
-            let sp = std::array::from_fn(|i| setpoints[i]);
-            if lanes.advance(motors, ticks, sp, torques) {
-                self.lane_advances += 1;
-                return Ok(());
-            }
         }
         for (i, (m, plan)) in self.members.iter_mut().zip(&self.plans).enumerate() {
             if let (Member::DcMotor(a), Some((ticks, torque))) = (m, plan) {

@@ -169,7 +169,7 @@ impl DcMotorActuator {
     /// The external torque of `env` as a function of the flap angle, for one advance.
     fn held_torque(&mut self, env: &FlapEnvironment) -> HeldTorque {
         let psi = HeldTorque::psi(env.flow_angle_offset_rad, env.deck_pitch_rad);
-        let (sin_psi, cos_psi) = match self.last_psi {
+        let sin_cos_psi = match self.last_psi {
             Some((bits, s, c)) if bits == psi.to_bits() => (s, c),
             _ => {
                 let (s, c) = psi.sin_cos();
@@ -177,6 +177,16 @@ impl DcMotorActuator {
                 (s, c)
             }
         };
+        self.held_torque_with(env, sin_cos_psi)
+    }
+
+    /// [`Self::held_torque`] without its cache of sin ψ, cos ψ (the same torque).
+    pub(crate) fn held_torque_uncached(&self, env: &FlapEnvironment) -> HeldTorque {
+        let psi = HeldTorque::psi(env.flow_angle_offset_rad, env.deck_pitch_rad);
+        self.held_torque_with(env, psi.sin_cos())
+    }
+
+    fn held_torque_with(&self, env: &FlapEnvironment, sin_cos_psi: (f64, f64)) -> HeldTorque {
         HeldTorque::with_psi(
             self.cfg.gravity,
             self.cfg.wind,
@@ -185,9 +195,23 @@ impl DcMotorActuator {
             env.flow_angle_offset_rad,
             env.deck_pitch_rad,
             env.reaction_torque_nm,
-            (sin_psi, cos_psi),
+            sin_cos_psi,
         )
         .around(self.x.angle_rad * self.k.rn)
+    }
+
+    /// The current-loop ticks of an advance by `dt_s` (checked against both loop periods).
+    fn ticks_of(&mut self, dt_s: f64) -> Result<u64, ActuatorError> {
+        Ok(match self.last_steps {
+            Some((bits, ticks)) if bits == dt_s.to_bits() => ticks,
+            _ => {
+                let c = &self.cfg.controller;
+                steps_per(dt_s, c.position_period_s, "position loop")?;
+                let ticks = steps_per(dt_s, c.current_period_s, "current loop")?;
+                self.last_steps = Some((dt_s.to_bits(), ticks));
+                ticks
+            }
+        })
     }
 
     /// The current-loop ticks of an advance by `dt_s` and the external torque of `env` held
@@ -198,17 +222,7 @@ impl DcMotorActuator {
         dt_s: f64,
         env: &FlapEnvironment,
     ) -> Result<(u64, HeldTorque), ActuatorError> {
-        let ticks = match self.last_steps {
-            Some((bits, ticks)) if bits == dt_s.to_bits() => ticks,
-            _ => {
-                let c = &self.cfg.controller;
-                steps_per(dt_s, c.position_period_s, "position loop")?;
-                let ticks = steps_per(dt_s, c.current_period_s, "current loop")?;
-                self.last_steps = Some((dt_s.to_bits(), ticks));
-                ticks
-            }
-        };
-        Ok((ticks, self.held_torque(env)))
+        Ok((self.ticks_of(dt_s)?, self.held_torque(env)))
     }
 
     /// One current-loop tick towards `setpoint_rad` (the position loop first when it is due).

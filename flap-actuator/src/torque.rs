@@ -351,11 +351,9 @@ pub(crate) struct TorqueLanes<const N: usize> {
 }
 
 impl<const N: usize> TorqueLanes<N> {
-    /// The lanes of `torques`, when each has a reference angle ([`HeldTorque::around`]) and a
-    /// lift model the lanes handle (the seed's stall sine at θ_s = 30° or thin-airfoil
-    /// theory).
-    pub(crate) fn new(torques: &[&HeldTorque; N]) -> Option<Self> {
-        let mut t = TorqueLanes {
+    /// Lanes to be filled by [`Self::set`].
+    pub(crate) fn new() -> Self {
+        TorqueLanes {
             gravity: [false; N],
             lift: [LaneLift::None; N],
             g_coef: [0.0; N],
@@ -369,29 +367,38 @@ impl<const N: usize> TorqueLanes<N> {
             a0: [0.0; N],
             s0: [0.0; N],
             c0: [0.0; N],
-        };
-        for (l, h) in torques.iter().enumerate() {
-            (t.a0[l], t.s0[l], t.c0[l]) = h.reference?;
-            (t.lift[l], t.cl_max[l], t.cd_90[l]) = match h.wind {
-                None => (LaneLift::None, 0.0, 0.0),
-                Some(w) => match w.lift {
-                    LiftModel::StallSine {
-                        cl_max,
-                        stall_angle_deg,
-                    } if stall_angle_deg == 30.0 => (LaneLift::Stall30, cl_max, w.cd_90),
-                    LiftModel::ThinAirfoil => (LaneLift::Thin, 0.0, w.cd_90),
-                    LiftModel::StallSine { .. } => return None,
-                },
-            };
-            t.gravity[l] = h.gravity.is_some();
-            t.g_coef[l] = h.g_coef;
-            t.w_coef[l] = h.w_coef;
-            t.offset_rad[l] = h.offset_rad;
-            t.sin_psi[l] = h.sin_psi;
-            t.cos_psi[l] = h.cos_psi;
-            t.constant_nm[l] = h.constant_nm;
         }
-        Some(t)
+    }
+
+    /// Lane `l` as `h`; `false` (lane left as it was) unless `h` has a reference angle
+    /// ([`HeldTorque::around`]) and a lift model the lanes handle (the seed's stall sine at
+    /// θ_s = 30° or thin-airfoil theory).
+    #[inline]
+    pub(crate) fn set(&mut self, l: usize, h: &HeldTorque) -> bool {
+        let Some((a0, s0, c0)) = h.reference else {
+            return false;
+        };
+        let (lift, cl_max, cd_90) = match h.wind {
+            None => (LaneLift::None, 0.0, 0.0),
+            Some(w) => match w.lift {
+                LiftModel::StallSine {
+                    cl_max,
+                    stall_angle_deg: 30.0,
+                } => (LaneLift::Stall30, cl_max, w.cd_90),
+                LiftModel::ThinAirfoil => (LaneLift::Thin, 0.0, w.cd_90),
+                LiftModel::StallSine { .. } => return false,
+            },
+        };
+        (self.a0[l], self.s0[l], self.c0[l]) = (a0, s0, c0);
+        (self.lift[l], self.cl_max[l], self.cd_90[l]) = (lift, cl_max, cd_90);
+        self.gravity[l] = h.gravity.is_some();
+        self.g_coef[l] = h.g_coef;
+        self.w_coef[l] = h.w_coef;
+        self.offset_rad[l] = h.offset_rad;
+        self.sin_psi[l] = h.sin_psi;
+        self.cos_psi[l] = h.cos_psi;
+        self.constant_nm[l] = h.constant_nm;
+        true
     }
 
     /// Lane `l`'s [`HeldTorque::at`] (the same series and [`InRange::torque`], so the same

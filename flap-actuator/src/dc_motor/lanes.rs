@@ -17,6 +17,7 @@ use super::position::{PositionConstants, PositionState, ProfileState};
 use super::tick::TickConstants;
 use crate::plant::MotorPlant;
 use crate::torque::{HeldTorque, TorqueLanes};
+use crate::{ActuatorError, FlapEnvironment};
 
 /// Motors per bank of lanes.
 pub const LANES: usize = 8;
@@ -96,6 +97,8 @@ pub(crate) struct MotorLanes {
     k: TickLanes,
     phi: [[L; 3]; 3],
     gamma: [[L; 2]; 3],
+    /// The held torques of the advance under way.
+    torque: TorqueLanes<LANES>,
     /// Current-loop ticks per position-loop period (the same for all).
     ticks_per_position: u64,
 }
@@ -186,28 +189,37 @@ impl MotorLanes {
             k: TickLanes::new(&motors.map(|m| m.k)),
             phi: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, false))),
             gamma: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, true))),
+            torque: TorqueLanes::new(),
             ticks_per_position: tpp,
         })
     }
 
-    /// Advance every motor by `ticks` current-loop ticks towards `setpoints` with `torques`
-    /// held, as [`DcMotorActuator::tick`] `ticks` times would; `false` (nothing done) when
-    /// this advance is not one the lanes cover (module doc).
+    /// Advance every motor by `dt_s` towards `setpoints` in `envs`, as
+    /// [`FlapActuator::advance`](crate::FlapActuator::advance) on each would; `Ok(false)`
+    /// (nothing done) when this advance is not one the lanes cover (module doc), an error with
+    /// the motor's index when `dt_s` is not a whole number of its loop periods.
     pub(crate) fn advance(
-        &self,
+        &mut self,
         motors: [&mut DcMotorActuator; LANES],
-        ticks: u64,
-        setpoints: [f64; LANES],
-        torques: [&HeldTorque; LANES],
-    ) -> bool {
+        dt_s: f64,
+        setpoints: &[f64],
+        envs: &[FlapEnvironment],
+    ) -> Result<bool, (usize, ActuatorError)> {
+        let mut motors = motors;
+        let mut ticks = 0;
+        for (l, m) in motors.iter_mut().enumerate() {
+            ticks = m.ticks_of(dt_s).map_err(|e| (l, e))?;
+        }
+        // The motors share their loop periods, so their tick counts are equal.
         let tpp = self.ticks_per_position;
         if !ticks.is_multiple_of(tpp) || motors.iter().any(|m| !m.tick.is_multiple_of(tpp)) {
-            return false;
+            return Ok(false);
         }
-        let Some(lane_torques) = TorqueLanes::new(&torques) else {
-            return false;
-        };
-        let mut motors = motors;
+        for (l, m) in motors.iter_mut().enumerate() {
+            if !self.torque.set(l, &m.held_torque(&envs[l])) {
+                return Ok(false);
+            }
+        }
         let mut s = State::default();
         for (l, m) in motors.iter().enumerate() {
             s.i[l] = m.x.current_a;
@@ -220,8 +232,17 @@ impl MotorLanes {
             s.accel[l] = m.accel_flap_rad_s2;
             s.set_position(l, m.pos);
         }
-        let periods = ticks / tpp;
-        run(self, &mut s, &setpoints, periods, &lane_torques, &torques);
+        {
+            // A lane beyond the torque's lane form: the motor's own held torque, built once.
+            let mut held: [Option<HeldTorque>; LANES] = [None; LANES];
+            let mut fallback = |l: usize, flap_rad: f64| {
+                held[l]
+                    .get_or_insert_with(|| motors[l].held_torque_uncached(&envs[l]))
+                    .at(flap_rad)
+            };
+            let sp = std::array::from_fn(|l| setpoints[l]);
+            run(self, &mut s, &sp, ticks / tpp, &mut fallback);
+        }
         for (l, m) in motors.iter_mut().enumerate() {
             m.x.current_a = s.i[l];
             m.x.speed_rad_s = s.w[l];
@@ -234,7 +255,7 @@ impl MotorLanes {
             m.pos = s.position(l);
             m.tick += ticks;
         }
-        true
+        Ok(true)
     }
 }
 
@@ -244,23 +265,22 @@ fn run(
     s: &mut State,
     setpoints: &L,
     periods: u64,
-    lt: &TorqueLanes<LANES>,
-    held: &[&HeldTorque; LANES],
+    fallback: &mut dyn FnMut(usize, f64) -> f64,
 ) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F (checked just above).
-            unsafe { ticks_avx512(p, s, setpoints, periods, lt, held) };
+            unsafe { ticks_avx512(p, s, setpoints, periods, fallback) };
             return;
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { ticks_avx2(p, s, setpoints, periods, lt, held) };
+            unsafe { ticks_avx2(p, s, setpoints, periods, fallback) };
             return;
         }
     }
-    ticks_kernel(p, s, setpoints, periods, lt, held);
+    ticks_kernel(p, s, setpoints, periods, fallback);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -270,10 +290,9 @@ unsafe fn ticks_avx512(
     s: &mut State,
     setpoints: &L,
     periods: u64,
-    lt: &TorqueLanes<LANES>,
-    held: &[&HeldTorque; LANES],
+    fallback: &mut dyn FnMut(usize, f64) -> f64,
 ) {
-    ticks_kernel(p, s, setpoints, periods, lt, held);
+    ticks_kernel(p, s, setpoints, periods, fallback);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -283,10 +302,9 @@ unsafe fn ticks_avx2(
     s: &mut State,
     setpoints: &L,
     periods: u64,
-    lt: &TorqueLanes<LANES>,
-    held: &[&HeldTorque; LANES],
+    fallback: &mut dyn FnMut(usize, f64) -> f64,
 ) {
-    ticks_kernel(p, s, setpoints, periods, lt, held);
+    ticks_kernel(p, s, setpoints, periods, fallback);
 }
 
 /// `periods` position-loop periods of every lane, each the position update
@@ -299,8 +317,7 @@ fn ticks_kernel(
     s: &mut State,
     setpoints: &L,
     periods: u64,
-    lt: &TorqueLanes<LANES>,
-    held: &[&HeldTorque; LANES],
+    fallback: &mut dyn FnMut(usize, f64) -> f64,
 ) {
     for _ in 0..periods {
         for l in 0..LANES {
@@ -308,19 +325,14 @@ fn ticks_kernel(
             p.pk.lane(l).update(&mut pos, setpoints[l], s.th[l]);
             s.set_position(l, pos);
         }
-        current_ticks(p, s, lt, held);
+        current_ticks(p, s, fallback);
     }
 }
 
 /// One position period's current ticks of every lane.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // lane loops: one index into several arrays
-fn current_ticks(
-    p: &MotorLanes,
-    s: &mut State,
-    lt: &TorqueLanes<LANES>,
-    held: &[&HeldTorque; LANES],
-) {
+fn current_ticks(p: &MotorLanes, s: &mut State, fallback: &mut dyn FnMut(usize, f64) -> f64) {
     for _ in 0..p.ticks_per_position {
         let mut flap = [0.0; LANES];
         let mut tau_ext = [0.0; LANES];
@@ -333,11 +345,11 @@ fn current_ticks(
             s.volt[l] = v;
             s.ext_v[l] = s.ext_v[l].max(v.abs());
             flap[l] = s.th[l] * k.rn;
-            (tau_ext[l], ok[l]) = lt.at(l, flap[l]);
+            (tau_ext[l], ok[l]) = p.torque.at(l, flap[l]);
         }
         for l in 0..LANES {
             if !ok[l] {
-                tau_ext[l] = held[l].at(flap[l]);
+                tau_ext[l] = fallback(l, flap[l]);
             }
         }
         // Loads on the shaft, friction, the exact motor step, stops.
