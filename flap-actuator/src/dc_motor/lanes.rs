@@ -329,6 +329,23 @@ fn ticks_kernel(
     }
 }
 
+/// The torques of the lanes not `ok` in the torque's lane form, from `fallback` (rare: out of
+/// the hot loop).
+#[cold]
+#[inline(never)]
+fn beyond_lane_form(
+    ok: &[bool; LANES],
+    flap: &L,
+    tau_ext: &mut L,
+    fallback: &mut dyn FnMut(usize, f64) -> f64,
+) {
+    for l in 0..LANES {
+        if !ok[l] {
+            tau_ext[l] = fallback(l, flap[l]);
+        }
+    }
+}
+
 /// One position period's current ticks of every lane.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // lane loops: one index into several arrays
@@ -347,10 +364,8 @@ fn current_ticks(p: &MotorLanes, s: &mut State, fallback: &mut dyn FnMut(usize, 
             flap[l] = s.th[l] * k.rn;
             (tau_ext[l], ok[l]) = p.torque.at(l, flap[l]);
         }
-        for l in 0..LANES {
-            if !ok[l] {
-                tau_ext[l] = fallback(l, flap[l]);
-            }
+        if ok.iter().any(|&o| !o) {
+            beyond_lane_form(&ok, &flap, &mut tau_ext, fallback);
         }
         // Loads on the shaft, friction, the exact motor step, stops.
         for l in 0..LANES {
