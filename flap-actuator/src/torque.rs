@@ -208,9 +208,10 @@ impl WindTorque {
 /// of flow angle it falls back to the direct formulas.
 ///
 /// [`HeldTorque::around`] makes it cheaper still for angles near a reference angle δ₀ (the
-/// flap's angle at the start of the actuator step; it moves ≲ 0.01 rad a millisecond): sin θ and cos θ are then taken from
-/// sin θ₀, cos θ₀ (one `sin_cos` per step) and the angle-addition formulas, with sin Δ and
-/// 1 − cos Δ of the small Δ = δ − δ₀ from their Taylor series (truncation below 3e-19 for
+/// flap's angle at the start of the actuator step; at the seed's profile velocity of 600°/s
+/// it moves 0.0105 rad a millisecond): sin θ and cos θ are then taken from sin θ₀, cos θ₀
+/// (one `sin_cos` per step) and the angle-addition formulas, with sin Δ and 1 − cos Δ of the
+/// small Δ = δ − δ₀ from their Taylor series to Δ⁷ and Δ⁶ (truncation below 7e-19 for
 /// |Δ| ≤ [`HeldTorque::NEAR_RAD`]; farther angles use `sin_cos`), equal to rounding.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeldTorque {
@@ -235,7 +236,7 @@ pub struct HeldTorque {
 
 impl HeldTorque {
     /// Largest |δ − δ₀|, rad, taken through the reference angle of [`HeldTorque::around`].
-    pub const NEAR_RAD: f64 = 0.1;
+    pub const NEAR_RAD: f64 = 0.02;
 
     /// The torque of `gravity` and `wind` (either may be absent) on a flap on `edge`, with
     /// wind speed `wind_mps`, flow angle offset `offset_rad` (deck pitch + incidence), deck
@@ -477,16 +478,12 @@ fn stall30_cl(cl_max: f64, s: f64) -> f64 {
 #[inline(always)]
 fn near_sin_cos(d: f64, s0: f64, c0: f64) -> (f64, f64) {
     let d2 = d * d;
-    // Δ − Δ³/3! + … − Δ¹¹/11! and 1 − cos Δ = Δ²/2! − Δ⁴/4! + … + Δ¹⁰/10!
-    let sin_d = d
-        * (1.0
-            + d2 * (-1.0 / 6.0
-                + d2 * (1.0 / 120.0
-                    + d2 * (-1.0 / 5040.0 + d2 * (1.0 / 362_880.0 + d2 * (-1.0 / 39_916_800.0))))));
-    let vers_d = d2
-        * (0.5
-            + d2 * (-1.0 / 24.0
-                + d2 * (1.0 / 720.0 + d2 * (-1.0 / 40_320.0 + d2 * (1.0 / 3_628_800.0)))));
+    let d4 = d2 * d2;
+    // sin Δ = Δ − Δ³/3! + Δ⁵/5! − Δ⁷/7! and 1 − cos Δ = Δ²/2! − Δ⁴/4! + Δ⁶/6!, the
+    // polynomials in Δ² in Estrin's form (a shorter chain of dependent operations than
+    // Horner's: this is on the critical path of a motor's current-loop tick).
+    let sin_d = d + (d * d2) * ((-1.0 / 6.0 + d2 * (1.0 / 120.0)) + d4 * (-1.0 / 5040.0));
+    let vers_d = d2 * ((0.5 + d2 * (-1.0 / 24.0)) + d4 * (1.0 / 720.0));
     (
         s0 + (c0 * sin_d - s0 * vers_d),
         c0 - (c0 * vers_d + s0 * sin_d),

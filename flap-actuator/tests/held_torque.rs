@@ -79,7 +79,7 @@ fn held_torque_equals_direct_formulas() {
 }
 
 /// Through a reference angle (`around`: the angle-addition formulas with the Taylor series
-/// of the small difference, `sin_cos` beyond ±0.1 rad of it) the kernel equals the direct
+/// of the small difference, `sin_cos` beyond ±0.02 rad of it) the kernel equals the direct
 /// formulas to 1e-14 of the torque scale, near and far from the reference.
 #[test]
 fn held_torque_around_a_reference_equals_direct_formulas() {
@@ -93,7 +93,7 @@ fn held_torque_around_a_reference_equals_direct_formulas() {
             let a0 = r as f64 * 0.1;
             let k = HeldTorque::new(Some(g), Some(w), edge, wind, offset, pitch, 0.0).around(a0);
             for i in -300..=300 {
-                let a = a0 + i as f64 * 5e-4; // ±0.15 rad: both sides of the 0.1 rad switch
+                let a = a0 + i as f64 * 5e-4; // ±0.15 rad: both sides of the 0.02 rad switch
                 let direct = g.torque_nm(edge, a, pitch) + w.torque_nm(wind, a + offset);
                 worst = worst.max((k.at(a) - direct).abs() / scale);
             }
