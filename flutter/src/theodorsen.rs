@@ -286,12 +286,23 @@ impl<'a> TheodorsenMethod<'a> {
     pub fn root_curves(&self, k: f64, omega_rad_s: f64) -> RootCurves {
         let p = self.determinant_polynomial(k, omega_rad_s);
         let re: Vec<f64> = p.iter().map(|c| c.re).collect();
-        // Im p has a zero constant term (det of the stiffness part is real): divide by X.
-        let im: Vec<f64> = p[1..].iter().map(|c| c.im).collect();
         RootCurves {
             real_part_roots: positive_real_roots(&re),
-            imaginary_part_roots: positive_real_roots(&im),
+            imaginary_part_roots: Self::imaginary_part_roots_of(&p),
         }
+    }
+
+    /// X_i(K) alone ([`Self::root_curves`]' `imaginary_part_roots`): the scan and its
+    /// refinement trace these and test the real part by its residual, so they need not find
+    /// the real part's roots.
+    fn imaginary_part_roots(&self, k: f64, omega_rad_s: f64) -> Vec<f64> {
+        Self::imaginary_part_roots_of(&self.determinant_polynomial(k, omega_rad_s))
+    }
+
+    fn imaginary_part_roots_of(p: &[Complex64; 5]) -> Vec<f64> {
+        // Im p has a zero constant term (det of the stiffness part is real): divide by X.
+        let im: Vec<f64> = p[1..].iter().map(|c| c.im).collect();
+        positive_real_roots(&im)
     }
 
     /// Re p(K, X) scaled by Σ|Re p_j| X^j: a dimensionless residual whose sign changes where
@@ -320,7 +331,7 @@ impl<'a> TheodorsenMethod<'a> {
         let mut out = Vec::new();
         let mut prev: Option<(f64, Vec<f64>, Vec<f64>)> = None; // K, X_i roots, residuals
         for &k in &kgrid {
-            let xi = self.root_curves(k, omega_rad_s).imaginary_part_roots;
+            let xi = self.imaginary_part_roots(k, omega_rad_s);
             let res: Vec<f64> = xi
                 .iter()
                 .map(|&x| self.real_residual(k, x, omega_rad_s))
@@ -369,8 +380,7 @@ impl<'a> TheodorsenMethod<'a> {
     /// the traced X_i branch.
     fn refine(&self, ka: f64, kb: f64, xa: f64, xb: f64, w: f64) -> Option<(f64, f64)> {
         let branch = |k: f64, near: f64| -> Option<f64> {
-            self.root_curves(k, w)
-                .imaginary_part_roots
+            self.imaginary_part_roots(k, w)
                 .into_iter()
                 .min_by(|a, b| (a - near).abs().total_cmp(&(b - near).abs()))
         };
