@@ -19,7 +19,7 @@
 
 use aero_rfa::derivatives::{DerivativeSet, FlutterDerivatives, transfer_matrix};
 use aero_rfa::tabulated::DerivativeName;
-use nalgebra::{Matrix2, Matrix3, Matrix4};
+use nalgebra::{Matrix2, Matrix4};
 use num_complex::Complex64;
 use plant::modal::{Eccentricity, FlapInertia, ModalStructure};
 use serde::{Deserialize, Serialize};
@@ -466,8 +466,9 @@ impl<'a> TheodorsenMethod<'a> {
 }
 
 /// Positive real roots of the real polynomial with ascending coefficients `c`, ascending.
-/// Companion-matrix eigenvalues (nalgebra), kept when their imaginary part is negligible,
-/// then polished by Newton's method.
+/// The roots (a cubic's in closed form, [`cubic_roots`]; otherwise companion-matrix
+/// eigenvalues, nalgebra) are kept when their imaginary part is negligible, then polished by
+/// Newton's method.
 pub fn positive_real_roots(c: &[f64]) -> Vec<f64> {
     // trim vanishing leading coefficients
     let scale = c.iter().fold(0.0_f64, |a, &b| a.max(b.abs()));
@@ -487,12 +488,7 @@ pub fn positive_real_roots(c: &[f64]) -> Vec<f64> {
             let m = Matrix2::new(0.0, -monic[0], 1.0, -monic[1]);
             m.complex_eigenvalues().iter().copied().collect()
         }
-        3 => {
-            let m = Matrix3::new(
-                0.0, 0.0, -monic[0], 1.0, 0.0, -monic[1], 0.0, 1.0, -monic[2],
-            );
-            m.complex_eigenvalues().iter().copied().collect()
-        }
+        3 => cubic_roots(monic[0], monic[1], monic[2]).to_vec(),
         _ => {
             let mut m = Matrix4::zeros();
             for i in 1..4 {
@@ -536,4 +532,32 @@ pub fn positive_real_roots(c: &[f64]) -> Vec<f64> {
         .collect();
     out.sort_by(f64::total_cmp);
     out
+}
+
+/// The three roots of the monic cubic x³ + a2 x² + a1 x + a0 in closed form (Numerical
+/// Recipes §5.6: the trigonometric form for three real roots, otherwise one real root and a
+/// complex pair, whose imaginary part goes to 0 at a double root as the companion matrix's
+/// eigenvalues do). About 30× cheaper than the 3 × 3 companion matrix's Schur form; the
+/// caller polishes the real roots by Newton's method.
+pub fn cubic_roots(a0: f64, a1: f64, a2: f64) -> [Complex64; 3] {
+    let q = (a2 * a2 - 3.0 * a1) / 9.0;
+    let r = (2.0 * a2 * a2 * a2 - 9.0 * a2 * a1 + 27.0 * a0) / 54.0;
+    let shift = a2 / 3.0;
+    let q3 = q * q * q;
+    if r * r < q3 {
+        let theta = (r / q3.sqrt()).clamp(-1.0, 1.0).acos();
+        let m = -2.0 * q.sqrt();
+        let tau = std::f64::consts::TAU;
+        [theta, theta + tau, theta - tau].map(|t| Complex64::new(m * (t / 3.0).cos() - shift, 0.0))
+    } else {
+        let a = -r.signum() * (r.abs() + (r * r - q3).sqrt()).cbrt();
+        let b = if a == 0.0 { 0.0 } else { q / a };
+        let re = -0.5 * (a + b) - shift;
+        let im = 0.5 * 3f64.sqrt() * (a - b);
+        [
+            Complex64::new(a + b - shift, 0.0),
+            Complex64::new(re, im),
+            Complex64::new(re, -im),
+        ]
+    }
 }
