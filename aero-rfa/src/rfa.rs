@@ -53,19 +53,20 @@ impl RogerRfa {
     ) -> [f64; 2] {
         let s1 = b / u;
         let s2 = s1 * s1;
+        // Summed pairwise, not in one running sum: this is on the hot path of every
+        // right-hand side, and a running sum is a chain of 4 (3 + n_poles) dependent adds.
+        let pairs = |t: [f64; N_MOTION]| (t[0] + t[1]) + (t[2] + t[3]);
         let mut out = [0.0; 2];
         for (r, o) in out.iter_mut().enumerate() {
-            let mut acc = 0.0;
-            for i in 0..N_MOTION {
-                acc +=
-                    self.a0[r][i] * q[i] + self.a1[r][i] * s1 * qd[i] + self.a2[r][i] * s2 * qdd[i];
-            }
-            for (j, a) in self.lags.iter().enumerate() {
-                for i in 0..N_MOTION {
-                    acc += a[r][i] * lag[j * N_MOTION + i];
-                }
-            }
-            *o = acc;
+            let motion = pairs(std::array::from_fn(|i| {
+                self.a0[r][i] * q[i] + self.a1[r][i] * s1 * qd[i] + self.a2[r][i] * s2 * qdd[i]
+            }));
+            let lags = self
+                .lags
+                .iter()
+                .zip(lag.chunks_exact(N_MOTION))
+                .map(|(a, x)| pairs(std::array::from_fn(|i| a[r][i] * x[i])));
+            *o = motion + lags.fold(0.0, |acc, l| acc + l);
         }
         out
     }

@@ -33,7 +33,7 @@
 //!   this runs.
 
 use aero_rfa::rfa::RogerRfa;
-use nalgebra::{LU, Matrix3, U3, Vector3};
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::effects::{ActiveEffects, Effect, MAX_SECTIONS};
@@ -218,13 +218,15 @@ pub struct AeroelasticDeck {
     effects: Option<Box<ActiveEffects>>,
     /// Apparent-mass matrix M_a of every section (independent of U).
     apparent_mass: Vec<Matrix3<f64>>,
-    /// LU of the locked (M_s − Σ_{j loaded} M_a,j) for every set of loaded sections (bit j of
-    /// the index: U_j > 0), up to [`MAX_CACHED_SECTIONS`] sections; `None` if singular.
-    lhs_lu: Vec<Option<LU<f64, U3, U3>>>,
+    /// Inverse of the locked (M_s − Σ_{j loaded} M_a,j) for every set of loaded sections (bit
+    /// j of the index: U_j > 0), up to [`MAX_CACHED_SECTIONS`] sections; `None` if singular.
+    /// (A 3 × 3 product, on the hot path of every right-hand side, is several times cheaper
+    /// than an LU solve.)
+    lhs_inv: Vec<Option<Matrix3<f64>>>,
 }
 
-/// Decks with up to this many sections keep the LU of their left-hand side for every set of
-/// loaded sections (2^n matrices); larger decks factor it at every evaluation.
+/// Decks with up to this many sections keep the inverse of their left-hand side for every set
+/// of loaded sections (2^n matrices); larger decks factor it at every evaluation.
 const MAX_CACHED_SECTIONS: usize = 8;
 
 impl AeroelasticDeck {
@@ -288,14 +290,11 @@ impl AeroelasticDeck {
             aero,
             effects: None,
             apparent_mass,
-            lhs_lu: Vec::new(),
+            lhs_inv: Vec::new(),
         };
         if deck.sections.len() <= MAX_CACHED_SECTIONS {
-            deck.lhs_lu = (0..1usize << deck.sections.len())
-                .map(|mask| {
-                    let lu = deck.lhs(mask).lu();
-                    lu.is_invertible().then_some(lu)
-                })
+            deck.lhs_inv = (0..1usize << deck.sections.len())
+                .map(|mask| deck.lhs(mask).try_inverse())
                 .collect();
         }
         Ok(deck)
@@ -528,8 +527,8 @@ impl AeroelasticDeck {
                 f[i] = 0.0;
             }
         }
-        let solved = match self.lhs_lu.get(mask) {
-            Some(lu) => lu.as_ref().and_then(|lu| lu.solve(&f)),
+        let solved = match self.lhs_inv.get(mask) {
+            Some(inv) => inv.map(|inv| inv * f),
             None => self.lhs(mask).lu().solve(&f),
         };
         solved.unwrap_or_else(|| {
