@@ -42,6 +42,7 @@ impl RogerRfa {
     /// `q`, `qd`, `qdd`: motion [h/B, α, α_t, α_l] and its first two time derivatives;
     /// `lag`: the section's lag states, pole-major (`lag[j*4 + i]`); `u`: local wind, m/s;
     /// `b`: full width B, m.
+    #[inline]
     pub fn loads(
         &self,
         u: f64,
@@ -72,6 +73,7 @@ impl RogerRfa {
     }
 
     /// Lag-state derivatives ẋ_j = q̇ − (U/B) γ_j x_j, written into `dlag`.
+    #[inline]
     pub fn lag_derivatives(
         &self,
         u: f64,
