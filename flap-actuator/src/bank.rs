@@ -14,6 +14,7 @@ use crate::{
 };
 
 /// One flap's actuator.
+#[allow(clippy::large_enum_variant)] // eight members in one Vec; a box would add a pointer chase
 pub enum Member {
     /// The full DC-motor model (advanced in lock step with the bank's other DC motors).
     DcMotor(DcMotorActuator),

@@ -209,7 +209,7 @@ mod tests {
             f64::MIN_POSITIVE,
         ];
         // A deterministic spread of magnitudes and fractions.
-        let mut u = 0x9E37_79B9_7F4A_7C15u64;
+        let mut u = 0x9E37_79B9_7F4A_7C15_u64;
         for _ in 0..200_000 {
             u ^= u << 13;
             u ^= u >> 7;
