@@ -26,6 +26,7 @@
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use plant::{AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, SectionWinds};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Errors of the eigenvalue analysis.
@@ -764,7 +765,10 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
     }
 
     /// V–g sweep with mode tracking and the lowest instability (module docs).
-    pub fn vg(&self, sweep: &Sweep) -> Result<VgResult, EigenError> {
+    pub fn vg(&self, sweep: &Sweep) -> Result<VgResult, EigenError>
+    where
+        M: Sync,
+    {
         if !(sweep.u_min_m_s >= 0.0
             && sweep.u_max_m_s > sweep.u_min_m_s
             && sweep.u_max_m_s.is_finite())
@@ -787,29 +791,43 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
 
         let mut rows = Vec::new();
         let mut critical: Option<Critical> = None;
-        let mut prev_u = sweep.u_min_m_s;
         let mut prev_stable = true;
         let du_row = (sweep.u_max_m_s - sweep.u_min_m_s) / (sweep.n_points - 1) as f64;
-        for irow in 0..sweep.n_points {
-            let u_row = sweep.u_min_m_s + du_row * irow as f64;
-            let nsub = if irow == 0 {
+        let u_row_at = |irow: usize| sweep.u_min_m_s + du_row * irow as f64;
+        let nsub = |irow: usize| {
+            if irow == 0 {
                 1
             } else {
                 ((du_row / sweep.track_step_m_s).ceil() as usize).max(1)
-            };
+            }
+        };
+        // The tracking speeds: sub-step `isub` of row `irow` lies between the rows.
+        let speed = |irow: usize, isub: usize| {
+            if irow == 0 {
+                u_row_at(0)
+            } else {
+                let (a, b) = (u_row_at(irow - 1), u_row_at(irow));
+                a + (b - a) * isub as f64 / nsub(irow) as f64
+            }
+        };
+        // Their eigenvalues do not depend on one another: solved in parallel (in order, so
+        // the result does not depend on the thread count), then tracked in sequence.
+        let speeds: Vec<(usize, usize)> = (0..sweep.n_points)
+            .flat_map(|irow| (1..=nsub(irow)).map(move |isub| (irow, isub)))
+            .collect();
+        let mut solved = speeds
+            .par_iter()
+            .map(|&(irow, isub)| self.eigenvalues(speed(irow, isub)))
+            .collect::<Vec<_>>()
+            .into_iter();
+        for irow in 0..sweep.n_points {
+            let u_row = u_row_at(irow);
+            let nsub = nsub(irow);
             let mut eig = Vec::new();
             for isub in 1..=nsub {
-                let u = if irow == 0 {
-                    u_row
-                } else {
-                    prev_u + (u_row - prev_u) * isub as f64 / nsub as f64
-                };
-                let u_from = if irow == 0 {
-                    u
-                } else {
-                    prev_u + (u_row - prev_u) * (isub - 1) as f64 / nsub as f64
-                };
-                eig = self.eigenvalues(u);
+                let u = speed(irow, isub);
+                let u_from = if irow == 0 { u } else { speed(irow, isub - 1) };
+                eig = solved.next().expect("one solve per tracking speed");
                 track(&mut tracked, &eig);
                 let max_re = eig.iter().fold(f64::NEG_INFINITY, |m, l| m.max(l.re));
                 let unstable = max_re > UNSTABLE_TOL_S;
@@ -855,7 +873,6 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
                 }
                 prev_stable = !unstable;
             }
-            prev_u = u_row;
             rows.push(VgRow {
                 speed_m_s: u_row,
                 modes: tracked.iter().map(|l| ModePoint::from(*l)).collect(),
@@ -887,7 +904,10 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
     }
 
     /// The lowest instability in the sweep (shorthand for `vg(sweep)?.critical`).
-    pub fn critical_speed(&self, sweep: &Sweep) -> Result<Option<Critical>, EigenError> {
+    pub fn critical_speed(&self, sweep: &Sweep) -> Result<Option<Critical>, EigenError>
+    where
+        M: Sync,
+    {
         Ok(self.vg(sweep)?.critical)
     }
 }
