@@ -338,3 +338,22 @@ fn config_checks_and_serde() {
     );
     assert!(FlapLaw::from_control(&law, 0.74).is_err());
 }
+
+/// The V–g sweep solves its speeds in parallel: the result is the same, bit for bit, on one
+/// thread and on four.
+#[test]
+fn vg_sweep_is_the_same_for_any_thread_count() {
+    let d = deck(false);
+    let an = EigenAnalysis::new(&d, EigenConfig::default()).unwrap();
+    let sweep = Sweep::new(0.5, 14.0, 28);
+    let on = |n: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap();
+        pool.install(|| an.vg(&sweep).unwrap())
+    };
+    let (one, four) = (on(1), on(4));
+    assert!(one.critical.is_some());
+    assert_eq!(format!("{one:?}"), format!("{four:?}"));
+}
