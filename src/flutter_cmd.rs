@@ -15,6 +15,7 @@ use flutter::eigen::{
 use flutter::selberg::{SelbergForm, selberg};
 use flutter::{ControlLaw, FlapInput, Phase, StructureModel, TheodorsenConfig, TheodorsenMethod};
 use plant::FlapInertia;
+use rayon::prelude::*;
 use scenarios::schema::Scenario;
 use serde::Serialize;
 
@@ -354,7 +355,7 @@ fn set_first(r: &mut FlutterReport) {
 /// Lowest speed at which a real eigenvalue of the deck's state matrix is positive (a static
 /// divergence), found on a 0.1 m/s scan up to `u_max` and refined by bisection to 1 mm/s; it
 /// is searched independently of flutter so that both speeds can be reported.
-fn divergence_speed<M: flutter::eigen::TimeDomainModel>(
+fn divergence_speed<M: flutter::eigen::TimeDomainModel + Sync>(
     ea: &EigenAnalysis<'_, M>,
     u_max: f64,
 ) -> Option<f64> {
@@ -365,18 +366,27 @@ fn divergence_speed<M: flutter::eigen::TimeDomainModel>(
         })
     };
     let n = (u_max / DIVERGENCE_SCAN_STEP_MPS).ceil() as usize;
-    let mut lo = 0.0;
-    for i in 1..=n {
-        let hi = i as f64 * DIVERGENCE_SCAN_STEP_MPS;
-        if diverging(hi) {
-            let (mut a, mut b) = (lo, hi);
+    let speed = |i: usize| i as f64 * DIVERGENCE_SCAN_STEP_MPS;
+    // The scan in blocks of a few speeds solved in parallel; the first diverging speed in
+    // order ends it, so the result does not depend on the thread count.
+    let block = 2 * rayon::current_num_threads();
+    let mut start = 1;
+    while start <= n {
+        let end = (start + block - 1).min(n);
+        let hits: Vec<bool> = (start..=end)
+            .into_par_iter()
+            .map(|i| diverging(speed(i)))
+            .collect();
+        if let Some(k) = hits.iter().position(|&d| d) {
+            let i = start + k;
+            let (mut a, mut b) = (speed(i - 1), speed(i));
             while b - a > 1e-3 {
                 let m = 0.5 * (a + b);
                 if diverging(m) { b = m } else { a = m }
             }
             return Some(b);
         }
-        lo = hi;
+        start = end + 1;
     }
     None
 }

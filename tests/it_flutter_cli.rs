@@ -119,3 +119,34 @@ fn table_10_7_ordering_and_divergence() {
         "with mass the leading case diverges first"
     );
 }
+
+/// The eigen analysis solves its V–g speeds and the divergence scan's blocks in parallel
+/// (Theodorsen's method runs both to look for divergence): the report is the same, bit for
+/// bit, on one thread and on two.
+#[test]
+fn flutter_report_is_the_same_for_any_thread_count() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join("smartbridge_ch10.ron");
+    let run = |threads: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_flutterlab"))
+            .env("RAYON_NUM_THREADS", threads)
+            .args(["flutter", "--json"])
+            .arg(&p)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.stdout
+    };
+    let (one, two) = (run("1"), run("2"));
+    let report: serde_json::Value = serde_json::from_slice(&one).unwrap();
+    assert!(
+        report["divergence_speed_mps"].as_f64().is_some(),
+        "{report}"
+    );
+    assert_eq!(one, two);
+}
