@@ -3,11 +3,17 @@
 use std::path::Path;
 use std::process::Command;
 
-fn flutter_json(scenario: &str, args: &[&str]) -> serde_json::Value {
+/// `flutterlab flutter SCENARIO ARGS --json`'s output, on `threads` rayon threads (default:
+/// one per core).
+fn flutter_stdout(scenario: &str, args: &[&str], threads: Option<&str>) -> Vec<u8> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(scenario);
-    let out = Command::new(env!("CARGO_BIN_EXE_flutterlab"))
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_flutterlab"));
+    if let Some(n) = threads {
+        cmd.env("RAYON_NUM_THREADS", n);
+    }
+    let out = cmd
         .arg("flutter")
         .arg(&p)
         .args(args)
@@ -19,7 +25,11 @@ fn flutter_json(scenario: &str, args: &[&str]) -> serde_json::Value {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    serde_json::from_slice(&out.stdout).expect("one JSON object")
+    out.stdout
+}
+
+fn flutter_json(scenario: &str, args: &[&str]) -> serde_json::Value {
+    serde_json::from_slice(&flutter_stdout(scenario, args, None)).expect("one JSON object")
 }
 
 fn speed(v: &serde_json::Value) -> f64 {
@@ -125,23 +135,7 @@ fn table_10_7_ordering_and_divergence() {
 /// bit, on one thread and on two.
 #[test]
 fn flutter_report_is_the_same_for_any_thread_count() {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join("smartbridge_ch10.ron");
-    let run = |threads: &str| {
-        let out = Command::new(env!("CARGO_BIN_EXE_flutterlab"))
-            .env("RAYON_NUM_THREADS", threads)
-            .args(["flutter", "--json"])
-            .arg(&p)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        out.stdout
-    };
+    let run = |n| flutter_stdout("smartbridge_ch10.ron", &[], Some(n));
     let (one, two) = (run("1"), run("2"));
     let report: serde_json::Value = serde_json::from_slice(&one).unwrap();
     assert!(
