@@ -54,10 +54,9 @@ pub struct DcMotorActuator {
     max_angle_rad: f64,
     /// The constants of a current-loop tick.
     k: TickConstants,
-    /// The last advance's step (its bits) and current-loop ticks, and the last sin ψ, cos ψ
-    /// of the held torque (by the bits of ψ): computed again only when they change.
+    /// The last advance's step (its bits) and current-loop ticks: counted again only when
+    /// the step changes.
     last_steps: Option<(u64, u64)>,
-    last_psi: Option<(u64, f64, f64)>,
 }
 
 impl DcMotorActuator {
@@ -79,7 +78,6 @@ impl DcMotorActuator {
             pk: PositionConstants::new(&cfg),
             pos: PositionState::default(),
             last_steps: None,
-            last_psi: None,
             cfg,
             plant,
             ticks_per_position,
@@ -167,27 +165,8 @@ impl DcMotorActuator {
     }
 
     /// The external torque of `env` as a function of the flap angle, for one advance.
-    fn held_torque(&mut self, env: &FlapEnvironment) -> HeldTorque {
-        let psi = HeldTorque::psi(env.flow_angle_offset_rad, env.deck_pitch_rad);
-        let sin_cos_psi = match self.last_psi {
-            Some((bits, s, c)) if bits == psi.to_bits() => (s, c),
-            _ => {
-                let (s, c) = psi.sin_cos();
-                self.last_psi = Some((psi.to_bits(), s, c));
-                (s, c)
-            }
-        };
-        self.held_torque_with(env, sin_cos_psi)
-    }
-
-    /// [`Self::held_torque`] without its cache of sin ψ, cos ψ (the same torque).
-    pub(crate) fn held_torque_uncached(&self, env: &FlapEnvironment) -> HeldTorque {
-        let psi = HeldTorque::psi(env.flow_angle_offset_rad, env.deck_pitch_rad);
-        self.held_torque_with(env, psi.sin_cos())
-    }
-
-    fn held_torque_with(&self, env: &FlapEnvironment, sin_cos_psi: (f64, f64)) -> HeldTorque {
-        HeldTorque::with_psi(
+    pub(crate) fn held_torque(&self, env: &FlapEnvironment) -> HeldTorque {
+        HeldTorque::new(
             self.cfg.gravity,
             self.cfg.wind,
             self.cfg.edge,
@@ -195,7 +174,6 @@ impl DcMotorActuator {
             env.flow_angle_offset_rad,
             env.deck_pitch_rad,
             env.reaction_torque_nm,
-            sin_cos_psi,
         )
         .around(self.x.angle_rad * self.k.rn)
     }

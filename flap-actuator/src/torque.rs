@@ -250,43 +250,12 @@ impl HeldTorque {
         pitch_rad: f64,
         constant_nm: f64,
     ) -> Self {
-        let sin_cos_psi = Self::psi(offset_rad, pitch_rad).sin_cos();
-        Self::with_psi(
-            gravity,
-            wind,
-            edge,
-            wind_mps,
-            offset_rad,
-            pitch_rad,
-            constant_nm,
-            sin_cos_psi,
-        )
-    }
-
-    /// ψ = flow angle offset − deck pitch, rad (the incidence, the angle between the flow
-    /// angle and the gravity angle δ + α_deck).
-    #[inline]
-    pub(crate) fn psi(offset_rad: f64, pitch_rad: f64) -> f64 {
-        offset_rad - pitch_rad
-    }
-
-    /// [`Self::new`] with sin ψ, cos ψ of [`Self::psi`] given.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn with_psi(
-        gravity: Option<GravityTorque>,
-        wind: Option<WindTorque>,
-        edge: FlapEdge,
-        wind_mps: f64,
-        offset_rad: f64,
-        pitch_rad: f64,
-        constant_nm: f64,
-        (sin_psi, cos_psi): (f64, f64),
-    ) -> Self {
         let g_coef = gravity.map_or(0.0, |g| edge.sign() * g.cg_offset_m * g.mass_kg * g.g_m_s2);
         let w_coef = wind.map_or(0.0, |w| {
             -w.aero_center_downwind_of_hinge_m
                 * (0.5 * w.air_density_kg_m3 * wind_mps * wind_mps * w.area_m2)
         });
+        let (sin_psi, cos_psi) = (offset_rad - pitch_rad).sin_cos();
         HeldTorque {
             gravity: gravity.map(|g| (g, edge)),
             wind,

@@ -237,7 +237,7 @@ impl MotorLanes {
             let mut held: [Option<HeldTorque>; LANES] = [None; LANES];
             let mut fallback = |l: usize, flap_rad: f64| {
                 held[l]
-                    .get_or_insert_with(|| motors[l].held_torque_uncached(&envs[l]))
+                    .get_or_insert_with(|| motors[l].held_torque(&envs[l]))
                     .at(flap_rad)
             };
             let sp = std::array::from_fn(|l| setpoints[l]);
