@@ -107,9 +107,8 @@ pub struct RigParts {
     pub setpoints: FlapSetpoints,
     /// Actuator states at the end of the last actuation.
     pub flap_states: [FlapState; N_FLAPS],
-    /// Scratch of an actuation: each flap's environment and new state.
+    /// Scratch of an actuation: each flap's environment.
     envs: [FlapEnvironment; N_FLAPS],
-    next_states: [FlapState; N_FLAPS],
     /// Wind of the last actuation.
     pub wind_sample: WindSample,
     input: DeckInput,
@@ -156,7 +155,6 @@ impl RigParts {
             setpoints: FlapSetpoints::ZERO,
             flap_states,
             envs: [FlapEnvironment::default(); N_FLAPS],
-            next_states: flap_states,
             wind_sample: WindSample::default(),
             input: DeckInput {
                 flaps: FlapInputs::zeros(n),
@@ -303,30 +301,32 @@ impl DiscreteParts<DeckPlant> for RigParts {
                 };
             }
         }
+        let prev = self.flap_states.map(|f| (f.angle_rad, f.rate_rad_s));
+        let per_s = 1.0 / dt;
         if let Err(e) =
             self.actuators
-                .advance(dt, &self.setpoints.rad, &self.envs, &mut self.next_states)
+                .advance(dt, &self.setpoints.rad, &self.envs, &mut self.flap_states)
         {
             return Flow::Stop(format!("actuator {}: {}", flap_name(e.index), e.error));
         }
         for j in 0..n {
             for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
                 let i = flap_index(edge, j);
-                let (prev, next) = (self.flap_states[i], self.next_states[i]);
-                let accel = (next.rate_rad_s - prev.rate_rad_s) / dt;
+                let ((angle0, rate0), next) = (prev[i], &self.flap_states[i]);
+                let accel = (next.rate_rad_s - rate0) * per_s;
                 let mut motion = FlapMotion {
-                    angle_rad: 0.5 * (prev.angle_rad + next.angle_rad),
-                    rate_rad_s: 0.5 * (prev.rate_rad_s + next.rate_rad_s),
+                    angle_rad: 0.5 * (angle0 + next.angle_rad),
+                    rate_rad_s: 0.5 * (rate0 + next.rate_rad_s),
                     accel_rad_s2: accel,
                 };
                 if let Some(lags) = self.lag.as_mut() {
                     let lag = &mut lags[i];
                     let (y0, r0) = (lag.y, lag.rate);
-                    lag.advance(dt, prev.angle_rad, next.angle_rad);
+                    lag.advance(dt, angle0, next.angle_rad);
                     motion = FlapMotion {
                         angle_rad: 0.5 * (y0 + lag.y),
                         rate_rad_s: 0.5 * (r0 + lag.rate),
-                        accel_rad_s2: (lag.rate - r0) / dt,
+                        accel_rad_s2: (lag.rate - r0) * per_s,
                     };
                 }
                 let pair = &mut self.input.flaps.sections[j];
@@ -336,7 +336,6 @@ impl DiscreteParts<DeckPlant> for RigParts {
                 }
             }
         }
-        self.flap_states = self.next_states;
         Flow::Continue
     }
 

@@ -86,6 +86,21 @@ pub struct BoardInputs {
 impl BoardInputs {
     /// The name of the first field holding a NaN or infinity, if any.
     pub fn first_non_finite(&self) -> Option<&'static str> {
+        // every field at once without branches (it vectorizes), then the search for a name
+        let finite = |a: &[f64]| a.iter().fold(true, |ok, v| ok & v.is_finite());
+        if finite(&[
+            self.t_s,
+            self.h_m,
+            self.alpha_rad,
+            self.beta_rad,
+            self.wind_mps,
+        ]) & finite(&self.lasers_mm)
+            & finite(&self.local_heave_m)
+            & finite(&self.flap_angle_rad)
+            & finite(&self.motor_current_a)
+        {
+            return None;
+        }
         let scalars = [
             ("t_s", self.t_s),
             ("h_m", self.h_m),

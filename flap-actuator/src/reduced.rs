@@ -202,8 +202,10 @@ impl FlapActuator for IdealActuator {
         check_positive("dt_s", dt_s)?;
         let lim = self.limits.software_limit_deg.to_radians();
         let a = setpoint_rad.clamp(-lim, lim);
-        let rate = (a - self.angle_rad) / dt_s;
-        self.accel_rad_s2 = (rate - self.rate_rad_s) / dt_s;
+        // one division, off the chain of the two differences
+        let per_s = 1.0 / dt_s;
+        let rate = (a - self.angle_rad) * per_s;
+        self.accel_rad_s2 = (rate - self.rate_rad_s) * per_s;
         self.rate_rad_s = rate;
         self.angle_rad = a;
         Ok(self.state())

@@ -19,7 +19,7 @@ use crate::adaptive;
 use crate::error::SimError;
 use crate::exact::LinearExact;
 use crate::rk4::Rk4;
-use crate::schedule::{EngineConfig, IntegratorConfig, Schedule};
+use crate::schedule::{EngineConfig, IntegratorConfig, OBSERVE, Schedule};
 use crate::snapshot::{EngineSnapshot, Snapshot};
 use crate::system::{ContinuousSystem, Ctx, DiscreteParts, Event, Flow, Observer, Phase, View};
 
@@ -346,6 +346,7 @@ impl Engine {
         let mut x = x0.to_vec();
         let mut events: Vec<Event> = Vec::with_capacity(64);
         let mut k: u64 = k0;
+        let mut dues = s.dues_from(k0);
 
         let reason = 'run: {
             if let Some(index) = first_non_finite(&x) {
@@ -368,13 +369,11 @@ impl Engine {
                 {
                     break 'run StopReason::Interrupted { step: k, t_s };
                 }
-                for phase in [Phase::Sample, Phase::Control, Phase::Actuate] {
-                    let every = match phase {
-                        Phase::Sample => s.sample_every,
-                        Phase::Control => s.control_every,
-                        _ => s.actuate_every,
-                    };
-                    if !k.is_multiple_of(every) {
+                for (i, phase) in [Phase::Sample, Phase::Control, Phase::Actuate]
+                    .into_iter()
+                    .enumerate()
+                {
+                    if !dues.take(i, k) {
                         continue;
                     }
                     let mut ctx = Ctx {
@@ -402,7 +401,7 @@ impl Engine {
                         };
                     }
                 }
-                let k1 = s.next_event_after(k, n_steps);
+                let k1 = dues.next_event(n_steps);
                 let result = stepper.advance(plant, parts.input(), k, k1, &mut x);
                 if let Err(message) = result {
                     // A blow-up seen by the adaptive solver: its last accepted state may still
@@ -435,7 +434,7 @@ impl Engine {
                         index,
                     };
                 }
-                if k.is_multiple_of(s.observe_every)
+                if dues.take(OBSERVE, k)
                     && let Some(r) = observe(k, t1, &x, plant, parts, observers)
                 {
                     break 'run r;
@@ -491,5 +490,9 @@ fn observe<P, D>(
 }
 
 fn first_non_finite(x: &[f64]) -> Option<usize> {
+    // one pass without branches (it vectorizes) before the search for the index
+    if x.iter().fold(true, |ok, v| ok & v.is_finite()) {
+        return None;
+    }
     x.iter().position(|v| !v.is_finite())
 }

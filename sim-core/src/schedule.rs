@@ -169,22 +169,112 @@ impl Schedule {
         integer_ratio("duration_s", duration_s, "base_step_s", self.dt_s)
     }
 
-    /// Is any discrete part (sensors, controller, actuators) due at this step?
+    /// The due steps of every part from step `k0` on (a run or a resumed run starting there).
+    pub fn dues_from(&self, k0: u64) -> Dues {
+        let every = [
+            self.sample_every,
+            self.control_every,
+            self.actuate_every,
+            self.observe_every,
+        ];
+        Dues {
+            every,
+            // the discrete parts are due at `k0` itself when it is a multiple; the observers
+            // saw `k0` before the loop (or in the run that took the snapshot)
+            next: std::array::from_fn(|i| {
+                let first = k0.div_ceil(every[i]).saturating_mul(every[i]);
+                if i == OBSERVE && first == k0 {
+                    first.saturating_add(every[i])
+                } else {
+                    first
+                }
+            }),
+        }
+    }
+}
+
+/// Index of the observers in [`Dues`] (after sample, control, actuate).
+pub const OBSERVE: usize = 3;
+
+/// The next step at which each part (sample, control, actuate, observe) is due, kept by
+/// adding periods: no division per step (four `u64` divisions per interval were ≈ 7 % of an
+/// interval at the control rate). The engine lands on every due step, so none is passed.
+#[derive(Debug, Clone, Copy)]
+pub struct Dues {
+    every: [u64; 4],
+    next: [u64; 4],
+}
+
+impl Dues {
+    /// Is part `i` due at step `k`? If so, its next due step is set one period on.
     #[inline]
-    pub fn discrete_due(&self, step: u64) -> bool {
-        step.is_multiple_of(self.sample_every)
-            || step.is_multiple_of(self.control_every)
-            || step.is_multiple_of(self.actuate_every)
+    pub fn take(&mut self, i: usize, k: u64) -> bool {
+        debug_assert!(self.next[i] >= k, "a due step was passed");
+        let due = self.next[i] == k;
+        if due {
+            self.next[i] = self.next[i].saturating_add(self.every[i]);
+        }
+        due
     }
 
-    /// The first step after `step` at which a discrete part or an observer is due,
-    /// capped at `end`.
-    pub fn next_event_after(&self, step: u64, end: u64) -> u64 {
-        let next = |every: u64| (step / every + 1) * every;
-        next(self.sample_every)
-            .min(next(self.control_every))
-            .min(next(self.actuate_every))
-            .min(next(self.observe_every))
-            .min(end)
+    /// The first step at which any part is due next, capped at `end` (after the parts due
+    /// at the current step were taken).
+    #[inline]
+    pub fn next_event(&self, end: u64) -> u64 {
+        self.next.iter().fold(end, |m, &n| m.min(n))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The due steps kept by adding periods are the multiples of each period, whatever the
+    /// periods and the start step (a resumed run starts anywhere).
+    #[test]
+    fn dues_are_the_multiples_of_each_period() {
+        for every in [
+            [5, 5, 1, 5],
+            [5, 5, 5, 5],
+            [3, 6, 4, 7],
+            [1, 1, 1, 1],
+            [2, 9, 9, 4],
+        ] {
+            for k0 in [0, 1, 7, 36, 84] {
+                let end = k0 + 200;
+                let mut dues = Schedule {
+                    dt_s: 1e-3,
+                    sample_every: every[0],
+                    control_every: every[1],
+                    actuate_every: every[2],
+                    observe_every: every[3],
+                }
+                .dues_from(k0);
+                let mut k = k0;
+                while k < end {
+                    for (i, e) in every.iter().enumerate().take(OBSERVE) {
+                        assert_eq!(
+                            dues.take(i, k),
+                            k % e == 0,
+                            "{every:?} from {k0}, part {i} at {k}"
+                        );
+                    }
+                    // the first step after k at which anything is due, by division
+                    let expected = every
+                        .iter()
+                        .map(|e| (k / e + 1) * e)
+                        .min()
+                        .unwrap()
+                        .min(end);
+                    k = dues.next_event(end);
+                    assert_eq!(k, expected, "{every:?} from {k0}");
+                    assert_eq!(
+                        dues.take(OBSERVE, k),
+                        k % every[OBSERVE] == 0,
+                        "observe at {k}"
+                    );
+                }
+            }
+        }
     }
 }
