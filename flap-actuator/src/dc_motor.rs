@@ -166,6 +166,11 @@ impl DcMotorActuator {
 
     /// The external torque of `env` as a function of the flap angle, for one advance.
     pub(crate) fn held_torque(&self, env: &FlapEnvironment) -> HeldTorque {
+        self.external_torque(env).around(self.reference_angle_rad())
+    }
+
+    /// [`Self::held_torque`] before its reference angle is set.
+    pub(crate) fn external_torque(&self, env: &FlapEnvironment) -> HeldTorque {
         HeldTorque::new(
             self.cfg.gravity,
             self.cfg.wind,
@@ -175,7 +180,11 @@ impl DcMotorActuator {
             env.deck_pitch_rad,
             env.reaction_torque_nm,
         )
-        .around(self.x.angle_rad * self.k.rn)
+    }
+
+    /// The flap angle at the start of an advance, rad: the reference of its held torque.
+    pub(crate) fn reference_angle_rad(&self) -> f64 {
+        self.x.angle_rad * self.k.rn
     }
 
     /// The current-loop ticks of an advance by `dt_s` (checked against both loop periods).

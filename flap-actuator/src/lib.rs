@@ -20,6 +20,7 @@ pub mod plant;
 pub mod reduced;
 pub mod snapshot;
 pub mod torque;
+pub mod trig;
 
 use serde::{Deserialize, Serialize};
 

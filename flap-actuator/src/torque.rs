@@ -225,13 +225,23 @@ pub struct HeldTorque {
     offset_rad: f64,
     /// Deck pitch, rad.
     pitch_rad: f64,
-    /// sin, cos of ψ = offset − pitch.
-    sin_psi: f64,
-    cos_psi: f64,
+    /// ψ = offset − pitch, rad.
+    psi_rad: f64,
     wind_mps: f64,
     constant_nm: f64,
-    /// δ₀, sin θ₀, cos θ₀ of [`HeldTorque::around`].
-    reference: Option<(f64, f64, f64)>,
+    /// Of [`HeldTorque::around`].
+    reference: Option<Reference>,
+}
+
+/// The reference angle δ₀ of [`HeldTorque::around`], sin θ₀ and cos θ₀ of its flow angle,
+/// and sin ψ, cos ψ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Reference {
+    a0: f64,
+    s0: f64,
+    c0: f64,
+    sin_psi: f64,
+    cos_psi: f64,
 }
 
 impl HeldTorque {
@@ -255,7 +265,6 @@ impl HeldTorque {
             -w.aero_center_downwind_of_hinge_m
                 * (0.5 * w.air_density_kg_m3 * wind_mps * wind_mps * w.area_m2)
         });
-        let (sin_psi, cos_psi) = (offset_rad - pitch_rad).sin_cos();
         HeldTorque {
             gravity: gravity.map(|g| (g, edge)),
             wind,
@@ -263,33 +272,45 @@ impl HeldTorque {
             w_coef,
             offset_rad,
             pitch_rad,
-            sin_psi,
-            cos_psi,
+            psi_rad: offset_rad - pitch_rad,
             wind_mps,
             constant_nm,
             reference: None,
         }
     }
 
-    /// The same torque, evaluated through the reference angle `angle_rad` (type doc).
+    /// The same torque, evaluated through the reference angle `angle_rad` (type doc; sin θ₀,
+    /// cos θ₀, sin ψ and cos ψ by [`crate::trig::sin_cos`], as the lanes take them).
     pub fn around(self, angle_rad: f64) -> Self {
-        let (s0, c0) = (angle_rad + self.offset_rad).sin_cos();
+        let (s0, c0) = crate::trig::sin_cos(angle_rad + self.offset_rad);
+        let (sin_psi, cos_psi) = crate::trig::sin_cos(self.psi_rad);
         HeldTorque {
-            reference: Some((angle_rad, s0, c0)),
+            reference: Some(Reference {
+                a0: angle_rad,
+                s0,
+                c0,
+                sin_psi,
+                cos_psi,
+            }),
             ..self
         }
     }
 
-    /// sin θ, cos θ of the flow angle θ at flap angle `angle_rad`.
+    /// (sin ψ, cos ψ) and (sin θ, cos θ) of the flow angle θ at flap angle `angle_rad`.
     #[inline]
-    fn sin_cos(&self, angle_rad: f64, theta: f64) -> (f64, f64) {
-        if let Some((a0, s0, c0)) = self.reference {
-            let d = angle_rad - a0;
-            if d.abs() <= Self::NEAR_RAD {
-                return near_sin_cos(d, s0, c0);
+    fn sin_cos(&self, angle_rad: f64, theta: f64) -> ((f64, f64), (f64, f64)) {
+        match self.reference {
+            Some(r) => {
+                let d = angle_rad - r.a0;
+                let sc = if d.abs() <= Self::NEAR_RAD {
+                    near_sin_cos(d, r.s0, r.c0)
+                } else {
+                    theta.sin_cos()
+                };
+                ((r.sin_psi, r.cos_psi), sc)
             }
+            None => (crate::trig::sin_cos(self.psi_rad), theta.sin_cos()),
         }
-        theta.sin_cos()
     }
 }
 
@@ -310,6 +331,7 @@ pub(crate) struct TorqueLanes<const N: usize> {
     g_coef: [f64; N],
     w_coef: [f64; N],
     offset_rad: [f64; N],
+    psi_rad: [f64; N],
     sin_psi: [f64; N],
     cos_psi: [f64; N],
     constant_nm: [f64; N],
@@ -329,6 +351,7 @@ impl<const N: usize> TorqueLanes<N> {
             g_coef: [0.0; N],
             w_coef: [0.0; N],
             offset_rad: [0.0; N],
+            psi_rad: [0.0; N],
             sin_psi: [0.0; N],
             cos_psi: [0.0; N],
             constant_nm: [0.0; N],
@@ -340,14 +363,11 @@ impl<const N: usize> TorqueLanes<N> {
         }
     }
 
-    /// Lane `l` as `h`; `false` (lane left as it was) unless `h` has a reference angle
-    /// ([`HeldTorque::around`]) and a lift model the lanes handle (the seed's stall sine at
-    /// θ_s = 30° or thin-airfoil theory).
+    /// Lane `l` as `h` around the reference angle `a0` (as [`HeldTorque::around`] once
+    /// [`Self::reference`] has run); `false` (lane left as it was) unless `h` has a lift model
+    /// the lanes handle (the seed's stall sine at θ_s = 30° or thin-airfoil theory).
     #[inline]
-    pub(crate) fn set(&mut self, l: usize, h: &HeldTorque) -> bool {
-        let Some((a0, s0, c0)) = h.reference else {
-            return false;
-        };
+    pub(crate) fn set(&mut self, l: usize, h: &HeldTorque, a0: f64) -> bool {
         let (lift, cl_max, cd_90) = match h.wind {
             None => (LaneLift::None, 0.0, 0.0),
             Some(w) => match w.lift {
@@ -359,16 +379,24 @@ impl<const N: usize> TorqueLanes<N> {
                 LiftModel::StallSine { .. } => return false,
             },
         };
-        (self.a0[l], self.s0[l], self.c0[l]) = (a0, s0, c0);
+        self.a0[l] = a0;
         (self.lift[l], self.cl_max[l], self.cd_90[l]) = (lift, cl_max, cd_90);
         self.gravity[l] = h.gravity.is_some();
         self.g_coef[l] = h.g_coef;
         self.w_coef[l] = h.w_coef;
         self.offset_rad[l] = h.offset_rad;
-        self.sin_psi[l] = h.sin_psi;
-        self.cos_psi[l] = h.cos_psi;
+        self.psi_rad[l] = h.psi_rad;
         self.constant_nm[l] = h.constant_nm;
         true
+    }
+
+    /// sin θ₀, cos θ₀ of every lane's reference angle and sin ψ, cos ψ, as
+    /// [`HeldTorque::around`] takes them ([`crate::trig::sin_cos`]; the loops vectorize).
+    #[inline(always)]
+    pub(crate) fn reference(&mut self) {
+        let theta0 = std::array::from_fn(|l| self.a0[l] + self.offset_rad[l]);
+        (self.s0, self.c0) = crate::trig::sin_cos_each(&theta0);
+        (self.sin_psi, self.cos_psi) = crate::trig::sin_cos_each(&self.psi_rad);
     }
 
     /// Lane `l`'s [`HeldTorque::at`] (the same series and [`InRange::torque`], so the same
@@ -467,7 +495,7 @@ impl HeldTorque {
         if theta.abs() > std::f64::consts::FRAC_PI_2 {
             return self.direct(angle_rad);
         }
-        let (s, c) = self.sin_cos(angle_rad, theta);
+        let ((sin_psi, cos_psi), (s, c)) = self.sin_cos(angle_rad, theta);
         let cl = self.wind.map_or(0.0, |w| match w.lift {
             LiftModel::StallSine {
                 cl_max,
@@ -481,8 +509,8 @@ impl HeldTorque {
             constant_nm: self.constant_nm,
             gravity: self.gravity.is_some(),
             g_coef: self.g_coef,
-            cos_psi: self.cos_psi,
-            sin_psi: self.sin_psi,
+            cos_psi,
+            sin_psi,
             wind: self.wind.is_some(),
             w_coef: self.w_coef,
             cd_90: self.wind.map_or(0.0, |w| w.cd_90),

@@ -216,7 +216,10 @@ impl MotorLanes {
             return Ok(false);
         }
         for (l, m) in motors.iter_mut().enumerate() {
-            if !self.torque.set(l, &m.held_torque(&envs[l])) {
+            if !self
+                .torque
+                .set(l, &m.external_torque(&envs[l]), m.reference_angle_rad())
+            {
                 return Ok(false);
             }
         }
@@ -261,7 +264,7 @@ impl MotorLanes {
 
 /// [`ticks_kernel`] compiled for the widest vectors the CPU has.
 fn run(
-    p: &MotorLanes,
+    p: &mut MotorLanes,
     s: &mut State,
     setpoints: &L,
     periods: u64,
@@ -286,7 +289,7 @@ fn run(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn ticks_avx512(
-    p: &MotorLanes,
+    p: &mut MotorLanes,
     s: &mut State,
     setpoints: &L,
     periods: u64,
@@ -298,7 +301,7 @@ unsafe fn ticks_avx512(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn ticks_avx2(
-    p: &MotorLanes,
+    p: &mut MotorLanes,
     s: &mut State,
     setpoints: &L,
     periods: u64,
@@ -313,12 +316,14 @@ unsafe fn ticks_avx2(
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // lane loops: one index into several arrays
 fn ticks_kernel(
-    p: &MotorLanes,
+    p: &mut MotorLanes,
     s: &mut State,
     setpoints: &L,
     periods: u64,
     fallback: &mut dyn FnMut(usize, f64) -> f64,
 ) {
+    // the reference angles' sin and cos, here to be compiled as wide as the ticks
+    p.torque.reference();
     for _ in 0..periods {
         for l in 0..LANES {
             let mut pos = s.position(l);
