@@ -24,8 +24,8 @@ fn configs(tweak: impl Fn(usize, &mut DcMotorConfig)) -> Vec<ActuatorConfig> {
 
 /// Drive `steps` steps of `dt_s` with set-point steps and sweeps (into the voltage and current
 /// limits and onto the hard stops), wind up to 18 m/s, a pitching deck and reaction torques:
-/// the bank and the single actuators must agree bit for bit at every step. Returns the
-/// bank's lane advances.
+/// the bank and the single actuators must agree bit for bit at every step, also after an
+/// actuator is reset from outside every 500 steps. Returns the bank's lane advances.
 fn agree(configs: &[ActuatorConfig], steps: usize, dt_s: f64) -> u64 {
     let mut bank = ActuatorBank::new(configs.iter().map(|c| Member::build(c).unwrap()).collect());
     let mut single: Vec<Box<dyn FlapActuator>> =
@@ -56,6 +56,13 @@ fn agree(configs: &[ActuatorConfig], steps: usize, dt_s: f64) -> u64 {
                 }
             })
             .collect();
+        if k % 500 == 250 {
+            // an actuator changed from outside between two advances (the lanes keep their
+            // state between advances and must take it up again)
+            let i = (k / 500) % n;
+            bank.get_mut(i).reset();
+            single[i].reset();
+        }
         bank.advance(dt_s, &setpoints, &envs, &mut out).unwrap();
         for i in 0..n {
             let s = single[i].advance(dt_s, setpoints[i], &envs[i]).unwrap();
