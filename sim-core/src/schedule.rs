@@ -197,8 +197,8 @@ impl Schedule {
 pub const OBSERVE: usize = 3;
 
 /// The next step at which each part (sample, control, actuate, observe) is due, kept by
-/// adding periods: no division per step (four `u64` divisions per interval were ≈ 7 % of an
-/// interval at the control rate). The engine lands on every due step, so none is passed.
+/// adding periods: no division per step (eight `u64` divisions an interval were a few per cent
+/// of an interval at the control rate). The engine lands on every due step, so none is passed.
 #[derive(Debug, Clone, Copy)]
 pub struct Dues {
     every: [u64; 4],

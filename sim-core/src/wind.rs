@@ -468,29 +468,32 @@ impl WindField {
         self.off.map(|o| o.step)
     }
 
-    /// Effective mean speed at `step` (time `t_s`), m/s, and whether the wind is switched off.
-    fn mean_speed(&self, step: u64, t_s: f64) -> (f64, bool) {
+    /// Effective mean speed and travelled distance (the turbulence's frozen-field coordinate;
+    /// 0 unless `distance`: a search of the ramp's nodes that only turbulence needs).
+    fn mean_and_distance(&self, step: u64, t_s: f64, distance: bool) -> (f64, f64, bool) {
         match self.off {
-            Some(o) if step >= o.step => match self.cfg.switch_off.rundown_time_constant_s {
-                None => (0.0, true),
-                Some(tau) => (o.speed_mps * (-(t_s - o.t_s) / tau).exp(), true),
-            },
-            _ => (self.ramp_speed_mps(t_s), false),
-        }
-    }
-
-    /// Distance the mean wind has travelled at `step` (time `t_s`), m: the turbulence's
-    /// frozen-field coordinate.
-    fn distance_m(&self, step: u64, t_s: f64) -> f64 {
-        match self.off {
-            Some(o) if step >= o.step => match self.cfg.switch_off.rundown_time_constant_s {
-                None => o.distance_m,
-                Some(tau) => {
-                    let e = (-(t_s - o.t_s) / tau).exp();
-                    o.distance_m + o.speed_mps * tau * (1.0 - e)
+            Some(o) if step >= o.step => {
+                let dt = t_s - o.t_s;
+                match self.cfg.switch_off.rundown_time_constant_s {
+                    None => (0.0, o.distance_m, true),
+                    Some(tau) => {
+                        let e = (-dt / tau).exp();
+                        (
+                            o.speed_mps * e,
+                            o.distance_m + o.speed_mps * tau * (1.0 - e),
+                            true,
+                        )
+                    }
                 }
-            },
-            _ => self.ramp_distance_m(t_s),
+            }
+            _ => {
+                let x_m = if distance {
+                    self.ramp_distance_m(t_s)
+                } else {
+                    0.0
+                };
+                (self.ramp_speed_mps(t_s), x_m, false)
+            }
         }
     }
 
@@ -514,11 +517,10 @@ impl WindField {
 
     /// The wind at `step` (time `t_s` = step × dt). No allocation.
     pub fn sample(&self, step: u64, t_s: f64) -> WindSample {
-        let (mean, switched_off) = self.mean_speed(step, t_s);
+        let (mean, x_m, switched_off) = self.mean_and_distance(step, t_s, !self.streams.is_empty());
         let intensity = self.cfg.turbulence.map_or(0.0, |t| t.intensity);
         let mut xi = [0.0; N_SECTIONS];
         if !self.streams.is_empty() && mean > 0.0 {
-            let x_m = self.distance_m(step, t_s);
             for (s, v) in xi.iter_mut().enumerate().take(self.streams.len()) {
                 *v = self.xi(s, x_m);
             }
