@@ -273,8 +273,9 @@ impl DiscreteParts<DeckPlant> for RigParts {
             self.input.winds.incidence_rad[j] = ws.incidence_rad;
         }
         // Deck accelerations with the flap motion held so far: the reaction on the flaps (a
-        // deck solve, skipped when no actuator reads its environment, e.g. all ideal).
-        if self.actuators.uses_environment() {
+        // deck solve, skipped when no actuator reads its environment, e.g. all ideal, or
+        // without flap inertia, when every reaction is zero).
+        if self.actuators.uses_environment() && plant.deck.has_flap_inertia() {
             let acc = plant
                 .deck
                 .accelerations(x, &self.input.flaps, &self.input.winds);

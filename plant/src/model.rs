@@ -619,6 +619,14 @@ impl AeroelasticDeck {
         self.flap_reactions_from_accelerations(&a, out);
     }
 
+    /// Whether any section has flap inertia (else every [`Self::flap_reactions`] is zero and
+    /// need not be solved for).
+    pub fn has_flap_inertia(&self) -> bool {
+        self.couplings.iter().any(|c| {
+            c.s_t_kg_m != 0.0 || c.s_l_kg_m != 0.0 || c.i_t_kg_m2 != 0.0 || c.i_l_kg_m2 != 0.0
+        })
+    }
+
     /// [`Self::flap_reactions`] for known deck accelerations (ḧ, α̈, β̈).
     pub fn flap_reactions_from_accelerations(&self, acc: &[f64; 3], out: &mut [FlapPair<f64>]) {
         assert_eq!(

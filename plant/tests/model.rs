@@ -375,6 +375,31 @@ fn flap_inertia_force_as_eq_9_5() {
     assert!((b[0] / a[0] - 0.4 / 0.45).abs() < 1e-12);
 }
 
+/// Without flap inertia every reaction is zero (so the rig skips their deck solve); with it,
+/// the deck says so.
+#[test]
+fn flap_reactions_are_zero_without_flap_inertia() {
+    let s = RigStructure::table_5_1().to_structure().unwrap();
+    let none = common::deck(s.clone(), None, &common::test_rfa(), DofLocks::default());
+    assert!(!none.has_flap_inertia());
+    let mut out = vec![
+        FlapPair {
+            leading: 1.0,
+            trailing: 1.0
+        };
+        none.n_sections()
+    ];
+    none.flap_reactions_from_accelerations(&[0.7, -3.0, 1.5], &mut out);
+    assert!(out.iter().all(|p| p.leading == 0.0 && p.trailing == 0.0));
+    let with = common::deck(
+        s,
+        Some(FlapInertia::TABLE_10_4),
+        &common::test_rfa(),
+        DofLocks::default(),
+    );
+    assert!(with.has_flap_inertia());
+}
+
 /// Reactions on the flaps are the transposed Eq 9.5 coupling: −(S_x ḧ_j + I'_x α̈) × length,
 /// and the work they do is reciprocal to the deck force (coupling matrix symmetric).
 #[test]
