@@ -166,11 +166,6 @@ impl DcMotorActuator {
 
     /// The external torque of `env` as a function of the flap angle, for one advance.
     pub(crate) fn held_torque(&self, env: &FlapEnvironment) -> HeldTorque {
-        self.external_torque(env).around(self.reference_angle_rad())
-    }
-
-    /// [`Self::held_torque`] before its reference angle is set.
-    pub(crate) fn external_torque(&self, env: &FlapEnvironment) -> HeldTorque {
         HeldTorque::new(
             self.cfg.gravity,
             self.cfg.wind,
@@ -180,6 +175,7 @@ impl DcMotorActuator {
             env.deck_pitch_rad,
             env.reaction_torque_nm,
         )
+        .around(self.reference_angle_rad())
     }
 
     /// The flap angle at the start of an advance, rad: the reference of its held torque.

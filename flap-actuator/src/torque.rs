@@ -19,6 +19,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::FlapEnvironment;
 use crate::error::{ActuatorError, check_non_negative, check_positive};
 
 /// Hinge axis inside the flap's deck-side edge, m: the 139 mm flap adds only 120 mm to the
@@ -260,16 +261,11 @@ impl HeldTorque {
         pitch_rad: f64,
         constant_nm: f64,
     ) -> Self {
-        let g_coef = gravity.map_or(0.0, |g| edge.sign() * g.cg_offset_m * g.mass_kg * g.g_m_s2);
-        let w_coef = wind.map_or(0.0, |w| {
-            -w.aero_center_downwind_of_hinge_m
-                * (0.5 * w.air_density_kg_m3 * wind_mps * wind_mps * w.area_m2)
-        });
         HeldTorque {
             gravity: gravity.map(|g| (g, edge)),
             wind,
-            g_coef,
-            w_coef,
+            g_coef: gravity_coef(gravity, edge),
+            w_coef: wind_coef(wind, wind_mps),
             offset_rad,
             pitch_rad,
             psi_rad: offset_rad - pitch_rad,
@@ -314,6 +310,21 @@ impl HeldTorque {
     }
 }
 
+/// e · r_G · m · g of [`HeldTorque`] (0 without gravity).
+#[inline]
+fn gravity_coef(gravity: Option<GravityTorque>, edge: FlapEdge) -> f64 {
+    gravity.map_or(0.0, |g| edge.sign() * g.cg_offset_m * g.mass_kg * g.g_m_s2)
+}
+
+/// −x_W · ½ ρ U² A of [`HeldTorque`] (0 without wind).
+#[inline]
+fn wind_coef(wind: Option<WindTorque>, wind_mps: f64) -> f64 {
+    wind.map_or(0.0, |w| {
+        -w.aero_center_downwind_of_hinge_m
+            * (0.5 * w.air_density_kg_m3 * wind_mps * wind_mps * w.area_m2)
+    })
+}
+
 /// The wind lift of a lane of [`TorqueLanes`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum LaneLift {
@@ -326,6 +337,7 @@ enum LaneLift {
 /// each, for the motor bank's lanes, `dc_motor::lanes`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct TorqueLanes<const N: usize> {
+    wind: [Option<WindTorque>; N],
     gravity: [bool; N],
     lift: [LaneLift; N],
     g_coef: [f64; N],
@@ -343,9 +355,14 @@ pub(crate) struct TorqueLanes<const N: usize> {
 }
 
 impl<const N: usize> TorqueLanes<N> {
-    /// Lanes to be filled by [`Self::set`].
-    pub(crate) fn new() -> Self {
-        TorqueLanes {
+    /// The lanes of flaps with these loads (gravity, wind, edge), their environment to be
+    /// set by [`Self::set`]; `None` unless every lift model is one the lanes handle (the
+    /// seed's stall sine at θ_s = 30° or thin-airfoil theory).
+    pub(crate) fn new(
+        loads: [(Option<GravityTorque>, Option<WindTorque>, FlapEdge); N],
+    ) -> Option<Self> {
+        let mut lanes = TorqueLanes {
+            wind: [None; N],
             gravity: [false; N],
             lift: [LaneLift::None; N],
             g_coef: [0.0; N],
@@ -360,34 +377,35 @@ impl<const N: usize> TorqueLanes<N> {
             a0: [0.0; N],
             s0: [0.0; N],
             c0: [0.0; N],
+        };
+        for (l, (gravity, wind, edge)) in loads.into_iter().enumerate() {
+            (lanes.lift[l], lanes.cl_max[l], lanes.cd_90[l]) = match wind {
+                None => (LaneLift::None, 0.0, 0.0),
+                Some(w) => match w.lift {
+                    LiftModel::StallSine {
+                        cl_max,
+                        stall_angle_deg: 30.0,
+                    } => (LaneLift::Stall30, cl_max, w.cd_90),
+                    LiftModel::ThinAirfoil => (LaneLift::Thin, 0.0, w.cd_90),
+                    LiftModel::StallSine { .. } => return None,
+                },
+            };
+            lanes.wind[l] = wind;
+            lanes.gravity[l] = gravity.is_some();
+            lanes.g_coef[l] = gravity_coef(gravity, edge);
         }
+        Some(lanes)
     }
 
-    /// Lane `l` as `h` around the reference angle `a0` (as [`HeldTorque::around`] once
-    /// [`Self::reference`] has run); `false` (lane left as it was) unless `h` has a lift model
-    /// the lanes handle (the seed's stall sine at θ_s = 30° or thin-airfoil theory).
+    /// Lane `l` in `env` around the reference angle `a0`: as [`HeldTorque::new`] and
+    /// [`HeldTorque::around`] would have it once [`Self::reference`] has run.
     #[inline]
-    pub(crate) fn set(&mut self, l: usize, h: &HeldTorque, a0: f64) -> bool {
-        let (lift, cl_max, cd_90) = match h.wind {
-            None => (LaneLift::None, 0.0, 0.0),
-            Some(w) => match w.lift {
-                LiftModel::StallSine {
-                    cl_max,
-                    stall_angle_deg: 30.0,
-                } => (LaneLift::Stall30, cl_max, w.cd_90),
-                LiftModel::ThinAirfoil => (LaneLift::Thin, 0.0, w.cd_90),
-                LiftModel::StallSine { .. } => return false,
-            },
-        };
+    pub(crate) fn set(&mut self, l: usize, env: &FlapEnvironment, a0: f64) {
         self.a0[l] = a0;
-        (self.lift[l], self.cl_max[l], self.cd_90[l]) = (lift, cl_max, cd_90);
-        self.gravity[l] = h.gravity.is_some();
-        self.g_coef[l] = h.g_coef;
-        self.w_coef[l] = h.w_coef;
-        self.offset_rad[l] = h.offset_rad;
-        self.psi_rad[l] = h.psi_rad;
-        self.constant_nm[l] = h.constant_nm;
-        true
+        self.w_coef[l] = wind_coef(self.wind[l], env.wind_mps);
+        self.offset_rad[l] = env.flow_angle_offset_rad;
+        self.psi_rad[l] = env.flow_angle_offset_rad - env.deck_pitch_rad;
+        self.constant_nm[l] = env.reaction_torque_nm;
     }
 
     /// sin θ₀, cos θ₀ of every lane's reference angle and sin ψ, cos ψ, as

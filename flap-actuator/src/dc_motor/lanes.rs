@@ -189,7 +189,7 @@ impl MotorLanes {
             k: TickLanes::new(&motors.map(|m| m.k)),
             phi: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, false))),
             gamma: std::array::from_fn(|r| std::array::from_fn(|c| lanes(r, c, true))),
-            torque: TorqueLanes::new(),
+            torque: TorqueLanes::new(motors.map(|m| (m.cfg.gravity, m.cfg.wind, m.cfg.edge)))?,
             ticks_per_position: tpp,
         })
     }
@@ -215,13 +215,8 @@ impl MotorLanes {
         if !ticks.is_multiple_of(tpp) || motors.iter().any(|m| !m.tick.is_multiple_of(tpp)) {
             return Ok(false);
         }
-        for (l, m) in motors.iter_mut().enumerate() {
-            if !self
-                .torque
-                .set(l, &m.external_torque(&envs[l]), m.reference_angle_rad())
-            {
-                return Ok(false);
-            }
+        for (l, m) in motors.iter().enumerate() {
+            self.torque.set(l, &envs[l], m.reference_angle_rad());
         }
         let mut s = State::default();
         for (l, m) in motors.iter().enumerate() {
