@@ -52,18 +52,51 @@ impl RogerRfa {
         qdd: &[f64; N_MOTION],
         lag: &[f64],
     ) -> [f64; 2] {
+        // This is on the hot path of every right-hand side: with the pole count a constant
+        // the loops unroll and lose their bounds checks (the same sums, so the same bits).
         let s1 = b / u;
+        match self.poles.len() {
+            1 => self.loads_n::<1>(s1, q, qd, qdd, lag),
+            2 => self.loads_n::<2>(s1, q, qd, qdd, lag),
+            3 => self.loads_n::<3>(s1, q, qd, qdd, lag),
+            4 => self.loads_n::<4>(s1, q, qd, qdd, lag),
+            _ => self.loads_any(s1, q, qd, qdd, &self.lags, lag),
+        }
+    }
+
+    #[inline(always)]
+    fn loads_n<const NP: usize>(
+        &self,
+        s1: f64,
+        q: &[f64; N_MOTION],
+        qd: &[f64; N_MOTION],
+        qdd: &[f64; N_MOTION],
+        lag: &[f64],
+    ) -> [f64; 2] {
+        let lags: &[Coeff; NP] = self.lags[..NP].try_into().expect("one matrix per pole");
+        self.loads_any(s1, q, qd, qdd, lags, &lag[..NP * N_MOTION])
+    }
+
+    #[inline(always)]
+    fn loads_any(
+        &self,
+        s1: f64,
+        q: &[f64; N_MOTION],
+        qd: &[f64; N_MOTION],
+        qdd: &[f64; N_MOTION],
+        lag_coeffs: &[Coeff],
+        lag: &[f64],
+    ) -> [f64; 2] {
         let s2 = s1 * s1;
-        // Summed pairwise, not in one running sum: this is on the hot path of every
-        // right-hand side, and a running sum is a chain of 4 (3 + n_poles) dependent adds.
+        // Summed pairwise, not in one running sum: a running sum is a chain of 4
+        // (3 + n_poles) dependent adds.
         let pairs = |t: [f64; N_MOTION]| (t[0] + t[1]) + (t[2] + t[3]);
         let mut out = [0.0; 2];
         for (r, o) in out.iter_mut().enumerate() {
             let motion = pairs(std::array::from_fn(|i| {
                 self.a0[r][i] * q[i] + self.a1[r][i] * s1 * qd[i] + self.a2[r][i] * s2 * qdd[i]
             }));
-            let lags = self
-                .lags
+            let lags = lag_coeffs
                 .iter()
                 .zip(lag.chunks_exact(N_MOTION))
                 .map(|(a, x)| pairs(std::array::from_fn(|i| a[r][i] * x[i])));
@@ -82,12 +115,48 @@ impl RogerRfa {
         lag: &[f64],
         dlag: &mut [f64],
     ) {
-        let ub = u / b;
-        for (j, g) in self.poles.iter().enumerate() {
-            let range = j * N_MOTION..(j + 1) * N_MOTION;
-            for ((d, x), v) in dlag[range.clone()].iter_mut().zip(&lag[range]).zip(qd) {
-                *d = v - ub * g * x;
-            }
+        let (ub, p) = (u / b, &self.poles);
+        match p.len() {
+            1 => lag_derivatives_n::<1>(p, ub, qd, lag, dlag),
+            2 => lag_derivatives_n::<2>(p, ub, qd, lag, dlag),
+            3 => lag_derivatives_n::<3>(p, ub, qd, lag, dlag),
+            4 => lag_derivatives_n::<4>(p, ub, qd, lag, dlag),
+            _ => lag_derivatives_any(p, ub, qd, lag, dlag),
+        }
+    }
+}
+
+/// [`RogerRfa::lag_derivatives`] with `NP` poles (loops of constant length).
+#[inline(always)]
+fn lag_derivatives_n<const NP: usize>(
+    poles: &[f64],
+    ub: f64,
+    qd: &[f64; N_MOTION],
+    lag: &[f64],
+    dlag: &mut [f64],
+) {
+    let poles: &[f64; NP] = poles.try_into().expect("NP poles");
+    lag_derivatives_any(
+        poles,
+        ub,
+        qd,
+        &lag[..NP * N_MOTION],
+        &mut dlag[..NP * N_MOTION],
+    );
+}
+
+#[inline(always)]
+fn lag_derivatives_any(
+    poles: &[f64],
+    ub: f64,
+    qd: &[f64; N_MOTION],
+    lag: &[f64],
+    dlag: &mut [f64],
+) {
+    for (j, g) in poles.iter().enumerate() {
+        let range = j * N_MOTION..(j + 1) * N_MOTION;
+        for ((d, x), v) in dlag[range.clone()].iter_mut().zip(&lag[range]).zip(qd) {
+            *d = v - ub * g * x;
         }
     }
 }
@@ -525,4 +594,55 @@ fn nelder_mead(f: &dyn Fn(&[f64]) -> f64, x0: &[f64], step: f64, search: PoleSea
         .min_by(|&a, &b| fv[a].total_cmp(&fv[b]))
         .unwrap_or(0);
     simplex[ib].clone()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernels of constant pole count give the bits of the general loop, and both match
+    /// a plain sum of the Roger form to rounding, for 1 to 6 poles.
+    #[test]
+    fn unrolled_kernels_match_the_general_loop() {
+        let c = |k: usize| -> Coeff {
+            std::array::from_fn(|r| std::array::from_fn(|i| ((k * 8 + r * 4 + i) as f64).sin()))
+        };
+        let (u, b) = (7.3, 0.74);
+        let q = [0.01, -0.02, 0.03, 0.015];
+        let qd = [0.2, -0.1, 0.4, -0.3];
+        let qdd = [0.0, 0.0, 2.0, -1.5];
+        for np in 1..=6 {
+            let rfa = RogerRfa {
+                poles: (0..np).map(|p| 0.2 + 0.3 * p as f64).collect(),
+                a0: c(0),
+                a1: c(1),
+                a2: c(2),
+                lags: (0..np).map(|p| c(3 + p)).collect(),
+            };
+            let lag: Vec<f64> = (0..np * N_MOTION).map(|k| (k as f64 * 0.7).cos()).collect();
+            let s1 = b / u;
+            let general = rfa.loads_any(s1, &q, &qd, &qdd, &rfa.lags, &lag);
+            assert_eq!(rfa.loads(u, b, &q, &qd, &qdd, &lag), general, "{np} poles");
+            for r in 0..2 {
+                let mut plain = 0.0;
+                for i in 0..N_MOTION {
+                    plain += rfa.a0[r][i] * q[i]
+                        + rfa.a1[r][i] * s1 * qd[i]
+                        + rfa.a2[r][i] * s1 * s1 * qdd[i];
+                    for p in 0..np {
+                        plain += rfa.lags[p][r][i] * lag[p * N_MOTION + i];
+                    }
+                }
+                assert!((plain - general[r]).abs() < 1e-13, "{np} poles, row {r}");
+            }
+            let (mut fast, mut any) = (vec![0.0; lag.len()], vec![0.0; lag.len()]);
+            rfa.lag_derivatives(u, b, &qd, &lag, &mut fast);
+            lag_derivatives_any(&rfa.poles, u / b, &qd, &lag, &mut any);
+            assert_eq!(fast, any, "{np} poles");
+            for (k, d) in fast.iter().enumerate() {
+                let (p, i) = (k / N_MOTION, k % N_MOTION);
+                assert!((d - (qd[i] - u / b * rfa.poles[p] * lag[k])).abs() < 1e-15);
+            }
+        }
+    }
 }
