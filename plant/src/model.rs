@@ -119,7 +119,7 @@ pub struct FlapPair<T> {
 }
 
 /// Motion of every flap, one pair per section (section order of the model).
-#[derive(Debug, PartialEq, Default)]
+#[derive(Debug, Default)]
 pub struct FlapInputs {
     /// `sections[j]`: the flaps of section j.
     pub sections: Vec<FlapPair<FlapMotion>>,
@@ -146,8 +146,33 @@ impl FlapInputs {
     }
 }
 
+/// `a == b` as the derived `PartialEq` has it (`f64`'s `==` element by element), without a
+/// branch per element: the exact integrator compares the held input at every interval.
+fn all_equal(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(true, |ok, (x, y)| ok & (x == y))
+}
+
+// As the derived `PartialEq`, without a branch per value ([`all_equal`]).
+impl PartialEq for FlapInputs {
+    fn eq(&self, other: &Self) -> bool {
+        let same = |a: &FlapMotion, b: &FlapMotion| {
+            (a.angle_rad == b.angle_rad)
+                & (a.rate_rad_s == b.rate_rad_s)
+                & (a.accel_rad_s2 == b.accel_rad_s2)
+        };
+        self.sections.len() == other.sections.len()
+            && self
+                .sections
+                .iter()
+                .zip(&other.sections)
+                .fold(true, |ok, (a, b)| {
+                    ok & same(&a.leading, &b.leading) & same(&a.trailing, &b.trailing)
+                })
+    }
+}
+
 /// Local mean wind of every section (U = 0: no aerodynamic load).
-#[derive(Debug, PartialEq, Default)]
+#[derive(Debug, Default)]
 pub struct SectionWinds {
     /// `speed_m_s[j]`: wind speed at section j, m/s, ≥ 0.
     pub speed_m_s: Vec<f64>,
@@ -169,6 +194,13 @@ impl Clone for SectionWinds {
     fn clone_from(&mut self, source: &Self) {
         self.speed_m_s.clone_from(&source.speed_m_s);
         self.incidence_rad.clone_from(&source.incidence_rad);
+    }
+}
+
+impl PartialEq for SectionWinds {
+    fn eq(&self, other: &Self) -> bool {
+        all_equal(&self.speed_m_s, &other.speed_m_s)
+            && all_equal(&self.incidence_rad, &other.incidence_rad)
     }
 }
 
@@ -758,5 +790,47 @@ impl DeckConfig {
         AeroelasticDeck::new(structure, sections, rfa, self.aero, self.locks)
             .map_err(|e| e.within("effects"))?
             .with_effects(ActiveEffects::from_effects(effects, external))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The hand-written equalities keep `f64`'s `==` (−0 equals 0, NaN equals nothing) and
+    /// tell every value and a differing length apart.
+    #[test]
+    fn input_equality_is_the_derived_one() {
+        let mut a = FlapInputs::zeros(4);
+        let b = FlapInputs::zeros(4);
+        assert_eq!(a, b);
+        a.sections[3].trailing.accel_rad_s2 = -0.0;
+        assert_eq!(a, b);
+        for j in 0..4 {
+            for k in 0..6 {
+                let mut c = FlapInputs::zeros(4);
+                let p = &mut c.sections[j];
+                let m = if k < 3 {
+                    &mut p.leading
+                } else {
+                    &mut p.trailing
+                };
+                *[&mut m.angle_rad, &mut m.rate_rad_s, &mut m.accel_rad_s2][k % 3] = 1e-300;
+                assert_ne!(c, b, "section {j}, value {k}");
+            }
+        }
+        a.sections[0].leading.angle_rad = f64::NAN;
+        assert_ne!(a, a.clone());
+        assert_ne!(FlapInputs::zeros(3), b);
+
+        let w = SectionWinds::uniform(4, 10.0);
+        assert_eq!(w, SectionWinds::uniform(4, 10.0));
+        assert_ne!(w, SectionWinds::uniform(3, 10.0));
+        let mut v = SectionWinds::uniform(4, 10.0);
+        v.speed_m_s[2] = 10.000000001;
+        assert_ne!(v, w);
+        let mut v = SectionWinds::uniform(4, 10.0);
+        v.incidence_rad = vec![0.0, 0.0, 0.0, 1e-9];
+        assert_ne!(v, w);
     }
 }

@@ -199,6 +199,44 @@ fn mat_vec(g: &Padded, w: &[f64], out: &mut [f64]) {
     mat_vec_kernel(g, w, out);
 }
 
+/// `x = g x + c` (`scratch`: a vector of `x`'s length): with AVX-512 and at most 64 rows in
+/// place, the sum added as the accumulators are stored ([`mat_vec_whole`] reads all of `x`
+/// before it writes); otherwise `x` is copied to `scratch` first. The bits of [`mat_vec`]
+/// followed by the sum.
+fn affine_step(g: &Padded, x: &mut [f64], c: &[f64], scratch: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if g.rows <= 64 && std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F (checked just above).
+        unsafe { affine_step_avx512(g, x, c) };
+        return;
+    }
+    scratch.copy_from_slice(x);
+    mat_vec(g, scratch, x);
+    for (xi, ci) in x.iter_mut().zip(c) {
+        *xi += ci;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn affine_step_avx512(g: &Padded, x: &mut [f64], c: &[f64]) {
+    let add = |x: &mut [f64], sums: &[f64]| {
+        for ((xi, si), ci) in x.iter_mut().zip(sums).zip(c) {
+            *xi = si + ci;
+        }
+    };
+    match g.rows {
+        8 => add(x, &mat_vec_sums::<8>(g, x)),
+        16 => add(x, &mat_vec_sums::<16>(g, x)),
+        24 => add(x, &mat_vec_sums::<24>(g, x)),
+        32 => add(x, &mat_vec_sums::<32>(g, x)),
+        40 => add(x, &mat_vec_sums::<40>(g, x)),
+        48 => add(x, &mat_vec_sums::<48>(g, x)),
+        56 => add(x, &mat_vec_sums::<56>(g, x)),
+        _ => add(x, &mat_vec_sums::<64>(g, x)),
+    }
+}
+
 /// Up to 64 padded rows: the whole column's accumulators fit AVX-512's 32 registers.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
@@ -226,6 +264,13 @@ unsafe fn mat_vec_avx2(g: &Padded, w: &[f64], out: &mut [f64]) {
 /// in pairs (with AVX-512, 40 rows: 1.5–2× faster than the blocks of [`R`]).
 #[inline(always)]
 fn mat_vec_whole<const ROWS: usize>(g: &Padded, w: &[f64], out: &mut [f64]) {
+    let sums = mat_vec_sums::<ROWS>(g, w);
+    out.copy_from_slice(&sums[..out.len()]);
+}
+
+/// The row sums of [`mat_vec_whole`] (all `ROWS` of them, the padding's zeros included).
+#[inline(always)]
+fn mat_vec_sums<const ROWS: usize>(g: &Padded, w: &[f64]) -> [f64; ROWS] {
     assert_eq!(g.rows, ROWS);
     assert_eq!(g.data.len(), ROWS * w.len(), "matrix and vector sizes");
     let (mut even, mut odd) = ([0.0; ROWS], [0.0; ROWS]);
@@ -244,9 +289,7 @@ fn mat_vec_whole<const ROWS: usize>(g: &Padded, w: &[f64], out: &mut [f64]) {
             even[i] += c0[i] * wk;
         }
     }
-    for (i, o) in out.iter_mut().enumerate() {
-        *o = even[i] + odd[i];
-    }
+    std::array::from_fn(|i| even[i] + odd[i])
 }
 
 #[inline(always)]
@@ -321,11 +364,7 @@ where
                 self.c_ready = true;
             }
             // Φ x + c
-            self.e.copy_from_slice(x);
-            mat_vec(&self.maps[i].phi, &self.e, x);
-            for (xi, ci) in x.iter_mut().zip(&self.c) {
-                *xi += ci;
-            }
+            affine_step(&self.maps[i].phi, x, &self.c, &mut self.e);
         }
         self.count += 1;
         Ok(())
@@ -356,6 +395,12 @@ mod tests {
                 let plain: f64 = (0..n).map(|k| m[(i, k)] * w[k]).sum();
                 assert!((plain - fast[i]).abs() < 1e-13, "n = {n}, row {i}");
             }
+            // x = g x + c in place: the product's bits, then the sum
+            let c: Vec<f64> = (0..n).map(|k| (k as f64 * 0.9).sin()).collect();
+            let (mut x, mut scratch) = (w.clone(), vec![0.0; n]);
+            affine_step(&g, &mut x, &c, &mut scratch);
+            let sum: Vec<f64> = portable.iter().zip(&c).map(|(p, c)| p + c).collect();
+            assert_eq!(x, sum, "n = {n}");
         }
     }
 }
