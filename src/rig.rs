@@ -284,7 +284,9 @@ impl DiscreteParts<DeckPlant> for RigParts {
                 .flap_reactions_from_accelerations(&acc, &mut self.reactions);
         }
         let dt = self.actuator_period_s;
-        for j in 0..n {
+        // Each flap's environment, when an actuator reads it.
+        let read = self.actuators.uses_environment();
+        for j in (0..n).filter(|_| read) {
             let ws = self.wind_sample.per_section[j];
             for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
                 let i = flap_index(edge, j);

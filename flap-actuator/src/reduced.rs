@@ -167,20 +167,26 @@ impl FlapActuator for SecondOrderLagActuator {
 /// differences of the setpoint over the plant step.
 #[derive(Debug, Clone)]
 pub struct IdealActuator {
-    limits: Limits,
+    /// The software limit, rad.
+    limit_rad: f64,
     angle_rad: f64,
     rate_rad_s: f64,
     accel_rad_s2: f64,
+    /// The last step, s, and its reciprocal (one division per step length, not per step).
+    dt_s: f64,
+    per_s: f64,
 }
 
 impl IdealActuator {
     /// At rest at 0 rad.
     pub fn new(limits: Limits) -> Self {
         IdealActuator {
-            limits,
+            limit_rad: limits.software_limit_deg.to_radians(),
             angle_rad: 0.0,
             rate_rad_s: 0.0,
             accel_rad_s2: 0.0,
+            dt_s: f64::NAN,
+            per_s: f64::NAN,
         }
     }
 
@@ -199,11 +205,14 @@ impl FlapActuator for IdealActuator {
         setpoint_rad: f64,
         _env: &FlapEnvironment,
     ) -> Result<FlapState, ActuatorError> {
-        check_positive("dt_s", dt_s)?;
-        let lim = self.limits.software_limit_deg.to_radians();
+        if dt_s != self.dt_s {
+            check_positive("dt_s", dt_s)?;
+            (self.dt_s, self.per_s) = (dt_s, 1.0 / dt_s);
+        }
+        let lim = self.limit_rad;
         let a = setpoint_rad.clamp(-lim, lim);
-        // one division, off the chain of the two differences
-        let per_s = 1.0 / dt_s;
+        // one multiplication by the reciprocal, off the chain of the two differences
+        let per_s = self.per_s;
         let rate = (a - self.angle_rad) * per_s;
         self.accel_rad_s2 = (rate - self.rate_rad_s) * per_s;
         self.rate_rad_s = rate;
