@@ -3,7 +3,7 @@
 //! For a held input `u`, `dx/dt = A x + b` with `A = A(u)`, `b = b(u)` constant over the
 //! interval, so `x(t + h) = Φ x(t) + Ψ b` with `Φ = e^{A h}` and `Ψ = ∫₀ʰ e^{A s} ds`, both
 //! read from one matrix exponential of the augmented matrix `[[A h, I h], [0, 0]]`, whose
-//! top row is `[Φ, Ψ]` (Van Loan). `A` is probed column by column from the right-hand side
+//! top row is `[Φ, Ψ]` (Van Loan; computed on that block form, [`crate::expm`]). `A` is probed column by column from the right-hand side
 //! (`A e_j = f(e_j) − f(0)`), checked for affinity at one more state, and rebuilt only when
 //! the input changes it; `[Φ, Ψ]` is kept for each interval length met.
 //!
@@ -134,25 +134,20 @@ impl<I: Clone> LinearExact<I> {
     }
 
     /// Index in `maps` of `Φ`, `Ψ` for an interval of `steps` base steps (computed once per
-    /// probed `A`).
-    fn map_index(&mut self, steps: u64) -> usize {
+    /// probed `A`, [`crate::expm`]).
+    fn map_index(&mut self, steps: u64) -> Result<usize, String> {
         if let Some(i) = self.maps.iter().position(|m| m.steps == steps) {
-            return i;
+            return Ok(i);
         }
-        let n = self.e.len();
         let h = steps as f64 * self.base_dt_s;
-        let mut m = DMatrix::zeros(2 * n, 2 * n);
-        m.view_mut((0, 0), (n, n)).copy_from(&(&self.a * h));
-        for i in 0..n {
-            m[(i, n + i)] = h;
-        }
-        let e = m.exp();
+        let (phi, psi) = crate::expm::phi_psi(&self.a, h)
+            .ok_or_else(|| format!("the exponential of the state matrix over {h} s failed"))?;
         self.maps.push(Map {
             steps,
-            phi: Padded::new(&e.view((0, 0), (n, n)).into_owned()),
-            psi: Padded::new(&e.view((0, n), (n, n)).into_owned()),
+            phi: Padded::new(&phi),
+            psi: Padded::new(&psi),
         });
-        self.maps.len() - 1
+        Ok(self.maps.len() - 1)
     }
 }
 
@@ -350,14 +345,14 @@ where
             self.forced_steps = steps;
             self.c_ready = false;
             // x + Ψ f(x)
-            let i = self.map_index(steps);
+            let i = self.map_index(steps)?;
             plant.rhs(t_s, x, u, &mut self.f);
             mat_vec(&self.maps[i].psi, &self.f, &mut self.e);
             for (xi, di) in x.iter_mut().zip(&self.e) {
                 *xi += di;
             }
         } else {
-            let i = self.map_index(steps);
+            let i = self.map_index(steps)?;
             if !self.c_ready {
                 self.forcing(plant, t_s, u);
                 mat_vec(&self.maps[i].psi, &self.b, &mut self.c);

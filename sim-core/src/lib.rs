@@ -10,6 +10,7 @@ mod adaptive;
 pub mod engine;
 pub mod error;
 mod exact;
+mod expm;
 pub mod rk4;
 pub mod safety;
 pub mod schedule;
