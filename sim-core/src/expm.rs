@@ -19,11 +19,14 @@ struct Affine {
     c: f64,
 }
 
+// Few allocations: the exact integrator's set-up is counted (`tests/it_speed.rs`).
 impl Affine {
     fn mul(&self, o: &Affine) -> Affine {
+        let mut y = &self.x * &o.y;
+        y.zip_apply(&self.y, |a, b| *a += b * o.c);
         Affine {
             x: &self.x * &o.x,
-            y: &self.x * &o.y + &self.y * o.c,
+            y,
             c: self.c * o.c,
         }
     }
@@ -37,19 +40,18 @@ impl Affine {
             c: 0.0,
         };
         for &(k, t) in terms {
-            out.x += &t.x * k;
-            out.y += &t.y * k;
+            out.x.zip_apply(&t.x, |a, b| *a += b * k);
+            out.y.zip_apply(&t.y, |a, b| *a += b * k);
             out.c += k * t.c;
         }
         out
     }
 
-    fn scaled(&self, k: f64) -> Affine {
-        Affine {
-            x: &self.x * k,
-            y: &self.y * k,
-            c: self.c * k,
-        }
+    fn scaled(mut self, k: f64) -> Affine {
+        self.x *= k;
+        self.y *= k;
+        self.c *= k;
+        self
     }
 
     /// The one-norm (largest column sum) of the whole `[[x, y], [0, c I]]`.
@@ -115,6 +117,7 @@ pub(crate) fn phi_psi(a: &DMatrix<f64>, h: f64) -> Option<(DMatrix<f64>, DMatrix
         0
     };
     let k = 2f64.powi(-s);
+    drop(m8);
     let (m, m2, m4, m6) = (
         m.scaled(k),
         m2.scaled(k.powi(2)),
@@ -137,9 +140,12 @@ pub(crate) fn phi_psi(a: &DMatrix<f64>, h: f64) -> Option<(DMatrix<f64>, DMatrix
     let p = Affine::combine(&[(1.0, &v), (1.0, &u)]);
     let q = Affine::combine(&[(1.0, &v), (-1.0, &u)]);
     let lu = q.x.lu();
+    let mut y = p.y;
+    let ratio = p.c / q.c;
+    y.zip_apply(&q.y, |a, b| *a -= b * ratio);
     let mut r = Affine {
         x: lu.solve(&p.x)?,
-        y: lu.solve(&(&p.y - &q.y * (p.c / q.c)))?,
+        y: lu.solve(&y)?,
         c: p.c / q.c,
     };
     for _ in 0..s {
