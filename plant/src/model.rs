@@ -357,11 +357,13 @@ impl AeroelasticDeck {
     /// column; c_αh in the pitch row, heave column), the right-hand-side effects are kept for
     /// [`Self::rhs`]. A list with nothing for the right-hand side leaves `rhs` untouched.
     pub fn with_effects(mut self, effects: ActiveEffects) -> Result<Self> {
-        if !effects.external.is_empty() && self.sections.len() > MAX_SECTIONS {
+        let per_flap = !effects.external.is_empty() || effects.wake_shadowing.is_some();
+        if per_flap && self.sections.len() > MAX_SECTIONS {
             return Err(PlantError::Inconsistent {
                 field: "effects".into(),
                 reason: format!(
-                    "effect plugins support up to {MAX_SECTIONS} sections, the deck has {}",
+                    "effect plugins and wake shadowing support up to {MAX_SECTIONS} sections, \
+                     the deck has {}",
                     self.sections.len()
                 ),
             });

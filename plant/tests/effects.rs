@@ -506,3 +506,46 @@ fn external_effects_add_forces_and_scale_flaps() {
     }
     assert!(ActiveEffects::default().rhs_is_empty());
 }
+
+/// Wake shadowing (a per-flap factor) on a deck of more sections than the effects support is
+/// refused with the reason, as effect plugins are; without it such a deck builds and its
+/// right-hand side is finite and loads the deck.
+#[test]
+fn per_flap_effects_refuse_more_than_eight_sections() {
+    let n = 9;
+    let sections: Vec<plant::Section> = (0..n)
+        .map(|j| plant::Section {
+            y_m: 0.45 * (j as f64 - 4.0),
+            ..plant::section::smartbridge_sections(None)[0].clone()
+        })
+        .collect();
+    let cfg = DeckConfig {
+        sections: SectionsConfig::Custom(sections),
+        ..config(StructurePreset::Table10_2, None)
+    };
+    let rfa = vec![common::test_rfa(); n];
+    let shadow = Effect::WakeShadowing {
+        strength: 0.4,
+        reference_deg: 10.0,
+    };
+    let e = cfg
+        .build_with_effects(rfa.clone(), &[shadow], vec![])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("wake shadowing support up to 8 sections, the deck has 9"),
+        "{e}"
+    );
+    let deck = cfg.build(rfa).unwrap();
+    let x: Vec<f64> = (0..deck.n_states())
+        .map(|k| 1e-3 * (k as f64).sin())
+        .collect();
+    let mut dx = vec![0.0; x.len()];
+    deck.rhs(
+        &x,
+        &FlapInputs::zeros(n),
+        &SectionWinds::uniform(n, 9.0),
+        &mut dx,
+    );
+    assert!(dx.iter().all(|v| v.is_finite()) && dx[3..6].iter().any(|v| *v != 0.0));
+}
