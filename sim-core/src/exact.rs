@@ -3,9 +3,10 @@
 //! For a held input `u`, `dx/dt = A x + b` with `A = A(u)`, `b = b(u)` constant over the
 //! interval, so `x(t + h) = Φ x(t) + Ψ b` with `Φ = e^{A h}` and `Ψ = ∫₀ʰ e^{A s} ds`, both
 //! read from one matrix exponential of the augmented matrix `[[A h, I h], [0, 0]]`, whose
-//! top row is `[Φ, Ψ]` (Van Loan; computed on that block form, [`crate::expm`]). `A` is probed column by column from the right-hand side
-//! (`A e_j = f(e_j) − f(0)`), checked for affinity at one more state, and rebuilt only when
-//! the input changes it; `[Φ, Ψ]` is kept for each interval length met.
+//! top row is `[Φ, Ψ]` (Van Loan; computed on that block form, [`crate::expm`]). `A` is
+//! probed column by column from the right-hand side (`A e_j = f(e_j) − f(0)`), checked for
+//! affinity at one more state, and rebuilt only when the input changes it; `[Φ, Ψ]` is kept
+//! for each interval length met.
 //!
 //! Per interval the cost is one `n × n` matrix–vector product. An interval whose input (or
 //! length) differs from the last one's is stepped as `x + Ψ f(x)`: since `Ψ A = Φ − I`,
@@ -195,9 +196,9 @@ fn mat_vec(g: &Padded, w: &[f64], out: &mut [f64]) {
 }
 
 /// `x = g x + c` (`scratch`: a vector of `x`'s length): with AVX-512 and at most 64 rows in
-/// place, the sum added as the accumulators are stored ([`mat_vec_whole`] reads all of `x`
-/// before it writes); otherwise `x` is copied to `scratch` first. The bits of [`mat_vec`]
-/// followed by the sum.
+/// place, the sum added as the accumulators are stored ([`mat_vec_sums`] reads all of `x`
+/// before anything is written); otherwise `x` is copied to `scratch` first. The bits of
+/// [`mat_vec`] followed by the sum.
 fn affine_step(g: &Padded, x: &mut [f64], c: &[f64], scratch: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if g.rows <= 64 && std::arch::is_x86_feature_detected!("avx512f") {
@@ -375,7 +376,8 @@ mod tests {
     use super::*;
 
     /// The dispatched product (AVX2 where present) gives the bits of the portable kernel,
-    /// and both equal the plain sum to rounding, for sizes around the block size.
+    /// and both equal the plain sum to rounding, for sizes around the block size; the
+    /// in-place step gives the product's bits plus the sum.
     #[test]
     fn product_kernels_agree_bit_for_bit() {
         for n in [1, 2, 7, 8, 9, 38, 39, 57, 64, 65] {

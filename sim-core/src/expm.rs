@@ -1,10 +1,10 @@
 //! `Φ = e^{A h}` and `Ψ = ∫₀ʰ e^{A s} ds` of an `n × n` matrix `A`, for the exact integrator.
 //!
-//! Both are the top row of the exponential of the augmented matrix `M = [[A h, I h], [0, 0]]`
-//! (Van Loan). Every power and every rational function of `M` keeps its form `[[X, Y], [0, c I]]`,
-//! so the exponential is computed on that form: a product costs two `n × n` products instead
-//! of one `2n × 2n` product (a quarter of the arithmetic), and the Padé solve is one `n × n`
-//! factorization. The method is scaling and squaring with the degree-13 Padé approximant
+//! Both are the top row of the exponential of the augmented matrix
+//! `M = [[A h, I h], [0, 0]]` (Van Loan). Every power and every rational function of `M` keeps
+//! its form `[[X, Y], [0, c I]]`, so the exponential is computed on that form: a product costs
+//! two `n × n` products instead of one `2n × 2n` product (a quarter of the arithmetic), and
+//! the Padé solve is one `n × n` factorization. The method is scaling and squaring with the degree-13 Padé approximant
 //! (Higham 2005, "The scaling and squaring method for the matrix exponential revisited"):
 //! `M / 2^s`, `r₁₃`, then `s` squarings, with `s` from the norms of `M⁶` and `M⁸` as in Al-Mohy
 //! and Higham 2009 ("A new scaling and squaring algorithm for the matrix exponential").
@@ -12,7 +12,6 @@
 use nalgebra::DMatrix;
 
 /// `[[x, y], [0, c I]]`.
-#[derive(Clone)]
 struct Affine {
     x: DMatrix<f64>,
     y: DMatrix<f64>,
@@ -54,12 +53,20 @@ impl Affine {
         self
     }
 
-    /// The one-norm (largest column sum) of the whole `[[x, y], [0, c I]]`.
+    /// The one-norm (largest column sum) of the whole `[[x, y], [0, c I]]`; NaN if an entry
+    /// is (a product that overflowed).
     fn norm1(&self) -> f64 {
         let col = |c: nalgebra::DVectorView<f64>| c.iter().map(|v| v.abs()).sum::<f64>();
-        let left = self.x.column_iter().map(col).fold(0.0, f64::max);
-        let right = self.y.column_iter().map(col).fold(0.0, f64::max);
-        left.max(right + self.c.abs())
+        let max = |a: f64, b: f64| {
+            if a.is_nan() || b.is_nan() {
+                f64::NAN
+            } else {
+                a.max(b)
+            }
+        };
+        let left = self.x.column_iter().map(col).fold(0.0, max);
+        let right = self.y.column_iter().map(col).fold(0.0, max);
+        max(left, right + self.c.abs())
     }
 
     fn identity(n: usize) -> Affine {
@@ -92,7 +99,8 @@ const B13: [f64; 14] = [
 /// θ₁₃: the largest one-norm for which `r₁₃` is accurate to double precision (Higham 2005).
 const THETA_13: f64 = 5.371920351148152;
 
-/// `(Φ, Ψ)` of `a` over `h` (see the module doc); `None` for a non-finite `a` or `h`.
+/// `(Φ, Ψ)` of `a` over `h` (see the module doc); `None` for a non-finite `a` or `h` (or a
+/// singular Padé denominator, which a finite `a h` does not give).
 pub(crate) fn phi_psi(a: &DMatrix<f64>, h: f64) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
     let n = a.nrows();
     if !(h.is_finite() && a.iter().all(|v| v.is_finite())) {
@@ -107,10 +115,17 @@ pub(crate) fn phi_psi(a: &DMatrix<f64>, h: f64) -> Option<(DMatrix<f64>, DMatrix
     let m4 = m2.mul(&m2);
     let m6 = m4.mul(&m2);
     let m8 = m4.mul(&m4);
-    // The scaling from ‖M⁶‖^(1/6) and ‖M⁸‖^(1/8) rather than ‖M‖ (Al-Mohy and Higham 2009,
-    // Algorithm 5.1): a non-normal M (a structure's stiffness over its mass) is not
-    // over-scaled, and fewer squarings lose less to rounding.
-    let eta = m6.norm1().powf(1.0 / 6.0).max(m8.norm1().powf(1.0 / 8.0));
+    // The scaling from ‖M⁶‖^(1/6) and ‖M⁸‖^(1/8) rather than ‖M‖ (η₃ of Al-Mohy and Higham
+    // 2009, Algorithm 5.1, never below the η₅ it takes; its ℓ correction is left out, and
+    // the tests compare a stiff non-normal matrix with the full exponential): a non-normal M
+    // (a structure's stiffness over its mass) is not over-scaled, and fewer squarings lose
+    // less to rounding. Powers that overflow fall back to ‖M‖.
+    let (d6, d8) = (m6.norm1().powf(1.0 / 6.0), m8.norm1().powf(1.0 / 8.0));
+    let overflow = !(d6.is_finite() && d8.is_finite());
+    let eta = if overflow { m.norm1() } else { d6.max(d8) };
+    if !eta.is_finite() {
+        return None;
+    }
     let s = if eta > THETA_13 {
         (eta / THETA_13).log2().ceil() as i32
     } else {
@@ -118,12 +133,20 @@ pub(crate) fn phi_psi(a: &DMatrix<f64>, h: f64) -> Option<(DMatrix<f64>, DMatrix
     };
     let k = 2f64.powi(-s);
     drop(m8);
-    let (m, m2, m4, m6) = (
-        m.scaled(k),
-        m2.scaled(k.powi(2)),
-        m4.scaled(k.powi(4)),
-        m6.scaled(k.powi(6)),
-    );
+    let (m, m2, m4, m6) = if overflow {
+        let m = m.scaled(k);
+        let m2 = m.mul(&m);
+        let m4 = m2.mul(&m2);
+        let m6 = m4.mul(&m2);
+        (m, m2, m4, m6)
+    } else {
+        (
+            m.scaled(k),
+            m2.scaled(k.powi(2)),
+            m4.scaled(k.powi(4)),
+            m6.scaled(k.powi(6)),
+        )
+    };
     let b = &B13;
     let id = Affine::identity(n);
     let u_inner = Affine::combine(&[(b[13], &m6), (b[11], &m4), (b[9], &m2)]);
@@ -146,7 +169,7 @@ pub(crate) fn phi_psi(a: &DMatrix<f64>, h: f64) -> Option<(DMatrix<f64>, DMatrix
     let mut r = Affine {
         x: lu.solve(&p.x)?,
         y: lu.solve(&y)?,
-        c: p.c / q.c,
+        c: ratio,
     };
     for _ in 0..s {
         r = r.mul(&r);
@@ -250,5 +273,12 @@ mod tests {
             }
         }
         assert!(phi_psi(&DMatrix::from_element(2, 2, f64::NAN), 1e-3).is_none());
+        // powers beyond the range of f64: scaled by ‖M‖ (Φ = 0, Ψ = A⁻¹ to rounding)
+        let (phi, psi) = phi_psi(&(DMatrix::identity(2, 2) * -1e200), 1.0).unwrap();
+        assert_eq!(phi, DMatrix::zeros(2, 2));
+        assert!(
+            rel(&psi, &(DMatrix::identity(2, 2) * 1e-200)) < 1e-12,
+            "{psi}"
+        );
     }
 }
