@@ -272,10 +272,12 @@ impl DiscreteParts<DeckPlant> for RigParts {
             self.input.winds.speed_m_s[j] = ws.speed_mps;
             self.input.winds.incidence_rad[j] = ws.incidence_rad;
         }
+        // The flaps' reactions and environments are built only when an actuator reads its
+        // environment (the ideal ones do not).
+        let read = self.actuators.uses_environment();
         // Deck accelerations with the flap motion held so far: the reaction on the flaps (a
-        // deck solve, skipped when no actuator reads its environment, e.g. all ideal, or
-        // without flap inertia, when every reaction is zero).
-        if self.actuators.uses_environment() && plant.deck.has_flap_inertia() {
+        // deck solve, skipped without flap inertia, when every reaction is zero).
+        if read && plant.deck.has_flap_inertia() {
             let acc = plant
                 .deck
                 .accelerations(x, &self.input.flaps, &self.input.winds);
@@ -284,8 +286,6 @@ impl DiscreteParts<DeckPlant> for RigParts {
                 .flap_reactions_from_accelerations(&acc, &mut self.reactions);
         }
         let dt = self.actuator_period_s;
-        // Each flap's environment, when an actuator reads it.
-        let read = self.actuators.uses_environment();
         for j in (0..n).filter(|_| read) {
             let ws = self.wind_sample.per_section[j];
             for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
