@@ -6,9 +6,15 @@
 //! In time, with q = [h/B, α, α_t, α_l] and the local wind speed U of a section, the loads per
 //! unit span are
 //!
-//!   [L/(q_d B), M/(q_d B²)] = A0 q + A1 (B/U) q̇ + A2 (B/U)² q̈ + Σ_j A_{3+j} x_j,   q_d = ½ρU²
+//!   [L/(q_d B), M/(q_d B²)] = A0 q + A1 (B/U) q̇ + A2 (B/U)² q̈ + Σ_j U_j y_j,   q_d = ½ρU²
 //!
-//! with one lag vector x_j ∈ R⁴ per pole obeying ẋ_j = q̇ − (U/B) γ_j x_j.
+//! with each lag matrix factored as A_{3+j} = U_j V_j (U_j 2 × r, V_j r × 4) and r lag states
+//! y_j per pole obeying ẏ_j = V_j q̇ − (U/B) γ_j y_j ([`LagRealization`]). A matrix commutes
+//! with the scalar filter p/(p + γ_j), so this is the transfer function of the form with one
+//! lag vector x_j ∈ R⁴ per pole (ẋ_j = q̇ − (U/B) γ_j x_j, loads Σ_j A_{3+j} x_j; y_j = V_j x_j)
+//! with r ≤ 2 states per pole instead of 4: r = 2 keeps the lagged lift and moment
+//! (U_j = I, V_j = A_{3+j}); r = 1 when every lag matrix has rank one (the flat plate: its
+//! circulatory moment is its circulatory lift times an arm).
 
 use crate::derivatives::{DerivativeSet, N_MOTION, transfer_matrix};
 use nalgebra::{DMatrix, DVector};
@@ -32,15 +38,110 @@ pub struct RogerRfa {
 }
 
 impl RogerRfa {
-    /// Number of lag states of one section: 4 per pole.
+    /// The time-domain realization with the fewest lag states the lag matrices allow.
+    pub fn realize(&self) -> LagRealization {
+        LagRealization::new(self)
+    }
+}
+
+/// A lag matrix is taken as rank one, u vᵀ, when it deviates from u vᵀ by at most this much
+/// of its largest element (a product u vᵀ evaluated in floating point is within a few units
+/// in the last place).
+const RANK_ONE_TOL: f64 = 1e-13;
+
+/// The time-domain realization of a [`RogerRfa`] (module docs): r lag states per pole, the
+/// same r for every pole, r = the largest rank of the lag matrices (0, 1 or 2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LagRealization {
+    poles: Vec<f64>,
+    rank: usize,
+    a0: Coeff,
+    a1: Coeff,
+    a2: Coeff,
+    /// U_j (a column) per pole when r = 1; U_j = I when r = 2.
+    outputs: Vec<[f64; 2]>,
+    /// V_j per pole: rows `..r` used.
+    inputs: Vec<Coeff>,
+}
+
+/// u, v with `a` = u vᵀ when `a` has rank at most one (u = 0 for a zero matrix): v is the row
+/// with the largest element and u's entry for it is 1.
+fn rank_one(a: &Coeff) -> Option<([f64; 2], [f64; N_MOTION])> {
+    let max = |row: &[f64; N_MOTION]| row.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let (m0, m1) = (max(&a[0]), max(&a[1]));
+    if m0.max(m1) == 0.0 {
+        return Some(([0.0; 2], [0.0; N_MOTION]));
+    }
+    let p = usize::from(m1 > m0);
+    let v = a[p];
+    let vv: f64 = v.iter().map(|x| x * x).sum();
+    let ratio = a[1 - p].iter().zip(&v).map(|(x, y)| x * y).sum::<f64>() / vv;
+    let worst = a[1 - p]
+        .iter()
+        .zip(&v)
+        .fold(0.0_f64, |w, (x, y)| w.max((x - ratio * y).abs()));
+    (worst.is_finite() && worst <= RANK_ONE_TOL * m0.max(m1)).then(|| {
+        let mut u = [ratio; 2];
+        u[p] = 1.0;
+        (u, v)
+    })
+}
+
+impl LagRealization {
+    fn new(rfa: &RogerRfa) -> Self {
+        let factors: Option<Vec<_>> = rfa.lags.iter().map(rank_one).collect();
+        let zero = rfa
+            .lags
+            .iter()
+            .all(|a| a.iter().flatten().all(|&v| v == 0.0));
+        let (rank, outputs, inputs) = match factors {
+            _ if zero => (0, Vec::new(), Vec::new()),
+            Some(f) => (
+                1,
+                f.iter().map(|(u, _)| *u).collect(),
+                f.iter().map(|(_, v)| [*v, [0.0; N_MOTION]]).collect(),
+            ),
+            None => (2, Vec::new(), rfa.lags.clone()),
+        };
+        Self {
+            poles: rfa.poles.clone(),
+            rank,
+            a0: rfa.a0,
+            a1: rfa.a1,
+            a2: rfa.a2,
+            outputs,
+            inputs,
+        }
+    }
+
+    /// Lag states per pole, r.
+    pub fn rank(&self) -> usize {
+        self.rank
+    }
+
+    /// Number of lag states of one section: r per pole.
     pub fn n_lag_states(&self) -> usize {
-        self.poles.len() * N_MOTION
+        self.poles.len() * self.rank
+    }
+
+    /// The lag states of the four-per-pole form (`x[j*4 + i]`, module docs) in this one:
+    /// y_j = V_j x_j.
+    pub fn lag_states_of(&self, x: &[f64]) -> Vec<f64> {
+        let r = self.rank;
+        let mut y = vec![0.0; self.n_lag_states()];
+        for (j, v) in self.inputs.iter().enumerate() {
+            let xj = &x[j * N_MOTION..(j + 1) * N_MOTION];
+            for k in 0..r {
+                y[j * r + k] = v[k].iter().zip(xj).map(|(a, b)| a * b).sum();
+            }
+        }
+        y
     }
 
     /// Non-dimensional loads [L/(q_d B), M/(q_d B²)] of one section.
     ///
     /// `q`, `qd`, `qdd`: motion [h/B, α, α_t, α_l] and its first two time derivatives;
-    /// `lag`: the section's lag states, pole-major (`lag[j*4 + i]`); `u`: local wind, m/s;
+    /// `lag`: the section's lag states, pole-major (`lag[j*r + k]`); `u`: local wind, m/s;
     /// `b`: full width B, m.
     #[inline]
     pub fn loads(
@@ -52,20 +153,25 @@ impl RogerRfa {
         qdd: &[f64; N_MOTION],
         lag: &[f64],
     ) -> [f64; 2] {
-        // This is on the hot path of every right-hand side: with the pole count a constant
-        // the loops unroll and lose their bounds checks (the same sums, so the same bits).
+        // This is on the hot path of every right-hand side: with the pole count and the rank
+        // constants the loops unroll and lose their bounds checks (the same sums, the same
+        // bits).
         let s1 = b / u;
-        match self.poles.len() {
-            1 => self.loads_n::<1>(s1, q, qd, qdd, lag),
-            2 => self.loads_n::<2>(s1, q, qd, qdd, lag),
-            3 => self.loads_n::<3>(s1, q, qd, qdd, lag),
-            4 => self.loads_n::<4>(s1, q, qd, qdd, lag),
-            _ => self.loads_any(s1, q, qd, qdd, &self.lags, lag),
+        match (self.poles.len(), self.rank) {
+            (1, 1) => self.loads_n::<1, 1>(s1, q, qd, qdd, lag),
+            (2, 1) => self.loads_n::<2, 1>(s1, q, qd, qdd, lag),
+            (3, 1) => self.loads_n::<3, 1>(s1, q, qd, qdd, lag),
+            (4, 1) => self.loads_n::<4, 1>(s1, q, qd, qdd, lag),
+            (1, 2) => self.loads_n::<1, 2>(s1, q, qd, qdd, lag),
+            (2, 2) => self.loads_n::<2, 2>(s1, q, qd, qdd, lag),
+            (3, 2) => self.loads_n::<3, 2>(s1, q, qd, qdd, lag),
+            (4, 2) => self.loads_n::<4, 2>(s1, q, qd, qdd, lag),
+            _ => self.loads_any(s1, q, qd, qdd, &self.outputs, self.rank, lag),
         }
     }
 
     #[inline(always)]
-    fn loads_n<const NP: usize>(
+    fn loads_n<const NP: usize, const R: usize>(
         &self,
         s1: f64,
         q: &[f64; N_MOTION],
@@ -73,10 +179,11 @@ impl RogerRfa {
         qdd: &[f64; N_MOTION],
         lag: &[f64],
     ) -> [f64; 2] {
-        let lags: &[Coeff; NP] = self.lags[..NP].try_into().expect("one matrix per pole");
-        self.loads_any(s1, q, qd, qdd, lags, &lag[..NP * N_MOTION])
+        let outputs: &[[f64; 2]] = if R == 1 { &self.outputs[..NP] } else { &[] };
+        self.loads_any(s1, q, qd, qdd, outputs, R, &lag[..NP * R])
     }
 
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn loads_any(
         &self,
@@ -84,28 +191,33 @@ impl RogerRfa {
         q: &[f64; N_MOTION],
         qd: &[f64; N_MOTION],
         qdd: &[f64; N_MOTION],
-        lag_coeffs: &[Coeff],
+        outputs: &[[f64; 2]],
+        rank: usize,
         lag: &[f64],
     ) -> [f64; 2] {
         let s2 = s1 * s1;
-        // Summed pairwise, not in one running sum: a running sum is a chain of 4
-        // (3 + n_poles) dependent adds.
+        // Summed pairwise, not in one running sum: a running sum is a chain of 12
+        // dependent adds.
         let pairs = |t: [f64; N_MOTION]| (t[0] + t[1]) + (t[2] + t[3]);
         let mut out = [0.0; 2];
         for (r, o) in out.iter_mut().enumerate() {
             let motion = pairs(std::array::from_fn(|i| {
                 self.a0[r][i] * q[i] + self.a1[r][i] * s1 * qd[i] + self.a2[r][i] * s2 * qdd[i]
             }));
-            let lags = lag_coeffs
-                .iter()
-                .zip(lag.chunks_exact(N_MOTION))
-                .map(|(a, x)| pairs(std::array::from_fn(|i| a[r][i] * x[i])));
-            *o = motion + lags.fold(0.0, |acc, l| acc + l);
+            let lags = match rank {
+                1 => outputs
+                    .iter()
+                    .zip(lag)
+                    .fold(0.0, |acc, (u, y)| acc + u[r] * y),
+                2 => lag.chunks_exact(2).fold(0.0, |acc, y| acc + y[r]),
+                _ => 0.0,
+            };
+            *o = motion + lags;
         }
         out
     }
 
-    /// Lag-state derivatives ẋ_j = q̇ − (U/B) γ_j x_j, written into `dlag`.
+    /// Lag-state derivatives ẏ_j = V_j q̇ − (U/B) γ_j y_j, written into `dlag`.
     #[inline]
     pub fn lag_derivatives(
         &self,
@@ -115,48 +227,66 @@ impl RogerRfa {
         lag: &[f64],
         dlag: &mut [f64],
     ) {
-        let (ub, p) = (u / b, &self.poles);
-        match p.len() {
-            1 => lag_derivatives_n::<1>(p, ub, qd, lag, dlag),
-            2 => lag_derivatives_n::<2>(p, ub, qd, lag, dlag),
-            3 => lag_derivatives_n::<3>(p, ub, qd, lag, dlag),
-            4 => lag_derivatives_n::<4>(p, ub, qd, lag, dlag),
-            _ => lag_derivatives_any(p, ub, qd, lag, dlag),
+        let (ub, p, v) = (u / b, &self.poles, &self.inputs);
+        match (p.len(), self.rank) {
+            (1, 1) => lag_derivatives_n::<1, 1>(p, v, ub, qd, lag, dlag),
+            (2, 1) => lag_derivatives_n::<2, 1>(p, v, ub, qd, lag, dlag),
+            (3, 1) => lag_derivatives_n::<3, 1>(p, v, ub, qd, lag, dlag),
+            (4, 1) => lag_derivatives_n::<4, 1>(p, v, ub, qd, lag, dlag),
+            (1, 2) => lag_derivatives_n::<1, 2>(p, v, ub, qd, lag, dlag),
+            (2, 2) => lag_derivatives_n::<2, 2>(p, v, ub, qd, lag, dlag),
+            (3, 2) => lag_derivatives_n::<3, 2>(p, v, ub, qd, lag, dlag),
+            (4, 2) => lag_derivatives_n::<4, 2>(p, v, ub, qd, lag, dlag),
+            _ => lag_derivatives_any(p, v, self.rank, ub, qd, lag, dlag),
         }
     }
 }
 
-/// [`RogerRfa::lag_derivatives`] with `NP` poles (loops of constant length).
+/// [`LagRealization::lag_derivatives`] with `NP` poles of rank `R` (loops of constant
+/// length).
 #[inline(always)]
-fn lag_derivatives_n<const NP: usize>(
+fn lag_derivatives_n<const NP: usize, const R: usize>(
     poles: &[f64],
+    inputs: &[Coeff],
     ub: f64,
     qd: &[f64; N_MOTION],
     lag: &[f64],
     dlag: &mut [f64],
 ) {
     let poles: &[f64; NP] = poles.try_into().expect("NP poles");
+    let inputs: &[Coeff; NP] = inputs.try_into().expect("one V per pole");
     lag_derivatives_any(
         poles,
+        inputs,
+        R,
         ub,
         qd,
-        &lag[..NP * N_MOTION],
-        &mut dlag[..NP * N_MOTION],
+        &lag[..NP * R],
+        &mut dlag[..NP * R],
     );
 }
 
 #[inline(always)]
 fn lag_derivatives_any(
     poles: &[f64],
+    inputs: &[Coeff],
+    rank: usize,
     ub: f64,
     qd: &[f64; N_MOTION],
     lag: &[f64],
     dlag: &mut [f64],
 ) {
-    for (j, g) in poles.iter().enumerate() {
-        let range = j * N_MOTION..(j + 1) * N_MOTION;
-        for ((d, x), v) in dlag[range.clone()].iter_mut().zip(&lag[range]).zip(qd) {
-            *d = v - ub * g * x;
+    if rank == 0 {
+        return;
+    }
+    let pairs = |t: [f64; N_MOTION]| (t[0] + t[1]) + (t[2] + t[3]);
+    for ((g, v), (d, y)) in poles
+        .iter()
+        .zip(inputs)
+        .zip(dlag.chunks_exact_mut(rank).zip(lag.chunks_exact(rank)))
+    {
+        for k in 0..rank {
+            d[k] = pairs(std::array::from_fn(|i| v[k][i] * qd[i])) - ub * g * y[k];
         }
     }
 }
@@ -600,48 +730,90 @@ fn nelder_mead(f: &dyn Fn(&[f64]) -> f64, x0: &[f64], step: f64, search: PoleSea
 mod tests {
     use super::*;
 
-    /// The kernels of constant pole count give the bits of the general loop, and both match
-    /// a plain sum of the Roger form to rounding, for 1 to 6 poles.
-    #[test]
-    fn unrolled_kernels_match_the_general_loop() {
-        let c = |k: usize| -> Coeff {
-            std::array::from_fn(|r| std::array::from_fn(|i| ((k * 8 + r * 4 + i) as f64).sin()))
+    fn coeff(k: usize) -> Coeff {
+        std::array::from_fn(|r| std::array::from_fn(|i| ((k * 8 + r * 4 + i) as f64).sin()))
+    }
+
+    /// A Roger form with `np` poles whose lag matrices have rank `rank` (0, 1 or 2).
+    fn roger(np: usize, rank: usize) -> RogerRfa {
+        let lag = |p: usize| -> Coeff {
+            let a = coeff(3 + p);
+            match rank {
+                0 => [[0.0; N_MOTION]; 2],
+                1 => [a[0], a[0].map(|v| -0.37 * (p as f64 + 1.0) * v)],
+                _ => a,
+            }
         };
+        RogerRfa {
+            poles: (0..np).map(|p| 0.2 + 0.3 * p as f64).collect(),
+            a0: coeff(0),
+            a1: coeff(1),
+            a2: coeff(2),
+            lags: (0..np).map(lag).collect(),
+        }
+    }
+
+    /// The rank is the largest of the lag matrices': rank-one matrices (also with a zero
+    /// row or beside a zero matrix) give one state per pole, a single full-rank matrix two.
+    #[test]
+    fn rank_is_the_largest_lag_matrix_rank() {
+        assert_eq!(roger(2, 2).realize().rank(), 2);
+        assert_eq!(roger(2, 1).realize().rank(), 1);
+        assert_eq!(roger(2, 0).realize().rank(), 0);
+        assert_eq!(roger(2, 0).realize().n_lag_states(), 0);
+        assert_eq!(roger(0, 2).realize().n_lag_states(), 0);
+        let mut r = roger(3, 1);
+        r.lags[1] = [[0.0; N_MOTION]; 2];
+        r.lags[2][0] = [0.0; N_MOTION];
+        assert_eq!(r.realize().rank(), 1);
+        assert_eq!(r.realize().n_lag_states(), 3);
+        r.lags[0][1][2] += 1e-6;
+        assert_eq!(r.realize().rank(), 2);
+        assert_eq!(r.realize().n_lag_states(), 6);
+    }
+
+    /// The kernels of constant pole count and rank give the bits of the general loop, and
+    /// with y = V x they give the four-per-pole form's loads, Σ A x, and derivatives,
+    /// V (q̇ − (U/B) γ x), to rounding: 1 to 6 poles, ranks 0 to 2.
+    #[test]
+    fn realization_matches_the_four_state_form() {
         let (u, b) = (7.3, 0.74);
         let q = [0.01, -0.02, 0.03, 0.015];
         let qd = [0.2, -0.1, 0.4, -0.3];
         let qdd = [0.0, 0.0, 2.0, -1.5];
-        for np in 1..=6 {
-            let rfa = RogerRfa {
-                poles: (0..np).map(|p| 0.2 + 0.3 * p as f64).collect(),
-                a0: c(0),
-                a1: c(1),
-                a2: c(2),
-                lags: (0..np).map(|p| c(3 + p)).collect(),
-            };
-            let lag: Vec<f64> = (0..np * N_MOTION).map(|k| (k as f64 * 0.7).cos()).collect();
-            let s1 = b / u;
-            let general = rfa.loads_any(s1, &q, &qd, &qdd, &rfa.lags, &lag);
-            assert_eq!(rfa.loads(u, b, &q, &qd, &qdd, &lag), general, "{np} poles");
-            for r in 0..2 {
-                let mut plain = 0.0;
-                for i in 0..N_MOTION {
-                    plain += rfa.a0[r][i] * q[i]
-                        + rfa.a1[r][i] * s1 * qd[i]
-                        + rfa.a2[r][i] * s1 * s1 * qdd[i];
-                    for p in 0..np {
-                        plain += rfa.lags[p][r][i] * lag[p * N_MOTION + i];
+        for rank in 0..=2 {
+            for np in 1..=6 {
+                let rfa = roger(np, rank);
+                let real = rfa.realize();
+                assert_eq!(real.rank(), rank);
+                let x: Vec<f64> = (0..np * N_MOTION).map(|k| (k as f64 * 0.7).cos()).collect();
+                let y = real.lag_states_of(&x);
+                assert_eq!(y.len(), np * rank);
+                let s1 = b / u;
+                let general = real.loads_any(s1, &q, &qd, &qdd, &real.outputs, rank, &y);
+                assert_eq!(real.loads(u, b, &q, &qd, &qdd, &y), general, "{np} poles");
+                for r in 0..2 {
+                    let mut plain = 0.0;
+                    for i in 0..N_MOTION {
+                        plain += rfa.a0[r][i] * q[i]
+                            + rfa.a1[r][i] * s1 * qd[i]
+                            + rfa.a2[r][i] * s1 * s1 * qdd[i];
+                        for p in 0..np {
+                            plain += rfa.lags[p][r][i] * x[p * N_MOTION + i];
+                        }
                     }
+                    assert!((plain - general[r]).abs() < 1e-13, "{np} poles, row {r}");
                 }
-                assert!((plain - general[r]).abs() < 1e-13, "{np} poles, row {r}");
-            }
-            let (mut fast, mut any) = (vec![0.0; lag.len()], vec![0.0; lag.len()]);
-            rfa.lag_derivatives(u, b, &qd, &lag, &mut fast);
-            lag_derivatives_any(&rfa.poles, u / b, &qd, &lag, &mut any);
-            assert_eq!(fast, any, "{np} poles");
-            for (k, d) in fast.iter().enumerate() {
-                let (p, i) = (k / N_MOTION, k % N_MOTION);
-                assert!((d - (qd[i] - u / b * rfa.poles[p] * lag[k])).abs() < 1e-15);
+                let (mut fast, mut any) = (vec![0.0; y.len()], vec![0.0; y.len()]);
+                real.lag_derivatives(u, b, &qd, &y, &mut fast);
+                lag_derivatives_any(&real.poles, &real.inputs, rank, u / b, &qd, &y, &mut any);
+                assert_eq!(fast, any, "{np} poles");
+                let dx: Vec<f64> = (0..x.len())
+                    .map(|k| qd[k % N_MOTION] - u / b * rfa.poles[k / N_MOTION] * x[k])
+                    .collect();
+                for (d, want) in fast.iter().zip(real.lag_states_of(&dx)) {
+                    assert!((d - want).abs() < 1e-14, "{np} poles, rank {rank}");
+                }
             }
         }
     }

@@ -272,6 +272,10 @@ fn exact_fit(arg: CirculationArgument) {
             rfa.lags[j][0][0]
         );
     }
+    // The circulatory moment is the circulatory lift times the arm to the quarter chord
+    // (M/(q B²) = −¼ L/(q B)): the lag matrices have rank one, one lag state per pole.
+    let real = rfa.realize();
+    assert_eq!((real.rank(), real.n_lag_states()), (1, 2));
     // Q_Lα = −2π C − (π/2) p − (π/2) p C: A0 = −2π.
     assert!((rfa.a0[0][1] + 2.0 * PI).abs() < tol);
     // The fit also holds outside the fitting range.
@@ -375,7 +379,7 @@ fn harmonic_loads(
     [row(&fd.h), row(&fd.a)]
 }
 
-/// The time-domain realization (`loads` + `lag_derivatives`, lag states integrated by RK4 from
+/// The time-domain realization (`LagRealization::loads` and `lag_derivatives`, lag states integrated by RK4 from
 /// zero) driven by sinusoidal motion reproduces, after the transient, the harmonic forces of
 /// the flutter derivatives in amplitude and phase.
 #[test]
@@ -385,6 +389,7 @@ fn rfa_realization_reproduces_harmonic_forces() {
     let data = RfaData::sample(&fp, &opts).unwrap();
     let (rfa, rep) = fit_roger(&data, &poles, KWeighting::Uniform).unwrap();
     assert!(rep.worst_max_rel() < 1e-10);
+    let real = rfa.realize();
     let (u, b) = (30.0, 0.74);
     let qhat = [
         Complex64::from_polar(0.02, 0.0),
@@ -415,12 +420,12 @@ fn rfa_realization_reproduces_harmonic_forces() {
             }
             (q, qd, qdd)
         };
-        let nl = rfa.n_lag_states();
+        let nl = real.n_lag_states();
         let mut x = vec![0.0; nl];
         let f = |t: f64, x: &[f64]| {
             let (_, qd, _) = motion(t);
             let mut dx = vec![0.0; nl];
-            rfa.lag_derivatives(u, b, &qd, x, &mut dx);
+            real.lag_derivatives(u, b, &qd, x, &mut dx);
             dx
         };
         // Fourier projections over the last two periods.
@@ -432,7 +437,7 @@ fn rfa_realization_reproduces_harmonic_forces() {
             let t = n as f64 * dt;
             if n >= n_settle {
                 let (q, qd, qdd) = motion(t);
-                let l = rfa.loads(u, b, &q, &qd, &qdd, &x);
+                let l = real.loads(u, b, &q, &qd, &qdd, &x);
                 let r = harmonic_loads(&fd, k, u, b, &qhat, t);
                 let e = Complex64::from_polar(1.0, -w * t);
                 for i in 0..2 {
@@ -509,7 +514,10 @@ fn rfa_evaluate_matches_steady_state_of_loads() {
             lag[j * 4 + i] = (iw * qhat[i] * e / (iw + u / b * g)).re;
         }
     }
-    let l = rfa.loads(u, b, &qq, &qd, &qdd, &lag);
+    // In the realization's lag states (two per pole: the matrices have full rank).
+    let real = rfa.realize();
+    assert_eq!(real.rank(), 2);
+    let l = real.loads(u, b, &qq, &qd, &qdd, &real.lag_states_of(&lag));
     for r in 0..2 {
         let want: Complex64 = (0..4).map(|c| q[r][c] * qhat[c] * e).sum();
         assert!(

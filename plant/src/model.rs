@@ -3,7 +3,8 @@
 //!
 //! # State vector
 //! `[h, α, β, ḣ, α̇, β̇, lag states of section 1, section 2, …]` (m, rad, m/s, rad/s; lag
-//! states are dimensionless, pole-major per section as in `RogerRfa::loads`).
+//! states are dimensionless, pole-major per section: r per pole, r ≤ 2 the rank of the
+//! section's lag matrices, [`aero_rfa::rfa::LagRealization`]).
 //!
 //! # Equations
 //! With a = (ḧ, α̈, β̈) and the flaps prescribed (position, rate, acceleration as inputs):
@@ -13,7 +14,7 @@
 //! * M_s, C, K: [`DeckStructure`] (Eq 9.1 + roll), the same numbers as the frequency domain.
 //! * Section j sees q_j = [h_j/B, α, α_t,j, α_l,j], h_j = h + y_j β, and its local wind U_j.
 //!   Its loads per unit span (lift positive down, moment nose-up) are
-//!   L_j = q_d B ℓ_j, M_j = q_d B² m_j with [ℓ_j, m_j] from `RogerRfa::loads`, q_d = ½ρU_j²;
+//!   L_j = q_d B ℓ_j, M_j = q_d B² m_j with [ℓ_j, m_j] from `LagRealization::loads`, q_d = ½ρU_j²;
 //!   the generalized force is (L_j, M_j, y_j L_j) × span_j.
 //! * The RFA's apparent-mass term A2 (B/U)² q̈ depends on the unknown deck accelerations: its
 //!   deck columns are moved to the left-hand side (M_a, ½ρB²·span scaled, independent of U);
@@ -32,7 +33,7 @@
 //!   plugins) add to the right-hand side; damping coupling adds to C. Without effects none of
 //!   this runs.
 
-use aero_rfa::rfa::RogerRfa;
+use aero_rfa::rfa::{LagRealization, RogerRfa};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -243,6 +244,8 @@ pub struct AeroelasticDeck {
     sections: Vec<Section>,
     couplings: Vec<FlapCoupling>,
     rfa: Vec<RogerRfa>,
+    /// The time-domain realization of every section's RFA.
+    lags: Vec<LagRealization>,
     lag_offsets: Vec<usize>,
     n_states: usize,
     aero: AeroParams,
@@ -290,9 +293,10 @@ impl AeroelasticDeck {
                 positive(&format!("rfa[{j}].poles[{p}]"), *g)?;
             }
         }
+        let lags: Vec<LagRealization> = rfa.iter().map(RogerRfa::realize).collect();
         let mut lag_offsets = Vec::with_capacity(rfa.len());
         let mut n = N_DECK_STATES;
-        for r in &rfa {
+        for r in &lags {
             lag_offsets.push(n);
             n += r.n_lag_states();
         }
@@ -317,6 +321,7 @@ impl AeroelasticDeck {
             sections,
             couplings,
             rfa,
+            lags,
             lag_offsets,
             n_states: n,
             aero,
@@ -440,7 +445,7 @@ impl AeroelasticDeck {
     /// Index range of section j's lag states in the state vector.
     pub fn lag_range(&self, j: usize) -> std::ops::Range<usize> {
         let o = self.lag_offsets[j];
-        o..o + self.rfa[j].n_lag_states()
+        o..o + self.lags[j].n_lag_states()
     }
 
     /// A zero state vector (deck at rest at its equilibrium, lag states zero).
@@ -521,7 +526,7 @@ impl AeroelasticDeck {
             let range = self.lag_range(j);
             let lag = &x[range.clone()];
             if u > 0.0 {
-                let rfa = &self.rfa[j];
+                let rfa = &self.lags[j];
                 let hj = x[HEAVE] + y * x[ROLL];
                 let hdj = x[3 + HEAVE] + y * x[3 + ROLL];
                 let psi = wind.incidence_rad.get(j).copied().unwrap_or(0.0);

@@ -119,11 +119,18 @@ fn quasi_steady_loads_match_hand_sum() {
     let (u, rho, b) = (9.0, 1.3, 0.74);
     let mut x = deck.zero_state();
     x[..3].copy_from_slice(&[0.004, 0.02, -0.01]);
-    // lag states non-zero, different per section
+    // Lag states non-zero, different per section: chosen in the four-per-pole form (x_j,
+    // summed against the lag matrices below) and set in the deck's realization, V_j x_j.
+    let real = rfa.realize();
+    let four: Vec<Vec<f64>> = (0..n4)
+        .map(|j| {
+            (0..4 * rfa.poles.len())
+                .map(|k| 0.001 * (k as f64 + 1.0) * (j as f64 - 1.3))
+                .collect()
+        })
+        .collect();
     for j in 0..n4 {
-        for (k, i) in deck.lag_range(j).enumerate() {
-            x[i] = 0.001 * (k as f64 + 1.0) * (j as f64 - 1.3);
-        }
+        x[deck.lag_range(j)].copy_from_slice(&real.lag_states_of(&four[j]));
     }
     let mut flaps = FlapInputs::zeros(n4);
     for (j, f) in flaps.sections.iter_mut().enumerate() {
@@ -147,7 +154,7 @@ fn quasi_steady_loads_match_hand_sum() {
             flaps.sections[j].trailing.angle_rad,
             flaps.sections[j].leading.angle_rad,
         ];
-        let lag = &x[deck.lag_range(j)];
+        let lag = &four[j];
         let mut c = [0.0; 2];
         for r in 0..2 {
             for i in 0..4 {
@@ -170,11 +177,11 @@ fn quasi_steady_loads_match_hand_sum() {
             expected[i]
         );
     }
-    // Lag states: ẋ_j = q̇ − (U/B) γ x_j at U > 0 (here q̇ = 0), frozen at U = 0.
+    // Lag states: ẏ_j = V_j q̇ − (U/B) γ y_j at U > 0 (here q̇ = 0), frozen at U = 0.
     for j in 0..n4 {
         let r = deck.lag_range(j);
         for (k, i) in r.enumerate() {
-            let g = rfa.poles[k / 4];
+            let g = rfa.poles[k / real.rank()];
             let want = -(wind.speed_m_s[j] / b) * g * x[i];
             assert!((dx[i] - want).abs() < 1e-15, "lag {j}/{k}");
         }

@@ -131,7 +131,8 @@ fn deck_config_from_ron() {
     let cfg: DeckConfig = ron::from_str(text).unwrap();
     assert_eq!(cfg.aero.air_density_kg_m3, 1.3);
     let deck = cfg.build(vec![common::test_rfa(); 4]).unwrap();
-    assert_eq!(deck.n_states(), 6 + 4 * 8);
+    // 2 poles × 2 lag states (the lag matrices have full rank) per section.
+    assert_eq!(deck.n_states(), 6 + 4 * 4);
     assert_eq!(deck.locks(), [false, false, true]);
     let (_, ecc) = deck.modal_structure();
     assert_eq!(ecc.unwrap().r_e_m, -0.0018);
