@@ -59,7 +59,7 @@ impl LaserArray {
     /// One reading quantized to the laser resolution, m.
     pub fn quantize(&self, w_m: f64) -> f64 {
         if self.quantization_m > 0.0 {
-            (w_m / self.quantization_m).round() * self.quantization_m
+            round(w_m / self.quantization_m) * self.quantization_m
         } else {
             w_m
         }
@@ -130,7 +130,7 @@ impl Encoder {
 
     /// Counts for a flap angle (nearest step).
     pub fn counts(&self, angle_rad: f64) -> i64 {
-        (angle_rad / self.step_rad()).round() as i64
+        round(angle_rad / self.step_rad()) as i64
     }
 
     /// Angle for a count, rad.
@@ -141,5 +141,79 @@ impl Encoder {
     /// The angle as the encoder reports it, rad.
     pub fn quantize(&self, angle_rad: f64) -> f64 {
         self.angle_rad(self.counts(angle_rad))
+    }
+}
+
+/// `x.round()` (to the nearest integer, ties away from zero), the same value for every `f64`
+/// (−0 and the infinities included; NaN stays NaN), without the C library call `round` is for the
+/// x86-64 baseline (4 % of a run at the control rate).
+#[inline]
+fn round(x: f64) -> f64 {
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let y = x.abs();
+    // Below 2^52, y + 2^52 has a unit step: the sum rounds y to the nearest integer, ties to
+    // even, and the difference is exact; the ties that went down to even go up.
+    let even = (y + TWO_52) - TWO_52;
+    let r = if y - even == 0.5 { even + 1.0 } else { even };
+    // From 2^52 on every f64 is an integer (or not finite).
+    if y < TWO_52 { r.copysign(x) } else { x }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::round;
+
+    /// The same bits as `f64::round` (NaN for NaN): special values, every tie k + ½ and its neighbours
+    /// around zero, near 2^52 and 2^53, and 200 000 bit patterns spread over all exponents.
+    #[test]
+    fn round_is_f64_round() {
+        let same = |x: f64| {
+            if x.is_nan() {
+                assert!(round(x).is_nan()); // (a NaN's payload is not kept alike)
+            } else {
+                assert_eq!(round(x).to_bits(), x.round().to_bits(), "{x:e}");
+            }
+        };
+        for x in [
+            0.0,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN,
+            f64::MAX,
+        ] {
+            same(x);
+            same(-x);
+        }
+        for x in [
+            f64::MIN_POSITIVE,
+            5e-324,
+            0.49999999999999994,
+            0.5,
+            1.5,
+            2.5,
+        ] {
+            same(x);
+            same(-x);
+        }
+        for base in [0.0, 4_503_599_627_370_496.0, 9_007_199_254_740_992.0] {
+            for k in -2000..2000 {
+                let t = base + f64::from(k) + 0.5;
+                for x in [t, t.next_up(), t.next_down()] {
+                    same(x);
+                    same(-x);
+                }
+            }
+        }
+        let mut bits: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..200_000 {
+            bits = bits
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            same(f64::from_bits(bits));
+            // and as many in the range sensors see
+            same(f64::from_bits(bits) % 1e6);
+        }
     }
 }
