@@ -521,3 +521,51 @@ fn incidence_acts_as_angle_of_attack() {
         "roll from a one-sided incidence: {c:?}"
     );
 }
+
+/// Two realizations of the same aerodynamics give the same motion: the flat plate's rank-one
+/// lag matrices (one lag state per pole) against the same matrices with one element moved
+/// by 1e-12 of the largest (full rank: two states per pole, the lagged lift and moment). A
+/// flutter-near free decay at 10 m/s with the trailing flaps deflected, 2 s of RK4 at 1 ms:
+/// the states agree to 1e-11 of their peak (7e-14 measured; a change of 1e-5 instead of
+/// 1e-12 gives 7e-7).
+#[test]
+fn rank_one_and_full_rank_realizations_give_the_same_motion() {
+    let (rfa, _) = aero_rfa::AeroConfig::smartbridge_flat_plate()
+        .rfa()
+        .unwrap();
+    let mut full = rfa.clone();
+    let big = full.lags[0]
+        .iter()
+        .flatten()
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    full.lags[0][1][0] += 1e-12 * big;
+    assert_eq!((rfa.realize().rank(), full.realize().rank()), (1, 2));
+    let s = RigStructure::table_5_1().to_structure().unwrap();
+    let one = common::deck(s.clone(), None, &rfa, DofLocks::default());
+    let two = common::deck(s, None, &full, DofLocks::default());
+    assert_eq!((one.n_states(), two.n_states()), (6 + 8, 6 + 16));
+    let mut flaps = FlapInputs::zeros(one.n_sections());
+    for f in flaps.sections.iter_mut() {
+        f.trailing.angle_rad = 0.02;
+    }
+    let wind = SectionWinds::uniform(one.n_sections(), 10.0);
+    let start = |deck: &plant::AeroelasticDeck| {
+        let mut x = deck.zero_state();
+        x[..3].copy_from_slice(&[0.01, 0.03, 0.002]);
+        x
+    };
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    common::simulate(&one, &start(&one), &flaps, &wind, 1e-3, 2000, |_, x| {
+        a.push(x[..N_DECK_STATES].to_vec())
+    });
+    common::simulate(&two, &start(&two), &flaps, &wind, 1e-3, 2000, |_, x| {
+        b.push(x[..N_DECK_STATES].to_vec())
+    });
+    let peak = a.iter().flatten().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let worst = a
+        .iter()
+        .flatten()
+        .zip(b.iter().flatten())
+        .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()));
+    assert!(peak > 0.01 && worst < 1e-11 * peak, "{worst:e} of {peak:e}");
+}
