@@ -525,9 +525,9 @@ fn incidence_acts_as_angle_of_attack() {
 /// Two realizations of the same aerodynamics give the same motion: the flat plate's rank-one
 /// lag matrices (one lag state per pole) against the same matrices with one element moved
 /// by 1e-12 of the largest (full rank: two states per pole, the lagged lift and moment). A
-/// free decay at 10 m/s from a displaced deck with the trailing flaps deflected, 2 s of RK4 at 1 ms:
-/// the states agree to 1e-11 of their peak (7e-14 measured; a change of 1e-5 instead of
-/// 1e-12 gives 7e-7).
+/// free decay at 10 m/s from a displaced deck with the trailing flaps deflected, 2 s of RK4
+/// at 1 ms: the states agree to 1e-11 of their peak (7e-14 measured; a change of 1e-5
+/// instead of 1e-12 gives 7e-7).
 #[test]
 fn rank_one_and_full_rank_realizations_give_the_same_motion() {
     let (rfa, _) = aero_rfa::AeroConfig::smartbridge_flat_plate()
