@@ -196,8 +196,8 @@ impl LagRealization {
         lag: &[f64],
     ) -> [f64; 2] {
         let s2 = s1 * s1;
-        // Summed pairwise, not in one running sum: a running sum is a chain of 12
-        // dependent adds.
+        // The columns summed pairwise, not in one running sum (a longer chain of dependent
+        // adds).
         let pairs = |t: [f64; N_MOTION]| (t[0] + t[1]) + (t[2] + t[3]);
         let mut out = [0.0; 2];
         for (r, o) in out.iter_mut().enumerate() {
