@@ -14,8 +14,8 @@
 //! * M_s, C, K: [`DeckStructure`] (Eq 9.1 + roll), the same numbers as the frequency domain.
 //! * Section j sees q_j = [h_j/B, α, α_t,j, α_l,j], h_j = h + y_j β, and its local wind U_j.
 //!   Its loads per unit span (lift positive down, moment nose-up) are
-//!   L_j = q_d B ℓ_j, M_j = q_d B² m_j with [ℓ_j, m_j] from `LagRealization::loads`, q_d = ½ρU_j²;
-//!   the generalized force is (L_j, M_j, y_j L_j) × span_j.
+//!   L_j = q_d B ℓ_j, M_j = q_d B² m_j with [ℓ_j, m_j] from `LagRealization::loads`,
+//!   q_d = ½ρU_j²; the generalized force is (L_j, M_j, y_j L_j) × span_j.
 //! * The RFA's apparent-mass term A2 (B/U)² q̈ depends on the unknown deck accelerations: its
 //!   deck columns are moved to the left-hand side (M_a, ½ρB²·span scaled, independent of U);
 //!   its flap columns use the prescribed flap accelerations.
@@ -526,7 +526,7 @@ impl AeroelasticDeck {
             let range = self.lag_range(j);
             let lag = &x[range.clone()];
             if u > 0.0 {
-                let rfa = &self.lags[j];
+                let real = &self.lags[j];
                 let hj = x[HEAVE] + y * x[ROLL];
                 let hdj = x[3 + HEAVE] + y * x[3 + ROLL];
                 let psi = wind.incidence_rad.get(j).copied().unwrap_or(0.0);
@@ -538,7 +538,7 @@ impl AeroelasticDeck {
                 let qv = [hj / b, x[PITCH] + psi, et * t.angle_rad, el * l.angle_rad];
                 let qd = [hdj / b, x[3 + PITCH], et * t.rate_rad_s, el * l.rate_rad_s];
                 let qdd_flaps = [0.0, 0.0, et * t.accel_rad_s2, el * l.accel_rad_s2];
-                let [cl, cm] = rfa.loads(u, b, &qv, &qd, &qdd_flaps, lag);
+                let [cl, cm] = real.loads(u, b, &qv, &qd, &qdd_flaps, lag);
                 let qdyn = 0.5 * rho * u * u;
                 let lift = qdyn * b * cl * sec.span_m;
                 let moment = qdyn * b * b * cm * sec.span_m;
@@ -549,7 +549,7 @@ impl AeroelasticDeck {
                 mask |= 1 << j;
                 if let Some(d) = dlag.as_deref_mut() {
                     let o = range.start - N_DECK_STATES;
-                    rfa.lag_derivatives(u, b, &qd, lag, &mut d[o..o + range.len()]);
+                    real.lag_derivatives(u, b, &qd, lag, &mut d[o..o + range.len()]);
                 }
             } else if let Some(d) = dlag.as_deref_mut() {
                 let o = range.start - N_DECK_STATES;

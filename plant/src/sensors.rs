@@ -145,8 +145,8 @@ impl Encoder {
 }
 
 /// `x.round()` (to the nearest integer, ties away from zero), the same value for every `f64`
-/// (−0 and the infinities included; NaN stays NaN), without the C library call `round` is for the
-/// x86-64 baseline (4 % of a run at the control rate).
+/// (−0 and the infinities included; NaN stays NaN), without the C library call that `round`
+/// is on the x86-64 baseline (4 % of a run at the control rate).
 #[inline]
 fn round(x: f64) -> f64 {
     const TWO_52: f64 = 4_503_599_627_370_496.0;
