@@ -379,9 +379,9 @@ fn harmonic_loads(
     [row(&fd.h), row(&fd.a)]
 }
 
-/// The time-domain realization (`LagRealization::loads` and `lag_derivatives`, lag states integrated by RK4 from
-/// zero) driven by sinusoidal motion reproduces, after the transient, the harmonic forces of
-/// the flutter derivatives in amplitude and phase.
+/// The time-domain realization (`LagRealization::loads` and `lag_derivatives`, lag states
+/// integrated by RK4 from zero) driven by sinusoidal motion reproduces, after the transient,
+/// the harmonic forces of the flutter derivatives in amplitude and phase.
 #[test]
 fn rfa_realization_reproduces_harmonic_forces() {
     let (fp, poles) = flat_plate(CirculationArgument::SemiChord);
