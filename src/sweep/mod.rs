@@ -776,9 +776,14 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
                 j.point.set.join(", ")
             );
         }
+        // One task per point: points differ in cost (a run that trips the safety switch
+        // stops its turbulence; one that stops early is shorter), and rayon's adaptive
+        // split would otherwise hand a thread a block of costly points that no idle thread
+        // can steal from.
         let rows: Vec<Vec<String>> = jobs
             .par_iter()
             .zip(scenarios.into_par_iter())
+            .with_max_len(1)
             .map(|(j, s)| {
                 let s = s.expect("checked above");
                 let mut row = vec![j.point.index.to_string(), s.run.seed.to_string()];
