@@ -11,6 +11,7 @@ pub mod engine;
 pub mod error;
 mod exact;
 mod expm;
+mod modes;
 pub mod rk4;
 pub mod safety;
 pub mod schedule;

@@ -30,6 +30,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
+use crate::modes::Modes;
 
 /// Number of spanwise sections (S1..S4).
 pub const N_SECTIONS: usize = 4;
@@ -276,13 +277,6 @@ pub struct WindSample {
     pub switched_off: bool,
 }
 
-#[derive(Debug, Clone, PartialEq)]
-struct Mode {
-    kappa_per_m: f64,
-    amplitude: f64,
-    phase_cycles: f64,
-}
-
 /// The wind's dynamic state: the switch-off, if it happened (turbulence is a function of the
 /// step alone). [`crate::Snapshot::State`] of [`WindField`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -311,7 +305,7 @@ pub struct WindField {
     /// ∫U dt from 0 to each node time, m.
     node_distance_m: Vec<f64>,
     /// One stream (Full) or one per section (Independent).
-    streams: Vec<Vec<Mode>>,
+    streams: Vec<Modes>,
     off: Option<SwitchOff>,
 }
 
@@ -499,12 +493,7 @@ impl WindField {
 
     /// Normalized fluctuation ξ (unit variance) of a stream at travelled distance `x_m`.
     fn xi(&self, stream: usize, x_m: f64) -> f64 {
-        // phase in cycles, reduced to [0, 1) before the cosine: cheaper and as accurate
-        let tau = std::f64::consts::TAU;
-        self.streams[stream]
-            .iter()
-            .map(|m| m.amplitude * (tau * (m.kappa_per_m * x_m + m.phase_cycles).fract()).cos())
-            .sum()
+        self.streams[stream].sum(x_m)
     }
 
     fn stream_of(&self, section_index: usize) -> usize {
@@ -561,7 +550,7 @@ impl WindField {
 /// Modes of one stream: log-spaced wavenumber bins over [min_kappa_l, max_kappa_l] / L, one
 /// mode per bin at a random wavenumber inside it, amplitude √(2 S(κ) Δκ), random phase; then
 /// normalized to unit variance (Σ a²/2 = 1).
-fn build_modes(t: &TurbulenceConfig, stream: u64) -> Vec<Mode> {
+fn build_modes(t: &TurbulenceConfig, stream: u64) -> Modes {
     let mut rng = ChaCha8Rng::seed_from_u64(t.seed);
     rng.set_stream(stream);
     let l = t.length_scale_m;
@@ -569,22 +558,17 @@ fn build_modes(t: &TurbulenceConfig, stream: u64) -> Vec<Mode> {
     let n = t.n_modes;
     // wavenumber spectrum of unit variance, κ in cycles/m: S(κ) = 4L / (1 + 70.8 (κL)²)^(5/6)
     let s_kappa = |k: f64| 4.0 * l / (1.0 + VON_KARMAN_C * (k * l).powi(2)).powf(5.0 / 6.0);
-    let mut modes: Vec<Mode> = (0..n)
+    // (wavenumber, amplitude, phase in cycles) of each mode
+    let modes: Vec<(f64, f64, f64)> = (0..n)
         .map(|i| {
             let b0 = (lo + (hi - lo) * i as f64 / n as f64).exp() / l;
             let b1 = (lo + (hi - lo) * (i + 1) as f64 / n as f64).exp() / l;
             let k = b0 + (b1 - b0) * rng.random::<f64>();
-            Mode {
-                kappa_per_m: k,
-                amplitude: (2.0 * s_kappa(k) * (b1 - b0)).sqrt(),
-                phase_cycles: rng.random::<f64>(),
-            }
+            let a = (2.0 * s_kappa(k) * (b1 - b0)).sqrt();
+            (k, a, rng.random::<f64>())
         })
         .collect();
-    let var: f64 = modes.iter().map(|m| 0.5 * m.amplitude * m.amplitude).sum();
+    let var: f64 = modes.iter().map(|m| 0.5 * m.1 * m.1).sum();
     let scale = 1.0 / var.sqrt();
-    for m in &mut modes {
-        m.amplitude *= scale;
-    }
-    modes
+    Modes::new(modes.into_iter().map(|(k, a, p)| (k, a * scale, p)))
 }
