@@ -14,6 +14,7 @@ use serde::Serialize;
 use sim_core::IntegratorConfig;
 use sim_core::engine::{Engine, RunSummary, StopReason};
 use sim_core::system::Observer;
+use sim_core::wind::TurbulenceConfig;
 
 use crate::build;
 use crate::rig::{DeckPlant, RigParts};
@@ -120,6 +121,8 @@ pub struct Case {
     /// Actuators stepped at the controller's rate instead of the scenario's actuator rate
     /// (ideal actuators have no inner loop: their set-point only changes at a control tick).
     pub actuators_at_control_rate: bool,
+    /// The tunnel's 1.8 % turbulence (seed 1, the default modes) added to the wind.
+    pub turbulence: bool,
 }
 
 impl Case {
@@ -134,20 +137,24 @@ impl Case {
         if self.actuators_at_control_rate {
             sc.run.engine.actuator_period_s = sc.run.engine.control_period_s;
         }
+        if self.turbulence {
+            sc.wind.turbulence = Some(TurbulenceConfig::tunnel(1));
+        }
         sc
     }
 }
 
-/// The cases: (a) full DC-motor actuators on the scenario's RK4 and with the exact deck, and
-/// (b) ideal actuators on the scenario's RK4 and rates, then with the exact integrator, at
-/// the scenario's actuator rate and at the control rate.
-pub fn cases() -> [Case; 5] {
+/// The cases: (a) full DC-motor actuators on the scenario's RK4, with the exact deck and
+/// with the tunnel's turbulence, and (b) ideal actuators on the scenario's RK4 and rates,
+/// then with the exact integrator, at the scenario's actuator rate and at the control rate.
+pub fn cases() -> [Case; 6] {
     let ideal = Case {
         name: "ideal actuators",
         id: "ideal",
         actuators: ActuatorsConfig::Ideal,
         exact: false,
         actuators_at_control_rate: false,
+        turbulence: false,
     };
     [
         Case {
@@ -161,6 +168,13 @@ pub fn cases() -> [Case; 5] {
             id: "full_dc_motor_exact",
             actuators: ActuatorsConfig::SmartBridgeFull,
             exact: true,
+            ..ideal.clone()
+        },
+        Case {
+            name: "full SmartBridge, 1.8 % turbulence",
+            id: "full_dc_motor_turbulent",
+            actuators: ActuatorsConfig::SmartBridgeFull,
+            turbulence: true,
             ..ideal.clone()
         },
         ideal.clone(),

@@ -90,7 +90,8 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeats: usize,
         /// Only this case (by id, repeatable; default all): full_dc_motor,
-        /// full_dc_motor_exact, ideal, ideal_exact, ideal_exact_control_rate.
+        /// full_dc_motor_exact, full_dc_motor_turbulent, ideal, ideal_exact,
+        /// ideal_exact_control_rate.
         #[arg(long = "case")]
         cases: Vec<String>,
         /// Print JSON.
