@@ -11,8 +11,8 @@
 /// Partial sums of [`Modes::sum`].
 const LANES: usize = 8;
 
-/// 1/n! for the even n of the cosine's Taylor series, 2..16 (correctly rounded).
-const COS: [f64; 8] = [
+/// 1/n! for the even n of the cosine's Taylor series, 2..20 (correctly rounded).
+const COS: [f64; 10] = [
     0.5,
     0.041666666666666664,
     0.001388888888888889,
@@ -21,46 +21,25 @@ const COS: [f64; 8] = [
     2.08767569878681e-09,
     1.1470745597729725e-11,
     4.779477332387385e-14,
-];
-
-/// 1/n! for the odd n of the sine's Taylor series, 3..17 (correctly rounded).
-const SIN: [f64; 8] = [
-    0.16666666666666666,
-    0.008333333333333333,
-    0.0001984126984126984,
-    2.7557319223985893e-06,
-    2.505210838544172e-08,
-    1.6059043836821613e-10,
-    7.647163731819816e-13,
-    2.8114572543455206e-15,
+    1.5619206968586225e-16,
+    4.110317623312165e-19,
 ];
 
 /// cos(2π f) for |f| < 1 (f a fraction of a cycle), within a few units in the last place.
 ///
-/// f = q/4 + r with q = round(4f) and |r| ≤ 1/8, so t = 2πr is within ±π/4 and cos(2πf) is
-/// ±cos t or ±sin t by the quarter q. On |t| ≤ π/4 the Taylor series of cos to t¹⁶ and of
-/// sin to t¹⁷ leave out less than 2e-18. No branch: both are computed and one is chosen.
+/// f = q/2 + r with q = round(2f) and |r| ≤ 1/4, so cos(2πf) = (−1)^q cos t with t = 2πr
+/// within ±π/2, where the Taylor series of cos to t²⁰ leaves out less than 2e-17. No
+/// branch, so that the modes run in SIMD lanes.
 #[inline(always)]
 pub(crate) fn cos_cycles(f: f64) -> f64 {
-    let q = (4.0 * f).round_ties_even();
-    let t = std::f64::consts::TAU * (f - 0.25 * q);
-    // 1 + u (k₁ + u (k₂ + … + u k₈)) with u = −t²: the series' alternating signs
+    let q = (2.0 * f).round_ties_even();
+    let t = std::f64::consts::TAU * (f - 0.5 * q);
+    // 1 + u (k₁ + u (k₂ + … + u k₁₀)) with u = −t²: the series' alternating signs
     let u = -(t * t);
-    let series = |k: &[f64; 8]| 1.0 + u * k.iter().rev().fold(0.0, |p, &c| c + u * p);
-    let c = series(&COS);
-    let s = t * series(&SIN);
-    // the quarter q mod 4: 0 → cos t, 1 → −sin t, 2 → −cos t, 3 → sin t
-    let quarter = q - 4.0 * (0.25 * q).floor();
-    let v = if quarter == 1.0 || quarter == 3.0 {
-        s
-    } else {
-        c
-    };
-    if quarter == 1.0 || quarter == 2.0 {
-        -v
-    } else {
-        v
-    }
+    let c = 1.0 + u * COS.iter().rev().fold(0.0, |p, &k| k + u * p);
+    // (−1)^q: q mod 2 is 0 or 1
+    let odd = q - 2.0 * (0.5 * q).floor();
+    c - 2.0 * odd * c
 }
 
 /// The modes of one stream as columns, padded with modes of zero amplitude to a whole
@@ -167,15 +146,21 @@ mod tests {
                 "cos(2π·{f}) = {got}, want {want}"
             );
         }
-        // against libm on 200 000 fractions of (−1, 1): the argument 2πf itself is rounded
-        // by up to half an ulp of 2π in libm's form, so 1e-15 bounds both errors
+        // against libm on 200 000 fractions of (−1, 1): of the polynomial alone, with libm's
+        // cosine of the same reduced argument; and of the whole, with libm's cos(2πf), whose
+        // argument is itself rounded by up to half an ulp of 2π
+        let tau = std::f64::consts::TAU;
         let mut rng = ChaCha8Rng::seed_from_u64(7);
-        let mut worst: f64 = 0.0;
+        let (mut poly, mut whole): (f64, f64) = (0.0, 0.0);
         for _ in 0..200_000 {
             let f: f64 = rng.random_range(-1.0..1.0);
-            worst = worst.max((cos_cycles(f) - (std::f64::consts::TAU * f).cos()).abs());
+            let q = (2.0 * f).round_ties_even();
+            let reduced = (tau * (f - 0.5 * q)).cos() * if q % 2.0 == 0.0 { 1.0 } else { -1.0 };
+            poly = poly.max((cos_cycles(f) - reduced).abs());
+            whole = whole.max((cos_cycles(f) - (tau * f).cos()).abs());
         }
-        assert!(worst < 1e-15, "worst difference from libm {worst:e}");
+        assert!(poly < 4e-16, "polynomial against libm: {poly:e}");
+        assert!(whole < 1e-15, "against libm's cos(2πf): {whole:e}");
         assert!(cos_cycles(f64::NAN).is_nan());
     }
 
