@@ -190,7 +190,7 @@ impl Validate for Scenario {
                 issues.push(
                     "run.engine.integrator",
                     "LinearExact with wind.turbulence would rebuild its matrix exponential at \
-                     every actuator tick (the wind speed changes the state matrix), about 100x \
+                     every actuator tick (the wind speed changes the state matrix), 15-30x \
                      slower than Rk4(dt_s: 0.001); use Rk4",
                 );
             }
