@@ -3,10 +3,10 @@
 //! * `realtime/*`: the step loop of `scenarios/smartbridge_ch10.ron` (the `flutterlab bench`
 //!   default) over 2 simulated seconds, (a) with the eight full DC-motor actuators (also with
 //!   the tunnel's 1.8 % turbulence) and (b) with ideal actuators, then (b) with the exact
-//!   integrator at the scenario's actuator rate
-//!   and with the actuators at the control rate, over 20 s (`flutterlab::bench::cases`); one
-//!   iteration = one run (parts rebuilt outside the timing). The throughput is in base steps
-//!   (1 ms): simulated s per wall s = steps/s ÷ 1000.
+//!   integrator at the scenario's actuator rate and with the actuators at the control rate,
+//!   over 20 s (`flutterlab::bench::cases`); one iteration = one run (parts rebuilt outside
+//!   the timing). The throughput is in base steps (1 ms): simulated s per wall s = steps/s ÷
+//!   1000.
 //! * `sweep/*`: a 16-point time-domain sweep (wind 6..9.75 m/s × 2 s, ideal actuators, every
 //!   metric) on a rayon pool of 1 and of 2 threads.
 //! * `flutter/*`: frequency-domain flutter solves (Theodorsen's method and the V–g eigenvalue
