@@ -218,6 +218,17 @@ impl RigParts {
     }
 }
 
+/// The flap motion the deck sees over an actuator step from (angle, rate) at its start to
+/// its end: the mean angle and rate over the step, and the rate's difference over the step
+/// (`per_s` = 1/step).
+fn step_motion(start: (f64, f64), end: (f64, f64), per_s: f64) -> FlapMotion {
+    FlapMotion {
+        angle_rad: 0.5 * (start.0 + end.0),
+        rate_rad_s: 0.5 * (start.1 + end.1),
+        accel_rad_s2: (end.1 - start.1) * per_s,
+    }
+}
+
 impl DiscreteParts<DeckPlant> for RigParts {
     fn sample(&mut self, ctx: &mut Ctx<'_>, plant: &DeckPlant, x: &[f64]) -> Flow {
         let q = [x[0], x[1], x[2]];
@@ -286,6 +297,34 @@ impl DiscreteParts<DeckPlant> for RigParts {
                 .flap_reactions_from_accelerations(&acc, &mut self.reactions);
         }
         let dt = self.actuator_period_s;
+        // Ideal actuators without a lag: one pass per flap from the set-point to the deck's
+        // flap motion (the same operations as the general path below).
+        if self.lag.is_none()
+            && let Some(ideal) = self.actuators.ideal_mut()
+        {
+            let per_s = 1.0 / dt;
+            for j in 0..n {
+                let pair = &mut self.input.flaps.sections[j];
+                for (edge, motion) in [
+                    (FlapEdge::Leading, &mut pair.leading),
+                    (FlapEdge::Trailing, &mut pair.trailing),
+                ] {
+                    let i = flap_index(edge, j);
+                    let a = &mut ideal[i];
+                    if let Err(e) = a.use_step(dt) {
+                        return Flow::Stop(format!("actuator {}: {e}", flap_name(i)));
+                    }
+                    let (prev, next) = (self.flap_states[i], a.follow(self.setpoints.rad[i]));
+                    self.flap_states[i] = next;
+                    *motion = step_motion(
+                        (prev.angle_rad, prev.rate_rad_s),
+                        (next.angle_rad, next.rate_rad_s),
+                        per_s,
+                    );
+                }
+            }
+            return Flow::Continue;
+        }
         for j in (0..n).filter(|_| read) {
             let ws = self.wind_sample.per_section[j];
             for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
@@ -316,21 +355,13 @@ impl DiscreteParts<DeckPlant> for RigParts {
             for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
                 let i = flap_index(edge, j);
                 let ((angle0, rate0), next) = (prev[i], &self.flap_states[i]);
-                let accel = (next.rate_rad_s - rate0) * per_s;
-                let mut motion = FlapMotion {
-                    angle_rad: 0.5 * (angle0 + next.angle_rad),
-                    rate_rad_s: 0.5 * (rate0 + next.rate_rad_s),
-                    accel_rad_s2: accel,
-                };
+                let mut motion =
+                    step_motion((angle0, rate0), (next.angle_rad, next.rate_rad_s), per_s);
                 if let Some(lags) = self.lag.as_mut() {
                     let lag = &mut lags[i];
                     let (y0, r0) = (lag.y, lag.rate);
                     lag.advance(dt, angle0, next.angle_rad);
-                    motion = FlapMotion {
-                        angle_rad: 0.5 * (y0 + lag.y),
-                        rate_rad_s: 0.5 * (r0 + lag.rate),
-                        accel_rad_s2: (lag.rate - r0) * per_s,
-                    };
+                    motion = step_motion((y0, r0), (lag.y, lag.rate), per_s);
                 }
                 let pair = &mut self.input.flaps.sections[j];
                 match edge {

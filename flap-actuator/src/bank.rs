@@ -3,8 +3,10 @@
 //! A bank of eight DC motors with the same loop periods runs their current-loop ticks side by
 //! side, one motor per SIMD lane (`dc_motor::lanes`): each vector operation does eight
 //! motors' arithmetic. Each lane does exactly the arithmetic of [`FlapActuator::advance`], so
-//! the results are the same bits. Any other bank, or an advance the lanes do not cover, is
-//! advanced actuator by actuator.
+//! the results are the same bits. A bank of ideal actuators only keeps them side by side
+//! ([`ActuatorBank::ideal_mut`]), so that the rig can step each one in the same pass as its
+//! flap's motion. Any other bank, or an advance the lanes do not cover, is advanced actuator
+//! by actuator.
 
 use crate::dc_motor::{DcMotorActuator, LANES, MotorLanes};
 use crate::torque::HeldTorque;
@@ -64,9 +66,17 @@ impl Member {
     }
 }
 
+/// The members of a bank.
+enum Members {
+    /// Any mix of models.
+    Mixed(Vec<Member>),
+    /// Ideal actuators only, side by side (no match per member, no DC-motor-sized slots).
+    Ideal(Vec<IdealActuator>),
+}
+
 /// The flap actuators of a rig, indexed as built.
 pub struct ActuatorBank {
-    members: Vec<Member>,
+    members: Members,
     /// Whether any member is a DC motor.
     any_dc: bool,
     /// Whether any member reads its environment.
@@ -98,7 +108,28 @@ impl ActuatorBank {
             any_dc: members.iter().any(|m| matches!(m, Member::DcMotor(_))),
             uses_environment: members.iter().any(|m| m.actuator().uses_environment()),
             plans: vec![None; members.len()],
-            members,
+            members: if members.iter().all(|m| matches!(m, Member::Ideal(_))) {
+                Members::Ideal(
+                    members
+                        .into_iter()
+                        .map(|m| match m {
+                            Member::Ideal(a) => a,
+                            _ => unreachable!("all ideal"),
+                        })
+                        .collect(),
+                )
+            } else {
+                Members::Mixed(members)
+            },
+        }
+    }
+
+    /// The members, when they are all ideal actuators ([`IdealActuator::use_step`] then
+    /// [`IdealActuator::follow`] on each is the same as [`Self::advance`]).
+    pub fn ideal_mut(&mut self) -> Option<&mut [IdealActuator]> {
+        match &mut self.members {
+            Members::Ideal(m) => Some(m),
+            Members::Mixed(_) => None,
         }
     }
 
@@ -124,21 +155,30 @@ impl ActuatorBank {
     }
 
     pub fn len(&self) -> usize {
-        self.members.len()
+        match &self.members {
+            Members::Mixed(m) => m.len(),
+            Members::Ideal(m) => m.len(),
+        }
     }
 
     pub fn is_empty(&self) -> bool {
-        self.members.is_empty()
+        self.len() == 0
     }
 
     /// Actuator `i`.
     pub fn get(&self, i: usize) -> &dyn FlapActuator {
-        self.members[i].actuator()
+        match &self.members {
+            Members::Mixed(m) => m[i].actuator(),
+            Members::Ideal(m) => &m[i],
+        }
     }
 
     /// Actuator `i`, mutable.
     pub fn get_mut(&mut self, i: usize) -> &mut dyn FlapActuator {
-        self.members[i].actuator_mut()
+        match &mut self.members {
+            Members::Mixed(m) => m[i].actuator_mut(),
+            Members::Ideal(m) => &mut m[i],
+        }
     }
 
     /// Whether any actuator reads its environment ([`FlapActuator::uses_environment`]).
@@ -148,10 +188,7 @@ impl ActuatorBank {
 
     /// Every actuator's snapshot, in order.
     pub fn snapshots(&self) -> Vec<ActuatorSnapshot> {
-        self.members
-            .iter()
-            .map(|m| m.actuator().snapshot())
-            .collect()
+        (0..self.len()).map(|i| self.get(i).snapshot()).collect()
     }
 
     /// Advance actuator `i` by `dt_s` towards `setpoints[i]` in `envs[i]`, writing its new
@@ -165,12 +202,23 @@ impl ActuatorBank {
         envs: &[FlapEnvironment],
         out: &mut [FlapState],
     ) -> Result<(), MemberError> {
-        let n = self.members.len();
+        let n = self.len();
         assert!(setpoints.len() == n && envs.len() == n && out.len() == n);
+        if let Members::Ideal(members) = &mut self.members {
+            for (i, ((a, o), &sp)) in members.iter_mut().zip(out).zip(setpoints).enumerate() {
+                a.use_step(dt_s)
+                    .map_err(|error| MemberError { index: i, error })?;
+                *o = a.follow(sp);
+            }
+            return Ok(());
+        }
         if self.any_dc {
             self.tick_dc_motors(dt_s, setpoints, envs)?;
         }
-        for (i, m) in self.members.iter_mut().enumerate() {
+        let Members::Mixed(members) = &mut self.members else {
+            unreachable!("handled above")
+        };
+        for (i, m) in members.iter_mut().enumerate() {
             out[i] = match m {
                 Member::DcMotor(a) => a.state(),
                 Member::Ideal(a) => a
@@ -191,8 +239,11 @@ impl ActuatorBank {
         setpoints: &[f64],
         envs: &[FlapEnvironment],
     ) -> Result<(), MemberError> {
+        let Members::Mixed(members) = &mut self.members else {
+            return Ok(());
+        };
         if let Some(lanes) = &mut self.lanes {
-            let mut motors = self.members.iter_mut().map(|m| match m {
+            let mut motors = members.iter_mut().map(|m| match m {
                 Member::DcMotor(a) => a,
                 _ => unreachable!("a bank with lanes has DC motors only"),
             });
@@ -206,7 +257,7 @@ impl ActuatorBank {
                 Err((index, error)) => return Err(MemberError { index, error }),
             }
         }
-        for (i, (m, plan)) in self.members.iter_mut().zip(&mut self.plans).enumerate() {
+        for (i, (m, plan)) in members.iter_mut().zip(&mut self.plans).enumerate() {
             *plan = match m {
                 Member::DcMotor(a) => Some(
                     a.begin(dt_s, &envs[i])
@@ -215,7 +266,7 @@ impl ActuatorBank {
                 Member::Ideal(_) | Member::Other(_) => None,
             };
         }
-        for (i, (m, plan)) in self.members.iter_mut().zip(&self.plans).enumerate() {
+        for (i, (m, plan)) in members.iter_mut().zip(&self.plans).enumerate() {
             if let (Member::DcMotor(a), Some((ticks, torque))) = (m, plan) {
                 for _ in 0..*ticks {
                     a.tick(setpoints[i], torque);

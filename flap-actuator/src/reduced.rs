@@ -190,6 +190,30 @@ impl IdealActuator {
         }
     }
 
+    /// Take `dt_s` as the step of the following [`Self::follow`]s (checked and its
+    /// reciprocal taken once per step length, not per step).
+    pub fn use_step(&mut self, dt_s: f64) -> Result<(), ActuatorError> {
+        if dt_s != self.dt_s {
+            check_positive("dt_s", dt_s)?;
+            (self.dt_s, self.per_s) = (dt_s, 1.0 / dt_s);
+        }
+        Ok(())
+    }
+
+    /// [`FlapActuator::advance`] over the step of the last [`Self::use_step`].
+    #[inline]
+    pub fn follow(&mut self, setpoint_rad: f64) -> FlapState {
+        let lim = self.limit_rad;
+        let a = setpoint_rad.clamp(-lim, lim);
+        // one multiplication by the reciprocal, off the chain of the two differences
+        let per_s = self.per_s;
+        let rate = (a - self.angle_rad) * per_s;
+        self.accel_rad_s2 = (rate - self.rate_rad_s) * per_s;
+        self.rate_rad_s = rate;
+        self.angle_rad = a;
+        self.state()
+    }
+
     /// Rest at `angle_rad`.
     pub fn reset_at(&mut self, angle_rad: f64) {
         self.angle_rad = angle_rad;
@@ -205,19 +229,8 @@ impl FlapActuator for IdealActuator {
         setpoint_rad: f64,
         _env: &FlapEnvironment,
     ) -> Result<FlapState, ActuatorError> {
-        if dt_s != self.dt_s {
-            check_positive("dt_s", dt_s)?;
-            (self.dt_s, self.per_s) = (dt_s, 1.0 / dt_s);
-        }
-        let lim = self.limit_rad;
-        let a = setpoint_rad.clamp(-lim, lim);
-        // one multiplication by the reciprocal, off the chain of the two differences
-        let per_s = self.per_s;
-        let rate = (a - self.angle_rad) * per_s;
-        self.accel_rad_s2 = (rate - self.rate_rad_s) * per_s;
-        self.rate_rad_s = rate;
-        self.angle_rad = a;
-        Ok(self.state())
+        self.use_step(dt_s)?;
+        Ok(self.follow(setpoint_rad))
     }
 
     fn state(&self) -> FlapState {

@@ -114,8 +114,9 @@ fn mixed_loads_in_lanes_agree_bit_for_bit() {
     assert_eq!(lanes, 2000);
 }
 
-/// A stall angle the lanes do not handle, a bank of seven, a bank with a reduced model and
-/// motors with different loop periods are advanced one by one, with the same bits.
+/// A stall angle the lanes do not handle, a bank of seven, a bank with a reduced model,
+/// a bank of ideal actuators only and motors with different loop periods are advanced one
+/// by one, with the same bits.
 #[test]
 fn other_banks_agree_bit_for_bit() {
     let stall = configs(|i, c| {
@@ -131,6 +132,8 @@ fn other_banks_agree_bit_for_bit() {
     let mut mixed = configs(|_, _| {});
     mixed[2] = ActuatorConfig::Ideal;
     assert_eq!(agree(&mixed, 1000, 1e-3), 0);
+    // a bank of ideal actuators only (kept side by side)
+    assert_eq!(agree(&vec![ActuatorConfig::Ideal; 8], 1000, 1e-3), 0);
     let periods = configs(|i, c| {
         if i == 0 {
             c.controller.current_period_s = 2e-4;
