@@ -196,9 +196,6 @@ impl LagRealization {
         lag: &[f64],
     ) -> [f64; 2] {
         let s2 = s1 * s1;
-        // The columns summed pairwise, not in one running sum (a longer chain of dependent
-        // adds).
-        let pairs = |t: [f64; N_MOTION]| (t[0] + t[1]) + (t[2] + t[3]);
         let mut out = [0.0; 2];
         for (r, o) in out.iter_mut().enumerate() {
             let motion = pairs(std::array::from_fn(|i| {
@@ -242,6 +239,13 @@ impl LagRealization {
     }
 }
 
+/// The four motion columns' terms summed pairwise, not in one running sum (a longer chain of
+/// dependent adds).
+#[inline(always)]
+fn pairs(t: [f64; N_MOTION]) -> f64 {
+    (t[0] + t[1]) + (t[2] + t[3])
+}
+
 /// [`LagRealization::lag_derivatives`] with `NP` poles of rank `R` (loops of constant
 /// length).
 #[inline(always)]
@@ -279,7 +283,6 @@ fn lag_derivatives_any(
     if rank == 0 {
         return;
     }
-    let pairs = |t: [f64; N_MOTION]| (t[0] + t[1]) + (t[2] + t[3]);
     for ((g, v), (d, y)) in poles
         .iter()
         .zip(inputs)
