@@ -283,22 +283,10 @@ impl DiscreteParts<DeckPlant> for RigParts {
             self.input.winds.speed_m_s[j] = ws.speed_mps;
             self.input.winds.incidence_rad[j] = ws.incidence_rad;
         }
-        // The flaps' reactions and environments are built only when an actuator reads its
-        // environment (the ideal ones do not).
-        let read = self.actuators.uses_environment();
-        // Deck accelerations with the flap motion held so far: the reaction on the flaps (a
-        // deck solve, skipped without flap inertia, when every reaction is zero).
-        if read && plant.deck.has_flap_inertia() {
-            let acc = plant
-                .deck
-                .accelerations(x, &self.input.flaps, &self.input.winds);
-            plant
-                .deck
-                .flap_reactions_from_accelerations(&acc, &mut self.reactions);
-        }
         let dt = self.actuator_period_s;
         // Ideal actuators without a lag: one pass per flap from the set-point to the deck's
-        // flap motion (the same operations as the general path below).
+        // flap motion (the same operations as the general path below; they read no
+        // environment, so no reaction is needed).
         if self.lag.is_none()
             && let Some(ideal) = self.actuators.ideal_mut()
         {
@@ -324,6 +312,19 @@ impl DiscreteParts<DeckPlant> for RigParts {
                 }
             }
             return Flow::Continue;
+        }
+        // The flaps' reactions and environments are built only when an actuator reads its
+        // environment (the ideal ones do not).
+        let read = self.actuators.uses_environment();
+        // Deck accelerations with the flap motion held so far: the reaction on the flaps (a
+        // deck solve, skipped without flap inertia, when every reaction is zero).
+        if read && plant.deck.has_flap_inertia() {
+            let acc = plant
+                .deck
+                .accelerations(x, &self.input.flaps, &self.input.winds);
+            plant
+                .deck
+                .flap_reactions_from_accelerations(&acc, &mut self.reactions);
         }
         for j in (0..n).filter(|_| read) {
             let ws = self.wind_sample.per_section[j];
