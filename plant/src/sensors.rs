@@ -163,8 +163,9 @@ fn round(x: f64) -> f64 {
 mod tests {
     use super::round;
 
-    /// The same bits as `f64::round` (NaN for NaN): special values, every tie k + ½ and its neighbours
-    /// around zero, near 2^52 and 2^53, and 200 000 bit patterns spread over all exponents.
+    /// The same bits as `f64::round` (NaN for NaN): special values, every tie k + ½ and its
+    /// neighbours around zero, near 2^52 and 2^53, and 200 000 bit patterns spread over all
+    /// exponents.
     #[test]
     fn round_is_f64_round() {
         let same = |x: f64| {
