@@ -276,7 +276,8 @@ impl DiscreteParts<DeckPlant> for RigParts {
     }
 
     fn actuate(&mut self, ctx: &mut Ctx<'_>, plant: &DeckPlant, x: &[f64]) -> Flow {
-        self.wind_sample = self.wind.sample(ctx.step, ctx.t_s);
+        self.wind
+            .sample_into(ctx.step, ctx.t_s, &mut self.wind_sample);
         let n = self.section_y_m.len();
         for j in 0..n {
             let ws = &self.wind_sample.per_section[j];

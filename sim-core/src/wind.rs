@@ -307,6 +307,11 @@ pub struct WindField {
     /// One stream (Full) or one per section (Independent).
     streams: Vec<Modes>,
     off: Option<SwitchOff>,
+    /// Per section, what does not change in time: (speed factor, incidence, lift scale,
+    /// moment scale) with the truck's applied, and the stream it reads; the pitot's factor
+    /// and stream.
+    sections: [(SectionSample, usize); N_SECTIONS],
+    pitot: (f64, usize),
 }
 
 fn err(msg: impl Into<String>) -> SimError {
@@ -406,11 +411,33 @@ impl WindField {
                 (0..n_streams).map(|j| build_modes(t, j as u64)).collect()
             }
         };
+        let stream_of = |j: usize| if streams.len() == 1 { 0 } else { j };
+        let sections = std::array::from_fn(|j| {
+            let c = cfg.sections[j];
+            let mut sec = SectionSample {
+                speed_mps: c.speed_factor,
+                incidence_rad: c.incidence_rad,
+                lift_scale: 1.0,
+                moment_scale: 1.0,
+            };
+            if let Some(t) = &cfg.truck
+                && t.section == j + 1
+            {
+                sec.speed_mps *= t.speed_factor;
+                sec.incidence_rad += t.incidence_offset_rad;
+                sec.lift_scale = t.lift_scale;
+                sec.moment_scale = t.moment_scale;
+            }
+            (sec, stream_of(j))
+        });
+        let pitot = (cfg.pitot.speed_factor, stream_of(cfg.pitot.section - 1));
         Ok(Self {
             cfg,
             node_distance_m,
             streams,
             off: None,
+            sections,
+            pitot,
         })
     }
 
@@ -496,16 +523,15 @@ impl WindField {
         self.streams[stream].sum(x_m)
     }
 
-    fn stream_of(&self, section_index: usize) -> usize {
-        if self.streams.len() == 1 {
-            0
-        } else {
-            section_index
-        }
-    }
-
     /// The wind at `step` (time `t_s` = step × dt). No allocation.
     pub fn sample(&self, step: u64, t_s: f64) -> WindSample {
+        let mut out = WindSample::default();
+        self.sample_into(step, t_s, &mut out);
+        out
+    }
+
+    /// [`Self::sample`] written into `out` (the step loop's form: no copy of the sample).
+    pub fn sample_into(&self, step: u64, t_s: f64, out: &mut WindSample) {
         let (mean, x_m, switched_off) = self.mean_and_distance(step, t_s, !self.streams.is_empty());
         let intensity = self.cfg.turbulence.map_or(0.0, |t| t.intensity);
         let mut xi = [0.0; N_SECTIONS];
@@ -514,36 +540,16 @@ impl WindField {
                 *v = self.xi(s, x_m);
             }
         }
-        let mut out = WindSample {
-            mean_mps: mean,
-            per_section: [SectionSample::default(); N_SECTIONS],
-            pitot_mps: 0.0,
-            switched_off,
-        };
-        for (j, sec) in out.per_section.iter_mut().enumerate() {
-            let c = self.cfg.sections[j];
-            let mut factor = c.speed_factor;
-            let mut incidence = c.incidence_rad;
-            let (mut lift, mut moment) = (1.0, 1.0);
-            if let Some(t) = &self.cfg.truck
-                && t.section == j + 1
-            {
-                factor *= t.speed_factor;
-                incidence += t.incidence_offset_rad;
-                lift = t.lift_scale;
-                moment = t.moment_scale;
-            }
+        out.mean_mps = mean;
+        out.switched_off = switched_off;
+        for (sec, (c, stream)) in out.per_section.iter_mut().zip(&self.sections) {
             *sec = SectionSample {
-                speed_mps: mean * factor * (1.0 + intensity * xi[self.stream_of(j)]),
-                incidence_rad: incidence,
-                lift_scale: lift,
-                moment_scale: moment,
+                speed_mps: mean * c.speed_mps * (1.0 + intensity * xi[*stream]),
+                ..*c
             };
         }
-        let p = self.cfg.pitot;
-        out.pitot_mps =
-            mean * p.speed_factor * (1.0 + intensity * xi[self.stream_of(p.section - 1)]);
-        out
+        let (factor, stream) = self.pitot;
+        out.pitot_mps = mean * factor * (1.0 + intensity * xi[stream]);
     }
 }
 
