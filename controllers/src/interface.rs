@@ -85,6 +85,7 @@ pub struct BoardInputs {
 
 impl BoardInputs {
     /// The name of the first field holding a NaN or infinity, if any.
+    #[inline]
     pub fn first_non_finite(&self) -> Option<&'static str> {
         // every field at once without branches (it vectorizes), then the search for a name
         let finite = |a: &[f64]| a.iter().fold(true, |ok, v| ok & v.is_finite());

@@ -149,12 +149,14 @@ impl FlapInputs {
 
 /// `a == b` as the derived `PartialEq` has it (`f64`'s `==` element by element), without a
 /// branch per element: the exact integrator compares the held input at every interval.
+#[inline]
 fn all_equal(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(true, |ok, (x, y)| ok & (x == y))
 }
 
 // As the derived `PartialEq`, without a branch per value ([`all_equal`]).
 impl PartialEq for FlapInputs {
+    #[inline]
     fn eq(&self, other: &Self) -> bool {
         let same = |a: &FlapMotion, b: &FlapMotion| {
             (a.angle_rad == b.angle_rad)
@@ -199,6 +201,7 @@ impl Clone for SectionWinds {
 }
 
 impl PartialEq for SectionWinds {
+    #[inline]
     fn eq(&self, other: &Self) -> bool {
         all_equal(&self.speed_m_s, &other.speed_m_s)
             && all_equal(&self.incidence_rad, &other.incidence_rad)
@@ -393,6 +396,7 @@ impl AeroelasticDeck {
     }
 
     /// The first fault an external effect reported (the rig stops the run on it).
+    #[inline]
     pub fn effect_fault(&self) -> Option<String> {
         self.effects.as_ref().and_then(|e| e.fault())
     }

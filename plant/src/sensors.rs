@@ -45,6 +45,7 @@ impl LaserArray {
     }
 
     /// (x, y) of L1..L4, m.
+    #[inline]
     pub fn positions(&self) -> [(f64, f64); 4] {
         let (x, y) = (0.5 * self.d_m, 0.5 * self.l_m);
         [(-x, -y), (x, -y), (-x, y), (x, y)]
@@ -52,11 +53,13 @@ impl LaserArray {
 
     /// Exact vertical displacements (positive down) at L1..L4 of the deck at (h, α, β):
     /// w = h + x α + y β, m.
+    #[inline]
     pub fn displacements(&self, q: [f64; 3]) -> [f64; 4] {
         self.positions().map(|(x, y)| q[0] + x * q[1] + y * q[2])
     }
 
     /// One reading quantized to the laser resolution, m.
+    #[inline]
     pub fn quantize(&self, w_m: f64) -> f64 {
         if self.quantization_m > 0.0 {
             round(w_m / self.quantization_m) * self.quantization_m
@@ -66,12 +69,14 @@ impl LaserArray {
     }
 
     /// Quantized readings L1..L4 of the deck at (h, α, β), m.
+    #[inline]
     pub fn measure(&self, q: [f64; 3]) -> [f64; 4] {
         self.displacements(q).map(|w| self.quantize(w))
     }
 
     /// The rig's derived (h, α, β) from L1..L4 (Eq 5.2, linearized):
     /// h = ΣL/4, α = (L2 − L1 + L4 − L3)/(2d), β = (L4 − L2 + L3 − L1)/(2l).
+    #[inline]
     pub fn derive(&self, l: &[f64; 4]) -> [f64; 3] {
         let [l1, l2, l3, l4] = *l;
         [

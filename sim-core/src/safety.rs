@@ -74,6 +74,7 @@ impl SafetySwitch {
 
     /// Index of the first laser whose magnitude exceeds the threshold (strictly), if any.
     /// Lasers in m, positive down (conventions). A non-finite reading counts as exceeding.
+    #[inline]
     pub fn exceeding(&self, lasers_m: &[f64; N_LASERS]) -> Option<usize> {
         lasers_m
             .iter()
@@ -82,6 +83,7 @@ impl SafetySwitch {
 
     /// Check the readings at `step`; returns `true` only at the step where the switch trips.
     /// Once tripped it stays tripped until [`SafetySwitch::reset`].
+    #[inline]
     pub fn update(&mut self, step: u64, lasers_m: &[f64; N_LASERS]) -> bool {
         if self.trip.is_some() {
             return false;
@@ -100,6 +102,7 @@ impl SafetySwitch {
     }
 
     /// The trip, if tripped.
+    #[inline]
     pub fn trip(&self) -> Option<Trip> {
         self.trip
     }

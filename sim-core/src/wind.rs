@@ -447,6 +447,7 @@ impl WindField {
     }
 
     /// The undisturbed mean speed U(t) of the ramps, m/s (ignores a switch-off).
+    #[inline]
     pub fn ramp_speed_mps(&self, t_s: f64) -> f64 {
         let nodes = &self.cfg.mean_speed;
         let i = nodes.partition_point(|p| p.t_s <= t_s);
@@ -491,6 +492,7 @@ impl WindField {
 
     /// Effective mean speed and travelled distance (the turbulence's frozen-field coordinate;
     /// 0 unless `distance`: a search of the ramp's nodes that only turbulence needs).
+    #[inline]
     fn mean_and_distance(&self, step: u64, t_s: f64, distance: bool) -> (f64, f64, bool) {
         match self.off {
             Some(o) if step >= o.step => {
@@ -531,6 +533,7 @@ impl WindField {
     }
 
     /// [`Self::sample`] written into `out` (the step loop's form: no copy of the sample).
+    #[inline]
     pub fn sample_into(&self, step: u64, t_s: f64, out: &mut WindSample) {
         let (mean, x_m, switched_off) = self.mean_and_distance(step, t_s, !self.streams.is_empty());
         let intensity = self.cfg.turbulence.map_or(0.0, |t| t.intensity);
