@@ -112,6 +112,8 @@ pub struct RigParts {
     /// Wind of the last actuation.
     pub wind_sample: WindSample,
     input: DeckInput,
+    /// Changes whenever `input` does ([`DiscreteParts::input_revision`]).
+    input_revision: u64,
     reactions: Vec<FlapPair<f64>>,
     control_events: Vec<controllers::ControlEvent>,
     /// Step at which the control law was triggered, if it was.
@@ -160,6 +162,7 @@ impl RigParts {
                 flaps: FlapInputs::zeros(n),
                 winds: SectionWinds::uniform(n, 0.0),
             },
+            input_revision: 0,
             reactions: vec![FlapPair::default(); n],
             control_events: Vec::new(),
             trigger_step: None,
@@ -216,6 +219,25 @@ impl RigParts {
     pub fn section_y_m(&self, j: usize) -> f64 {
         self.section_y_m[j]
     }
+}
+
+/// `*slot = v`, and whether that changed it (`!=`, as the exact integrator's compare of
+/// inputs).
+#[inline]
+fn set(slot: &mut f64, v: f64) -> bool {
+    let changed = *slot != v;
+    *slot = v;
+    changed
+}
+
+/// [`set`] for a flap's motion, without a branch per value.
+#[inline]
+fn set_motion(slot: &mut FlapMotion, v: FlapMotion) -> bool {
+    let changed = (slot.angle_rad != v.angle_rad)
+        | (slot.rate_rad_s != v.rate_rad_s)
+        | (slot.accel_rad_s2 != v.accel_rad_s2);
+    *slot = v;
+    changed
 }
 
 /// The flap motion the deck sees over an actuator step from (angle, rate) at its start to
@@ -279,10 +301,12 @@ impl DiscreteParts<DeckPlant> for RigParts {
         self.wind
             .sample_into(ctx.step, ctx.t_s, &mut self.wind_sample);
         let n = self.section_y_m.len();
+        // whether the deck's input changes (compared as it is written, `input_revision`)
+        let mut changed = false;
         for j in 0..n {
             let ws = &self.wind_sample.per_section[j];
-            self.input.winds.speed_m_s[j] = ws.speed_mps;
-            self.input.winds.incidence_rad[j] = ws.incidence_rad;
+            changed |= set(&mut self.input.winds.speed_m_s[j], ws.speed_mps);
+            changed |= set(&mut self.input.winds.incidence_rad[j], ws.incidence_rad);
         }
         let dt = self.actuator_period_s;
         // Ideal actuators without a lag: one pass per flap from the set-point to the deck's
@@ -305,13 +329,17 @@ impl DiscreteParts<DeckPlant> for RigParts {
                     }
                     let (prev, next) = (self.flap_states[i], a.follow(self.setpoints.rad[i]));
                     self.flap_states[i] = next;
-                    *motion = step_motion(
-                        (prev.angle_rad, prev.rate_rad_s),
-                        (next.angle_rad, next.rate_rad_s),
-                        per_s,
+                    changed |= set_motion(
+                        motion,
+                        step_motion(
+                            (prev.angle_rad, prev.rate_rad_s),
+                            (next.angle_rad, next.rate_rad_s),
+                            per_s,
+                        ),
                     );
                 }
             }
+            self.input_revision += u64::from(changed);
             return Flow::Continue;
         }
         // The flaps' reactions and environments are built only when an actuator reads its
@@ -372,11 +400,17 @@ impl DiscreteParts<DeckPlant> for RigParts {
                 }
             }
         }
+        // (these flaps move at almost every step: the exact integrator compares the inputs)
+        self.input_revision += 1;
         Flow::Continue
     }
 
     fn input(&self) -> &DeckInput {
         &self.input
+    }
+
+    fn input_revision(&self) -> Option<u64> {
+        Some(self.input_revision)
     }
 }
 
@@ -567,6 +601,7 @@ impl Snapshot for RigParts {
                 }
             }),
         };
+        self.input_revision += 1;
         self.input.flaps.sections.clone_from(&s.input_flaps);
         self.input.winds.speed_m_s.clone_from(&s.input_speed_m_s);
         self.input

@@ -151,6 +151,7 @@ where
         &mut self,
         _plant: &P,
         u: &P::Input,
+        _revision: Option<u64>,
         _k0: u64,
         k1: u64,
         x: &mut [f64],

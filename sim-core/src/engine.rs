@@ -85,11 +85,13 @@ pub struct RunSummary {
 
 /// How the continuous states are advanced between two steps, input held.
 pub(crate) trait Advance<P: ContinuousSystem> {
-    /// Advance `x` from step `k0` to step `k1` (> k0) with input `u`.
+    /// Advance `x` from step `k0` to step `k1` (> k0) with input `u` of revision `revision`
+    /// ([`DiscreteParts::input_revision`]).
     fn advance(
         &mut self,
         plant: &P,
         u: &P::Input,
+        revision: Option<u64>,
         k0: u64,
         k1: u64,
         x: &mut [f64],
@@ -110,6 +112,7 @@ impl<P: ContinuousSystem> Advance<P> for Rk4Stepper {
         &mut self,
         plant: &P,
         u: &P::Input,
+        _revision: Option<u64>,
         k0: u64,
         k1: u64,
         x: &mut [f64],
@@ -402,7 +405,8 @@ impl Engine {
                     }
                 }
                 let k1 = dues.next_event(n_steps);
-                let result = stepper.advance(plant, parts.input(), k, k1, &mut x);
+                let result =
+                    stepper.advance(plant, parts.input(), parts.input_revision(), k, k1, &mut x);
                 if let Err(message) = result {
                     // A blow-up seen by the adaptive solver: its last accepted state may still
                     // be finite while the derivative there is not.

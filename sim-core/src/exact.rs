@@ -46,6 +46,8 @@ pub(crate) struct LinearExact<I> {
     c: Vec<f64>,
     c_ready: bool,
     forced_by: Option<I>,
+    /// The revision of `forced_by` ([`crate::system::DiscreteParts::input_revision`]).
+    forced_revision: Option<u64>,
     forced_steps: u64,
     /// Scratch: a state and its derivative.
     e: Vec<f64>,
@@ -64,6 +66,7 @@ impl<I> LinearExact<I> {
             c: vec![0.0; n],
             c_ready: false,
             forced_by: None,
+            forced_revision: None,
             forced_steps: 0,
             e: vec![0.0; n],
             f: vec![0.0; n],
@@ -130,6 +133,7 @@ impl<I: Clone> LinearExact<I> {
         keep(&mut self.probed_at, u);
         self.maps.clear();
         self.forced_by = None;
+        self.forced_revision = None;
         self.c_ready = false;
         Ok(())
     }
@@ -327,13 +331,24 @@ where
         &mut self,
         plant: &P,
         u: &P::Input,
+        revision: Option<u64>,
         k0: u64,
         k1: u64,
         x: &mut [f64],
     ) -> Result<(), String> {
         let steps = k1 - k0;
         let t_s = k0 as f64 * self.base_dt_s;
-        let repeat = self.forced_steps == steps && self.forced_by.as_ref() == Some(u);
+        let same_input = match (revision, self.forced_revision) {
+            (Some(r), Some(f)) if r == f => {
+                debug_assert!(
+                    self.forced_by.as_ref() == Some(u),
+                    "the input changed without a new input revision"
+                );
+                true
+            }
+            _ => self.forced_by.as_ref() == Some(u),
+        };
+        let repeat = self.forced_steps == steps && same_input;
         if !repeat {
             let same = self
                 .probed_at
@@ -343,6 +358,7 @@ where
                 self.probe(plant, t_s, u)?;
             }
             keep(&mut self.forced_by, u);
+            self.forced_revision = revision;
             self.forced_steps = steps;
             self.c_ready = false;
             // x + Ψ f(x)
@@ -353,6 +369,7 @@ where
                 *xi += di;
             }
         } else {
+            self.forced_revision = revision;
             let i = self.map_index(steps)?;
             if !self.c_ready {
                 self.forcing(plant, t_s, u);

@@ -110,6 +110,12 @@ pub trait DiscreteParts<P: ContinuousSystem> {
     }
     /// The input held over the next integration interval.
     fn input(&self) -> &P::Input;
+    /// A count that stays the same only while [`Self::input`] does not change (`==`): an
+    /// integrator that keeps the last input (the exact one) then need not compare the inputs.
+    /// A new count says nothing (the inputs are compared); `None`, the default: unknown.
+    fn input_revision(&self) -> Option<u64> {
+        None
+    }
 }
 
 /// What an observer sees: the step, its time, the continuous state and read access to the
