@@ -212,3 +212,69 @@ fn a_system_that_is_not_affine_is_refused() {
         other => panic!("expected a solver failure, got {other:?}"),
     }
 }
+
+/// [`Schedule`] with an input revision ([`DiscreteParts::input_revision`]): new when the
+/// input changes and, to exercise the fallback compare, every 50th step without a change.
+/// With `lie`, the revision also stays the same across one change of the input.
+struct Revised {
+    schedule: Schedule,
+    revision: u64,
+    lie: bool,
+}
+
+impl DiscreteParts<Forced> for Revised {
+    fn actuate(&mut self, c: &mut Ctx<'_>, p: &Forced, x: &[f64]) -> Flow {
+        let before = self.schedule.u;
+        let flow = self.schedule.actuate(c, p, x);
+        let changed = self.schedule.u != before && !(self.lie && c.step == 605);
+        self.revision += u64::from(changed || c.step.is_multiple_of(50));
+        flow
+    }
+    fn input(&self) -> &ForceInput {
+        self.schedule.input()
+    }
+    fn input_revision(&self) -> Option<u64> {
+        Some(self.revision)
+    }
+}
+
+/// The exact integrator with the actuators at the control rate (5 ms).
+fn held_engine() -> Engine {
+    Engine::new(EngineConfig {
+        actuator_period_s: 5e-3,
+        ..*engine(IntegratorConfig::LinearExact).config()
+    })
+    .unwrap()
+}
+
+fn revised(lie: bool) -> Revised {
+    Revised {
+        schedule: Schedule { u: input_at(0) },
+        revision: 0,
+        lie,
+    }
+}
+
+/// With control ticks every 5 steps, the input is held over runs of intervals: the revision
+/// skips the compare of the input there and gives the bits of the compare.
+#[test]
+fn an_input_revision_gives_the_bits_of_the_compare() {
+    let e = held_engine();
+    let x0 = [0.02, -0.1];
+    let compared = e
+        .run(&SYS, &mut Schedule { u: input_at(0) }, &x0, 1000, &mut [])
+        .unwrap();
+    let with_revision = e
+        .run(&SYS, &mut revised(false), &x0, 1000, &mut [])
+        .unwrap();
+    assert_eq!(with_revision.reason, StopReason::Completed);
+    assert_eq!(with_revision.final_state, compared.final_state);
+}
+
+/// A revision that stays the same across a change of the input is caught (debug builds).
+#[cfg(debug_assertions)]
+#[test]
+#[should_panic(expected = "the input changed without a new input revision")]
+fn a_revision_that_misses_a_change_is_caught() {
+    let _ = held_engine().run(&SYS, &mut revised(true), &[0.02, -0.1], 1000, &mut []);
+}
