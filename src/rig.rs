@@ -224,18 +224,8 @@ impl RigParts {
 /// `*slot = v`, and whether that changed it (`!=`, as the exact integrator's compare of
 /// inputs).
 #[inline]
-fn set(slot: &mut f64, v: f64) -> bool {
+fn set<T: PartialEq>(slot: &mut T, v: T) -> bool {
     let changed = *slot != v;
-    *slot = v;
-    changed
-}
-
-/// [`set`] for a flap's motion, without a branch per value.
-#[inline]
-fn set_motion(slot: &mut FlapMotion, v: FlapMotion) -> bool {
-    let changed = (slot.angle_rad != v.angle_rad)
-        | (slot.rate_rad_s != v.rate_rad_s)
-        | (slot.accel_rad_s2 != v.accel_rad_s2);
     *slot = v;
     changed
 }
@@ -329,7 +319,7 @@ impl DiscreteParts<DeckPlant> for RigParts {
                     }
                     let (prev, next) = (self.flap_states[i], a.follow(self.setpoints.rad[i]));
                     self.flap_states[i] = next;
-                    changed |= set_motion(
+                    changed |= set(
                         motion,
                         step_motion(
                             (prev.angle_rad, prev.rate_rad_s),

@@ -100,7 +100,7 @@ impl AeroParams {
 
 /// Position, rate and acceleration of one flap (rad, rad/s, rad/s²), positive in the sense of
 /// positive pitch (`docs/conventions.md`).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 pub struct FlapMotion {
     /// Angle, rad.
     pub angle_rad: f64,
@@ -108,6 +108,17 @@ pub struct FlapMotion {
     pub rate_rad_s: f64,
     /// Acceleration, rad/s².
     pub accel_rad_s2: f64,
+}
+
+// As the derived `PartialEq`, without a branch per value: the held input is compared at
+// every interval (the exact integrator, the rig's input revision).
+impl PartialEq for FlapMotion {
+    #[inline]
+    fn eq(&self, other: &Self) -> bool {
+        (self.angle_rad == other.angle_rad)
+            & (self.rate_rad_s == other.rate_rad_s)
+            & (self.accel_rad_s2 == other.accel_rad_s2)
+    }
 }
 
 /// A value for each of a section's two flaps.
@@ -158,18 +169,13 @@ fn all_equal(a: &[f64], b: &[f64]) -> bool {
 impl PartialEq for FlapInputs {
     #[inline]
     fn eq(&self, other: &Self) -> bool {
-        let same = |a: &FlapMotion, b: &FlapMotion| {
-            (a.angle_rad == b.angle_rad)
-                & (a.rate_rad_s == b.rate_rad_s)
-                & (a.accel_rad_s2 == b.accel_rad_s2)
-        };
         self.sections.len() == other.sections.len()
             && self
                 .sections
                 .iter()
                 .zip(&other.sections)
                 .fold(true, |ok, (a, b)| {
-                    ok & same(&a.leading, &b.leading) & same(&a.trailing, &b.trailing)
+                    ok & (a.leading == b.leading) & (a.trailing == b.trailing)
                 })
     }
 }
