@@ -9,9 +9,9 @@
 use std::path::Path;
 use std::time::Duration;
 
+use campaign::diagnose::{DiagnoseOptions, diagnose};
+use campaign::synth::{NoiseConfig, RunGroup, SynthOptions, SynthSpec, synth};
 use criterion::{Criterion, criterion_group, criterion_main};
-use flutterlab::diagnose::{DiagnoseOptions, diagnose};
-use flutterlab::synth::{NoiseConfig, RunGroup, SynthOptions, SynthSpec, synth};
 use measurements::{CaseInput, CaseLaw, ControlCase};
 use plant::release::{Edge, Release};
 

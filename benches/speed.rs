@@ -4,7 +4,7 @@
 //!   default) over 2 simulated seconds, (a) with the eight full DC-motor actuators (also with
 //!   the tunnel's 1.8 % turbulence) and (b) with ideal actuators, then (b) with the exact
 //!   integrator at the scenario's actuator rate and with the actuators at the control rate,
-//!   over 20 s (`flutterlab::bench::cases`); one iteration = one run (parts rebuilt outside
+//!   over 20 s (`rig::bench::cases`); one iteration = one run (parts rebuilt outside
 //!   the timing). The throughput is in base steps (1 ms): simulated s per wall s = steps/s ÷
 //!   1000.
 //! * `sweep/*`: a 16-point time-domain sweep (wind 6..9.75 m/s × 2 s, ideal actuators, every
@@ -18,10 +18,10 @@
 use std::path::Path;
 use std::time::Duration;
 
+use campaign::sweep::{LoadedSweep, SweepOptions, run_sweep};
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use flutterlab::bench::{Prepared, cases};
-use flutterlab::flutter_cmd::{FlutterMethod, analyze};
-use flutterlab::sweep::{LoadedSweep, SweepOptions, run_sweep};
+use rig::bench::{Prepared, cases};
+use rig::flutter_analysis::{FlutterMethod, analyze};
 use scenarios::schema::Scenario;
 
 fn scenario() -> Scenario {

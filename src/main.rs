@@ -10,8 +10,8 @@ use clap::{Parser, Subcommand, ValueEnum};
 use scenarios::Override;
 use scenarios::schema::Scenario;
 
-use flutterlab::flutter_cmd::{self, FlutterMethod};
-use flutterlab::run::{self, RunOptions};
+use rig::flutter_analysis::{self, FlutterMethod};
+use rig::run::{self, RunOptions};
 
 /// Time-domain aeroelastic simulator for bridge decks with actively controlled flaps.
 #[derive(Parser)]
@@ -202,7 +202,7 @@ enum Command {
         #[arg(long)]
         only: Option<String>,
         /// Tolerance on each channel's max error normalized by the baseline channel's range.
-        #[arg(long, default_value_t = flutterlab::regress::DEFAULT_TOLERANCE)]
+        #[arg(long, default_value_t = rig::regress::DEFAULT_TOLERANCE)]
         tolerance: f64,
         /// Folder of the baselines.
         #[arg(long, default_value = "regression")]
@@ -231,7 +231,7 @@ enum PluginCommand {
         #[arg(long = "param")]
         param: Vec<String>,
         /// Simulated time of the check run, s.
-        #[arg(long, default_value_t = flutterlab::plugin_cmd::DEFAULT_CHECK_DURATION_S)]
+        #[arg(long, default_value_t = rig::plugin_check::DEFAULT_CHECK_DURATION_S)]
         duration_s: f64,
         /// Write the check run's recording to this folder.
         #[arg(long)]
@@ -289,7 +289,7 @@ fn real_main() -> Result<ExitCode> {
                 MethodArg::Eigen => FlutterMethod::Eigen,
                 MethodArg::Selberg => FlutterMethod::Selberg,
             };
-            let report = flutter_cmd::analyze(&s, method, &drop)?;
+            let report = flutter_analysis::analyze(&s, method, &drop)?;
             if json {
                 println!("{}", serde_json::to_string(&report)?);
             } else {
@@ -338,7 +338,7 @@ fn real_main() -> Result<ExitCode> {
             out,
             mode_correction_passes,
             json,
-        } => flutterlab::identify::cli(&campaign, &out, mode_correction_passes, json),
+        } => campaign::identify::cli(&campaign, &out, mode_correction_passes, json),
         Command::Bench {
             scenario,
             duration_s,
@@ -347,7 +347,7 @@ fn real_main() -> Result<ExitCode> {
             json,
         } => {
             let (s, _) = load(&scenario, &[])?;
-            let cases = flutterlab::bench::bench(&s, duration_s, repeats, &cases)?;
+            let cases = rig::bench::bench(&s, duration_s, repeats, &cases)?;
             if json {
                 println!("{}", serde_json::to_string(&cases)?);
             } else {
@@ -369,9 +369,9 @@ fn real_main() -> Result<ExitCode> {
                     out,
                     json,
                 },
-        } => flutterlab::plugin_cmd::cli_check(&library, &param, duration_s, out, json),
+        } => rig::plugin_check::cli_check(&library, &param, duration_s, out, json),
         Command::Synth { spec, out } => {
-            flutterlab::synth::cli(&spec, out)?;
+            campaign::synth::cli(&spec, out)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Compare {
@@ -380,12 +380,12 @@ fn real_main() -> Result<ExitCode> {
             rrd,
             json,
         } => {
-            let outputs = flutterlab::compare::CliOutputs {
+            let outputs = campaign::compare::CliOutputs {
                 report_dir: report,
                 rrd,
                 json,
             };
-            flutterlab::compare::cli(&campaign, &outputs)?;
+            campaign::compare::cli(&campaign, &outputs)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Sweep {
@@ -396,14 +396,14 @@ fn real_main() -> Result<ExitCode> {
             no_plots,
             quiet,
         } => {
-            let opts = flutterlab::sweep::SweepOptions {
+            let opts = campaign::sweep::SweepOptions {
                 threads,
                 shard: shard
-                    .map(|s| flutterlab::sweep::Shard::parse(&s))
+                    .map(|s| campaign::sweep::Shard::parse(&s))
                     .transpose()?,
                 progress: !quiet,
             };
-            let failed = flutterlab::sweep::cli_sweep(&sweep, &out, &opts, !no_plots)?;
+            let failed = campaign::sweep::cli_sweep(&sweep, &out, &opts, !no_plots)?;
             Ok(if failed == 0 {
                 ExitCode::SUCCESS
             } else {
@@ -416,7 +416,7 @@ fn real_main() -> Result<ExitCode> {
             output,
             no_plots,
         } => {
-            flutterlab::sweep::cli_merge(&sweep, &shards, output, !no_plots)?;
+            campaign::sweep::cli_merge(&sweep, &shards, output, !no_plots)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Diagnose {
@@ -426,12 +426,12 @@ fn real_main() -> Result<ExitCode> {
             rrd,
             json,
         } => {
-            let out = flutterlab::diagnose::CliOutputs {
+            let out = campaign::diagnose::CliOutputs {
                 report_dir: report,
                 rrd,
                 json,
             };
-            flutterlab::diagnose::cli_diagnose(&campaign, &candidates, &out)?;
+            campaign::diagnose::cli_diagnose(&campaign, &candidates, &out)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Fit {
@@ -441,12 +441,12 @@ fn real_main() -> Result<ExitCode> {
             report,
             json,
         } => {
-            let outputs = flutterlab::diagnose::CliOutputs {
+            let outputs = campaign::diagnose::CliOutputs {
                 report_dir: report,
                 rrd: None,
                 json,
             };
-            flutterlab::diagnose::cli_fit(&campaign, &effects, out, &outputs)?;
+            campaign::diagnose::cli_fit(&campaign, &effects, out, &outputs)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Regress {
@@ -455,14 +455,14 @@ fn real_main() -> Result<ExitCode> {
             tolerance,
             dir,
         } => {
-            let opts = flutterlab::regress::RegressOptions {
+            let opts = rig::regress::RegressOptions {
                 dir,
                 only,
                 tolerance,
                 rebaseline,
                 ..Default::default()
             };
-            let report = flutterlab::regress::regress(&opts)?;
+            let report = rig::regress::regress(&opts)?;
             print!("{}", report.to_text());
             Ok(if report.pass() {
                 ExitCode::SUCCESS

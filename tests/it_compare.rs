@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use flutterlab::compare::{self, CompareOptions, CompareReport};
-use flutterlab::synth::{self, SynthOptions, SynthSpec};
+use campaign::compare::{self, CompareOptions, CompareReport};
+use campaign::synth::{self, SynthOptions, SynthSpec};
 
 fn spec_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -9,9 +9,9 @@
 
 use std::path::{Path, PathBuf};
 
-use flutterlab::compare::CHANNELS;
-use flutterlab::diagnose::{self, DiagnoseOptions, Diagnosis, Verdict};
-use flutterlab::synth::{NoiseConfig, RunGroup, SynthOptions, SynthSpec, Truth, synth};
+use campaign::compare::CHANNELS;
+use campaign::diagnose::{self, DiagnoseOptions, Diagnosis, Verdict};
+use campaign::synth::{NoiseConfig, RunGroup, SynthOptions, SynthSpec, Truth, synth};
 use measurements::{CaseInput, CaseLaw, ControlCase};
 use plant::release::Release;
 
@@ -277,13 +277,13 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
         other => panic!("{other:?}"),
     };
     assert!((k - 400.0).abs() < 0.15 * 400.0, "{k}");
-    let opts = flutterlab::compare::CompareOptions {
+    let opts = campaign::compare::CompareOptions {
         eigen: false,
         ..Default::default()
     };
-    let before = flutterlab::compare::compare(&manifest, &opts).unwrap();
-    let after = flutterlab::compare::compare(&out.manifest, &opts).unwrap();
-    let worst = |r: &flutterlab::compare::CompareReport| {
+    let before = campaign::compare::compare(&manifest, &opts).unwrap();
+    let after = campaign::compare::compare(&out.manifest, &opts).unwrap();
+    let worst = |r: &campaign::compare::CompareReport| {
         r.runs
             .iter()
             .flat_map(|run| run.channels.iter())

@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use std::process::Command;
 use std::sync::OnceLock;
 
-use flutterlab::simulate::simulate;
 use plant::effects::{Effect, library};
+use rig::simulate::simulate;
 use scenarios::schema::Scenario;
 
 fn scenario(name: &str, duration_s: f64) -> Scenario {
@@ -180,9 +180,9 @@ fn aero_stiffness_scale_one_restores_dropped_h4_a4() {
         effects: vec![Effect::AeroStiffness { scale: 1.0 }],
         ..reduced.clone()
     };
-    let (d_full, _) = flutterlab::build::deck(&full).unwrap();
-    let (d_red, _) = flutterlab::build::deck(&reduced).unwrap();
-    let (d_res, _) = flutterlab::build::deck(&restored).unwrap();
+    let (d_full, _) = rig::build::deck(&full).unwrap();
+    let (d_red, _) = rig::build::deck(&reduced).unwrap();
+    let (d_res, _) = rig::build::deck(&restored).unwrap();
     let (rf, rr, rs) = (&d_full.rfas()[0], &d_red.rfas()[0], &d_res.rfas()[0]);
     let h_col = |r: &aero_rfa::rfa::RogerRfa| [r.a0[0][0], r.a0[1][0], r.a1[0][0], r.a2[0][0]];
     let diff = h_col(rf)
@@ -231,9 +231,7 @@ fn example_plugin_reimplementing_drag_wire_stiffness_matches_the_builtin() {
         simulate(&plugin).unwrap(),
         simulate(&base).unwrap(),
     );
-    let h = |s: &flutterlab::simulate::Simulated| {
-        s.frames.iter().map(|f| f.deck.h_m).collect::<Vec<_>>()
-    };
+    let h = |s: &rig::simulate::Simulated| s.frames.iter().map(|f| f.deck.h_m).collect::<Vec<_>>();
     let (ha, hb, hc) = (h(&a), h(&b), h(&c));
     let scale = ha.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let err = ha
@@ -266,7 +264,7 @@ fn example_plugin_reimplementing_drag_wire_stiffness_matches_the_builtin() {
             }],
             ..base.clone()
         };
-        let e = format!("{:#}", flutterlab::build::deck(&bad).unwrap_err());
+        let e = format!("{:#}", rig::build::deck(&bad).unwrap_err());
         assert!(e.contains(needle) && e.contains("effects[0]"), "{e}");
     }
 }

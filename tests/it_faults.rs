@@ -9,8 +9,8 @@ use std::process::{Command, Output};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
-use flutterlab::run::{self, RunError, RunOptions, StopKind};
 use recorder::{EndOfData, EventKind, Recording, mcap_check, read_recording};
+use rig::run::{self, RunError, RunOptions, StopKind};
 
 const RECORDING: &str = "smartbridge_ch10.mcap";
 

@@ -82,7 +82,7 @@ fn selberg_reproduces_table_10_8() {
 /// same deck): with leading-edge control the flat plate diverges statically near 12.5 m/s.
 #[test]
 fn table_10_7_ordering_and_divergence() {
-    use flutterlab::flutter_cmd::{FlutterMethod, analyze};
+    use rig::flutter_analysis::{FlutterMethod, analyze};
     let law = |l: bool, t: bool| {
         let e = "Some((gain: RadPerRad(1.2), timing: Delay(delay_s: 0.135)))";
         format!(

@@ -5,13 +5,13 @@
 use std::sync::OnceLock;
 
 use aero_rfa::derivatives::DerivativeSet;
-use flutterlab::flutter_cmd::{FlutterMethod, analyze};
-use flutterlab::identify::{
+use campaign::identify::{
     ControlCase, DECK_NAMES, Identification, IdentifyConfig, RunSeries, identified_scenario,
     identify, scenario_ron,
 };
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
+use rig::flutter_analysis::{FlutterMethod, analyze};
 use scenarios::schema::{ActuatorsConfig, Scenario};
 
 use crate::it_sim_common::load;
@@ -44,7 +44,7 @@ fn campaign(
             if let Some(plant::release::Release::Edge { height_mm, .. }) = &mut s.release {
                 *height_mm = 24.5 + 0.5 * r as f64;
             }
-            let sim = flutterlab::simulate::simulate(&s).expect("simulate");
+            let sim = rig::simulate::simulate(&s).expect("simulate");
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1000 * w as u64 + r as u64);
             let noise = Normal::new(0.0, noise_mm).unwrap();
             let mut frames = sim.frames.clone();
@@ -218,7 +218,7 @@ fn near_flutter_bias_is_the_four_state_fit() {
         0.0,
     );
     let cfg = IdentifyConfig::from_scenario(base).unwrap();
-    let (deck, _) = flutterlab::build::deck(base).unwrap();
+    let (deck, _) = rig::build::deck(base).unwrap();
     let ea =
         flutter::eigen::EigenAnalysis::new(&deck, flutter::eigen::EigenConfig::default()).unwrap();
     let id = identify(&clean, &cfg).unwrap();
@@ -278,18 +278,18 @@ fn near_flutter_bias_is_the_four_state_fit() {
 fn synth_campaign_flap_derivatives() {
     let spec_path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/identify/spec.ron");
-    let spec = flutterlab::synth::load_spec(&spec_path).unwrap();
+    let spec = campaign::synth::load_spec(&spec_path).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let out = flutterlab::synth::synth(
+    let out = campaign::synth::synth(
         &spec,
         &spec_path,
-        &flutterlab::synth::SynthOptions {
+        &campaign::synth::SynthOptions {
             out_dir: Some(dir.path().to_path_buf()),
             progress: false,
         },
     )
     .unwrap();
-    let (id, base, cfg) = flutterlab::identify::identify_campaign(&out.manifest, 0).unwrap();
+    let (id, base, cfg) = campaign::identify::identify_campaign(&out.manifest, 0).unwrap();
     println!("{}", id.to_text());
     check_structure(&id, &base);
     let worst = worst_errors(&id, &base, 9.5, true);

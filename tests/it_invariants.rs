@@ -24,8 +24,8 @@ use sim_core::schedule::IntegratorConfig;
 use sim_core::system::{Flow, Observer, View};
 use sim_core::wind::WindConfig;
 
-use flutterlab::build;
-use flutterlab::rig::{DeckPlant, RigParts};
+use rig::build;
+use rig::{DeckPlant, RigParts};
 
 /// A bundled scenario with `--set`-style overrides.
 fn scenario(name: &str, set: &[&str]) -> Scenario {
@@ -321,8 +321,8 @@ proptest! {
 /// JSON, on 1 and on 2 threads.
 #[test]
 fn compare_is_the_same_on_one_and_two_threads() {
-    use flutterlab::compare::{self, CompareOptions};
-    use flutterlab::synth::{self, SynthOptions};
+    use campaign::compare::{self, CompareOptions};
+    use campaign::synth::{self, SynthOptions};
     let spec_path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/synthetic/nominal.ron");
     let mut spec = synth::load_spec(&spec_path).unwrap();
@@ -367,11 +367,11 @@ fn recordings_are_identical_sequentially_and_concurrently() {
         let text = std::fs::read_to_string(&path).unwrap();
         let s = scenario(name, &set);
         let dir = tempfile::tempdir().unwrap();
-        let opts = flutterlab::run::RunOptions {
+        let opts = rig::run::RunOptions {
             out_dir: Some(dir.path().to_path_buf()),
             ..Default::default()
         };
-        let r = flutterlab::run::run(&s, &text, &opts).unwrap();
+        let r = rig::run::run(&s, &text, &opts).unwrap();
         let mut rec = recorder::read_recording(r.recording.unwrap()).unwrap();
         let summary = rec.summary.as_mut().expect("a summary");
         assert!(summary["recording"].is_string());

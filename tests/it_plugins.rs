@@ -1,14 +1,14 @@
 //! Controller plugins end to end: the plugin cdylibs are built by cargo (same profile and
 //! target dir as this test binary), the C plugin and two broken libraries by `cc`; runs
-//! go through `flutterlab::run` and the `flutterlab` binary.
+//! go through `rig::run` and the `flutterlab` binary.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use flutterlab::plugin_cmd::{self, CheckOptions};
-use flutterlab::run::{self, RunOptions, RunReport};
 use recorder::{EndOfData, Recording, read_recording};
+use rig::plugin_check::{self, CheckOptions};
+use rig::run::{self, RunOptions, RunReport};
 use scenarios::schema::Scenario;
 
 struct Libs {
@@ -343,7 +343,7 @@ fn the_cli_survives_plugin_faults_and_exits_non_zero() {
 
 #[test]
 fn plugin_check_prints_the_manifest_and_runs_two_seconds() {
-    let r = plugin_cmd::check(&libs().template, &CheckOptions::default()).unwrap();
+    let r = plugin_check::check(&libs().template, &CheckOptions::default()).unwrap();
     assert_eq!(r.manifest.name, "template");
     assert_eq!(r.manifest.abi_version, flutterlab_abi_version());
     assert!(r.ok(), "{}", r.to_text());
@@ -356,16 +356,16 @@ fn plugin_check_prints_the_manifest_and_runs_two_seconds() {
     assert!(text.contains("plugin check: OK"), "{text}");
 
     // The scheduled law (not a built-in): at 10 m/s A(U) = 4/3 with the default schedule.
-    let r = plugin_cmd::check(&libs().scheduled, &CheckOptions::default()).unwrap();
+    let r = plugin_check::check(&libs().scheduled, &CheckOptions::default()).unwrap();
     assert!(r.ok(), "{}", r.to_text());
     assert!(r.run.peak_flap_deg > 0.1, "{}", r.to_text());
 
     // A faulty plugin fails the check, a wrong ABI is an error.
     let mut o = CheckOptions::default();
     o.params.insert("fault".into(), 2.0);
-    let r = plugin_cmd::check(&libs().faulty, &o).unwrap();
+    let r = plugin_check::check(&libs().faulty, &o).unwrap();
     assert!(!r.ok() && r.to_text().contains("FAILED"));
-    let e = plugin_cmd::check(&libs().wrong_abi, &CheckOptions::default()).unwrap_err();
+    let e = plugin_check::check(&libs().wrong_abi, &CheckOptions::default()).unwrap_err();
     assert!(e.to_string().contains("ABI version 99"), "{e}");
 }
 

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use flutterlab::regress::{self, CASES, Channels, Outcome, RegressError, RegressOptions};
+use rig::regress::{self, CASES, Channels, Outcome, RegressError, RegressOptions};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

@@ -1,12 +1,12 @@
 //! The compare report: one self-contained, deterministic HTML file with the documented
 //! sections and inline SVG plots; the Rerun overlay holds measured and model per run.
 
-use flutterlab::compare::{
+use campaign::compare::{
     CHANNEL_UNITS, CHANNELS, ChannelComparison, CompareReport, EquationError, Finding, FitHeatmap,
     FlutterComparison, LjungBoxResult, Modal, ModeComparison, ModeEstimate, OperatingPoint,
     ResidualSpectrum, RunComparison, RunSeries, SlidingError, Thresholds, XcorrResult,
 };
-use flutterlab::report;
+use campaign::report;
 
 /// A decaying heave-like signal, m.
 fn signal(t: f64, f_hz: f64, zeta: f64, a: f64) -> f64 {

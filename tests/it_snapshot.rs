@@ -13,9 +13,9 @@ use sim_core::snapshot::{EngineSnapshot, Snapshot};
 use sim_core::system::{Flow, Observer, View};
 use sim_core::wind::TurbulenceConfig;
 
-use flutterlab::build;
-use flutterlab::rig::{DeckPlant, RigParts, RigState};
-use flutterlab::run::frame;
+use rig::build;
+use rig::run::frame;
+use rig::{DeckPlant, RigParts, RigState};
 
 const T_S: f64 = 4.0;
 

@@ -9,9 +9,9 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
 
-use flutterlab::bench::Prepared;
-use flutterlab::rig::{DeckPlant, RigParts};
 use recorder::{Recorder, RecorderOptions, RunInfo};
+use rig::bench::Prepared;
+use rig::{DeckPlant, RigParts};
 use scenarios::schema::Scenario;
 use sim_core::system::{Flow, Observer, View};
 
@@ -136,7 +136,7 @@ fn exact_integrator_step_loop_does_not_allocate() {
 struct Record(Recorder);
 impl Observer<DeckPlant, RigParts> for Record {
     fn on_tick(&mut self, view: &View<'_, DeckPlant, RigParts>) -> Flow {
-        self.0.write_frame(&flutterlab::run::frame(view)).unwrap();
+        self.0.write_frame(&rig::run::frame(view)).unwrap();
         Flow::Continue
     }
 }

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use flutterlab::sweep::{LoadedSweep, Shard, SweepError, SweepOptions, Table, merge, run_sweep};
+use campaign::sweep::{LoadedSweep, Shard, SweepError, SweepOptions, Table, merge, run_sweep};
 
 fn repo(p: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(p)

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use flutterlab::synth::{self, SynthOptions, SynthSpec};
+use campaign::synth::{self, SynthOptions, SynthSpec};
 
 fn spec_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use flutterlab::run::{RunOptions, RunReport, run};
+use rig::run::{RunOptions, RunReport, run};
 use scenarios::Override;
 use scenarios::schema::Scenario;
 

@@ -8,8 +8,8 @@
 //!    reported by the run as `Diverging` and located within 2 % of the eigen solver.
 
 use analysis::Verdict;
-use flutterlab::flutter_cmd::{FlutterMethod, analyze};
-use flutterlab::run::RunReport;
+use rig::flutter_analysis::{FlutterMethod, analyze};
+use rig::run::RunReport;
 
 use crate::it_sim_common::{alpha_damping, load, run_plain};
 

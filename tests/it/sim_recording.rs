@@ -5,8 +5,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use controllers::{BoardInputs, ControlError, Controller, FlapSetpoints};
-use flutterlab::run::{RunOptions, run, run_with};
 use recorder::{EndOfData, EventKind};
+use rig::run::{RunOptions, run, run_with};
 
 use crate::it_sim_common::{load, run_recorded};
 

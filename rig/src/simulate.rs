@@ -11,7 +11,7 @@ use sim_core::engine::{Engine, StopReason};
 use sim_core::system::{Event, Flow, Observer, View};
 
 use crate::build;
-use crate::rig::{DeckPlant, RigParts};
+use crate::parts::{DeckPlant, RigParts};
 use crate::run::frame;
 
 /// The frames of a run and why it ended.
@@ -102,7 +102,10 @@ mod tests {
     /// The in-memory frames equal the recorded ones (same scenario, same seed).
     #[test]
     fn frames_match_the_recording() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/ch10_case1_none.ron");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scenarios/ch10_case1_none.ron"
+        );
         let text = std::fs::read_to_string(path).unwrap();
         let mut s: Scenario = scenarios::load_validated(path, &[]).unwrap();
         s.run.duration_s = 0.5;

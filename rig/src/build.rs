@@ -14,7 +14,7 @@ use sim_core::safety::SafetySwitch;
 use sim_core::wind::WindField;
 use std::sync::Arc;
 
-use crate::rig::{DeckPlant, RigParts};
+use crate::parts::{DeckPlant, RigParts};
 
 /// The deck of a scenario and the fit report of its RFA.
 pub fn deck(s: &Scenario) -> Result<(AeroelasticDeck, FitReport)> {

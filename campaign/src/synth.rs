@@ -3,7 +3,7 @@
 //! A spec (RON, [`SynthSpec`]) names a model scenario, a grid of runs (wind speeds × control
 //! cases × repeats, each with a pull-up release whose height is jittered per repeat), a run
 //! length and the sensor noise ([`NoiseConfig`]). Each run is simulated with
-//! [`crate::simulate::simulate`], the rig's sensor imperfections are added (laser white noise,
+//! [`rig::simulate::simulate`], the rig's sensor imperfections are added (laser white noise,
 //! laser drift, 0.1 mm laser quantization after the noise as on the rig, encoder quantization,
 //! flap-angle noise, dropped samples and lost rows), and the run is written as a rig CSV
 //! table. A campaign manifest (`campaign.ron`) lists the runs with their conditions and points
@@ -526,7 +526,7 @@ fn synth_run(
     spec: &SynthSpec,
 ) -> Result<RunTruth> {
     let s = truth_scenario(loaded, &p.run, &spec.truth_set)?;
-    let sim = crate::simulate::simulate(&s)?;
+    let sim = rig::simulate::simulate(&s)?;
     let clean = Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
     // The jitter drew the first number of this seed's stream; the noise uses its own stream.
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed ^ 0x6E6F_6973_65); // "noise"

@@ -3,8 +3,8 @@
 //! A sweep file (RON, [`SweepFile`]) names a base scenario, the points to run (a [`Points::Grid`]
 //! of axes over scenario fields by path, as `--set`, or a [`Points::List`] of override sets),
 //! seeds, and what to compute per point: the time-domain run's summary numbers
-//! ([`TimeDomain`], from [`crate::run::run`] without a recording) and/or the frequency-domain
-//! flutter analysis ([`FlutterSpec`], from [`crate::flutter_cmd::analyze_with`]).
+//! ([`TimeDomain`], from [`rig::run::run`] without a recording) and/or the frequency-domain
+//! flutter analysis ([`FlutterSpec`], from [`rig::flutter_analysis::analyze_with`]).
 //!
 //! The result is a tidy [`Table`]: one row per point × seed, in point order, columns `point`,
 //! `seed`, the axis values, the outputs and `status`. Points run in parallel on a rayon pool;
@@ -22,8 +22,8 @@ use scenarios::Override;
 use scenarios::schema::Scenario;
 use serde::Deserialize;
 
-use crate::flutter_cmd::{self, FlutterMethod};
-use crate::run::{self, RunOptions, RunReport};
+use rig::flutter_analysis::{self, FlutterMethod};
+use rig::run::{self, RunOptions, RunReport};
 
 pub use plot::PlotSpec;
 
@@ -825,7 +825,7 @@ fn evaluate(sweep: &LoadedSweep, s: &Scenario) -> anyhow::Result<Vec<String>> {
             Method::Eigen => FlutterMethod::Eigen,
             Method::Selberg => FlutterMethod::Selberg,
         };
-        let r = flutter_cmd::analyze_with(s, method, &f.drop, f.divergence)?;
+        let r = flutter_analysis::analyze_with(s, method, &f.drop, f.divergence)?;
         let num = |v: Option<f64>| v.map_or(String::new(), cell);
         out.extend([
             num(r.flutter_speed_mps),

@@ -100,7 +100,7 @@ fn group_labels(runs: &[(f64, String)]) -> (Vec<String>, Vec<usize>) {
 
 /// A processed replay of `s` (the frames through the data's sensor path).
 fn replay(s: &Scenario, opts: &ProcessOptions) -> Result<Processed> {
-    let sim = crate::simulate::simulate(s)?;
+    let sim = rig::simulate::simulate(s)?;
     let m = Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
     process(&m, &s.sensors.lasers, opts).map_err(|e| anyhow!("{e}"))
 }

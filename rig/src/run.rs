@@ -16,7 +16,7 @@ use sim_core::engine::{Engine, RunSummary, StopReason};
 use sim_core::system::{Event, Flow, Observer, Phase, View};
 
 use crate::build;
-use crate::rig::{DeckPlant, N_FLAPS, RigParts};
+use crate::parts::{DeckPlant, N_FLAPS, RigParts};
 
 /// The summary of a run, printed by `flutterlab run` and stored in the recording.
 #[derive(Debug, Clone, Serialize)]

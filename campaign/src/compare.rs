@@ -354,8 +354,8 @@ use plant::model::{
 use rayon::prelude::*;
 use scenarios::schema::Scenario;
 
-use crate::flutter_cmd::{self, FlutterMethod};
 use crate::synth::channels_of;
+use rig::flutter_analysis::{self, FlutterMethod};
 
 /// Lower edge of the band the white-noise floor is estimated in, Hz: the deck's modes and
 /// the flap motion are below 10 Hz; 25 Hz leaves the filter and alias region of the rig
@@ -482,12 +482,12 @@ pub fn compare(manifest: &Path, opts: &CompareOptions) -> Result<CompareReport> 
     // Eigen analysis once per control case, on the first run's scenario of that case.
     let mut cases: Vec<String> = keys.iter().map(|k| k.0.clone()).collect();
     cases.dedup();
-    let eigen: Vec<Option<flutter_cmd::FlutterReport>> = if opts.eigen {
+    let eigen: Vec<Option<flutter_analysis::FlutterReport>> = if opts.eigen {
         cases
             .par_iter()
             .map(|c| {
                 let i = runs_cmp.iter().position(|r| &r.control == c)?;
-                flutter_cmd::analyze(&scenarios[i], FlutterMethod::Eigen, &[]).ok()
+                flutter_analysis::analyze(&scenarios[i], FlutterMethod::Eigen, &[]).ok()
             })
             .collect()
     } else {
@@ -586,7 +586,7 @@ fn compare_run(
 ) -> Result<(RunComparison, Scenario)> {
     let (s, _) = loaded.scenario(run).map_err(|e| anyhow!("{e}"))?;
     let data = loaded.read(run, &opts.read).map_err(|e| anyhow!("{e}"))?;
-    let sim = crate::simulate::simulate(&s)?;
+    let sim = rig::simulate::simulate(&s)?;
     let model_m = Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
     let lasers = &s.sensors.lasers;
     let pd = process(&data, lasers, &opts.process).map_err(|e| anyhow!("{e}"))?;
@@ -614,7 +614,7 @@ fn compare_run(
             )
         })
         .collect::<Result<Vec<_>>>()?;
-    let (deck, _) = crate::build::deck(&s)?;
+    let (deck, _) = rig::build::deck(&s)?;
     let equation_error = equation_errors(&deck, &a, run.wind_mps, &channels, &opts.process)
         .context("equation-error residuals")?;
     let thr = s.run.safety.threshold_mm;
@@ -1151,7 +1151,7 @@ fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
 fn mode_comparisons(
     runs: &[RunComparison],
     members: &[usize],
-    eigen: Option<&flutter_cmd::FlutterReport>,
+    eigen: Option<&flutter_analysis::FlutterReport>,
     wind: f64,
 ) -> Vec<ModeComparison> {
     let Some(vg) = eigen.and_then(|e| e.vg.as_ref()) else {
@@ -1234,7 +1234,7 @@ fn mode_comparisons(
 /// wind speed of a run whose data trip the safety switch, whichever is lower.
 fn flutter_comparison(
     control: &str,
-    eigen: Option<&flutter_cmd::FlutterReport>,
+    eigen: Option<&flutter_analysis::FlutterReport>,
     runs: &[RunComparison],
     ops: &[OperatingPoint],
 ) -> FlutterComparison {

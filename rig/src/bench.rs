@@ -17,7 +17,7 @@ use sim_core::system::Observer;
 use sim_core::wind::TurbulenceConfig;
 
 use crate::build;
-use crate::rig::{DeckPlant, RigParts};
+use crate::parts::{DeckPlant, RigParts};
 
 /// One benchmark case.
 #[derive(Debug, Clone, Serialize)]

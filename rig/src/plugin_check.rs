@@ -16,7 +16,7 @@ use crate::run::{self, RunOptions, RunReport};
 
 /// The scenario a plugin is checked on (flat plate, 10 m/s just below flutter, upwind edge
 /// released from 25 mm).
-pub const BUNDLED_SCENARIO: &str = include_str!("../scenarios/smartbridge_ch10.ron");
+pub const BUNDLED_SCENARIO: &str = include_str!("../../scenarios/smartbridge_ch10.ron");
 /// Its name for messages.
 pub const BUNDLED_SCENARIO_NAME: &str = "scenarios/smartbridge_ch10.ron (bundled)";
 /// Default length of the check run, s.
