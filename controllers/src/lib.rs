@@ -24,7 +24,6 @@
 pub mod config;
 pub mod interface;
 pub mod laws;
-pub mod loader;
 pub mod plugin;
 pub mod presets;
 

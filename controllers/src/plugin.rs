@@ -32,12 +32,20 @@ use crate::config::ConfigIssue;
 use crate::interface::{
     BoardInputs, Controller, FLAP_NAMES, FlapSetpoints, N_FLAPS, SOFTWARE_LIMIT_DEG,
 };
-use crate::loader::{
-    CONTROLLER_ABI, Loaded, MsgBuf, Registry, c_text, check_size, descriptor, read_manifest,
-    status_text,
+use plugin_loader::{
+    AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor, read_manifest, status_text,
 };
+pub use plugin_loader::{ParamInfo, PluginError};
 
 pub use abi::ABI_VERSION;
+
+/// The controller plugins' entry symbol and ABI version.
+pub const CONTROLLER_ABI: AbiId = AbiId {
+    symbol: abi::ENTRY_SYMBOL,
+    symbol_nul: abi::ENTRY_SYMBOL_NUL,
+    version: abi::ABI_VERSION,
+    crate_name: "flutterlab-plugin-abi",
+};
 
 /// A plugin controller in a scenario:
 ///
@@ -82,60 +90,6 @@ fn default_step_budget_s() -> f64 {
 
 fn default_setpoint_limit_deg() -> f64 {
     SOFTWARE_LIMIT_DEG
-}
-
-/// Why a library cannot be used as a plugin.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PluginError {
-    #[error("plugin library {path}: cannot open it: {message}")]
-    Open { path: PathBuf, message: String },
-    #[error(
-        "plugin library {path}: missing symbol `{symbol}` (not a flutterlab plugin of this \
-         kind, or built without the export macro / the exported C function): {message}"
-    )]
-    MissingSymbol {
-        path: PathBuf,
-        symbol: &'static str,
-        message: String,
-    },
-    #[error("plugin library {path}: `{symbol}` returned a null descriptor")]
-    NullDescriptor { path: PathBuf, symbol: &'static str },
-    #[error(
-        "plugin library {path}: ABI version mismatch: the plugin was built for ABI version \
-         {found}, this flutterlab speaks ABI version {expected}; rebuild the plugin against \
-         {crate_name} {expected}"
-    )]
-    AbiMismatch {
-        path: PathBuf,
-        found: u32,
-        expected: u32,
-        crate_name: &'static str,
-    },
-    #[error(
-        "plugin library {path}: size of {what} is {found} bytes in the plugin, {expected} in \
-         the host (ABI version {version}): header and host disagree"
-    )]
-    SizeMismatch {
-        path: PathBuf,
-        what: &'static str,
-        found: u32,
-        expected: u32,
-        version: u32,
-    },
-    #[error("plugin library {path}: invalid descriptor: {message}")]
-    BadDescriptor { path: PathBuf, message: String },
-}
-
-/// One entry of a plugin's parameter manifest.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ParamInfo {
-    pub name: String,
-    pub unit: String,
-    pub description: String,
-    pub default_value: f64,
-    /// Inclusive range.
-    pub min: f64,
-    pub max: f64,
 }
 
 /// What a plugin says about itself.
@@ -243,7 +197,7 @@ pub type PluginLibrary = Loaded<ControllerLib>;
 static REGISTRY: Registry<ControllerLib> = Registry::new();
 
 /// Open and check a plugin library, or return the one already open at the same canonical
-/// path (the shared rules of [`crate::loader`]).
+/// path (the shared rules of `plugin_loader`).
 pub fn load_library(path: &Path) -> Result<Arc<PluginLibrary>, PluginError> {
     REGISTRY.load(path, check_library)
 }

@@ -1,7 +1,7 @@
 //! Effect plugins, host side: a shared library with the C ABI of `flutterlab-effect-abi`,
 //! loaded like controller plugins (docs/plugins.md): opened once per process and never
 //! unloaded, ABI version and struct sizes checked before anything else, the parameter
-//! manifest read into `controllers::plugin::ParamInfo` and the scenario's values checked
+//! manifest read into `plugin_loader::ParamInfo` and the scenario's values checked
 //! against it. An [`EffectPlugin`] is a [`plant::effects::ExternalEffect`]: the deck calls it
 //! inside its right-hand side. A plugin error, a caught panic or a non-finite output is
 //! recorded as the instance's fault (the effect then contributes nothing) and the rig stops
@@ -13,9 +13,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use anyhow::{Result, bail};
-use controllers::loader::{AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor};
-use controllers::loader::{read_manifest, status_text};
-use controllers::plugin::{ParamInfo, PluginError};
+use plugin_loader::{AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor};
+use plugin_loader::{read_manifest, status_text};
+use plugin_loader::{ParamInfo, PluginError};
 use flutterlab_effect_abi as abi;
 use plant::model::{FlapInputs, SectionWinds};
 

@@ -1,5 +1,6 @@
-//! The loading rules every kind of flutterlab plugin shares (controller plugins here in
-//! [`crate::plugin`], effect plugins in the `flutterlab` crate's `effect_plugin`):
+//! plugin-loader: the loading rules every kind of flutterlab plugin shares (controller plugins
+//! in `controllers::plugin`, effect plugins in `rig::effect_plugin`), so that neither kind
+//! depends on the other:
 //!
 //! * [`Registry::load`]: a library is opened once per process, keyed by its canonical path,
 //!   and never unloaded (instances hold an `Arc`); a library that fails a check stays mapped
@@ -22,7 +23,61 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use flutterlab_plugin_abi as abi;
 
-use crate::plugin::{ParamInfo, PluginError};
+use serde::Serialize;
+
+/// Why a library cannot be used as a plugin.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PluginError {
+    #[error("plugin library {path}: cannot open it: {message}")]
+    Open { path: PathBuf, message: String },
+    #[error(
+        "plugin library {path}: missing symbol `{symbol}` (not a flutterlab plugin of this \
+         kind, or built without the export macro / the exported C function): {message}"
+    )]
+    MissingSymbol {
+        path: PathBuf,
+        symbol: &'static str,
+        message: String,
+    },
+    #[error("plugin library {path}: `{symbol}` returned a null descriptor")]
+    NullDescriptor { path: PathBuf, symbol: &'static str },
+    #[error(
+        "plugin library {path}: ABI version mismatch: the plugin was built for ABI version \
+         {found}, this flutterlab speaks ABI version {expected}; rebuild the plugin against \
+         {crate_name} {expected}"
+    )]
+    AbiMismatch {
+        path: PathBuf,
+        found: u32,
+        expected: u32,
+        crate_name: &'static str,
+    },
+    #[error(
+        "plugin library {path}: size of {what} is {found} bytes in the plugin, {expected} in \
+         the host (ABI version {version}): header and host disagree"
+    )]
+    SizeMismatch {
+        path: PathBuf,
+        what: &'static str,
+        found: u32,
+        expected: u32,
+        version: u32,
+    },
+    #[error("plugin library {path}: invalid descriptor: {message}")]
+    BadDescriptor { path: PathBuf, message: String },
+}
+
+/// One entry of a plugin's parameter manifest.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ParamInfo {
+    pub name: String,
+    pub unit: String,
+    pub description: String,
+    pub default_value: f64,
+    /// Inclusive range.
+    pub min: f64,
+    pub max: f64,
+}
 
 /// An opened, checked library and what its checks produced (`T`: manifest and function
 /// pointers). Dereferences to `T`.
@@ -131,12 +186,6 @@ pub struct AbiId {
 }
 
 /// The controller plugin ABI.
-pub const CONTROLLER_ABI: AbiId = AbiId {
-    symbol: abi::ENTRY_SYMBOL,
-    symbol_nul: abi::ENTRY_SYMBOL_NUL,
-    version: abi::ABI_VERSION,
-    crate_name: "flutterlab-plugin-abi",
-};
 
 /// Look up the entry symbol of `id`, call it and check the descriptor's first two fields
 /// (ABI version, then `size_of::<D>()`).
