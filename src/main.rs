@@ -36,6 +36,10 @@ enum Command {
         /// Override a scenario field: `path=value` (repeatable).
         #[arg(long = "set")]
         set: Vec<String>,
+        /// Eigen method: also print the frequency and damping ratio of every structural mode
+        /// at this wind speed, m/s.
+        #[arg(long)]
+        at: Option<f64>,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -281,6 +285,7 @@ fn real_main() -> Result<ExitCode> {
             method,
             drop,
             set,
+            at,
             json,
         } => {
             let (s, _) = load(&scenario, &set)?;
@@ -289,7 +294,16 @@ fn real_main() -> Result<ExitCode> {
                 MethodArg::Eigen => FlutterMethod::Eigen,
                 MethodArg::Selberg => FlutterMethod::Selberg,
             };
-            let report = flutter_analysis::analyze(&s, method, &drop)?;
+            if at.is_some() && method != FlutterMethod::Eigen {
+                anyhow::bail!("--at needs --method eigen");
+            }
+            let mut report = flutter_analysis::analyze(&s, method, &drop)?;
+            if let Some(u) = at {
+                report.modes_at = Some(flutter_analysis::ModesAtSpeed {
+                    speed_mps: u,
+                    modes: flutter_analysis::modes_at(&s, u, &drop)?,
+                });
+            }
             if json {
                 println!("{}", serde_json::to_string(&report)?);
             } else {

@@ -15,6 +15,8 @@ mod it_scenario_errors;
 mod it_sim_common;
 #[path = "it/sim_flutter.rs"]
 mod it_sim_flutter;
+#[path = "it/sim_heave_sign.rs"]
+mod it_sim_heave_sign;
 #[path = "it/sim_integrators.rs"]
 mod it_sim_integrators;
 #[path = "it/sim_metrics.rs"]

@@ -41,6 +41,37 @@ impl ControlInput {
     }
 }
 
+/// The sense in which a heave law reads its input (the x(t) of Eq 13.1 / 13.2 for
+/// [`ControlInput::Heave`] and [`ControlInput::LocalHeave`]).
+///
+/// flutterlab's heave h is positive **down** (docs/conventions.md). `Down` feeds the law h
+/// itself; `Up` feeds it −h, the heave of a board that counts it positive up. The seed's
+/// Table 14.3 law is read `Up` (docs/conventions.md, "The seed's heave input": its ch. 14.2
+/// says the parameters "were chosen so that they provided, individually, a favorable
+/// performance in the flutter condition", which only the `Up` reading satisfies).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum HeaveSense {
+    /// The law's input is h, positive down (flutterlab's convention).
+    #[default]
+    Down,
+    /// The law's input is −h: heave positive up (the seed's Table 14.3 law).
+    Up,
+}
+
+impl HeaveSense {
+    /// +1 for `Down`, −1 for `Up`: the factor on flutterlab's h.
+    pub fn sign(self) -> f64 {
+        match self {
+            HeaveSense::Down => 1.0,
+            HeaveSense::Up => -1.0,
+        }
+    }
+    /// True for `Down` (the default, not written when serializing).
+    pub fn is_down(&self) -> bool {
+        *self == HeaveSense::Down
+    }
+}
+
 /// The amplitude gain A of Eq 10.1 / 13.1, with its unit. For pitch input the seed's A is
 /// rad of flap per rad of pitch (A = 1.2 in ch. 10, A = 2 in Table 14.2), unit-free. For heave
 /// input (Table 14.3, A = 6) the seed never states the unit; we read it as rad of flap per
@@ -50,7 +81,8 @@ impl ControlInput {
 /// "equivalent ... if the parameters are modified appropriately" needs. A per-millimetre
 /// reading (6 rad/mm) is impossible; a per-(h/B) reading would differ by B = 0.74 (a factor
 /// 1.35) and cannot be excluded from the seed's text. The unit is explicit in every file so
-/// the choice is visible.
+/// the choice is visible. The sign of the heave the gain multiplies is the law's
+/// [`HeaveSense`] (the seed's Table 14.3: heave positive up).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum Gain {
@@ -233,6 +265,11 @@ pub struct AmplitudePhaseConfig {
     /// Which sections are controlled (default all).
     #[serde(default)]
     pub sections: Sections,
+    /// Sense of a heave input (`Heave`, `LocalHeave`): `Down` (default) feeds the law h as
+    /// docs/conventions.md defines it, `Up` feeds −h (the seed's Table 14.3 law). Pitch input
+    /// takes `Down` only.
+    #[serde(default, skip_serializing_if = "HeaveSense::is_down")]
+    pub heave_positive: HeaveSense,
     /// Set-points are clamped to ±`limit_deg` (default the rig's 30° software limit).
     #[serde(default = "default_limit_deg")]
     pub limit_deg: f64,
@@ -349,6 +386,12 @@ impl ControllerConfig {
                 }
                 if let Err(e) = c.sections.resolve() {
                     out.push(ConfigIssue::new("sections", e));
+                }
+                if c.input == ControlInput::Pitch && c.heave_positive != HeaveSense::Down {
+                    out.push(ConfigIssue::new(
+                        "heave_positive",
+                        "applies to heave inputs (Heave, LocalHeave) only; pitch input needs Down",
+                    ));
                 }
                 if !(finite(c.limit_deg) && c.limit_deg > 0.0 && c.limit_deg <= 45.0) {
                     out.push(ConfigIssue::new(

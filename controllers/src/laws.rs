@@ -2,7 +2,7 @@
 
 use crate::ControlError;
 use crate::config::{
-    AmplitudePhaseConfig, ControlInput, ControllerConfig, FixedConfig, TriggerConfig,
+    AmplitudePhaseConfig, ControlInput, ControllerConfig, FixedConfig, HeaveSense, TriggerConfig,
 };
 use crate::interface::{
     BoardInputs, ControlEvent, Controller, ControllerState, DelayLineState, Edge, FlapSetpoints,
@@ -135,10 +135,14 @@ struct FlapLaw {
 }
 
 /// α_{x,j}(t_k) = A_{x,j} · x_j(t_{k−n_x}), clamped to ±limit, for each flap (edge x,
-/// section j); x_j is α, h or h_j by [`ControlInput`]. Flaps without a law are held at 0.
+/// section j); x_j is α, h or h_j by [`ControlInput`], the heaves times the law's
+/// [`crate::config::HeaveSense`] sign (−1 when read positive up). Flaps without a law are
+/// held at 0.
 #[derive(Clone, Debug)]
 pub struct AmplitudePhase {
     input: ControlInput,
+    /// Factor on the heave inputs: [`crate::config::HeaveSense::sign`] (1 for pitch input).
+    heave_sign: f64,
     flaps: [Option<FlapLaw>; N_FLAPS],
     limit_rad: f64,
     name: String,
@@ -167,13 +171,21 @@ impl AmplitudePhase {
                 delay: DelayLine::new(n),
             });
         }
-        let name = match cfg.input {
-            ControlInput::Pitch => "amplitude-phase (pitch input)",
-            ControlInput::Heave => "amplitude-phase (heave input)",
-            ControlInput::LocalHeave => "decentralized amplitude-phase (local heave input)",
+        let up = cfg.heave_positive == HeaveSense::Up;
+        let name = match (cfg.input, up) {
+            (ControlInput::Pitch, _) => "amplitude-phase (pitch input)",
+            (ControlInput::Heave, false) => "amplitude-phase (heave input)",
+            (ControlInput::Heave, true) => "amplitude-phase (heave input, positive up)",
+            (ControlInput::LocalHeave, false) => {
+                "decentralized amplitude-phase (local heave input)"
+            }
+            (ControlInput::LocalHeave, true) => {
+                "decentralized amplitude-phase (local heave input, positive up)"
+            }
         };
         Ok(Self {
             input: cfg.input,
+            heave_sign: cfg.heave_positive.sign(),
             flaps,
             limit_rad: cfg.limit_deg.to_radians(),
             name: name.to_string(),
@@ -197,8 +209,8 @@ impl Controller for AmplitudePhase {
             let (_, j) = flap_of_index(i);
             let x = match self.input {
                 ControlInput::Pitch => inp.alpha_rad,
-                ControlInput::Heave => inp.h_m,
-                ControlInput::LocalHeave => inp.local_heave_m[j],
+                ControlInput::Heave => self.heave_sign * inp.h_m,
+                ControlInput::LocalHeave => self.heave_sign * inp.local_heave_m[j],
             };
             out.rad[i] = f.gain * f.delay.push(x);
         }

@@ -30,7 +30,7 @@ pub mod presets;
 
 pub use config::{
     AmplitudePhaseConfig, ConfigIssue, ControlInput, ControllerConfig, EdgeLaw, FixedConfig, Gain,
-    Sections, Timing, TriggerConfig, parse_section_notation,
+    HeaveSense, Sections, Timing, TriggerConfig, parse_section_notation,
 };
 pub use interface::{
     BoardInputs, ControlEvent, Controller, Edge, FLAP_NAMES, FlapSetpoints, N_FLAPS, N_LASERS,

@@ -1,8 +1,8 @@
 //! The seed's control configurations as ready-made [`ControllerConfig`]s.
 
 use crate::config::{
-    AmplitudePhaseConfig, ControlInput, ControllerConfig, EdgeLaw, FixedConfig, Gain, Sections,
-    Timing, TriggerConfig,
+    AmplitudePhaseConfig, ControlInput, ControllerConfig, EdgeLaw, FixedConfig, Gain, HeaveSense,
+    Sections, Timing, TriggerConfig,
 };
 use crate::interface::SOFTWARE_LIMIT_DEG;
 
@@ -48,9 +48,17 @@ pub const T14_3_DELAY_L_S: f64 = 0.030;
 pub const T14_3_DELAY_T_S: f64 = 0.295;
 /// The frequency at which Table 14.3 states its phases (the heave frequency), rad/s.
 pub const T14_3_PHASE_OMEGA_RAD_S: f64 = 10.94;
+/// The sense of Table 14.3's heave input: positive **up**, the opposite of flutterlab's h.
+/// Ch. 14.2: the parameters "were chosen so that they provided, individually, a favorable
+/// performance in the flutter condition". Only this reading makes the leading law alone and
+/// the trailing law alone favorable at 9.7 m/s (the table in docs/conventions.md, "The
+/// seed's heave input", test `it_sim_heave_sign`); read positive down, the leading law alone
+/// drives the deck into flutter.
+pub const T14_3_HEAVE_POSITIVE: HeaveSense = HeaveSense::Up;
 
 fn amp(
     input: ControlInput,
+    heave_positive: HeaveSense,
     leading: Option<EdgeLaw>,
     trailing: Option<EdgeLaw>,
     sections: Sections,
@@ -63,6 +71,7 @@ fn amp(
         leading,
         trailing,
         sections,
+        heave_positive,
         limit_deg: SOFTWARE_LIMIT_DEG,
     })
 }
@@ -76,7 +85,7 @@ pub fn ch10_case(edges: Edges) -> ControllerConfig {
         },
     };
     let (l, t) = edges.pick(law, law);
-    amp(ControlInput::Pitch, l, t, Sections::All)
+    amp(ControlInput::Pitch, HeaveSense::Down, l, t, Sections::All)
 }
 
 /// Table 14.2: pitch input, A = 2, φ_l = 65°, φ_t = 222° at 12.95 rad/s, started when any
@@ -93,12 +102,18 @@ pub fn table_14_2(edges: Edges) -> ControllerConfig {
     ControllerConfig::Triggered(TriggerConfig {
         threshold_mm: TRIGGER_MM,
         run_inner_before_trigger: true,
-        inner: Box::new(amp(ControlInput::Pitch, l, t, Sections::All)),
+        inner: Box::new(amp(
+            ControlInput::Pitch,
+            HeaveSense::Down,
+            l,
+            t,
+            Sections::All,
+        )),
     })
 }
 
-/// Table 14.3: heave input, A = 6 rad/m, τ_l = 30 ms, τ_t = 295 ms, both edges, on the
-/// given sections. `decentralized` selects Eq 13.2 (each section follows its local heave,
+/// Table 14.3: heave input read positive up ([`T14_3_HEAVE_POSITIVE`]), A = 6 rad/m,
+/// τ_l = 30 ms, τ_t = 295 ms, both edges, on the given sections. `decentralized` selects Eq 13.2 (each section follows its local heave,
 /// ch. 15) instead of the synchronized law (deck heave, ch. 14.2).
 pub fn table_14_3(decentralized: bool, sections: Sections) -> ControllerConfig {
     let law = |delay_s| EdgeLaw {
@@ -112,6 +127,7 @@ pub fn table_14_3(decentralized: bool, sections: Sections) -> ControllerConfig {
     };
     amp(
         input,
+        T14_3_HEAVE_POSITIVE,
         Some(law(T14_3_DELAY_L_S)),
         Some(law(T14_3_DELAY_T_S)),
         sections,

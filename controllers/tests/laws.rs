@@ -16,6 +16,7 @@ fn pitch_law(gain: f64, delay_s: f64, edges: (bool, bool)) -> ControllerConfig {
         leading: edges.0.then_some(law),
         trailing: edges.1.then_some(law),
         sections: Sections::All,
+        heave_positive: Default::default(),
         limit_deg: SOFTWARE_LIMIT_DEG,
     })
 }

@@ -130,6 +130,7 @@ fn local_heave_builtin(gl: f64, gt: f64, dl: f64, dt: f64) -> Box<dyn Controller
         leading: Some(law(gl, dl)),
         trailing: Some(law(gt, dt)),
         sections: Sections::All,
+        heave_positive: Default::default(),
         limit_deg: 30.0,
     })
     .build(TICK_S)
@@ -417,6 +418,7 @@ fn c_plugin_matches_the_builtin_pitch_law() {
         leading: Some(law),
         trailing: Some(law),
         sections: Sections::All,
+        heave_positive: Default::default(),
         limit_deg: 30.0,
     })
     .build(TICK_S)

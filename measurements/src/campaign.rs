@@ -152,6 +152,7 @@ impl ControlCase {
                 leading: leading.then_some(edge),
                 trailing: trailing.then_some(edge),
                 sections: Default::default(),
+                heave_positive: Default::default(),
                 limit_deg: controllers::SOFTWARE_LIMIT_DEG,
             })
         };

@@ -56,6 +56,9 @@ pub struct FlutterReport {
     /// Eigen method: frequency and damping of each mode against wind speed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub vg: Option<VgResult>,
+    /// Eigen method with `--at U`: the structural modes at that wind speed ([`modes_at`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modes_at: Option<ModesAtSpeed>,
     /// Plain remarks the user must know (e.g. divergence before flutter).
     pub notes: Vec<String>,
 }
@@ -92,6 +95,18 @@ impl FlutterReport {
         }
         if let Some(p) = self.phase_trailing_deg {
             s += &format!("  trailing phase      {p:.1} deg at the flutter frequency\n");
+        }
+        if let Some(m) = &self.modes_at {
+            s += &format!(
+                "  modes at {:.3} m/s (eigen, ideal actuators)\n",
+                m.speed_mps
+            );
+            for mode in &m.modes {
+                s += &format!(
+                    "    {:<8} {:9.3} rad/s  damping ratio {:+.5}\n",
+                    mode.mode, mode.frequency_rad_s, mode.damping_ratio
+                );
+            }
         }
         for n in &self.notes {
             s += &format!("  note: {n}\n");
@@ -140,8 +155,12 @@ fn law_of(c: &ControllerConfig) -> Result<Option<Law>> {
             p.library.display()
         ),
         ControllerConfig::AmplitudePhase(a) => {
+            // The law's heave sense enters here, once, as the sign of the gain on
+            // flutterlab's h (docs/conventions.md, "The seed's heave input"); pitch input
+            // always has sign +1 (`ControllerConfig::check`).
+            let sign = a.heave_positive.sign();
             let edge = |e: &Option<controllers::config::EdgeLaw>| {
-                e.map(|e| (e.gain.value(), e.timing.delay_s()))
+                e.map(|e| (sign * e.gain.value(), e.timing.delay_s()))
             };
             let resolved = a
                 .sections
@@ -198,6 +217,7 @@ pub fn analyze_with(
         phase_trailing_deg: None,
         dropped: s.aero.drop.clone(),
         vg: None,
+        modes_at: None,
         notes: Vec::new(),
     };
     let width = s.deck.aero.width_m;
@@ -397,12 +417,61 @@ const DIVERGENCE_SCAN_STEP_MPS: f64 = 0.1;
 /// Highest wind speed swept by the eigen analysis, m/s.
 const EIGEN_MAX_SPEED_MPS: f64 = 40.0;
 
-/// The eigen analysis of the deck with the scenario's law (ideal actuators, Padé delay).
-fn eigen(
-    deck: &plant::AeroelasticDeck,
-    law: &Option<Law>,
-    near: Option<f64>,
-) -> Result<(VgResult, Option<f64>)> {
+/// The structural modes at one wind speed (`flutterlab flutter --method eigen --at U`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModesAtSpeed {
+    pub speed_mps: f64,
+    pub modes: Vec<ModeAt>,
+}
+
+/// One structural mode of the deck at one wind speed ([`modes_at`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModeAt {
+    /// "heave", "pitch", "roll" (the dominant DOF of the still-air mode).
+    pub mode: String,
+    /// |λ|, rad/s.
+    pub frequency_rad_s: f64,
+    /// −Re λ / |λ| (negative: growing).
+    pub damping_ratio: f64,
+}
+
+/// The deck's structural modes at `speed_mps` with the scenario's law, by the eigen method
+/// of `flutterlab flutter --method eigen` (ideal actuators, Padé delays; the modes tracked
+/// from still air in steps of at most 0.1 m/s). `flutterlab flutter --method eigen --at U`
+/// prints them.
+pub fn modes_at(s: &Scenario, speed_mps: f64, drop: &[String]) -> Result<Vec<ModeAt>> {
+    if !(speed_mps.is_finite() && speed_mps > 0.0) {
+        bail!("--at: the wind speed must be > 0 m/s, found {speed_mps}");
+    }
+    let mut s = s.clone();
+    for d in parse_drop(drop)? {
+        if !s.aero.drop.contains(&d) {
+            s.aero.drop.push(d);
+        }
+    }
+    let s = &s;
+    let (deck, _) = build::deck(s)?;
+    let law = law_of(&s.controller)?;
+    let ea = EigenAnalysis::new(&deck, eigen_config(&law))
+        .map_err(|e| anyhow!("eigen analysis: {e}"))?;
+    let vg = ea
+        .vg(&Sweep::new(0.0, speed_mps, 2))
+        .map_err(|e| anyhow!("eigen analysis: {e}"))?;
+    let last = vg.rows.last().context("the V-g sweep has rows")?;
+    Ok(vg
+        .modes
+        .iter()
+        .zip(&last.modes)
+        .map(|(name, m)| ModeAt {
+            mode: name.clone(),
+            frequency_rad_s: m.omega_rad_s,
+            damping_ratio: m.damping_ratio,
+        })
+        .collect())
+}
+
+/// The eigen configuration of a scenario's law (ideal actuators, Padé delays).
+fn eigen_config(law: &Option<Law>) -> EigenConfig {
     let flap_law = law.as_ref().map(|l| {
         let input = match l.input {
             ControlInput::Pitch => LawInput::Pitch,
@@ -422,12 +491,21 @@ fn eigen(
             section_factors: Some(l.sections.to_vec()),
         }
     });
-    let cfg = EigenConfig {
+    EigenConfig {
         law: flap_law,
         actuator: ActuatorLag::ideal(),
         ..EigenConfig::default()
-    };
-    let ea = EigenAnalysis::new(deck, cfg).map_err(|e| anyhow!("eigen analysis: {e}"))?;
+    }
+}
+
+/// The eigen analysis of the deck with the scenario's law (ideal actuators, Padé delay).
+fn eigen(
+    deck: &plant::AeroelasticDeck,
+    law: &Option<Law>,
+    near: Option<f64>,
+) -> Result<(VgResult, Option<f64>)> {
+    let ea =
+        EigenAnalysis::new(deck, eigen_config(law)).map_err(|e| anyhow!("eigen analysis: {e}"))?;
     let top = near.map_or(EIGEN_MAX_SPEED_MPS, |u| (1.5 * u).max(EIGEN_MAX_SPEED_MPS));
     let vg = ea
         .vg(&Sweep::new(0.0, top, 41))

@@ -1,0 +1,192 @@
+//! Issue 24: the seed's heave input is positive up (docs/conventions.md, "The seed's heave
+//! input"). An independent delay-equation root solver gave the critical-mode damping ratio of
+//! the Table 10.2 "+mass" deck (r_e = −1.8 mm, Table 10.4 flap inertia, flat plate, ideal
+//! flaps) at 9.7 m/s under the Table 14.3 law (τ_l 30 ms, τ_t 295 ms) for each sign of each
+//! edge's gain. flutterlab's eigen solver and its time domain (a free decay identified with
+//! ERA) must both reproduce it: ±10 % on each ζ, and the signs exactly.
+
+use analysis::sysid::modal::{EraOptions, era};
+use rig::flutter_analysis::modes_at;
+use scenarios::schema::Scenario;
+
+use crate::it_sim_common::load;
+
+/// Wind speed of the reference, m/s (Table 14.3 runs: 790 rpm).
+const U_MPS: f64 = 9.7;
+
+/// (row, leading gain, trailing gain, reference ζ of the critical mode); gains in rad/m on
+/// flutterlab's heave, positive **down**.
+const REFERENCE: [(&str, Option<f64>, Option<f64>, f64); 9] = [
+    ("uncontrolled", None, None, 0.0095),
+    ("+6 leading alone", Some(6.0), None, -0.035),
+    ("+6 trailing alone", None, Some(6.0), -0.001),
+    ("+6 both", Some(6.0), Some(6.0), -0.036),
+    ("-6 leading alone", Some(-6.0), None, 0.028),
+    ("-6 trailing alone", None, Some(-6.0), 0.014),
+    ("-6 both", Some(-6.0), Some(-6.0), 0.0125),
+    ("leading -6, trailing +6", Some(-6.0), Some(6.0), 0.021),
+    ("leading +6, trailing -6", Some(6.0), Some(-6.0), -0.025),
+];
+
+fn edge(gain: Option<f64>, delay_s: f64) -> String {
+    gain.map_or("None".to_string(), |g| {
+        format!("Some((gain: RadPerM({g:?}), timing: Delay(delay_s: {delay_s})))")
+    })
+}
+
+/// `table14_3_all.ron` with ideal flaps and the given gains on flutterlab's heave (sense
+/// `Down`), plus `extra` overrides.
+fn case(gl: Option<f64>, gt: Option<f64>, extra: &[&str]) -> Scenario {
+    let l = format!("controller.leading={}", edge(gl, 0.030));
+    let t = format!("controller.trailing={}", edge(gt, 0.295));
+    let mut set = vec!["actuators=Ideal", "controller.heave_positive=Down", &l, &t];
+    set.extend_from_slice(extra);
+    load("table14_3_all.ron", &set).0
+}
+
+fn check(what: &str, row: &str, got: f64, want: f64) {
+    assert!(
+        got.signum() == want.signum() && ((got - want) / want).abs() <= 0.10,
+        "{what}, {row}: ζ = {got:.5}, reference {want} (±10 %, same sign)"
+    );
+}
+
+/// The critical (least damped) of the heave and pitch modes at 9.7 m/s, eigen solver.
+fn eigen_zeta(s: &Scenario) -> f64 {
+    let m = modes_at(s, U_MPS, &[]).unwrap_or_else(|e| panic!("{}: {e:#}", s.name));
+    m.iter()
+        .filter(|m| m.mode.starts_with("heave") || m.mode.starts_with("pitch"))
+        .map(|m| m.damping_ratio)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The same from a time-domain free decay: release from 5 mm, the board and the flaps at
+/// 1 kHz and the lasers unquantized (the reference is the continuous law), ERA on h and α
+/// after the first 0.5 s (the 295 ms delay line filled), the least damped mode of 1–3 Hz.
+fn time_domain_zeta(gl: Option<f64>, gt: Option<f64>) -> f64 {
+    let s = case(
+        gl,
+        gt,
+        &[
+            "release=Some(Edge(edge: Upwind, height_mm: 5.0))",
+            "run.duration_s=6.5",
+            "run.safety.threshold_mm=1e9",
+            "run.engine.sensor_period_s=0.001",
+            "run.engine.control_period_s=0.001",
+            "sensors.lasers.quantization_m=0.0",
+        ],
+    );
+    let sim = rig::simulate::simulate(&s).expect("run");
+    let dt = sim.t_s(1) - sim.t_s(0);
+    let skip = (0.5 / dt).round() as usize;
+    let h: Vec<f64> = sim.frames[skip..]
+        .iter()
+        .map(|f| f.deck.h_m / 0.74)
+        .collect();
+    let a: Vec<f64> = sim.frames[skip..]
+        .iter()
+        .map(|f| f.deck.alpha_rad)
+        .collect();
+    let opts = EraOptions {
+        min_freq_hz: 1.0,
+        max_freq_hz: 3.0,
+        ..EraOptions::default()
+    };
+    let e = era(&[&h, &a], dt, 8, &opts).expect("ERA");
+    let big = e.modes.iter().map(|m| m.amplitude).fold(0.0, f64::max);
+    e.modes
+        .iter()
+        .filter(|m| m.amplitude > 0.05 * big)
+        .map(|m| m.damping_ratio)
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn the_reference_table_of_the_heave_law_signs_is_reproduced_by_eigen_and_time_domain() {
+    eprintln!("| row | reference ζ | eigen ζ | time-domain ζ |");
+    for (row, gl, gt, want) in REFERENCE {
+        let ze = eigen_zeta(&case(gl, gt, &[]));
+        let zt = time_domain_zeta(gl, gt);
+        eprintln!("| {row} | {want} | {ze:.5} | {zt:.5} |");
+        check("eigen", row, ze, want);
+        check("time domain", row, zt, want);
+    }
+}
+
+/// Scratch probe (issue 24), run by hand: `PROBE="gl gt u order wa"`.
+#[test]
+#[ignore]
+fn probe() {
+    use flutter::eigen::*;
+    let v: Vec<f64> = std::env::var("PROBE")
+        .unwrap_or("6 6 0 6 5000".into())
+        .split_whitespace()
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let (gl, gt, u, order, wa) = (v[0], v[1], v[2], v[3] as usize, v[4]);
+    let s = load("table14_3_all.ron", &[]).0;
+    let (deck, _) = rig::build::deck(&s).unwrap();
+    let law = FlapLaw {
+        leading: (gl != 0.0).then_some(EdgeLaw {
+            input: LawInput::Heave,
+            gain: gl,
+            delay_s: 0.030,
+        }),
+        trailing: (gt != 0.0).then_some(EdgeLaw {
+            input: LawInput::Heave,
+            gain: gt,
+            delay_s: 0.295,
+        }),
+        section_factors: None,
+    };
+    let cfg = EigenConfig {
+        law: Some(law),
+        actuator: ActuatorLag {
+            omega_rad_s: wa,
+            zeta: std::f64::consts::FRAC_1_SQRT_2,
+        },
+        pade_order: order,
+        wind_factors: None,
+    };
+    let ea = EigenAnalysis::new(&deck, cfg).unwrap();
+    let mut e = ea.eigenvalues(u);
+    e.sort_by(|a, b| b.re.total_cmp(&a.re));
+    println!("n = {}", e.len());
+    for l in e.iter().take(8) {
+        println!(
+            "{:12.5} {:12.5}  |{:10.3}| zeta {:.5}",
+            l.re,
+            l.im,
+            l.norm(),
+            -l.re / l.norm()
+        );
+    }
+    println!("-- band 5..30 rad/s");
+    for l in e
+        .iter()
+        .filter(|l| l.norm() > 5.0 && l.norm() < 30.0 && l.im >= 0.0)
+    {
+        println!(
+            "{:12.5} {:12.5}  |{:10.3}| zeta {:.5}",
+            l.re,
+            l.im,
+            l.norm(),
+            -l.re / l.norm()
+        );
+    }
+    let a = ea.state_matrix(u);
+    let keep: Vec<usize> = (0..a.nrows())
+        .filter(|&r| a.row(r).iter().any(|v| *v != 0.0))
+        .collect();
+    let mut m = nalgebra::DMatrix::from_fn(keep.len(), keep.len(), |i, j| a[(keep[i], keep[j])]);
+    println!("norm {:e}", m.norm());
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut m);
+    let mut eb: Vec<_> = m.complex_eigenvalues().iter().copied().collect();
+    eb.sort_by(|a, b| b.re.total_cmp(&a.re));
+    for l in eb.iter().take(4) {
+        println!("bal {:12.5} {:12.5}  |{:10.3}|", l.re, l.im, l.norm());
+    }
+    let p = pade_delay(0.030, order);
+    let pe: Vec<_> = p.a.complex_eigenvalues().iter().copied().collect();
+    println!("pade 30ms poles {pe:?}");
+}
