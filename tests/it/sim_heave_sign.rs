@@ -64,18 +64,18 @@ fn eigen_zeta(s: &Scenario) -> f64 {
 /// 1 kHz and the lasers unquantized (the reference is the continuous law), ERA on h and α
 /// after the first 0.5 s (the 295 ms delay line filled), the least damped mode of 1–3 Hz.
 fn time_domain_zeta(gl: Option<f64>, gt: Option<f64>) -> f64 {
-    let s = case(
+    let mut s = case(
         gl,
         gt,
         &[
             "release=Some(Edge(edge: Upwind, height_mm: 5.0))",
             "run.duration_s=6.5",
-            "run.safety.threshold_mm=1e9",
-            "run.engine.sensor_period_s=0.001",
-            "run.engine.control_period_s=0.001",
-            "sensors.lasers.quantization_m=0.0",
         ],
     );
+    s.run.safety.threshold_mm = 1e9;
+    s.run.engine.sensor_period_s = 0.001;
+    s.run.engine.control_period_s = 0.001;
+    s.sensors.lasers.quantization_m = 0.0;
     let sim = rig::simulate::simulate(&s).expect("run");
     let dt = sim.t_s(1) - sim.t_s(0);
     let skip = (0.5 / dt).round() as usize;
@@ -189,4 +189,95 @@ fn probe() {
     let p = pade_delay(0.030, order);
     let pe: Vec<_> = p.a.complex_eigenvalues().iter().copied().collect();
     println!("pade 30ms poles {pe:?}");
+}
+
+/// Issue 24's second half: the eigen solver found "flutter" at 0 m/s (379.6 rad/s,
+/// Re λ = +188 1/s) on `table14_3_all.ron` while the time domain decays there: a spurious
+/// root of an unbalanced Schur form (flutter::eigen::eigenvalues_of now balances first). On
+/// every bundled scenario whose law the eigen method linearizes: no unstable root at 0 m/s,
+/// the still-air time-domain free decay (ideal actuators) decays, and where Theodorsen's
+/// method finds flutter and the eigen method's first instability is a flutter, they agree
+/// within 3 % (scenarios with spanwise non-uniform wind or loads are printed, not checked:
+/// the 2-D method sees neither).
+#[test]
+fn eigen_has_no_spurious_still_air_root_and_agrees_with_theodorsen_and_the_time_domain() {
+    use rig::flutter_analysis::{FlutterMethod, analyze, analyze_with};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let n = e.unwrap().file_name().into_string().unwrap();
+            n.ends_with(".ron").then_some(n)
+        })
+        .collect();
+    names.sort();
+    let mut checked = 0;
+    for name in &names {
+        let (s, _) = load(name, &["actuators=Ideal"]);
+        let Ok(e) = analyze(&s, FlutterMethod::Eigen, &[]) else {
+            eprintln!("{name}: no eigen linearization");
+            continue;
+        };
+        checked += 1;
+        let vg = e.vg.as_ref().expect("eigen V-g");
+        let still = vg.rows[0].max_real_s;
+        let crit = vg.critical.as_ref();
+        eprintln!(
+            "{name}: max Re λ at 0 m/s {still:.3e}; eigen {:?} at {:?} m/s",
+            e.first_instability, e.critical_speed_mps
+        );
+        assert!(
+            still < flutter::eigen::UNSTABLE_TOL_S,
+            "{name}: unstable root at 0 m/s ({still} 1/s)"
+        );
+        assert!(
+            crit.is_none_or(|c| !c.unstable_at_start && c.speed_m_s > 1.0),
+            "{name}: {crit:?}"
+        );
+        // Still-air free decay in the time domain.
+        let (mut s0, t0) = load(
+            name,
+            &[
+                "actuators=Ideal",
+                "wind.mean_speed.0.speed_mps=0.0",
+                "run.duration_s=4.0",
+            ],
+        );
+        s0.run.safety.threshold_mm = 1e9;
+        let r = crate::it_sim_common::run_plain(&s0, &t0);
+        let first = r.classification.as_ref().map(|c| c.h.damping_ratio);
+        eprintln!(
+            "{name}: still-air time domain {:?}, heave ζ {first:?}",
+            r.verdict
+        );
+        assert!(
+            !matches!(
+                r.verdict,
+                analysis::Verdict::Fluttering | analysis::Verdict::Diverging
+            ) && first.flatten().is_none_or(|z| z > 0.0),
+            "{name}: still air {:?}",
+            r.verdict
+        );
+        // Theodorsen on the same deck (2-D: uniform wind, the span-mean law).
+        if let (Ok(t), Some(c)) = (
+            analyze_with(&s, FlutterMethod::Theodorsen, &[], false),
+            crit,
+        ) && let Some(ut) = t.flutter_speed_mps
+            && c.kind == flutter::eigen::InstabilityKind::Flutter
+        {
+            let rel = (c.speed_m_s - ut) / ut;
+            eprintln!(
+                "{name}: eigen flutter {:.3} m/s, Theodorsen {ut:.3} m/s ({:+.2} %)",
+                c.speed_m_s,
+                100.0 * rel
+            );
+            let two_d = !["funnel.ron", "ramp.ron", "truck.ron", "decentralized.ron"]
+                .contains(&name.as_str());
+            assert!(
+                !two_d || rel.abs() < 0.03,
+                "{name}: eigen vs Theodorsen {rel:+.4}"
+            );
+        }
+    }
+    assert!(checked >= 15, "{checked} scenarios linearized");
 }
