@@ -918,9 +918,9 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
 ///    the rest (the matrix is block triangular after a permutation): its diagonal entry is an
 ///    eigenvalue and the state is removed; repeated until none is left. (E.g. the lag states
 ///    of fixed flaps, ẋ = −(U/B)γ x.)
-/// 2. Real Schur form (nalgebra) of what remains, with an iteration limit: nalgebra's
-///    unlimited `complex_eigenvalues` can stall on the many repeated roots of identical
-///    sections. On failure the same with Parlett–Reinsch balancing, the transposed matrix,
+/// 2. Real Schur form (nalgebra) of what remains after Parlett–Reinsch balancing, with an
+///    iteration limit: nalgebra's unlimited `complex_eigenvalues` can stall on the many
+///    repeated roots of identical sections. On failure the same unbalanced, the transposed matrix,
 ///    an orthogonal similarity, and finally a looser deflation tolerance (1e-13) are tried;
 ///    if all fail the eigenvalues are NaN.
 pub fn eigenvalues_of(m: DMatrix<f64>) -> Vec<Complex64> {
@@ -945,15 +945,18 @@ pub fn eigenvalues_of(m: DMatrix<f64>) -> Vec<Complex64> {
     if n == 0 {
         return out;
     }
-    let r = DMatrix::from_fn(n, n, |i, j| m[(idx[i], idx[j])]);
+    let unbalanced = DMatrix::from_fn(n, n, |i, j| m[(idx[i], idx[j])]);
+    // Balanced first (a similarity by powers of two: exact, the same eigenvalues): the closed
+    // loop with the ideal actuator (ω_a² = 2.5e7) and heave gains in rad/m spans entries
+    // from 1e-3 to 1e11, and the unbalanced Schur form of such a matrix is accurate only to
+    // ε‖A‖ ≈ 1e-4 absolute — enough to turn well-damped actuator/Padé roots into spurious
+    // unstable ones (Re λ = +188 1/s at U = 0 on the Table 14.3 heave law).
+    let mut r = unbalanced.clone();
+    nalgebra::linalg::balancing::balance_parlett_reinsch(&mut r);
     let eps = f64::EPSILON;
     let limit = 30 * n.max(10);
     let schur = nalgebra::linalg::Schur::try_new(r.clone(), eps, limit)
-        .or_else(|| {
-            let mut bal = r.clone();
-            nalgebra::linalg::balancing::balance_parlett_reinsch(&mut bal);
-            nalgebra::linalg::Schur::try_new(bal, eps, limit)
-        })
+        .or_else(|| nalgebra::linalg::Schur::try_new(unbalanced.clone(), eps, limit))
         .or_else(|| nalgebra::linalg::Schur::try_new(r.transpose(), eps, limit))
         .or_else(|| {
             // A fixed Householder reflection H = I − 2 v vᵀ/vᵀv (orthogonal, H = H⁻¹).
