@@ -106,14 +106,15 @@ fn energy_drift(s: &Scenario, q0: &[f64; 6]) -> (f64, f64) {
     let sm = deck.structural_matrices();
     let h = rk4_step_s(s);
     let n = (s.run.duration_s / h).round() as u64;
-    let w_max = natural_frequencies(&sm.mass, &sm.stiffness)
+    // Still air keeps the flat plate's apparent mass: the energy includes the air's.
+    let w_max = natural_frequencies(&deck.still_air_mass_matrix(), &sm.stiffness)
         .into_iter()
         .fold(0.0, f64::max);
     let bound = rk4_energy_loss(w_max, h, n) + 64.0 * f64::EPSILON * n as f64;
-    let e0 = deck.structural_energy(&states[0]);
+    let e0 = deck.still_air_energy(&states[0]);
     let worst = states
         .iter()
-        .map(|x| (deck.structural_energy(x) - e0).abs() / e0)
+        .map(|x| (deck.still_air_energy(x) - e0).abs() / e0)
         .fold(0.0, f64::max);
     (worst, bound)
 }
@@ -152,7 +153,8 @@ fn deck_state() -> impl Strategy<Value = [f64; 6]> {
 proptest! {
     #![proptest_config(cfg(8, 0x0e11))]
 
-    /// (i) No wind, no damping, flaps fixed: energy conserved over 60 s to RK4's bound, for
+    /// (i) No wind, no damping, flaps fixed: energy (the air's apparent mass included)
+    /// conserved over 60 s to RK4's bound, for
     /// random initial displacements and rates, with and without eccentricity (8 cases).
     #[test]
     fn energy_is_conserved_without_wind_and_damping(
@@ -178,12 +180,12 @@ fn energy_loss_is_rk4s_and_damping_breaks_the_check() {
         assert_eq!(sm.mass[(i, j)], 0.0, "uncoupled rig: M[{i},{j}]");
         assert_eq!(sm.stiffness[(i, j)], 0.0, "uncoupled rig: K[{i},{j}]");
     }
-    let w_h = (sm.stiffness[(0, 0)] / sm.mass[(0, 0)]).sqrt();
+    let w_h = (sm.stiffness[(0, 0)] / deck.still_air_mass_matrix()[(0, 0)]).sqrt();
     let h = rk4_step_s(&s);
     let n = (s.run.duration_s / h).round() as u64;
     let predicted = rk4_energy_loss(w_h, h, n);
-    let e0 = deck.structural_energy(&states[0]);
-    let measured = 1.0 - deck.structural_energy(states.last().unwrap()) / e0;
+    let e0 = deck.still_air_energy(&states[0]);
+    let measured = 1.0 - deck.still_air_energy(states.last().unwrap()) / e0;
     eprintln!("heave energy loss over 60 s: {measured:e}, RK4 {predicted:e}");
     assert!(
         (measured / predicted - 1.0).abs() < 0.01,

@@ -99,7 +99,11 @@ fn pade_delay_realization() {
     assert_eq!(pade_delay(0.0, 6).d, 1.0);
 }
 
-/// In still air the eigenvalues are the structure's: −ζω ± iω√(1−ζ²) for heave, pitch, roll.
+/// In still air the eigenvalues are the structure's with the flat plate's apparent mass
+/// (Theodorsen's non-circulatory terms, elastic axis at mid-chord): heave m + πρb², pitch
+/// I + πρb⁴/8 per unit length, roll I_β + πρb² Σ_j L_j y_j²; each mode
+/// −ζ'ω' ± iω'√(1−ζ'²) with ω' = ω √(M/(M + M_a)) and ζ' = ζ √(M/(M + M_a)) (the same
+/// stiffness and damping coefficient over a larger mass).
 #[test]
 fn still_air_eigenvalues_are_the_structures() {
     let d = deck(false);
@@ -107,11 +111,46 @@ fn still_air_eigenvalues_are_the_structures() {
     let modes = an.structural_modes();
     let id = IdentifiedStructure::table_10_2();
     let roll = id.roll.unwrap();
+    let (rho, b, span) = (1.3, 0.37, 1.8);
+    let pi = std::f64::consts::PI;
+    let sum_y2: f64 = smartbridge_sections(None)
+        .iter()
+        .map(|s| s.span_m * s.y_m * s.y_m)
+        .sum();
+    let m_h = id.modal.mass_kg_per_m * span;
+    let m_a = id.modal.inertia_kg_m2_per_m * span;
+    let with_air = |w: f64, z: f64, m: f64, ma: f64| {
+        let r = (m / (m + ma)).sqrt();
+        (w * r, z * r)
+    };
+    let heave = with_air(
+        id.modal.omega_h_rad_s,
+        id.modal.zeta_h,
+        m_h,
+        pi * rho * b * b * span,
+    );
+    let pitch = with_air(
+        id.modal.omega_a_rad_s,
+        id.modal.zeta_a,
+        m_a,
+        pi * rho * b.powi(4) / 8.0 * span,
+    );
+    let rollw = with_air(
+        roll.omega_b_rad_s,
+        roll.zeta_b,
+        roll.inertia_kg_m2,
+        pi * rho * b * b * sum_y2,
+    );
     let want = [
-        ("heave", id.modal.omega_h_rad_s, id.modal.zeta_h),
-        ("pitch", id.modal.omega_a_rad_s, id.modal.zeta_a),
-        ("roll", roll.omega_b_rad_s, roll.zeta_b),
+        ("heave", heave.0, heave.1),
+        ("pitch", pitch.0, pitch.1),
+        ("roll", rollw.0, rollw.1),
     ];
+    assert!(
+        (heave.0 - 10.773).abs() < 1e-3,
+        "heave in still air {}",
+        heave.0
+    );
     assert_eq!(modes.len(), 3);
     for (name, w, z) in want {
         let (_, l) = modes

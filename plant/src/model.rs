@@ -24,7 +24,10 @@
 //!   y_j S_x α̈_x (the same mass-matrix coupling seen from roll). The reaction on a flap is
 //!   the transposed coupling: −(S_x ḧ_j + I'_x α̈) × length
 //!   ([`AeroelasticDeck::flap_reactions`]).
-//! * A section with U_j = 0 (or below) has no aerodynamic load and frozen lag states.
+//! * A section in still air (U_j = 0, or below) keeps the one load that does not vanish
+//!   with U: the apparent mass ½ρB²·A2 (deck columns on the left-hand side, flap columns
+//!   with the prescribed flap accelerations), the limit U → 0 of the loads above (for the flat
+//!   plate πρb² per unit length in heave, πρb⁴(1/8 + a²) in pitch). Its lag states are frozen.
 //! * A locked DOF (decoupling system, or roll absent) keeps its initial position: its velocity
 //!   derivative and acceleration are zero; its row and column are removed from the solve.
 //! * Effects ([`crate::effects`], installed with [`AeroelasticDeck::with_effects`]): flap
@@ -180,7 +183,7 @@ impl PartialEq for FlapInputs {
     }
 }
 
-/// Local mean wind of every section (U = 0: no aerodynamic load).
+/// Local mean wind of every section (U = 0: still air, only the apparent mass remains).
 #[derive(Debug, Default)]
 pub struct SectionWinds {
     /// `speed_m_s[j]`: wind speed at section j, m/s, ≥ 0.
@@ -262,8 +265,9 @@ pub struct AeroelasticDeck {
     effects: Option<Box<ActiveEffects>>,
     /// Apparent-mass matrix M_a of every section (independent of U).
     apparent_mass: Vec<Matrix3<f64>>,
-    /// Inverse of the locked (M_s − Σ_{j loaded} M_a,j) for every set of loaded sections (bit
-    /// j of the index: U_j > 0), up to [`MAX_CACHED_SECTIONS`] sections; `None` if singular.
+    /// Inverse of the locked (M_s − Σ_{j in the set} M_a,j) for every set of sections (bit j
+    /// of the index: section j's apparent mass included; `solve` includes every section's,
+    /// wind or not), up to [`MAX_CACHED_SECTIONS`] sections; `None` if singular.
     /// (A 3 × 3 product, on the hot path of every right-hand side, is several times cheaper
     /// than an LU solve.)
     lhs_inv: Vec<Option<Matrix3<f64>>>,
@@ -475,6 +479,24 @@ impl AeroelasticDeck {
         0.5 * v.dot(&(self.matrices.mass * v)) + 0.5 * q.dot(&(self.matrices.stiffness * q))
     }
 
+    /// The mass matrix of the deck in still air, M_s − Σ_j M_a,j: the structure's with every
+    /// section's apparent mass (the matrix [`Self::rhs`] solves with), kg / kg m / kg m².
+    pub fn still_air_mass_matrix(&self) -> Matrix3<f64> {
+        self.apparent_mass
+            .iter()
+            .fold(self.matrices.mass, |m, ma| m - ma)
+    }
+
+    /// Energy ½ ẋᵀ M ẋ + ½ xᵀ K x with M the still-air mass matrix (the structure's kinetic
+    /// energy plus the air's the deck carries along), J: conserved in still air without
+    /// damping when that matrix is symmetric (the flat plate's is).
+    pub fn still_air_energy(&self, x: &[f64]) -> f64 {
+        let q = Vector3::new(x[0], x[1], x[2]);
+        let v = Vector3::new(x[3], x[4], x[5]);
+        let m = self.still_air_mass_matrix();
+        0.5 * v.dot(&(m * v)) + 0.5 * q.dot(&(self.matrices.stiffness * q))
+    }
+
     /// Deck accelerations (ḧ, α̈, β̈) at state `x`; if `dlag` is given, the lag-state
     /// derivatives are written into it (same layout as `x[N_DECK_STATES..]`).
     fn solve(
@@ -561,9 +583,29 @@ impl AeroelasticDeck {
                     let o = range.start - N_DECK_STATES;
                     real.lag_derivatives(u, b, &qd, lag, &mut d[o..o + range.len()]);
                 }
-            } else if let Some(d) = dlag.as_deref_mut() {
-                let o = range.start - N_DECK_STATES;
-                d[o..o + range.len()].fill(0.0);
+            } else {
+                // Still air: of q_d B [A0 q + A1 (B/U) q̇ + A2 (B/U)² q̈ + lags] only the
+                // apparent-mass term, ½ρB³ A2 q̈ (lift), is independent of U; the others
+                // vanish as U → 0 (the lag states are frozen, and their loads carry q_d). Its
+                // deck columns are on the left-hand side (`Self::lhs`), its flap columns here.
+                let a2 = &self.rfa[j].a2;
+                let (et, el) = if self.effects.is_some() {
+                    (eta[n_sec + j], eta[j])
+                } else {
+                    (1.0, 1.0)
+                };
+                let (at, al) = (et * t.accel_rad_s2, el * l.accel_rad_s2);
+                let kl = 0.5 * rho * b * b * b * sec.span_m;
+                let lift = kl * (a2[0][2] * at + a2[0][3] * al);
+                let moment = kl * b * (a2[1][2] * at + a2[1][3] * al);
+                f[HEAVE] += lift;
+                f[PITCH] += moment;
+                f[ROLL] += y * lift;
+                mask |= 1 << j;
+                if let Some(d) = dlag.as_deref_mut() {
+                    let o = range.start - N_DECK_STATES;
+                    d[o..o + range.len()].fill(0.0);
+                }
             }
         }
 
@@ -813,6 +855,84 @@ impl DeckConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The flat-plate SmartBridge deck (Table 10.2, no eccentricity, flaps fixed) and the
+    /// total heave mass, pitch inertia and roll inertia of its structure.
+    fn flat_plate_deck() -> AeroelasticDeck {
+        let (rfa, _) = aero_rfa::AeroConfig::smartbridge_flat_plate()
+            .rfa()
+            .unwrap();
+        let structure = crate::IdentifiedStructure::table_10_2()
+            .to_structure()
+            .unwrap();
+        let sections = crate::smartbridge_sections(None);
+        let n = sections.len();
+        AeroelasticDeck::new(
+            structure,
+            sections,
+            vec![rfa; n],
+            AeroParams::smartbridge(),
+            DofLocks::default(),
+        )
+        .unwrap()
+    }
+
+    /// In still air the deck keeps the flat plate's apparent mass: a static heave or pitch
+    /// offset accelerates as −K q / (M + M_a) with M_a = πρb² per unit length in heave and
+    /// πρb⁴/8 in pitch about mid-chord (Theodorsen's non-circulatory terms, a = 0), and the
+    /// accelerations at U = 0 and at U = 0.001 m/s agree (no jump at U = 0).
+    #[test]
+    fn still_air_keeps_the_apparent_mass() {
+        let deck = flat_plate_deck();
+        let m = deck.structural_matrices();
+        let (rho, b) = (
+            DEFAULT_AIR_DENSITY_KG_M3,
+            0.5 * crate::section::SMARTBRIDGE_WIDTH_M,
+        );
+        let span = crate::structure::SMARTBRIDGE_SPAN_M;
+        let ma_h = std::f64::consts::PI * rho * b * b * span;
+        let ma_a = std::f64::consts::PI * rho * b.powi(4) / 8.0 * span;
+        let flaps = FlapInputs::zeros(4);
+        let acc_at = |u: f64, i: usize| {
+            let mut x = deck.zero_state();
+            x[i] = 1e-3;
+            deck.accelerations(&x, &flaps, &SectionWinds::uniform(4, u))[i]
+        };
+        let want_h = -m.stiffness[(0, 0)] * 1e-3 / (m.mass[(0, 0)] + ma_h);
+        let want_a = -m.stiffness[(1, 1)] * 1e-3 / (m.mass[(1, 1)] + ma_a);
+        for (i, want) in [(0, want_h), (1, want_a)] {
+            let (a0, a1) = (acc_at(0.0, i), acc_at(1e-3, i));
+            assert!((a0 / want - 1.0).abs() < 1e-9, "dof {i}: {a0} vs {want}");
+            assert!(
+                (a1 / a0 - 1.0).abs() < 1e-6,
+                "dof {i}: {a1} at 1 mm/s vs {a0}"
+            );
+        }
+        // Without air the frequency would be 10.94 rad/s; with it, 10.77 rad/s.
+        let w = (-want_h / 1e-3).sqrt();
+        assert!((w - 10.773).abs() < 1e-3, "{w}");
+    }
+
+    /// A flap accelerating in still air loads the deck through the apparent mass of its
+    /// column, ½ρB³ A2[L][flap] per unit span, and as at U → 0+.
+    #[test]
+    fn still_air_flap_acceleration_loads_the_deck() {
+        let deck = flat_plate_deck();
+        let x = deck.zero_state();
+        let mut flaps = FlapInputs::zeros(4);
+        for p in &mut flaps.sections {
+            p.trailing.accel_rad_s2 = 100.0;
+        }
+        let a0 = deck.accelerations(&x, &flaps, &SectionWinds::uniform(4, 0.0));
+        let a1 = deck.accelerations(&x, &flaps, &SectionWinds::uniform(4, 1e-4));
+        assert!(a0[0].abs() > 1e-4 && a0[1].abs() > 1e-4, "{a0:?}");
+        for i in 0..2 {
+            assert!(
+                (a1[i] / a0[i] - 1.0).abs() < 1e-4,
+                "dof {i}: {a1:?} vs {a0:?}"
+            );
+        }
+    }
 
     /// The hand-written equalities keep `f64`'s `==` (−0 equals 0, NaN equals nothing) and
     /// tell every value and a differing length apart.

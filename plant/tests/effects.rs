@@ -31,6 +31,11 @@ fn rfas() -> Vec<aero_rfa::rfa::RogerRfa> {
     vec![common::test_rfa(); 4]
 }
 
+/// [`rfas`] without apparent mass: in still air the structure's closed forms hold exactly.
+fn still_air_rfas() -> Vec<aero_rfa::rfa::RogerRfa> {
+    vec![common::test_rfa_without_apparent_mass(); 4]
+}
+
 /// A deterministic pseudo-random number in [−1, 1).
 fn rnd(seed: &mut u64) -> f64 {
     *seed = seed
@@ -171,14 +176,14 @@ fn drag_wire_stiffness_raises_the_heave_frequency_to_the_closed_form() {
     };
     let deck = cfg
         .build_with_effects(
-            rfas(),
+            still_air_rfas(),
             &[Effect::DragWireStiffness { k_n_per_m: k }],
             vec![],
         )
         .unwrap();
     let s = deck.structure();
     let expected = ((s.heave_stiffness_n_per_m) / s.mass_kg).sqrt() / std::f64::consts::TAU;
-    let base = cfg.build(rfas()).unwrap();
+    let base = cfg.build(still_air_rfas()).unwrap();
     let kb = base.structure().heave_stiffness_n_per_m;
     assert_eq!(s.heave_stiffness_n_per_m, kb + k);
     // Simulated free vibration in still air.
@@ -276,10 +281,10 @@ fn flap_inertia_effect_equals_table_10_4_sections() {
 fn damping_coupling_appears_in_the_damping_matrix_and_the_accelerations() {
     let (c_ha, c_ah) = (3.0, -0.7);
     let cfg = config(StructurePreset::Table10_2, None);
-    let base = cfg.build(rfas()).unwrap();
+    let base = cfg.build(still_air_rfas()).unwrap();
     let d = cfg
         .build_with_effects(
-            rfas(),
+            still_air_rfas(),
             &[Effect::DampingCoupling {
                 c_h_alpha_n_s_per_rad: c_ha,
                 c_alpha_h_n_s: c_ah,
@@ -361,7 +366,7 @@ fn amplitude_damping_dissipates_its_closed_form_energy_per_cycle() {
     let cfg = config(StructurePreset::Table10_2, None);
     let d = cfg
         .build_with_effects(
-            rfas(),
+            still_air_rfas(),
             &[Effect::AmplitudeDamping {
                 heave_coefficient: c_h,
                 pitch_coefficient: 0.0,
@@ -369,7 +374,7 @@ fn amplitude_damping_dissipates_its_closed_form_energy_per_cycle() {
             vec![],
         )
         .unwrap();
-    let base = cfg.build(rfas()).unwrap();
+    let base = cfg.build(still_air_rfas()).unwrap();
     let m = base.structure().mass_kg;
     let (amp, w) = (0.02, 11.0);
     let n = 20_000;

@@ -24,7 +24,7 @@ fn pitch_decay(arrays: Arrays) -> (f64, f64) {
     let deck = common::deck(
         s,
         Some(FlapInertia::TABLE_10_4),
-        &common::test_rfa(),
+        &common::test_rfa_without_apparent_mass(),
         DofLocks {
             heave: true,
             pitch: false,

@@ -29,7 +29,12 @@ fn eq_5_1_from_springs() {
 #[test]
 fn eq_5_1_from_simulated_free_vibration() {
     let structure = RigStructure::table_5_1().to_structure().unwrap();
-    let deck = common::deck(structure, None, &common::test_rfa(), DofLocks::default());
+    let deck = common::deck(
+        structure,
+        None,
+        &common::test_rfa_without_apparent_mass(),
+        DofLocks::default(),
+    );
     let lasers = LaserArray::smartbridge();
     let x0 = Release::seed_identification()
         .initial_state(&deck, &lasers)
@@ -83,7 +88,12 @@ fn table_10_2_round_trip_and_frequencies() {
     assert!(ecc.is_none());
     assert!((s.mass_kg - 17.92 * 1.8).abs() < 1e-12);
 
-    let deck = common::deck(s, None, &common::test_rfa(), DofLocks::default());
+    let deck = common::deck(
+        s,
+        None,
+        &common::test_rfa_without_apparent_mass(),
+        DofLocks::default(),
+    );
     let x0 = Release::seed_identification()
         .initial_state(&deck, &LaserArray::smartbridge())
         .unwrap();
@@ -134,7 +144,7 @@ fn roll_estimate_from_rig_geometry() {
     let deck = common::deck(
         s,
         None,
-        &common::test_rfa(),
+        &common::test_rfa_without_apparent_mass(),
         DofLocks {
             heave: true,
             pitch: true,

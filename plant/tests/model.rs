@@ -28,7 +28,7 @@ fn energy_conserved_without_damping_and_wind() {
     let deck = common::deck(
         undamped_eccentric(),
         Some(FlapInertia::TABLE_10_4),
-        &common::test_rfa(),
+        &common::test_rfa_without_apparent_mass(),
         DofLocks::default(),
     );
     let n4 = deck.n_sections();
@@ -80,7 +80,12 @@ fn energy_conserved_without_damping_and_wind() {
 #[test]
 fn damping_dissipates_at_the_rate_of_c() {
     let s = RigStructure::table_5_1().to_structure().unwrap();
-    let deck = common::deck(s, None, &common::test_rfa(), DofLocks::default());
+    let deck = common::deck(
+        s,
+        None,
+        &common::test_rfa_without_apparent_mass(),
+        DofLocks::default(),
+    );
     let n4 = deck.n_sections();
     let mut x = deck.zero_state();
     x[..6].copy_from_slice(&[0.01, -0.02, 0.005, 0.1, 0.3, -0.2]);
@@ -310,7 +315,7 @@ fn locked_dofs_stay_put() {
 fn flap_inertia_force_as_eq_9_5() {
     let s = RigStructure::table_5_1().to_structure().unwrap();
     let fi = FlapInertia::TABLE_10_4;
-    let rfa = common::test_rfa();
+    let rfa = common::test_rfa_without_apparent_mass();
     let on = common::deck(s, Some(fi), &rfa, DofLocks::default());
     let off = common::deck(s, None, &rfa, DofLocks::default());
     let n4 = on.n_sections();
@@ -413,7 +418,12 @@ fn flap_reactions_are_zero_without_flap_inertia() {
 fn flap_reactions_are_the_transposed_coupling() {
     let s = RigStructure::table_5_1().to_structure().unwrap();
     let fi = FlapInertia::TABLE_10_4;
-    let deck = common::deck(s, Some(fi), &common::test_rfa(), DofLocks::default());
+    let deck = common::deck(
+        s,
+        Some(fi),
+        &common::test_rfa_without_apparent_mass(),
+        DofLocks::default(),
+    );
     let n4 = deck.n_sections();
     let mut out = vec![FlapPair::default(); n4];
     let acc = [0.7, -3.0, 1.5];

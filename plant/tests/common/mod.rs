@@ -18,6 +18,17 @@ pub fn test_rfa() -> RogerRfa {
     }
 }
 
+/// [`test_rfa`] without its apparent-mass term (A2 = 0): in still air a deck with it has no
+/// aerodynamic load at all (the apparent mass is the one load that does not vanish with U),
+/// so the structure's own closed forms (M, C, K alone) hold exactly. The lag states are
+/// still there (frozen in still air).
+pub fn test_rfa_without_apparent_mass() -> RogerRfa {
+    RogerRfa {
+        a2: [[0.0; 4]; 2],
+        ..test_rfa()
+    }
+}
+
 /// An RFA with only an apparent-mass term on heave: A2[L][h] = a2_hh.
 pub fn apparent_mass_rfa(a2_hh: f64) -> RogerRfa {
     let z = [[0.0; 4]; 2];
