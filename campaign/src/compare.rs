@@ -584,8 +584,12 @@ fn compare_run(
     run: &measurements::CampaignRun,
     opts: &CompareOptions,
 ) -> Result<(RunComparison, Scenario)> {
-    let (s, _) = loaded.scenario(run).map_err(|e| anyhow!("{e}"))?;
     let data = loaded.read(run, &opts.read).map_err(|e| anyhow!("{e}"))?;
+    // Released runs start where their own lasers read (the manifest's `start`, default
+    // `FromLasers`): a pull-up set by hand is millimetres off its nominal height.
+    let (s, _) = loaded
+        .scenario_for_data(run, &data)
+        .map_err(|e| anyhow!("{e}"))?;
     let sim = rig::simulate::simulate(&s)?;
     let model_m = Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
     let lasers = &s.sensors.lasers;

@@ -207,6 +207,14 @@ pub trait Controller: Send {
     fn step(&mut self, inp: &BoardInputs) -> Result<FlapSetpoints, ControlError>;
     /// Return to the state right after construction (delay lines emptied, triggers re-armed).
     fn reset(&mut self);
+    /// The law running while the deck is held still before a release (scenario
+    /// `pre_release: Held`): take the state it would have after running for ever on `inp`
+    /// (every delay line full of the present input, no trigger fired) and return the
+    /// set-points it then gives. Default: one [`Self::step`] on `inp`, all a controller with
+    /// opaque state (a plugin) can be asked; its own history is then not at equilibrium.
+    fn hold(&mut self, inp: &BoardInputs) -> Result<FlapSetpoints, ControlError> {
+        self.step(inp)
+    }
     /// A short human-readable name for logs.
     fn name(&self) -> &str;
     /// Move the events raised since the last call into `out` (default: none).

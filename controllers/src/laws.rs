@@ -62,6 +62,11 @@ impl DelayLine {
         self.buf.fill(0.0);
         self.head = 0;
     }
+    /// Every slot at `x`: the line after `x` has been pushed for at least its delay.
+    pub fn fill(&mut self, x: f64) {
+        self.buf.fill(x);
+        self.head = 0;
+    }
     /// Its buffer and head.
     pub fn state(&self) -> DelayLineState {
         DelayLineState {
@@ -209,6 +214,23 @@ impl Controller for AmplitudePhase {
             f.delay.clear();
         }
     }
+    /// Every delay line full of the held input: the set-points are A·x(0) (clamped).
+    fn hold(&mut self, inp: &BoardInputs) -> Result<FlapSetpoints, ControlError> {
+        check_inputs(inp)?;
+        let mut out = FlapSetpoints::ZERO;
+        for (i, slot) in self.flaps.iter_mut().enumerate() {
+            let Some(f) = slot else { continue };
+            let (_, j) = flap_of_index(i);
+            let x = match self.input {
+                ControlInput::Pitch => inp.alpha_rad,
+                ControlInput::Heave => inp.h_m,
+                ControlInput::LocalHeave => inp.local_heave_m[j],
+            };
+            f.delay.fill(x);
+            out.rad[i] = f.gain * x;
+        }
+        Ok(out.clamped(self.limit_rad))
+    }
     fn name(&self) -> &str {
         &self.name
     }
@@ -330,6 +352,15 @@ impl Controller for Triggered {
         self.tick = 0;
         self.fired_at = None;
         self.events.clear();
+    }
+    /// Not fired while held (the trigger looks at the released deck): zero set-points; the
+    /// inner law is held too when it runs before the trigger. The tick count is unchanged.
+    fn hold(&mut self, inp: &BoardInputs) -> Result<FlapSetpoints, ControlError> {
+        check_inputs(inp)?;
+        if self.run_inner_before {
+            self.inner.hold(inp)?;
+        }
+        Ok(FlapSetpoints::ZERO)
     }
     fn name(&self) -> &str {
         &self.name

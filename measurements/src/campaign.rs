@@ -11,7 +11,7 @@
 use std::path::{Path, PathBuf};
 
 use controllers::{AmplitudePhaseConfig, ControlInput, ControllerConfig, EdgeLaw, Gain, Timing};
-use plant::release::Release;
+use plant::release::{PreRelease, Release};
 use scenarios::schema::Scenario;
 use scenarios::{FieldIssue, Issues, Override, Validate};
 use serde::{Deserialize, Serialize};
@@ -48,6 +48,25 @@ pub struct RunDefaults {
     /// Simulated duration of runs without `duration_s`, s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration_s: Option<f64>,
+    /// What the board did before the release in runs without `pre_release`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pre_release: Option<PreRelease>,
+    /// Where the replay of runs without `start` starts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<StartState>,
+}
+
+/// Where the replay of a released run starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum StartState {
+    /// At rest where the run's own lasers read at its first samples
+    /// (`Release::from_laser_record`): a pull-up set by hand differs by millimetres from
+    /// run to run, and the record says by how much. The manifest's release is the fallback
+    /// when the record cannot fix it (fewer than three finite samples of a laser).
+    #[default]
+    FromLasers,
+    /// The manifest's nominal release (type and height) as written.
+    Nominal,
 }
 
 impl RunDefaults {
@@ -82,6 +101,15 @@ pub struct CampaignRun {
     /// Simulated duration, s; `None`: the campaign default, else the scenario's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration_s: Option<f64>,
+    /// What the board did before the release (`Off`: it started with the release; `Held`:
+    /// the law ran while the deck was held); `None`: the campaign default, else the
+    /// scenario's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pre_release: Option<PreRelease>,
+    /// Where the replay starts (`FromLasers`, the default, or `Nominal`); `None`: the
+    /// campaign default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<StartState>,
     /// Further `--set path=value` overrides of the scenario, applied last.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub set: Vec<String>,
@@ -293,8 +321,42 @@ impl LoadedCampaign {
         run.duration_s.or(self.campaign.defaults.duration_s)
     }
 
+    /// The run's pre-release after defaults (`None`: the scenario's own).
+    pub fn pre_release(&self, run: &CampaignRun) -> Option<PreRelease> {
+        run.pre_release.or(self.campaign.defaults.pre_release)
+    }
+
+    /// Where the run's replay starts, after defaults.
+    pub fn start(&self, run: &CampaignRun) -> StartState {
+        run.start
+            .or(self.campaign.defaults.start)
+            .unwrap_or_default()
+    }
+
+    /// The run's scenario ([`Self::scenario`]) started where its record says
+    /// ([`Self::start`]): with `FromLasers`, a released run's release is replaced by
+    /// `Release::Lasers` with the readings fitted to the data's first samples (raw lasers,
+    /// before any processing); a run without a release, a `Nominal` start, or a record that
+    /// cannot fix the state keep the manifest's release. Returns the scenario and the
+    /// release it was started from.
+    pub fn scenario_for_data(
+        &self,
+        run: &CampaignRun,
+        data: &Measurement,
+    ) -> Result<(Scenario, Option<Release>)> {
+        let (mut s, _) = self.scenario(run)?;
+        if self.start(run) == StartState::FromLasers
+            && s.release.is_some()
+            && let Some(r) = Release::from_laser_record(&data.t_s, &data.lasers_mm)
+        {
+            s.release = Some(r);
+        }
+        let release = s.release;
+        Ok((s, release))
+    }
+
     /// The run's conditions as `--set` overrides of its scenario, in order: wind, release,
-    /// controller, duration, then the run's own `set` list.
+    /// pre-release, controller, duration, then the run's own `set` list.
     pub fn overrides(&self, run: &CampaignRun) -> Vec<String> {
         let mut out = vec![format!(
             "wind.mean_speed=[(t_s: 0.0, speed_mps: {})]",
@@ -302,6 +364,9 @@ impl LoadedCampaign {
         )];
         if let Some(r) = self.release(run) {
             out.push(format!("release=Some({})", ron_value(&r)));
+        }
+        if let Some(p) = self.pre_release(run) {
+            out.push(format!("pre_release={}", ron_value(&p)));
         }
         if let Some(c) = run.control.controller() {
             out.push(format!("controller={}", ron_value(&c)));

@@ -27,7 +27,7 @@ pub use model::{
     AeroParams, AeroelasticDeck, DeckConfig, DofLocks, FlapInputs, FlapMotion, FlapPair,
     SectionWinds, SectionsConfig, StructuralMatrices,
 };
-pub use release::{Corner, Edge, Release};
+pub use release::{Corner, Edge, PreRelease, Release};
 pub use section::{FlapGeometry, FlapInertiaLength, Section, smartbridge_sections};
 pub use sensors::{Encoder, LaserArray};
 pub use structure::{

@@ -12,6 +12,15 @@
 //! displacement is u = K⁻¹ F [1, x_p, y_p] over the unlocked DOFs (a locked DOF stays at 0),
 //! scaled so that w(x_p, y_p) = h + x_p α + y_p β = −height. Velocities and lag states start
 //! at zero. Mirrors: downwind edge (α → −α), the other corners (α and/or β → −).
+//!
+//! So `Edge` and `Corner` name where the magnets pull, not a shape: the deck takes the static
+//! deflection of the springs under that point force, and only the pulled lasers read the
+//! height (an `Edge(Upwind, 25 mm)` release puts L1 and L3 at −25 mm and L2, L4 where the
+//! pitch-to-heave stiffness ratio puts them).
+//! * `Lasers`: the deck at rest where the four lasers read the given values (positive down,
+//!   as the lasers and Eq 5.2): the start state of a measured run taken from its record.
+//!
+//! [`PreRelease`] says what the control board did while the deck was held.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -74,7 +83,38 @@ pub enum Release {
         /// Lift at the pull point, mm (positive up).
         height_mm: f64,
     },
+    /// The deck at rest where the lasers L1..L4 read `readings_mm` (mm, **positive down**
+    /// as the lasers read; (h, α, β) by Eq 5.2 at the nominal laser positions). A measured
+    /// run's own start state ([`Release::from_laser_record`]).
+    Lasers {
+        /// L1..L4, mm, positive down.
+        readings_mm: [f64; 4],
+    },
 }
+
+/// What the control board did while the deck was held before the release.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum PreRelease {
+    /// The board starts with the release: delay lines empty (the law outputs 0 until they
+    /// fill), actuators at rest at 0 rad.
+    #[default]
+    Off,
+    /// The board's law ran while the deck was held: at the release the flaps sit at rest where
+    /// the law puts them for the held deck (A·u(0)), every delay line holds u(0), the control
+    /// delay ring holds those set-points, an actuation lag has caught up, and the RFA lag
+    /// states are at their equilibrium for the static deck (zero).
+    Held,
+}
+
+impl PreRelease {
+    /// Whether this is the default ([`PreRelease::Off`]).
+    pub fn is_off(&self) -> bool {
+        *self == PreRelease::Off
+    }
+}
+
+/// Samples at the start of a record fitted by [`Release::from_laser_record`].
+pub const START_FIT_SAMPLES: usize = 16;
 
 impl Release {
     /// The seed's identification release: upwind edge pulled up 25 mm (ch. 10).
@@ -85,23 +125,72 @@ impl Release {
         }
     }
 
-    fn height_mm(&self) -> f64 {
+    /// The pull height, mm (positive up); `None` for a [`Release::Lasers`] start.
+    pub fn height_mm(&self) -> Option<f64> {
         match *self {
             Self::Heave { height_mm }
             | Self::Edge { height_mm, .. }
             | Self::Corner { height_mm, .. }
-            | Self::Point { height_mm, .. } => height_mm,
+            | Self::Point { height_mm, .. } => Some(height_mm),
+            Self::Lasers { .. } => None,
         }
     }
 
     /// Check the values; the error names the field.
     pub fn validate(&self) -> Result<()> {
-        finite("height_mm", self.height_mm())?;
+        if let Some(h) = self.height_mm() {
+            finite("height_mm", h)?;
+        }
         if let Self::Point { x_m, y_m, .. } = *self {
             finite("x_m", x_m)?;
             finite("y_m", y_m)?;
         }
+        if let Self::Lasers { readings_mm } = self {
+            for (i, v) in readings_mm.iter().enumerate() {
+                finite(&format!("readings_mm.{i}"), *v)?;
+            }
+        }
         Ok(())
+    }
+
+    /// The start state of a record released from rest at its first sample t₀: per laser, the
+    /// value at t₀ of the least-squares fit a + c₂τ² + c₃τ³ + c₄τ⁴ (τ = t − t₀) over the first
+    /// [`START_FIT_SAMPLES`] samples. A release from rest has no slope; τ³ takes the damping
+    /// and τ⁴ the curvature of the swing (at 200 Hz the window is 75 ms, a third of a pitch
+    /// period: the τ⁶ remainder is below 1 % of the swing). `t_s` in s, `lasers_mm` L1..L4 in
+    /// mm (positive down); missing samples (NaN) are left out. The fit's noise on a is about
+    /// 0.6 σ per laser (σ the laser noise): the record fixes the start to a fraction of its
+    /// noise, not exactly. `None` when a laser has fewer than six finite samples there.
+    pub fn from_laser_record(t_s: &[f64], lasers_mm: &[Vec<f64>; 4]) -> Option<Release> {
+        let t0 = *t_s.first()?;
+        let span = t_s.iter().take(START_FIT_SAMPLES).last()? - t0;
+        if !(span > 0.0 && span.is_finite()) {
+            return None;
+        }
+        let mut readings_mm = [0.0; 4];
+        for (r, l) in readings_mm.iter_mut().zip(lasers_mm) {
+            let pts: Vec<(f64, f64)> = t_s
+                .iter()
+                .zip(l)
+                .take(START_FIT_SAMPLES)
+                .filter(|(t, v)| t.is_finite() && v.is_finite())
+                .map(|(t, v)| ((t - t0) / span, *v))
+                .collect();
+            if pts.len() < 6 {
+                return None;
+            }
+            let x = nalgebra::DMatrix::from_fn(pts.len(), 4, |i, j| {
+                let tau = pts[i].0;
+                [1.0, tau * tau, tau.powi(3), tau.powi(4)][j]
+            });
+            let y = nalgebra::DVector::from_fn(pts.len(), |i, _| pts[i].1);
+            let sol = x.svd(true, true).solve(&y, 1e-12).ok()?;
+            *r = sol[0];
+        }
+        readings_mm
+            .iter()
+            .all(|v| v.is_finite())
+            .then_some(Release::Lasers { readings_mm })
     }
 
     /// The pull point (x, y), m; `None` for the pure heave release.
@@ -122,6 +211,7 @@ impl Release {
                 }],
             ),
             Self::Point { x_m, y_m, .. } => Some((x_m, y_m)),
+            Self::Lasers { .. } => None,
         }
     }
 
@@ -134,11 +224,15 @@ impl Release {
         lasers: &LaserArray,
     ) -> Result<[f64; 3]> {
         self.validate()?;
-        let height_m = 1e-3 * self.height_mm();
         let mut locks = locks;
         if structure.roll.is_none() {
             locks[2] = true;
         }
+        if let Self::Lasers { readings_mm } = self {
+            let q = lasers.derive(&readings_mm.map(|v| 1e-3 * v));
+            return Ok(std::array::from_fn(|i| if locks[i] { 0.0 } else { q[i] }));
+        }
+        let height_m = 1e-3 * self.height_mm().unwrap_or(0.0);
         let Some((xp, yp)) = self.pull_point(lasers) else {
             if locks[HEAVE] {
                 return Err(PlantError::Inconsistent {
@@ -181,5 +275,56 @@ impl Release {
         let mut x = deck.zero_state();
         x[..3].copy_from_slice(&q);
         Ok(x)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A free decay from rest, w(t) = w₀ e^{−ζωt} cos(ω_d t) per laser at the deck's pitch
+    /// frequency and a windy damping ratio, sampled at 200 Hz: without noise the start comes
+    /// back to 0.01 mm of a 25 mm swing, and a `Lasers` release puts the deck exactly where
+    /// the readings say (Eq 5.2).
+    #[test]
+    fn start_state_from_the_first_samples() {
+        let w0 = [-25.0, 3.0, -21.0, 7.0];
+        let (omega, zeta) = (13.9_f64, 0.05_f64);
+        let wd = omega * (1.0 - zeta * zeta).sqrt();
+        let t: Vec<f64> = (0..200).map(|k| 0.3 + k as f64 * 0.005).collect();
+        let lasers: [Vec<f64>; 4] = std::array::from_fn(|i| {
+            t.iter()
+                .map(|&t| {
+                    let tau = t - 0.3;
+                    w0[i]
+                        * (-zeta * omega * tau).exp()
+                        * ((wd * tau).cos() + zeta * omega / wd * (wd * tau).sin())
+                })
+                .collect()
+        });
+        let Some(Release::Lasers { readings_mm }) = Release::from_laser_record(&t, &lasers) else {
+            panic!("no start")
+        };
+        for (r, w) in readings_mm.iter().zip(w0) {
+            assert!((r - w).abs() < 0.01, "{r} vs {w} mm");
+        }
+        let arr = LaserArray::smartbridge();
+        let structure = crate::IdentifiedStructure::table_10_2()
+            .to_structure()
+            .unwrap();
+        let q = Release::Lasers { readings_mm: w0 }
+            .displacement(&structure, [false; 3], &arr)
+            .unwrap();
+        let back = arr.derive(&w0.map(|v| 1e-3 * v));
+        assert_eq!(q, back);
+        // Locked pitch stays at zero.
+        let q = Release::Lasers { readings_mm: w0 }
+            .displacement(&structure, [false, true, false], &arr)
+            .unwrap();
+        assert_eq!(q[1], 0.0);
+        // Too few finite samples: no start.
+        let mut gappy = lasers.clone();
+        gappy[2].iter_mut().take(12).for_each(|v| *v = f64::NAN);
+        assert!(Release::from_laser_record(&t, &gappy).is_none());
     }
 }

@@ -144,7 +144,8 @@ pub fn initial_state(s: &Scenario, deck: &AeroelasticDeck) -> Result<Vec<f64>> {
     }
 }
 
-/// The discrete parts of the rig.
+/// The discrete parts of the rig, held before the release when the scenario says
+/// `pre_release: Held` ([`RigParts::hold`]).
 pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
     let tick_s = s.run.engine.control_period_s;
     let controller = s
@@ -172,11 +173,18 @@ pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
         SafetySwitch::new(&s.run.safety),
         s.run.engine.actuator_period_s,
     );
-    Ok(if s.effects.is_empty() {
+    let mut parts = if s.effects.is_empty() {
         parts
     } else {
         parts.with_effects(&s.effects)
-    })
+    };
+    if s.pre_release == plant::PreRelease::Held {
+        let x0 = initial_state(s, &plant.deck)?;
+        parts
+            .hold(&x0)
+            .map_err(|e| anyhow::anyhow!("pre_release: Held: {e}"))?;
+    }
+    Ok(parts)
 }
 
 /// The wind with the spanwise factors and the turbulence level of `effects`: speed factors

@@ -219,7 +219,104 @@ impl RigParts {
     pub fn section_y_m(&self, j: usize) -> f64 {
         self.section_y_m[j]
     }
+
+    /// What the board sees of the deck at state `x` at time `t_s`: lasers, derived (h, α,
+    /// β), local heaves, encoders, motor currents, pitot (a sensor tick).
+    fn read_board(&mut self, t_s: f64, x: &[f64]) {
+        let q = [x[0], x[1], x[2]];
+        let (lasers_m, [h, a, b]) = self.read_lasers(q);
+        self.lasers_m = lasers_m;
+        let b_in = &mut self.board;
+        b_in.t_s = t_s;
+        for i in 0..4 {
+            b_in.lasers_mm[i] = self.lasers_m[i] * 1e3;
+        }
+        b_in.h_m = h;
+        b_in.alpha_rad = a;
+        b_in.beta_rad = b;
+        for (j, y) in self.section_y_m.iter().enumerate().take(4) {
+            b_in.local_heave_m[j] = h + y * b;
+        }
+        for i in 0..N_FLAPS {
+            b_in.flap_angle_rad[i] = self.flap_states[i].measured_angle_rad;
+            b_in.motor_current_a[i] = self.flap_states[i].current_a;
+        }
+        b_in.wind_mps = self.wind_sample.pitot_mps;
+    }
+
+    /// `pre_release: Held` (`plant::PreRelease`): the board's law ran while the deck was held
+    /// still at `x0` (the release's deflection), so the run starts from that equilibrium.
+    /// The board reads the held deck and the wind at t = 0; the controller takes its held
+    /// state (`Controller::hold`: delay lines full of u(0)) and set-points A·u(0); the
+    /// control-delay ring holds them; every actuator follows them for [`HOLD_S`] (the deck
+    /// held: no reaction but hinge friction), so it rests where it settles (an ideal actuator
+    /// exactly at the set-point, a DC motor where its loop holds it against the wind); an
+    /// actuation lag starts caught up (y = angle, ẏ = 0); the deck sees the flaps at rest
+    /// there. The RFA lag states of a static deck are at equilibrium at zero, as every
+    /// release starts them. Call it once, after building, before the run.
+    pub fn hold(&mut self, x0: &[f64]) -> Result<(), String> {
+        self.wind.sample_into(0, 0.0, &mut self.wind_sample);
+        self.read_board(0.0, x0);
+        let sp = self
+            .controller
+            .hold(&self.board)
+            .map_err(|e| format!("controller {} (held): {e}", self.controller.name()))?;
+        self.controller.drain_events(&mut self.control_events);
+        self.control_events.clear();
+        self.setpoints = sp;
+        self.delay_ring.fill(sp);
+        self.delay_pos = 0;
+        let dt = self.actuator_period_s;
+        let n = self.section_y_m.len();
+        let steps = ((HOLD_S / dt).ceil() as usize).max(3);
+        for _ in 0..steps {
+            for j in 0..n {
+                let ws = self.wind_sample.per_section[j];
+                for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+                    let i = flap_index(edge, j);
+                    self.envs[i] = FlapEnvironment {
+                        wind_mps: ws.speed_mps,
+                        flow_angle_offset_rad: x0[1] + ws.incidence_rad,
+                        deck_pitch_rad: x0[1],
+                        reaction_torque_nm: coulomb_torque_nm(
+                            self.hinge_friction_nm,
+                            self.flap_states[i].rate_rad_s,
+                        ),
+                    };
+                }
+            }
+            self.actuators
+                .advance(dt, &sp.rad, &self.envs, &mut self.flap_states)
+                .map_err(|e| format!("actuator {} (held): {}", flap_name(e.index), e.error))?;
+        }
+        for j in 0..n {
+            for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+                let i = flap_index(edge, j);
+                let f = &self.flap_states[i];
+                if let Some(lags) = self.lag.as_mut() {
+                    lags[i] = FirstOrderLag::new(lags[i].tau_s, f.angle_rad);
+                }
+                let motion = FlapMotion {
+                    angle_rad: f.angle_rad,
+                    rate_rad_s: f.rate_rad_s,
+                    accel_rad_s2: 0.0,
+                };
+                let pair = &mut self.input.flaps.sections[j];
+                match edge {
+                    FlapEdge::Leading => pair.leading = motion,
+                    FlapEdge::Trailing => pair.trailing = motion,
+                }
+            }
+        }
+        self.board.flap_angle_rad = std::array::from_fn(|i| self.flap_states[i].measured_angle_rad);
+        self.input_revision += 1;
+        Ok(())
+    }
 }
+
+/// How long the actuators follow the held set-points in [`RigParts::hold`], s (the flap
+/// position loops settle in well under 0.5 s).
+pub const HOLD_S: f64 = 2.0;
 
 /// `*slot = v`, and whether that changed it (`!=`, as the exact integrator's compare of
 /// inputs).
@@ -243,25 +340,7 @@ fn step_motion(start: (f64, f64), end: (f64, f64), per_s: f64) -> FlapMotion {
 
 impl DiscreteParts<DeckPlant> for RigParts {
     fn sample(&mut self, ctx: &mut Ctx<'_>, plant: &DeckPlant, x: &[f64]) -> Flow {
-        let q = [x[0], x[1], x[2]];
-        let (lasers_m, [h, a, b]) = self.read_lasers(q);
-        self.lasers_m = lasers_m;
-        let b_in = &mut self.board;
-        b_in.t_s = ctx.t_s;
-        for i in 0..4 {
-            b_in.lasers_mm[i] = self.lasers_m[i] * 1e3;
-        }
-        b_in.h_m = h;
-        b_in.alpha_rad = a;
-        b_in.beta_rad = b;
-        for (j, y) in self.section_y_m.iter().enumerate().take(4) {
-            b_in.local_heave_m[j] = h + y * b;
-        }
-        for i in 0..N_FLAPS {
-            b_in.flap_angle_rad[i] = self.flap_states[i].measured_angle_rad;
-            b_in.motor_current_a[i] = self.flap_states[i].current_a;
-        }
-        b_in.wind_mps = self.wind_sample.pitot_mps;
+        self.read_board(ctx.t_s, x);
         if self.safety.trip().is_none() && self.safety.update(ctx.step, &self.lasers_m) {
             let laser = self.safety.trip().map_or(0, |t| t.laser);
             self.wind.switch_off(ctx.step, ctx.t_s);

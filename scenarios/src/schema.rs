@@ -12,7 +12,7 @@ use controllers::ControllerConfig;
 use flap_actuator::{ActuatorConfig, DcMotorConfig, FlapEdge};
 use plant::effects::Effect;
 use plant::model::DeckConfig;
-use plant::release::Release;
+use plant::release::{PreRelease, Release};
 use plant::sensors::{Encoder, LaserArray};
 use sim_core::safety::SafetyConfig;
 use sim_core::schedule::EngineConfig;
@@ -45,6 +45,11 @@ pub struct Scenario {
     /// Initial condition: a pull-up release; `None`: the deck starts at rest at zero.
     #[serde(default)]
     pub release: Option<Release>,
+    /// What the control board did while the deck was held before the release: `Off` (default:
+    /// the board starts with the release, delay lines empty, flaps at 0) or `Held` (the law
+    /// ran while the deck was held: flaps at rest at A·u(0), delay lines full of u(0)).
+    #[serde(default, skip_serializing_if = "PreRelease::is_off")]
+    pub pre_release: PreRelease,
     /// Sensors (default: SmartBridge lasers and encoders).
     #[serde(default)]
     pub sensors: SensorsConfig,

@@ -186,6 +186,8 @@ fn write_then_load_round_trips() {
             scenario: Some(PathBuf::from(scenario_ref())),
             release: None,
             duration_s: Some(6.0),
+            pre_release: Some(plant::PreRelease::Held),
+            start: Some(measurements::StartState::Nominal),
         },
         runs: vec![CampaignRun {
             id: "v5".into(),
@@ -200,6 +202,8 @@ fn write_then_load_round_trips() {
             release: Some(Release::Heave { height_mm: 10.0 }),
             repeat: 2,
             duration_s: None,
+            pre_release: None,
+            start: None,
             set: vec!["run.seed=3".into()],
         }],
     };
