@@ -43,6 +43,7 @@ fn campaign(dir: &Path) -> std::path::PathBuf {
         }],
         duration_s: 4.0,
         noise: NoiseConfig::default(),
+        imperfections: Default::default(),
         seed: 40,
     };
     let out = synth(

@@ -44,6 +44,7 @@ fn campaign(dir: &Path, hidden: &str, cases: [ControlCase; 2], seed: u64) -> (Pa
         }],
         duration_s: 4.0,
         noise: NoiseConfig::default(),
+        imperfections: Default::default(),
         seed,
     };
     let out = synth(

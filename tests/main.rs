@@ -9,6 +9,7 @@ mod it_identify;
 mod it_invariants;
 mod it_plugins;
 mod it_regress;
+mod it_release;
 mod it_report;
 mod it_scenario_errors;
 #[path = "it/sim_common.rs"]
