@@ -175,6 +175,10 @@ enum Command {
         /// Print the diagnosis as JSON.
         #[arg(long)]
         json: bool,
+        /// Prior width of a nuisance parameter, `NAME=WIDTH` (relative; 0 fixes it at the
+        /// nominal), e.g. `--prior heave_frequency=0.005`.
+        #[arg(long = "prior")]
+        priors: Vec<String>,
     },
     /// Fit named effects on a campaign and write the extended scenario.
     Fit {
@@ -192,6 +196,9 @@ enum Command {
         /// Print the ladder as JSON.
         #[arg(long)]
         json: bool,
+        /// Prior width of a nuisance parameter, `NAME=WIDTH` (as for `diagnose`).
+        #[arg(long = "prior")]
+        priors: Vec<String>,
     },
     /// Run the regression suite against the stored baselines (regression/<name>.csv).
     Regress {
@@ -425,11 +432,14 @@ fn real_main() -> Result<ExitCode> {
             report,
             rrd,
             json,
+            priors,
         } => {
             let out = campaign::diagnose::CliOutputs {
                 report_dir: report,
                 rrd,
                 json,
+                priors,
+                quiet: false,
             };
             campaign::diagnose::cli_diagnose(&campaign, &candidates, &out)?;
             Ok(ExitCode::SUCCESS)
@@ -440,11 +450,14 @@ fn real_main() -> Result<ExitCode> {
             out,
             report,
             json,
+            priors,
         } => {
             let outputs = campaign::diagnose::CliOutputs {
                 report_dir: report,
                 rrd: None,
                 json,
+                priors,
+                quiet: false,
             };
             campaign::diagnose::cli_fit(&campaign, &effects, out, &outputs)?;
             Ok(ExitCode::SUCCESS)

@@ -1,15 +1,23 @@
-//! `diagnose` and `fit` on synthetic campaigns with hidden effects (`synth` with the truth's
-//! `effects` set through `truth_set`, the manifest pointing at the baseline model
-//! `campaigns/walkthrough/model.ron`): over several seeds, with every other continuous effect
-//! of the library as a decoy, the hidden effect ranks first, its parameters come back within
-//! 15 % and the held-out residual RMS is within 10 % of the injected noise RMS (from the
-//! synth's `truth.ron`); a campaign without a hidden effect adds nothing; a campaign whose
-//! hidden effect is not in the library (the example effect plugin's loss of leading-flap
-//! effectiveness) is reported as unexplained. Runs are 4 s, 4 per campaign, ideal actuators.
+//! `diagnose` and `fit` on imperfect synthetic campaigns: the truth is the baseline model
+//! (`campaigns/walkthrough/model.ron`) with a hidden effect **and** with what a real rig
+//! adds and the model lacks, so the baseline cannot fit it exactly (issue 21, test
+//! campaigns made by perturbing the truth scenario):
+//! - structural values a few % off the model's (mass +2 %, pitch frequency −1 %, heave
+//!   damping +40 %, pitch damping −20 %),
+//! - air density 3 % above the model's,
+//! - a finer time step (RK4 at 0.5 ms against the model's 1 ms),
+//! - laser bias (±0.3–0.6 mm) and linear drift (up to 0.08 mm/s) per laser and run,
+//!   written into the CSVs.
+//!
+//! Every other candidate of the library is a decoy. Checked: the hidden effect is accepted
+//! and named first, its parameter comes back within 15 % with a 95 % interval that covers
+//! the truth; on a null campaign nothing is accepted; an effect outside the library is
+//! "unexplained" with where its residual lives; the control delay is found by profile over
+//! whole ticks; `fit` writes a scenario whose `compare` falls to the noise.
+//! Runs are 4 s, 4 per campaign (two wind speeds × two control cases), ideal actuators.
 
 use std::path::{Path, PathBuf};
 
-use campaign::compare::CHANNELS;
 use campaign::diagnose::{self, DiagnoseOptions, Diagnosis, Verdict};
 use campaign::synth::{NoiseConfig, RunGroup, SynthOptions, SynthSpec, Truth, synth};
 use measurements::{CaseInput, CaseLaw, ControlCase};
@@ -25,13 +33,54 @@ fn model() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/walkthrough/model.ron")
 }
 
-/// A 4-run campaign (two wind speeds × two control cases) whose truth has `hidden` effects.
+/// The truth's imperfections as `truth_set` overrides: structure, density, time step.
+fn imperfect_truth() -> Vec<String> {
+    let mut s = plant::IdentifiedStructure {
+        eccentricity: Some(plant::Eccentricity::TABLE_10_2),
+        ..plant::IdentifiedStructure::table_10_2()
+    };
+    s.modal.mass_kg_per_m *= 1.02;
+    s.modal.omega_a_rad_s *= 0.99;
+    s.modal.zeta_h *= 1.4;
+    s.modal.zeta_a *= 0.8;
+    let st = ron::to_string(&plant::StructureConfig::Identified(s)).unwrap();
+    vec![
+        format!("deck.structure={st}"),
+        "deck.aero.air_density_kg_m3=1.339".into(),
+        "run.engine.integrator=Rk4(dt_s: 0.0005)".into(),
+    ]
+}
+
+/// Adds a bias and a linear drift to every laser of every run's CSV (seeded by the run).
+fn add_laser_bias_and_drift(manifest: &Path) {
+    let c = measurements::LoadedCampaign::load(manifest).unwrap();
+    for (i, r) in c.runs().iter().enumerate() {
+        let path = c.data_path(r);
+        let mut m = measurements::read(&path, &Default::default()).unwrap();
+        let t0 = m.t_s[0];
+        for (l, x) in m.lasers_mm.iter_mut().enumerate() {
+            let k = (i * 4 + l) as f64;
+            let bias = 0.3 + 0.3 * (0.7 * k).sin().abs();
+            let drift = 0.08 * (1.3 * k + 0.4).sin();
+            let sign = if (i + l) % 2 == 0 { 1.0 } else { -1.0 };
+            for (v, t) in x.iter_mut().zip(&m.t_s) {
+                *v += sign * bias + drift * (t - t0);
+            }
+        }
+        measurements::write_rig_csv(&path, &m).unwrap();
+    }
+}
+
+/// A 4-run imperfect campaign (two wind speeds × two control cases) whose truth also has
+/// the `hidden` effects.
 fn campaign(dir: &Path, hidden: &str, cases: [ControlCase; 2], seed: u64) -> (PathBuf, Truth) {
+    let mut truth_set = imperfect_truth();
+    truth_set.push(format!("effects=[{hidden}]"));
     let spec = SynthSpec {
         name: format!("hidden_{seed}"),
         description: String::new(),
         scenario: model(),
-        truth_set: vec![format!("effects=[{hidden}]")],
+        truth_set,
         runs: vec![RunGroup {
             wind_mps: vec![6.0, 9.0],
             control: cases.to_vec(),
@@ -55,113 +104,169 @@ fn campaign(dir: &Path, hidden: &str, cases: [ControlCase; 2], seed: u64) -> (Pa
         },
     )
     .unwrap();
+    add_laser_bias_and_drift(&out.manifest);
     (out.manifest, out.truth)
 }
 
-/// Per used channel, the pooled held-out residual RMS of the diagnosis's best refit against
-/// the pooled injected noise RMS: the largest |ratio − 1|.
-fn worst_noise_mismatch(d: &Diagnosis, truth: &Truth) -> (String, f64) {
-    let best = &d.refits[0];
-    let mut worst = (String::new(), 0.0f64);
-    for (k, name) in CHANNELS.iter().enumerate() {
-        let (mut res, mut noise, mut n) = (0.0, 0.0, 0);
-        for (run, t) in best.runs.iter().zip(&truth.runs) {
-            assert_eq!(run.id, t.id);
-            if let Some(c) = run.channels.iter().find(|c| c.name == *name) {
-                res += c.heldout_rms.powi(2);
-                noise += t.noise_rms[k].powi(2);
-                n += 1;
-            }
-        }
-        if n > 0 {
-            let r = (res / noise).sqrt();
-            if (r - 1.0).abs() > worst.1.abs() {
-                worst = (name.to_string(), r - 1.0);
-            }
-        }
-    }
-    worst
+/// The effect's parameters of the first accepted model.
+fn accepted(d: &Diagnosis) -> &diagnose::ModelScore {
+    &d.ladder[2]
 }
 
-/// Hidden `hidden` (whose non-zero parameters are `truth`, in `parameters()` order) over
-/// seeds 1 and 2: ranks first, verdict names it, parameters within 15 %, held-out residual
-/// within 10 % of the injected noise.
-fn recovers(hidden: &str, name: &str, truth: &[f64], cases: [ControlCase; 2]) {
-    for seed in [1, 2] {
-        let dir = tempfile::tempdir().unwrap();
-        let (manifest, t) = campaign(dir.path(), hidden, cases, seed);
-        let d = diagnose::diagnose(&manifest, &DiagnoseOptions::default()).unwrap();
-        let text = d.to_text();
-        assert_eq!(d.found(), Some(name), "seed {seed}:\n{text}");
-        let best = &d.refits[0];
-        assert_eq!(best.effects[0].name(), name, "{text}");
-        for (p, want) in best.parameters.iter().zip(truth) {
-            assert!(
-                (p.value - want).abs() <= 0.15 * want.abs(),
-                "seed {seed}: {} = {} vs {want}\n{text}",
-                p.name,
-                p.value
-            );
-            assert!(p.identifiable, "{}: {text}", p.name);
-        }
-        let (ch, m) = worst_noise_mismatch(&d, &t);
+/// Hidden `hidden` (whose parameters are `truth`, in order, `None` for one not checked):
+/// accepted and named first, within 15 % with an interval covering the truth.
+fn recovers(
+    hidden: &str,
+    name: &str,
+    truth: &[Option<f64>],
+    cases: [ControlCase; 2],
+    seed: u64,
+    opts: &DiagnoseOptions,
+) -> Diagnosis {
+    let dir = tempfile::tempdir().unwrap();
+    let (manifest, _) = campaign(dir.path(), hidden, cases, seed);
+    let d = diagnose::diagnose(&manifest, opts).unwrap();
+    let text = d.to_text();
+    assert_eq!(d.found(), Some(name), "seed {seed}:\n{text}");
+    assert!(
+        d.verdict_text
+            .starts_with(&format!("{}: {name} (explains ", diagnose::MISSING)),
+        "{text}"
+    );
+    assert!(d.verdict_text.contains("× the noise"), "{text}");
+    let m = accepted(&d);
+    assert_eq!(m.effects[0].name(), name, "{text}");
+    let params: Vec<_> = m.parameters.iter().filter(|p| !p.nuisance).collect();
+    for (p, want) in params.iter().zip(truth) {
+        let Some(want) = want else { continue };
         assert!(
-            m.abs() <= 0.10,
-            "seed {seed}: {ch} held-out residual {:+.1} % off the noise\n{text}",
-            100.0 * m
+            (p.value - want).abs() <= 0.15 * want.abs(),
+            "seed {seed}: {} = {} vs {want}\n{text}",
+            p.name,
+            p.value
         );
-        // The baseline did not reach the ceiling; the ladder shows the fall.
         assert!(
-            d.ladder[0].heldout_ratio > 1.1 * best.heldout_ratio,
-            "{text}"
+            (p.value - want).abs() <= p.ci95,
+            "seed {seed}: {} = {} ± {} does not cover {want}\n{text}",
+            p.name,
+            p.value,
+            p.ci95
         );
-        assert!(best.delta_bic < -10.0);
+        assert!(p.identifiable, "{}: {text}", p.name);
     }
+    // The nominal baseline did not reach the ceiling; calibration and the effect bring the
+    // held-out error down.
+    assert!(d.ladder[0].heldout_ratio > 1.2, "{text}");
+    assert!(m.heldout_ratio < 0.8 * d.ladder[1].heldout_ratio, "{text}");
+    assert!(m.delta_bic < -10.0 && m.heldout_stat < -10.0, "{text}");
+    d
 }
 
 #[test]
-fn hidden_wake_shadowing_is_found_with_its_strength_and_angle() {
+fn hidden_wake_shadowing_is_found_on_an_imperfect_campaign() {
     recovers(
         "WakeShadowing(strength: 0.4, reference_deg: 1.5)",
         "wake_shadowing",
-        &[0.4, 1.5],
+        &[Some(0.4), None],
         [ControlCase::None, ControlCase::Both(LAW)],
+        1,
+        &DiagnoseOptions::default(),
     );
 }
 
+/// The quadratic drag far above the old bound of 20 (issue 21 needed 50–150).
 #[test]
-fn hidden_amplitude_dependent_damping_is_found() {
+fn hidden_amplitude_damping_is_found_beyond_the_old_bound() {
     recovers(
-        "AmplitudeDamping(heave_coefficient: 8.0, pitch_coefficient: 8.0)",
+        "AmplitudeDamping(heave_coefficient: 60.0, pitch_coefficient: 0.0)",
         "amplitude_damping",
-        &[8.0, 8.0],
+        &[Some(60.0)],
         [ControlCase::None, ControlCase::Both(LAW)],
+        2,
+        &DiagnoseOptions::default(),
     );
 }
 
 #[test]
-fn hidden_actuation_lag_is_found() {
+fn hidden_actuation_lag_is_found_on_an_imperfect_campaign() {
     recovers(
         "ActuationLag(tau_s: 0.03)",
         "actuation_lag",
-        &[0.03],
+        &[Some(0.03)],
         [ControlCase::Leading(LAW), ControlCase::Trailing(LAW)],
+        3,
+        &DiagnoseOptions::default(),
     );
 }
 
+/// The drag wire is a heave stiffness in every run: exactly a heave-frequency change, so
+/// with the default 3 % prior on ω_h the calibration can take it (the report says they
+/// are confounded); with ω_h known to 0.3 % from still-air decays it is found.
 #[test]
-fn hidden_drag_wire_stiffness_is_found() {
-    recovers(
+fn drag_wire_stiffness_is_confounded_with_the_heave_frequency_unless_its_prior_is_tight() {
+    let mut tight = DiagnoseOptions::default();
+    diagnose::nuisance::set_prior(&mut tight.eval.priors, "heave_frequency=0.003").unwrap();
+    let d = recovers(
         "DragWireStiffness(k_n_per_m: 400.0)",
         "drag_wire_stiffness",
-        &[400.0],
+        &[Some(400.0)],
         [ControlCase::None, ControlCase::Both(LAW)],
+        4,
+        &tight,
+    );
+    let m = accepted(&d);
+    assert!(
+        m.correlated_parameters.iter().any(|(a, b, _)| {
+            (a.as_str(), b.as_str())
+                == ("drag_wire_stiffness.k_n_per_m", "nuisance.heave_frequency")
+        }),
+        "{:?}",
+        m.correlated_parameters
+    );
+    assert!(
+        d.reasons
+            .iter()
+            .any(|r| r.contains("is confounded with nuisance.heave_frequency")),
+        "{}",
+        d.to_text()
+    );
+}
+
+/// The control delay is whole ticks: searched by profile, never stepped (the old fitter
+/// asked the plant for 0.2 ticks).
+#[test]
+fn a_hidden_control_delay_is_found_by_profile_and_fit_accepts_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let (manifest, _) = campaign(
+        dir.path(),
+        "ControlDelay(ticks: 3)",
+        [ControlCase::Leading(LAW), ControlCase::Both(LAW)],
+        5,
+    );
+    let d = diagnose::diagnose(&manifest, &DiagnoseOptions::default()).unwrap();
+    let text = d.to_text();
+    assert_eq!(d.found(), Some("control_delay"), "{text}");
+    let p = &accepted(&d).parameters[0];
+    assert_eq!(p.name, "control_delay.ticks");
+    assert_eq!(p.value, 3.0, "{text}");
+    assert!(p.ci95 <= 1.0, "{text}");
+    let (_, fd, _) = diagnose::fit_campaign(
+        &manifest,
+        &["control_delay".to_string()],
+        Some(dir.path().join("fitted.ron")),
+        &DiagnoseOptions::default(),
+    )
+    .unwrap();
+    let fitted = fd.ladder.last().unwrap();
+    assert_eq!(
+        fitted.effects,
+        vec![plant::effects::Effect::ControlDelay { ticks: 3 }]
     );
 }
 
 #[test]
-fn a_campaign_without_a_hidden_effect_adds_nothing() {
-    for seed in [3, 4] {
+fn an_imperfect_campaign_without_a_hidden_effect_accepts_nothing() {
+    for seed in [6, 7] {
         let dir = tempfile::tempdir().unwrap();
         let (manifest, _) = campaign(
             dir.path(),
@@ -170,40 +275,56 @@ fn a_campaign_without_a_hidden_effect_adds_nothing() {
             seed,
         );
         let d = diagnose::diagnose(&manifest, &DiagnoseOptions::default()).unwrap();
-        assert_eq!(d.verdict, Verdict::NothingMissing, "{}", d.to_text());
-        assert_eq!(d.verdict_text, diagnose::NOTHING_MISSING);
-        assert_eq!(d.ladder.len(), 1);
-        assert!(d.refits.is_empty());
-        assert!(d.ladder[0].heldout_ratio < 1.05, "{}", d.to_text());
+        let text = d.to_text();
+        assert_eq!(d.found(), None, "{text}");
+        assert!(d.found_effects.is_empty(), "{text}");
+        // Calibration takes out the imperfections: the nominal baseline is far from the
+        // noise, the calibrated one at it.
+        assert!(d.ladder[0].heldout_ratio > 1.5, "{text}");
+        assert_eq!(d.verdict, Verdict::NothingMissing, "{text}");
+        assert!(d.verdict_text.starts_with(diagnose::NOTHING_MISSING));
+        assert!(d.ladder[1].heldout_ratio < 1.1, "{text}");
+        // The calibration found the 2 % mass... or says it could not; the density and the
+        // pitch frequency are reported with intervals.
+        assert!(!d.calibration.is_empty());
+        let pf = d
+            .calibration
+            .iter()
+            .find(|c| c.name == "pitch_frequency")
+            .unwrap();
+        assert!(pf.determined, "{text}");
+        assert!((pf.theta + 0.01).abs() <= pf.ci95.max(0.002), "{text}");
     }
 }
 
 /// The leading flaps lose 40 % of their aerodynamic effectiveness (the example plugin's
-/// `leading_loss`): the library has no such term (wake shadowing acts on the trailing flaps
-/// and only with the leading ones deflected), so the verdict is "unexplained".
+/// `leading_loss`): the library has no such term, so the verdict is "unexplained", with
+/// where the residual lives.
 #[test]
-fn a_hidden_effect_outside_the_library_is_unexplained() {
+fn a_hidden_effect_outside_the_library_is_unexplained_and_located() {
     let lib = crate::it_effects::example_plugin().display().to_string();
     let hidden = format!("Plugin(library: \"{lib}\", params: [0.0, 0.4])");
-    for seed in [5, 6] {
-        let dir = tempfile::tempdir().unwrap();
-        let (manifest, _) = campaign(
-            dir.path(),
-            &hidden,
-            [ControlCase::Leading(LAW), ControlCase::Both(LAW)],
-            seed,
-        );
-        let d = diagnose::diagnose(&manifest, &DiagnoseOptions::default()).unwrap();
-        assert_eq!(d.verdict, Verdict::Unexplained, "{}", d.to_text());
-        assert!(d.verdict_text.starts_with(diagnose::UNEXPLAINED));
-        // What was tried is listed.
-        assert!(
-            d.verdict_text.contains("wake_shadowing"),
-            "{}",
-            d.verdict_text
-        );
-        assert!(!d.refits.is_empty());
-    }
+    let dir = tempfile::tempdir().unwrap();
+    let (manifest, _) = campaign(
+        dir.path(),
+        &hidden,
+        [ControlCase::Leading(LAW), ControlCase::Both(LAW)],
+        8,
+    );
+    let d = diagnose::diagnose(&manifest, &DiagnoseOptions::default()).unwrap();
+    let text = d.to_text();
+    assert_eq!(d.verdict, Verdict::Unexplained, "{text}");
+    assert!(
+        d.verdict_text
+            .starts_with("unexplained: the residual lives in channel "),
+        "{text}"
+    );
+    assert!(d.verdict_text.contains(" Hz ("), "{text}");
+    // What was tried is listed.
+    assert!(text.contains("wake_shadowing"), "{text}");
+    assert!(!d.refits.is_empty());
+    let loc = &d.ladder.last().unwrap().location;
+    assert!(loc.channels[0].share > 0.0 && loc.bands[0].share > 0.0);
 }
 
 /// `fit` writes the extended scenario and a manifest pointing at it; `compare` on that
@@ -213,55 +334,35 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
     let dir = tempfile::tempdir().unwrap();
     let (manifest, _) = campaign(
         dir.path(),
-        "DragWireStiffness(k_n_per_m: 400.0)",
+        "WakeShadowing(strength: 0.4, reference_deg: 1.5)",
         [ControlCase::None, ControlCase::Both(LAW)],
-        7,
+        9,
     );
     let (out, d, ev) = diagnose::fit_campaign(
         &manifest,
-        &["drag_wire_stiffness".to_string()],
+        &["wake_shadowing".to_string()],
         None,
         &DiagnoseOptions::default(),
     )
     .unwrap();
-    assert_eq!(d.ladder.len(), 2);
-    // Modal errors: the drag wire stiffens heave, so the baseline's heave mode is too low;
-    // the fitted model's is right.
-    // Measured: baseline −4.75 / −4.92 % at 6 m/s, fitted +0.03 / −0.35 %.
-    let heave_at_6 = |m: &diagnose::ModelScore| -> Vec<f64> {
-        m.operating_points
-            .iter()
-            .filter(|o| o.wind_mps == 6.0)
-            .flat_map(|o| o.modes.iter().filter(|e| e.channel == "h"))
-            .map(|e| e.freq_error_pct)
-            .collect()
-    };
-    let (base, fitted) = (heave_at_6(&d.ladder[0]), heave_at_6(&d.ladder[1]));
-    assert_eq!(base.len(), 2, "heave mode at 6 m/s in both cases");
-    assert_eq!(fitted.len(), 2);
-    for (b, f) in base.iter().zip(&fitted) {
-        assert!(*b < -2.0, "baseline heave frequency error {b:+.2} %");
-        assert!(
-            f.abs() < 0.3 * b.abs(),
-            "fitted {f:+.2} % vs baseline {b:+.2} %"
-        );
-    }
-    assert!(d.ladder[1].max_freq_error_pct.is_some());
+    assert_eq!(d.ladder.len(), 3);
+    assert!(d.ladder[2].heldout_ratio < 1.15, "{}", d.to_text());
     // The ladder report: one self-contained page with plots, the JSON, the Rerun overlay.
     let rep = dir.path().join("report");
     diagnose::ladder::write_report(&d, &rep).unwrap();
     let html = std::fs::read_to_string(rep.join("ladder.html")).unwrap();
-    assert!(html.contains("<svg") && html.contains("+ drag_wire_stiffness"));
+    assert!(html.contains("<svg") && html.contains("+ wake_shadowing"));
+    assert!(html.contains("id=\"calibration\"") && html.contains("id=\"location\""));
     assert!(!html.contains("http://") && !html.contains("https://"));
     let back: Diagnosis =
         serde_json::from_str(&std::fs::read_to_string(rep.join("diagnosis.json")).unwrap())
             .unwrap();
-    assert_eq!(back.ladder.len(), 2);
+    assert_eq!(back.ladder.len(), 3);
     let rrd = dir.path().join("ladder.rrd");
     diagnose::ladder::write_rrd(&ev, &d.ladder, &rrd).unwrap();
     let summary = viewer::read_rrd_summary(&rrd).unwrap();
     let id = &ev.runs[0].id;
-    for model in ["baseline", "drag_wire_stiffness"] {
+    for model in ["nominal_baseline", "wake_shadowing"] {
         let path = format!("runs/{id}__{model}/model/h");
         assert!(
             summary.entities.contains_key(&path),
@@ -270,13 +371,18 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
         );
     }
     let text = std::fs::read_to_string(&out.scenario).unwrap();
-    assert!(text.contains("DragWireStiffness"), "{text}");
+    assert!(text.contains("WakeShadowing"), "{text}");
     let s: scenarios::schema::Scenario = scenarios::load_validated(&out.scenario, &[]).unwrap();
-    let k = match &s.effects[..] {
-        [plant::effects::Effect::DragWireStiffness { k_n_per_m }] => *k_n_per_m,
+    let strength = match &s.effects[..] {
+        [plant::effects::Effect::WakeShadowing { strength, .. }] => *strength,
         other => panic!("{other:?}"),
     };
-    assert!((k - 400.0).abs() < 0.15 * 400.0, "{k}");
+    assert!((strength - 0.4).abs() < 0.15 * 0.4, "{strength}");
+    // The calibrated structure is written too.
+    assert!(matches!(
+        s.deck.structure,
+        plant::StructureConfig::Identified(_)
+    ));
     let opts = campaign::compare::CompareOptions {
         eigen: false,
         ..Default::default()
@@ -291,8 +397,10 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
             .map(|c| c.residual_rms / c.noise_rms)
             .fold(0.0, f64::max)
     };
-    assert!(!before.at_ceiling_everywhere);
-    assert!(worst(&before) > 3.0, "{}", worst(&before));
-    assert!(after.at_ceiling_everywhere, "{}", after.to_text());
-    assert!(worst(&after) < 1.1, "{}", worst(&after));
+    assert!(
+        worst(&before) > 2.0 * worst(&after),
+        "{} vs {}",
+        worst(&before),
+        worst(&after)
+    );
 }

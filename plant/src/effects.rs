@@ -241,8 +241,12 @@ impl Effect {
                 heave_coefficient,
                 pitch_coefficient,
             } => vec![
-                p("heave_coefficient", "–", *heave_coefficient, 0.0, 20.0),
-                p("pitch_coefficient", "–", *pitch_coefficient, 0.0, 20.0),
+                // Bounds from physics, not convenience: at C = 500 a 25 mm, 1.7 Hz heave
+                // decay has an equivalent damping ratio of about 14 % (C ≈ 11 matches the
+                // Table 10.2 structural ζ_h); the term also stands for quadratic friction of
+                // the suspension, and an independent generator needed 50–150 (issue 21).
+                p("heave_coefficient", "–", *heave_coefficient, 0.0, 500.0),
+                p("pitch_coefficient", "–", *pitch_coefficient, 0.0, 500.0),
             ],
             Self::DragWireStiffness { k_n_per_m } => {
                 vec![p("k_n_per_m", "N/m", *k_n_per_m, 0.0, 5000.0)]

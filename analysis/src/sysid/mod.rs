@@ -10,6 +10,7 @@
 //! - [`lm`]: bounded Levenberg–Marquardt with finite-difference Jacobian and covariance.
 //! - [`modal`]: ERA on multi-channel free decays; Hilbert-envelope log decrement with
 //!   amplitude-dependent frequency and damping.
+//! - [`robust`]: polynomial drift removal, the cluster-robust sandwich covariance, t quantiles.
 //! - [`residual`]: autocorrelation, Ljung–Box, cross-correlation with an input and its
 //!   ±1.96/√n bound, sliding-window RMS, effective sample size.
 
@@ -18,6 +19,7 @@ pub mod fit;
 pub mod lm;
 pub mod modal;
 pub mod residual;
+pub mod robust;
 pub mod spectrum;
 
 pub use equation_error::{SecondOrderFit, equation_error_residuals, fit_second_order};

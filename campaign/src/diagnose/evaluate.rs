@@ -1,24 +1,87 @@
-//! The residual of a campaign under a model: every run replayed with extra effects, through
-//! the same sensor and processing path as `compare` (simulated frames →
-//! [`Measurement::from_frames`] → [`measurements::process`]), minus the measured run,
-//! channel by channel, each divided by that channel's noise RMS estimated from the data.
+//! The residual of a campaign under a model: every run replayed with extra effects and
+//! calibrated nuisance values ([`Model`]), through the same sensor and processing path as
+//! `compare` (simulated frames → [`Measurement::from_frames`] → [`measurements::process`]),
+//! minus the measured run, channel by channel, each divided by that channel's noise.
 //!
 //! A run's residual is one flat vector, channel-major: the used channels of the run
 //! ([`RunData::channels`], those that carry signal above the noise) one after the other,
 //! `n` samples each. Summed over the campaign, RSS/N ≈ 1 for a model that reaches the noise
 //! ceiling.
+//!
+//! What a residual holds, besides the model error:
+//! - **the noise** of each channel: the measurement noise estimated from the baseline
+//!   residual's band above `compare::NOISE_BAND_MIN_HZ`, plus, on the flap channels, the
+//!   model's own timing resolution: the rig and the model may disagree on where within a
+//!   control tick a set-point change lands, an error ẏ·Δt with Δt uniform over a tick T, of
+//!   variance T²·mean(ẏ²)/12 ([`EvalOptions::tick_timing_in_noise`]). Without it the
+//!   encoders' tiny noise makes the flap channels dominate every fit;
+//! - **no laser bias and drift**: on each deck channel (h, α, β are linear in the four
+//!   lasers, so a polynomial per laser is a polynomial per channel) a polynomial of degree
+//!   [`EvalOptions::drift_degree`] in time is removed from the residual by least squares, the
+//!   analytic profile of those per-run nuisance parameters.
+//!
+//! Replays are fast where the scenario allows ([`EvalOptions::fast_replay`]): ideal actuators
+//! without a lag are stepped at the control rate (their set-point only changes at a control
+//! tick) and an affine deck is integrated exactly (`LinearExact`); other scenarios replay
+//! with their own engine.
 
 use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use analysis::sysid;
+use analysis::sysid::robust::{polynomial_basis, project_out};
 use anyhow::{Context, Result, anyhow, bail};
+use indicatif::ProgressBar;
 use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
 use plant::effects::Effect;
 use rayon::prelude::*;
-use scenarios::schema::Scenario;
+use scenarios::schema::{ActuatorsConfig, Scenario};
+use sim_core::IntegratorConfig;
 
+use super::nuisance::{self, Prior};
 use crate::compare::{CHANNELS, NOISE_BAND_MIN_HZ, Thresholds, case_label};
 use crate::synth::channels_of;
+
+/// Index of the first flap channel in [`CHANNELS`] (h, α, β come first).
+pub const FIRST_FLAP_CHANNEL: usize = 3;
+
+/// How residuals are formed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalOptions {
+    /// Degree of the polynomial removed from each deck channel's residual per run (laser bias
+    /// 0, + linear drift 1, + curvature 2); `None` keeps the residual as it is.
+    pub drift_degree: Option<usize>,
+    /// Replay with ideal actuators at the control rate and the exact integrator where the
+    /// scenario allows (module docs).
+    pub fast_replay: bool,
+    /// Add a control tick of timing to the flap channels' noise (module docs).
+    pub tick_timing_in_noise: bool,
+    /// Campaign nuisance parameters and their prior widths ([`nuisance`]); those that act on
+    /// no run are dropped at load.
+    pub priors: Vec<Prior>,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        Self {
+            drift_degree: Some(1),
+            fast_replay: true,
+            tick_timing_in_noise: true,
+            priors: nuisance::default_priors(),
+        }
+    }
+}
+
+/// A model of the campaign: added effects and nuisance values θ (one per
+/// [`Evaluator::priors`] entry).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Model {
+    /// Effects added to every run's scenario.
+    pub effects: Vec<Effect>,
+    /// Nuisance values (relative changes); empty: all 0.
+    pub theta: Vec<f64>,
+}
 
 /// One measured run, read and processed once.
 #[derive(Debug, Clone)]
@@ -39,8 +102,11 @@ pub struct RunData {
     pub dt_s: f64,
     /// Indices into [`CHANNELS`] of the channels used (signal above the noise).
     pub channels: Vec<usize>,
-    /// Noise RMS of each used channel (m or rad), from the baseline residual ([`Evaluator::load`]).
+    /// Noise RMS of each used channel (m or rad): the measurement's and the model's timing
+    /// resolution in quadrature (module docs).
     pub noise_rms: Vec<f64>,
+    /// The measurement noise alone (m or rad), from the baseline residual's high band.
+    pub measurement_noise_rms: Vec<f64>,
     /// ‖y − ȳ‖ of each used channel (m or rad), for fit percentages.
     pub deviation_norm: Vec<f64>,
     /// The measured series of each used channel, `n` samples (m or rad).
@@ -73,6 +139,17 @@ pub struct Evaluator {
     pub groups: Vec<String>,
     /// The processing applied to data and model.
     pub process: ProcessOptions,
+    /// How residuals are formed.
+    pub options: EvalOptions,
+    /// The nuisance parameters that act on at least one run (θ order of [`Model::theta`]).
+    pub priors: Vec<Prior>,
+    /// The polynomial basis removed from the deck channels ([`EvalOptions::drift_degree`]),
+    /// per distinct run length.
+    drift: Vec<(usize, Vec<Vec<f64>>)>,
+    /// Simulations run so far.
+    simulations: Arc<AtomicUsize>,
+    /// A progress bar ticked by every simulation.
+    pub progress: Option<ProgressBar>,
 }
 
 fn group_labels(runs: &[(f64, String)]) -> (Vec<String>, Vec<usize>) {
@@ -98,9 +175,35 @@ fn group_labels(runs: &[(f64, String)]) -> (Vec<String>, Vec<usize>) {
     }
 }
 
+/// Whether a fast replay ([`EvalOptions::fast_replay`]) reproduces `s`: ideal actuators,
+/// no actuation lag or hinge friction (they act in the actuator loop), no turbulence (its
+/// section winds change at every actuator step) and an affine deck (no amplitude damping,
+/// no effect plugin).
+fn fast_allowed(s: &Scenario) -> bool {
+    matches!(s.actuators, ActuatorsConfig::Ideal)
+        && s.wind.turbulence.is_none()
+        && !s.effects.iter().any(|e| {
+            matches!(
+                e,
+                Effect::ActuationLag { .. }
+                    | Effect::HingeFriction { .. }
+                    | Effect::AmplitudeDamping { .. }
+                    | Effect::Turbulence { .. }
+                    | Effect::Plugin { .. }
+            )
+        })
+}
+
 /// A processed replay of `s` (the frames through the data's sensor path).
-fn replay(s: &Scenario, opts: &ProcessOptions) -> Result<Processed> {
-    let sim = rig::simulate::simulate(s)?;
+fn replay(s: &Scenario, fast: bool, opts: &ProcessOptions) -> Result<Processed> {
+    let sim = if fast && fast_allowed(s) {
+        let mut f = s.clone();
+        f.run.engine.integrator = IntegratorConfig::LinearExact;
+        f.run.engine.actuator_period_s = f.run.engine.control_period_s;
+        rig::simulate::simulate(&f)?
+    } else {
+        rig::simulate::simulate(s)?
+    };
     let m = Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
     process(&m, &s.sensors.lasers, opts).map_err(|e| anyhow!("{e}"))
 }
@@ -121,15 +224,30 @@ fn model_offset(t0_s: f64, dt_s: f64, model: &Processed) -> Result<usize> {
     Ok(off as usize)
 }
 
+/// The variance of a control tick of timing on series `y` sampled every `dt_s`:
+/// T² · mean(ẏ²) / 12 (central differences).
+fn tick_timing_variance(y: &[f64], dt_s: f64, tick_s: f64) -> f64 {
+    if y.len() < 3 {
+        return 0.0;
+    }
+    let m = (1..y.len() - 1)
+        .map(|i| ((y[i + 1] - y[i - 1]) / (2.0 * dt_s)).powi(2))
+        .sum::<f64>()
+        / (y.len() - 2) as f64;
+    tick_s * tick_s * m / 12.0
+}
+
 impl Evaluator {
     /// Reads and processes every run of the manifest (in parallel) and estimates each
     /// channel's noise RMS: `analysis::sysid::estimate_noise_rms` of the baseline residual
     /// (data − model replay), whose band above `compare::NOISE_BAND_MIN_HZ` holds only the
-    /// measurement noise. Errors name the run and the file.
+    /// measurement noise, plus the model's timing resolution on the flap channels. Errors
+    /// name the run and the file.
     pub fn load(
         manifest: &Path,
         read: &ReadOptions,
         process_opts: &ProcessOptions,
+        options: &EvalOptions,
     ) -> Result<Self> {
         let campaign = LoadedCampaign::load(manifest).map_err(|e| anyhow!("{e}"))?;
         let runs = campaign.runs().to_vec();
@@ -152,7 +270,8 @@ impl Evaluator {
                 // model error lives below the deck's modes, while content the data and the
                 // model share above it (e.g. flap steps) cancels in the residual and would
                 // otherwise count as noise.
-                let model = replay(&s, process_opts).with_context(|| format!("run `{}`", r.id))?;
+                let model = replay(&s, options.fast_replay, process_opts)
+                    .with_context(|| format!("run `{}`", r.id))?;
                 let off = model_offset(p.t_s[0], p.dt_s, &model)?;
                 let ym = channels_of(&model);
                 if ym[0].len() < off + n {
@@ -162,7 +281,9 @@ impl Evaluator {
                         ym[0].len()
                     );
                 }
-                let (mut channels, mut noise, mut dev, mut meas) = (vec![], vec![], vec![], vec![]);
+                let tick = s.run.engine.control_period_s;
+                let (mut channels, mut noise, mut meas_noise, mut dev, mut meas) =
+                    (vec![], vec![], vec![], vec![], vec![]);
                 for (k, y) in ys.iter().enumerate() {
                     let resid: Vec<f64> = y
                         .iter()
@@ -177,8 +298,14 @@ impl Evaluator {
                     let d = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>().sqrt();
                     let std = d / (n as f64).sqrt();
                     if sigma > 0.0 && std > th.min_signal_to_noise * sigma {
+                        let timing = if options.tick_timing_in_noise && k >= FIRST_FLAP_CHANNEL {
+                            tick_timing_variance(y, p.dt_s, tick)
+                        } else {
+                            0.0
+                        };
                         channels.push(k);
-                        noise.push(sigma);
+                        noise.push((sigma * sigma + timing).sqrt());
+                        meas_noise.push(sigma);
                         dev.push(d);
                         meas.push(y.to_vec());
                     }
@@ -193,17 +320,43 @@ impl Evaluator {
                     dt_s: p.dt_s,
                     channels,
                     noise_rms: noise,
+                    measurement_noise_rms: meas_noise,
                     deviation_norm: dev,
                     measured: meas,
                     t_s: p.t_s.clone(),
                 })
             })
             .collect::<Result<_>>()?;
+        let priors: Vec<Prior> = options
+            .priors
+            .iter()
+            .filter(|p| {
+                data.iter()
+                    .any(|r| nuisance::applicable(&r.scenario, p.kind))
+            })
+            .copied()
+            .collect();
+        let mut drift = Vec::new();
+        if let Some(d) = options.drift_degree {
+            let mut lens: Vec<usize> = data.iter().map(|r| r.n).collect();
+            lens.sort();
+            lens.dedup();
+            for n in lens {
+                let b = polynomial_basis(n, d)
+                    .map_err(|e| anyhow!("{}: a run of {n} samples: {e}", manifest.display()))?;
+                drift.push((n, b));
+            }
+        }
         Ok(Self {
             campaign,
             runs: data,
             groups,
             process: *process_opts,
+            options: options.clone(),
+            priors,
+            drift,
+            simulations: Arc::new(AtomicUsize::new(0)),
+            progress: None,
         })
     }
 
@@ -217,21 +370,46 @@ impl Evaluator {
         self.len() == 0
     }
 
-    /// The run's scenario with `extra` effects appended.
-    pub fn scenario_with(&self, run: usize, extra: &[Effect]) -> Scenario {
-        let mut s = self.runs[run].scenario.clone();
-        s.effects.extend_from_slice(extra);
-        s
+    /// Simulations run since load.
+    pub fn simulations(&self) -> usize {
+        self.simulations.load(Ordering::Relaxed)
     }
 
-    /// The model's series of run `i` with `extra` effects, per used channel (m or rad),
-    /// aligned to the data.
-    pub fn model_series(&self, i: usize, extra: &[Effect]) -> Result<Vec<Vec<f64>>> {
+    /// Residual samples lost to the drift profile per run (the polynomial's coefficients).
+    pub fn drift_dof(&self, run: usize) -> usize {
+        let r = &self.runs[run];
+        let per = self.options.drift_degree.map_or(0, |d| d + 1);
+        per * r
+            .channels
+            .iter()
+            .filter(|&&k| k < FIRST_FLAP_CHANNEL)
+            .count()
+    }
+
+    /// The run's scenario under `model`.
+    pub fn scenario_with(&self, run: usize, model: &Model) -> Result<Scenario> {
+        let mut s = self.runs[run].scenario.clone();
+        s.effects.extend_from_slice(&model.effects);
+        if !model.theta.is_empty() {
+            nuisance::apply(&mut s, &self.priors, &model.theta)
+                .with_context(|| format!("run `{}`", self.runs[run].id))?;
+        }
+        Ok(s)
+    }
+
+    /// The model's series of run `i` under `model`, per used channel (m or rad), aligned to
+    /// the data.
+    pub fn model_series(&self, i: usize, model: &Model) -> Result<Vec<Vec<f64>>> {
         let r = &self.runs[i];
-        let s = self.scenario_with(i, extra);
-        let model = replay(&s, &self.process).with_context(|| format!("run `{}`", r.id))?;
-        let off = model_offset(r.t_s[0], r.dt_s, &model)?;
-        let ym = channels_of(&model);
+        let s = self.scenario_with(i, model)?;
+        let out = replay(&s, self.options.fast_replay, &self.process)
+            .with_context(|| format!("run `{}`", r.id))?;
+        self.simulations.fetch_add(1, Ordering::Relaxed);
+        if let Some(pb) = &self.progress {
+            pb.inc(1);
+        }
+        let off = model_offset(r.t_s[0], r.dt_s, &out)?;
+        let ym = channels_of(&out);
         if ym[0].len() < off + r.n {
             bail!(
                 "run `{}`: the model has {} samples, the data {} from model sample {off}",
@@ -246,22 +424,34 @@ impl Evaluator {
             .collect())
     }
 
-    /// The normalized residual (model − data) / σ of run `i` with `extra` effects.
-    pub fn run_residual(&self, i: usize, extra: &[Effect]) -> Result<Vec<f64>> {
+    /// The normalized residual (model − data) / σ of run `i` under `model`, with the
+    /// deck channels' bias and drift profiled out (module docs).
+    pub fn run_residual(&self, i: usize, model: &Model) -> Result<Vec<f64>> {
         let r = &self.runs[i];
-        let ym = self.model_series(i, extra)?;
+        let ym = self.model_series(i, model)?;
+        let basis = self
+            .drift
+            .iter()
+            .find(|(n, _)| *n == r.n)
+            .map(|(_, b)| b.as_slice());
         let mut out = Vec::with_capacity(r.len());
         for (c, y) in ym.iter().enumerate() {
             let s = r.noise_rms[c];
+            let start = out.len();
             out.extend(y.iter().zip(&r.measured[c]).map(|(m, d)| (m - d) / s));
+            if r.channels[c] < FIRST_FLAP_CHANNEL
+                && let Some(b) = basis
+            {
+                project_out(&mut out[start..], b);
+            }
         }
         Ok(out)
     }
 
     /// [`Self::run_residual`] of the runs `runs` (in that order), in parallel.
-    pub fn residuals(&self, runs: &[usize], extra: &[Effect]) -> Result<Vec<Vec<f64>>> {
+    pub fn residuals(&self, runs: &[usize], model: &Model) -> Result<Vec<Vec<f64>>> {
         runs.par_iter()
-            .map(|&i| self.run_residual(i, extra))
+            .map(|&i| self.run_residual(i, model))
             .collect()
     }
 

@@ -1,82 +1,224 @@
-//! Output-error fits of effect parameters over a whole campaign: finite-difference
-//! sensitivities of the normalized residual ([`super::evaluate`]) and a bounded
-//! Levenberg–Marquardt on them, with the statistics a verdict needs (effective sample size,
-//! BIC, confidence intervals inflated for autocorrelated residuals, correlations).
+//! Output-error fits over a whole campaign: effect parameters and calibration nuisance
+//! ([`super::nuisance`]) jointly, by a bounded Levenberg–Marquardt on finite-difference
+//! sensitivities of the normalized residual ([`super::evaluate`]), with what a verdict needs:
+//! effective sample size, BIC, robust intervals, correlations, the leave-one-group-out
+//! prediction.
 //!
-//! Why not a generic LM with an internal finite-difference Jacobian: every Jacobian column
-//! here is a replay of the whole campaign, so the columns are simulated in parallel (rayon
-//! over parameters × runs); the step solve works on the k × k normal equations (k ≤ 4) with
-//! an active set for the bounds (a parameter at a bound whose gradient pushes outward is held
-//! there), and parameters whose column is zero (e.g. the saturation angle of a wake shadowing
-//! of strength 0) are left out of the step instead of making the system singular.
+//! Coordinates ([`Layout`]):
+//! - an effect's parameters as the library defines them, except collinear groups, which are
+//!   re-parameterized: the four spanwise wind factors become a mean, a spanwise gradient and
+//!   a curvature (S_i = 1 + a + b x_i + c q_i with x = (−1, −⅓, ⅓, 1) and q = (1, −1, −1, 1));
+//! - integer parameters (the control delay's ticks) are no coordinates: they are searched by
+//!   profile ([`profile_ticks`]);
+//! - nuisance θ with their Gaussian priors: (θ/w)² is added to the RSS.
+//!
+//! Why not a generic LM: every Jacobian column is a replay of the whole campaign, so the
+//! columns are simulated in parallel (rayon over parameters × runs); the step solve works on
+//! the k × k normal equations with an active set for the bounds, and parameters whose column
+//! is zero (the saturation angle of a wake shadowing of strength 0) are left out of the step.
+//!
+//! Intervals ([`parameter_stats`]): the cluster-robust sandwich with the runs as clusters
+//! (`analysis::sysid::robust::cluster_sandwich`), which holds when the model is not exact
+//! and the residual is autocorrelated, with Student's t for G − 1 degrees of freedom; never
+//! narrower than the classical interval inflated by N/n_eff.
 
 use analysis::sysid;
 use anyhow::{Result, anyhow};
 use nalgebra::{DMatrix, DVector};
-use plant::effects::{Effect, ParamSpec};
+use plant::effects::{Effect, N_SECTIONS, ParamSpec};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::evaluate::{Evaluator, rss};
+use super::evaluate::{Evaluator, Model, rss};
+use super::nuisance::Prior;
 
-/// The free parameters of a list of effects, flattened in list then parameter order.
-#[derive(Debug, Clone)]
-pub struct Layout {
-    /// The effects (their current parameter values are ignored by [`Layout::effects`]).
-    pub effects: Vec<Effect>,
-    /// Every parameter, flattened.
-    pub specs: Vec<ParamSpec>,
-    /// Effect index of each parameter.
-    pub owner: Vec<usize>,
+/// Spanwise position of each section's centre, scaled to [−1, 1].
+const SPAN_X: [f64; N_SECTIONS] = [-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0];
+/// The spanwise curvature shape (x² less its mean, scaled to ±1).
+const SPAN_Q: [f64; N_SECTIONS] = [1.0, -1.0, -1.0, 1.0];
+
+/// What a coordinate of a [`Layout`] is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Coord {
+    /// Parameter `param` of effect `effect` (its [`Effect::parameters`] index).
+    Param {
+        /// Effect index.
+        effect: usize,
+        /// Parameter index.
+        param: usize,
+    },
+    /// Spanwise wind mode (0 mean, 1 gradient, 2 curvature) of effect `effect`.
+    Spanwise {
+        /// Effect index.
+        effect: usize,
+        /// Mode.
+        mode: usize,
+    },
+    /// Nuisance parameter `k` (index into [`Layout::priors`]).
+    Nuisance(usize),
 }
 
+/// The free coordinates of a list of effects and the nuisance, flattened.
+#[derive(Debug, Clone)]
+pub struct Layout {
+    /// The effects (their values are the start; integer parameters stay as they are).
+    pub effects: Vec<Effect>,
+    /// Every coordinate: name, unit, start value, bounds.
+    pub specs: Vec<ParamSpec>,
+    /// What each coordinate is.
+    pub coords: Vec<Coord>,
+    /// The nuisance priors (θ order of [`Model::theta`]).
+    pub priors: Vec<Prior>,
+    /// Nuisance values of the model when they are not coordinates, and the start when they
+    /// are.
+    pub theta0: Vec<f64>,
+}
+
+fn spec(name: &'static str, unit: &'static str, value: f64, lower: f64, upper: f64) -> ParamSpec {
+    ParamSpec {
+        name,
+        unit,
+        value,
+        lower,
+        upper,
+    }
+}
+
+/// Whether a parameter is a whole number (searched by profile, never stepped).
+pub fn is_integer(e: &Effect) -> bool {
+    matches!(e, Effect::ControlDelay { .. })
+}
+
+const SPAN_NAMES: [&str; 3] = ["mean", "gradient", "curvature"];
+
 impl Layout {
-    /// The layout of `effects`, starting from their own values ([`Layout::start`]).
-    pub fn new(effects: &[Effect]) -> Self {
+    /// The layout of `effects` (from their own values) with the nuisance `priors` as
+    /// coordinates when `fit_nuisance` (from `theta0`), else held at `theta0`.
+    pub fn new(effects: &[Effect], priors: &[Prior], theta0: &[f64], fit_nuisance: bool) -> Self {
         let mut specs = Vec::new();
-        let mut owner = Vec::new();
+        let mut coords = Vec::new();
         for (i, e) in effects.iter().enumerate() {
-            for s in e.parameters() {
-                specs.push(s);
-                owner.push(i);
+            match e {
+                Effect::SpanwiseWind { factors } => {
+                    let d: Vec<f64> = factors.iter().map(|f| f - 1.0).collect();
+                    let dot = |w: &[f64]| {
+                        d.iter().zip(w).map(|(a, b)| a * b).sum::<f64>()
+                            / w.iter().map(|b| b * b).sum::<f64>()
+                    };
+                    let start = [
+                        d.iter().sum::<f64>() / N_SECTIONS as f64,
+                        dot(&SPAN_X),
+                        dot(&SPAN_Q),
+                    ];
+                    let bounds = [(-0.5, 0.5), (-0.5, 0.5), (-0.3, 0.3)];
+                    for m in 0..3 {
+                        specs.push(spec(SPAN_NAMES[m], "–", start[m], bounds[m].0, bounds[m].1));
+                        coords.push(Coord::Spanwise { effect: i, mode: m });
+                    }
+                }
+                e if is_integer(e) => {}
+                e => {
+                    for (j, s) in e.parameters().into_iter().enumerate() {
+                        specs.push(s);
+                        coords.push(Coord::Param {
+                            effect: i,
+                            param: j,
+                        });
+                    }
+                }
+            }
+        }
+        let theta0 = if theta0.len() == priors.len() {
+            theta0.to_vec()
+        } else {
+            vec![0.0; priors.len()]
+        };
+        if fit_nuisance {
+            for (k, p) in priors.iter().enumerate() {
+                let (lo, hi) = p.kind.bounds();
+                specs.push(spec(p.kind.name(), "–", theta0[k], lo, hi));
+                coords.push(Coord::Nuisance(k));
             }
         }
         Self {
             effects: effects.to_vec(),
             specs,
-            owner,
+            coords,
+            priors: priors.to_vec(),
+            theta0,
         }
     }
 
-    /// Number of parameters.
+    /// Number of coordinates.
     pub fn len(&self) -> usize {
         self.specs.len()
     }
 
-    /// True without parameters.
+    /// True without coordinates.
     pub fn is_empty(&self) -> bool {
         self.specs.is_empty()
     }
 
-    /// The effects' own parameter values.
+    /// Effect coordinates (not nuisance).
+    pub fn n_effect_params(&self) -> usize {
+        self.coords
+            .iter()
+            .filter(|c| !matches!(c, Coord::Nuisance(_)))
+            .count()
+    }
+
+    /// The start values.
     pub fn start(&self) -> Vec<f64> {
         self.specs.iter().map(|s| s.value).collect()
     }
 
-    /// The effects with parameters `p` (errors: a value out of its bounds).
-    pub fn effects(&self, p: &[f64]) -> Result<Vec<Effect>> {
-        self.effects
+    /// 1/w² of coordinate j when it has a prior (nuisance), else 0.
+    pub fn prior_precision(&self, j: usize) -> f64 {
+        match self.coords[j] {
+            Coord::Nuisance(k) => 1.0 / self.priors[k].width.powi(2),
+            _ => 0.0,
+        }
+    }
+
+    /// Σ (θ/w)² at `p`.
+    pub fn prior_cost(&self, p: &[f64]) -> f64 {
+        (0..p.len())
+            .map(|j| self.prior_precision(j) * p[j] * p[j])
+            .sum()
+    }
+
+    /// The model at `p` (errors: a value out of its bounds).
+    pub fn model(&self, p: &[f64]) -> Result<Model> {
+        let mut theta = self.theta0.clone();
+        let mut native: Vec<Vec<f64>> = self
+            .effects
+            .iter()
+            .map(|e| e.parameters().iter().map(|s| s.value).collect())
+            .collect();
+        let mut span: Vec<[f64; 3]> = vec![[0.0; 3]; self.effects.len()];
+        for (j, c) in self.coords.iter().enumerate() {
+            match *c {
+                Coord::Param { effect, param } => native[effect][param] = p[j],
+                Coord::Spanwise { effect, mode } => span[effect][mode] = p[j],
+                Coord::Nuisance(k) => theta[k] = p[j],
+            }
+        }
+        let effects = self
+            .effects
             .iter()
             .enumerate()
             .map(|(i, e)| {
-                let v: Vec<f64> = (0..p.len())
-                    .filter(|&j| self.owner[j] == i)
-                    .map(|j| p[j])
-                    .collect();
-                e.with_parameters(&v)
+                if let Effect::SpanwiseWind { .. } = e {
+                    let [a, b, c] = span[i];
+                    native[i] = (0..N_SECTIONS)
+                        .map(|s| (1.0 + a + b * SPAN_X[s] + c * SPAN_Q[s]).clamp(0.5, 1.5))
+                        .collect();
+                }
+                e.with_parameters(&native[i])
                     .map_err(|err| anyhow!("{}: {err}", e.name()))
             })
-            .collect()
+            .collect::<Result<_>>()?;
+        Ok(Model { effects, theta })
     }
 
     /// `p` clamped to the bounds.
@@ -87,7 +229,7 @@ impl Layout {
             .collect()
     }
 
-    /// Finite-difference step of parameter j: `fraction` of its bound range, signed so the
+    /// Finite-difference step of coordinate j: `fraction` of its bound range, signed so the
     /// perturbed value stays within the bounds.
     pub fn step(&self, j: usize, p: &[f64], fraction: f64) -> f64 {
         let s = &self.specs[j];
@@ -95,13 +237,15 @@ impl Layout {
         if p[j] + h <= s.upper { h } else { -h }
     }
 
-    /// Dotted name `effect.parameter` of parameter j.
+    /// Dotted name of coordinate j: `effect.parameter`, `spanwise_wind.gradient`,
+    /// `nuisance.pitch_frequency`.
     pub fn name(&self, j: usize) -> String {
-        format!(
-            "{}.{}",
-            self.effects[self.owner[j]].name(),
-            self.specs[j].name
-        )
+        match self.coords[j] {
+            Coord::Param { effect, .. } | Coord::Spanwise { effect, .. } => {
+                format!("{}.{}", self.effects[effect].name(), self.specs[j].name)
+            }
+            Coord::Nuisance(_) => format!("nuisance.{}", self.specs[j].name),
+        }
     }
 }
 
@@ -110,18 +254,24 @@ impl Layout {
 pub struct LmOptions {
     /// Maximum accepted steps.
     pub max_iterations: usize,
-    /// Stop when an accepted step lowers the RSS by less than this fraction.
+    /// Stop when an accepted step lowers the cost by less than this fraction.
     pub tolerance: f64,
     /// Finite-difference step as a fraction of each parameter's bound range.
     pub fd_step: f64,
+    /// Update the Jacobian between finite-difference evaluations by Broyden's rank-one
+    /// formula (each finite-difference Jacobian is a replay of the campaign per coordinate);
+    /// it is evaluated anew when a step fails and always at the optimum, so the intervals
+    /// and the held-out steps use a finite-difference Jacobian.
+    pub broyden: bool,
 }
 
 impl Default for LmOptions {
     fn default() -> Self {
         Self {
-            max_iterations: 12,
-            tolerance: 1e-4,
+            max_iterations: 10,
+            tolerance: 3e-4,
             fd_step: 2e-3,
+            broyden: true,
         }
     }
 }
@@ -129,27 +279,28 @@ impl Default for LmOptions {
 /// A fitted parameter set.
 #[derive(Debug, Clone)]
 pub struct LmOutcome {
-    /// The parameters.
+    /// The coordinates.
     pub p: Vec<f64>,
     /// The runs' residuals at `p` (order of the `runs` given).
     pub residual: Vec<Vec<f64>>,
-    /// Σ r² at `p`.
+    /// Σ r² of the data at `p` (without the prior).
     pub rss: f64,
+    /// The cost minimized: `rss` + the prior's Σ (θ/w)².
+    pub cost: f64,
     /// Jacobian columns at `p` (flattened over the runs, as `residual`).
     pub jacobian: Vec<Vec<f64>>,
     /// Accepted steps.
     pub iterations: usize,
     /// The tolerance was met (else the iteration limit).
     pub converged: bool,
-    /// Simulations run.
-    pub simulations: usize,
 }
 
 fn flat(r: &[Vec<f64>]) -> Vec<f64> {
     r.iter().flatten().copied().collect()
 }
 
-/// The Jacobian columns of the runs' residual at `p` (`r0` = the residual at `p`).
+/// The Jacobian columns of the runs' residual at `p` (`r0` = the residual at `p`), for
+/// the coordinates `which` (every coordinate when `None`; the others get empty columns).
 pub fn jacobian(
     ev: &Evaluator,
     runs: &[usize],
@@ -164,7 +315,7 @@ pub fn jacobian(
             let h = layout.step(j, p, fd_step);
             let mut q = p.to_vec();
             q[j] += h;
-            let r = flat(&ev.residuals(runs, &layout.effects(&q)?)?);
+            let r = flat(&ev.residuals(runs, &layout.model(&q)?)?);
             Ok(r.iter().zip(r0).map(|(a, b)| (a - b) / h).collect())
         })
         .collect()
@@ -174,11 +325,22 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Normal equations G = JᵀJ, g = Jᵀr.
-pub fn normal_equations(jac: &[Vec<f64>], r: &[f64]) -> (DMatrix<f64>, DVector<f64>) {
+/// Normal equations with the prior: G = JᵀJ + P, g = Jᵀr + P p (P = diag(1/w²) on the
+/// nuisance coordinates).
+pub fn normal_equations(
+    layout: &Layout,
+    p: &[f64],
+    jac: &[Vec<f64>],
+    r: &[f64],
+) -> (DMatrix<f64>, DVector<f64>) {
     let k = jac.len();
-    let g = DMatrix::from_fn(k, k, |i, j| dot(&jac[i], &jac[j]));
-    let b = DVector::from_fn(k, |i, _| dot(&jac[i], r));
+    let mut g = DMatrix::from_fn(k, k, |i, j| dot(&jac[i], &jac[j]));
+    let mut b = DVector::from_fn(k, |i, _| dot(&jac[i], r));
+    for j in 0..k {
+        let w = layout.prior_precision(j);
+        g[(j, j)] += w;
+        b[j] += w * p[j];
+    }
     (g, b)
 }
 
@@ -221,8 +383,8 @@ fn damped_step(gm: &DMatrix<f64>, g: &DVector<f64>, free: &[usize], lambda: f64)
     delta
 }
 
-/// Bounded Levenberg–Marquardt on the runs `runs` of `ev`, the parameters of `layout` from
-/// `p0` (module documentation).
+/// Bounded Levenberg–Marquardt on the runs `runs` of `ev`, the coordinates of `layout`
+/// from `p0` (module documentation).
 pub fn levenberg_marquardt(
     ev: &Evaluator,
     runs: &[usize],
@@ -231,21 +393,28 @@ pub fn levenberg_marquardt(
     opts: &LmOptions,
 ) -> Result<LmOutcome> {
     let mut p = layout.clamp(p0);
-    let mut res = ev.residuals(runs, &layout.effects(&p)?)?;
+    let mut res = ev.residuals(runs, &layout.model(&p)?)?;
     let mut r = flat(&res);
-    let mut cost = rss(&res);
+    let mut data = rss(&res);
+    let mut cost = data + layout.prior_cost(&p);
     let mut jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
-    let mut sims = runs.len() * (1 + layout.len());
+    // Whether `jac` is a finite-difference Jacobian at `p` (not a Broyden update).
+    let mut exact = true;
     let mut lambda = 1e-3;
     let (mut iterations, mut converged) = (0, false);
     'outer: while iterations < opts.max_iterations {
-        let (gm, g) = normal_equations(&jac, &r);
+        let (gm, g) = normal_equations(layout, &p, &jac, &r);
         let free = free_set(layout, &p, &gm, &g);
         if free.is_empty() {
+            if !exact {
+                jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
+                exact = true;
+                continue 'outer;
+            }
             converged = true;
             break;
         }
-        for _ in 0..12 {
+        for _ in 0..10 {
             let d = damped_step(&gm, &g, &free, lambda);
             let q: Vec<f64> =
                 layout.clamp(&p.iter().zip(&d).map(|(a, b)| a + b).collect::<Vec<_>>());
@@ -256,22 +425,33 @@ pub fn levenberg_marquardt(
                 .map(|((a, b), s)| (a - b).abs() / (s.upper - s.lower))
                 .fold(0.0, f64::max);
             if moved < 1e-7 {
+                if !exact {
+                    jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
+                    exact = true;
+                    continue 'outer;
+                }
                 converged = true;
                 break 'outer;
             }
-            let rq = ev.residuals(runs, &layout.effects(&q)?)?;
-            sims += runs.len();
-            let cq = rss(&rq);
+            let rq = ev.residuals(runs, &layout.model(&q)?)?;
+            let dq = rss(&rq);
+            let cq = dq + layout.prior_cost(&q);
             if cq < cost {
                 let gain = (cost - cq) / cost;
+                let rnew = flat(&rq);
+                if opts.broyden {
+                    broyden_update(&mut jac, &p, &q, &r, &rnew);
+                    exact = false;
+                } else {
+                    jac = jacobian(ev, runs, layout, &q, &rnew, opts.fd_step)?;
+                }
                 p = q;
                 res = rq;
-                r = flat(&res);
+                r = rnew;
                 cost = cq;
+                data = dq;
                 iterations += 1;
                 lambda = (lambda / 3.0).max(1e-9);
-                jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
-                sims += runs.len() * layout.len();
                 if gain < opts.tolerance {
                     converged = true;
                     break 'outer;
@@ -280,34 +460,67 @@ pub fn levenberg_marquardt(
             }
             lambda *= 4.0;
         }
-        // No step lowered the cost: a (local) minimum at this resolution.
+        // No step lowered the cost: a (local) minimum at this resolution, unless the
+        // Jacobian was only an update.
+        if !exact {
+            jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
+            exact = true;
+            lambda = 1e-3;
+            continue;
+        }
         converged = true;
         break;
+    }
+    if !exact {
+        jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
     }
     Ok(LmOutcome {
         p,
         residual: res,
-        rss: cost,
+        rss: data,
+        cost,
         jacobian: jac,
         iterations,
         converged,
-        simulations: sims,
     })
 }
 
-/// Start points of a fit from `p0`: `p0` itself and, when some parameters have no
-/// first-order effect at `p0` (a zero Jacobian column, e.g. the saturation angle of a wake
-/// shadowing of strength 0) or sit at a bound (where a gradient pointing outward holds them,
-/// e.g. an actuation lag whose τ → 0⁺ limit differs from τ = 0), `p0` with those parameters
-/// at 3 % and 20 % of their bound range: the fit may otherwise stay at the bound or end on a
-/// ridge far from the optimum.
-pub fn starts(layout: &Layout, p0: &[f64], jac: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let norms: Vec<f64> = jac.iter().map(|c| dot(c, c)).collect();
-    let max = norms.iter().copied().fold(0.0, f64::max);
-    let moved: Vec<usize> = (0..norms.len())
+/// Broyden's rank-one update of the Jacobian columns `jac` after the step p → q that took
+/// the residual from `r` to `rq`: J += (Δr − J δ) δᵀ / δᵀδ.
+fn broyden_update(jac: &mut [Vec<f64>], p: &[f64], q: &[f64], r: &[f64], rq: &[f64]) {
+    let d: Vec<f64> = q.iter().zip(p).map(|(a, b)| a - b).collect();
+    let dd = dot(&d, &d);
+    if !(dd > 0.0) {
+        return;
+    }
+    let mut u: Vec<f64> = rq.iter().zip(r).map(|(a, b)| a - b).collect();
+    for (col, dj) in jac.iter().zip(&d) {
+        if *dj != 0.0 {
+            for (ui, cj) in u.iter_mut().zip(col) {
+                *ui -= cj * dj;
+            }
+        }
+    }
+    jac.par_iter_mut().zip(&d).for_each(|(col, dj)| {
+        let s = dj / dd;
+        if s != 0.0 {
+            for (c, ui) in col.iter_mut().zip(&u) {
+                *c += ui * s;
+            }
+        }
+    });
+}
+
+/// Start points of a fit from `p0`: `p0` itself and, when some effect coordinates have no
+/// first-order effect at `p0` (`zero`, e.g. the saturation angle of a wake shadowing of
+/// strength 0) or sit at a bound (e.g. an actuation lag whose τ → 0⁺ limit differs from
+/// τ = 0), `p0` with those coordinates at 3 % and 20 % of their bound range.
+pub fn starts(layout: &Layout, p0: &[f64], zero: &[bool]) -> Vec<Vec<f64>> {
+    let moved: Vec<usize> = (0..layout.len())
+        .filter(|&j| !matches!(layout.coords[j], Coord::Nuisance(_)))
         .filter(|&j| {
             let s = &layout.specs[j];
-            norms[j] <= 1e-12 * max.max(f64::MIN_POSITIVE) || p0[j] <= s.lower || p0[j] >= s.upper
+            zero.get(j).copied().unwrap_or(false) || p0[j] <= s.lower || p0[j] >= s.upper
         })
         .collect();
     let mut out = vec![p0.to_vec()];
@@ -328,31 +541,96 @@ pub fn starts(layout: &Layout, p0: &[f64], jac: &[Vec<f64>]) -> Vec<Vec<f64>> {
     out
 }
 
-/// [`levenberg_marquardt`] from every start of [`starts`] (in parallel); the lowest RSS
-/// wins. Returns the fit and the start it came from.
+/// [`levenberg_marquardt`] from every start of [`starts`] (in parallel); the lowest cost
+/// wins. `zero` flags the coordinates without first-order effect at `p0` (from a
+/// screening); `None`: found from the Jacobian at `p0`.
 pub fn multi_start(
     ev: &Evaluator,
     runs: &[usize],
     layout: &Layout,
     p0: &[f64],
+    zero: Option<&[bool]>,
     opts: &LmOptions,
-) -> Result<(LmOutcome, Vec<f64>)> {
+) -> Result<LmOutcome> {
     let p0 = layout.clamp(p0);
-    let r0 = flat(&ev.residuals(runs, &layout.effects(&p0)?)?);
-    let jac = jacobian(ev, runs, layout, &p0, &r0, opts.fd_step)?;
-    let pts = starts(layout, &p0, &jac);
-    let base_sims = runs.len() * (1 + layout.len());
-    let fits: Vec<(LmOutcome, Vec<f64>)> = pts
+    let pts = match zero {
+        Some(z) => starts(layout, &p0, z),
+        None => {
+            let r0 = flat(&ev.residuals(runs, &layout.model(&p0)?)?);
+            let jac = jacobian(ev, runs, layout, &p0, &r0, opts.fd_step)?;
+            let norms: Vec<f64> = jac.iter().map(|c| dot(c, c)).collect();
+            let max = norms.iter().copied().fold(0.0, f64::max);
+            let z: Vec<bool> = norms
+                .iter()
+                .map(|v| *v <= 1e-12 * max.max(f64::MIN_POSITIVE))
+                .collect();
+            starts(layout, &p0, &z)
+        }
+    };
+    let fits: Vec<LmOutcome> = pts
         .into_par_iter()
-        .map(|q| levenberg_marquardt(ev, runs, layout, &q, opts).map(|f| (f, q)))
+        .map(|q| levenberg_marquardt(ev, runs, layout, &q, opts))
         .collect::<Result<_>>()?;
-    let sims: usize = fits.iter().map(|f| f.0.simulations).sum::<usize>() + base_sims;
-    let (mut best, q) = fits
-        .into_iter()
-        .min_by(|a, b| a.0.rss.total_cmp(&b.0.rss))
-        .ok_or_else(|| anyhow!("no start point"))?;
-    best.simulations = sims;
-    Ok((best, q))
+    fits.into_iter()
+        .min_by(|a, b| a.cost.total_cmp(&b.cost))
+        .ok_or_else(|| anyhow!("no start point"))
+}
+
+/// Row offsets of each run's block in a flattened residual of `runs`.
+fn offsets(residual: &[Vec<f64>]) -> Vec<usize> {
+    let mut o = vec![0];
+    for r in residual {
+        o.push(o.last().copied().unwrap_or(0) + r.len());
+    }
+    o
+}
+
+/// The leave-one-group-out prediction of a fit: for each held-out group, one Gauss–Newton
+/// step of the fit to the other groups from the full fit (the full fit's Jacobian and
+/// residual restricted to their rows, the prior kept), then the group's runs replayed at
+/// that point. With one group, the fit's own residual. Returns the residuals in run order.
+///
+/// Why one step from the full fit rather than a new fit per group: the full fit is the
+/// others' fit plus one group's pull, a small perturbation the linearization carries (the
+/// usual approximate cross-validation), and it costs one replay of each run instead of a
+/// multi-start fit per group.
+pub fn held_out(ev: &Evaluator, layout: &Layout, fit: &LmOutcome) -> Result<Vec<Vec<f64>>> {
+    if ev.groups.len() < 2 || layout.is_empty() {
+        return Ok(fit.residual.clone());
+    }
+    let off = offsets(&fit.residual);
+    let k = layout.len();
+    let parts: Vec<(Vec<usize>, Vec<Vec<f64>>)> = (0..ev.groups.len())
+        .into_par_iter()
+        .map(|g| -> Result<_> {
+            let (train, test) = ev.split(g);
+            if test.is_empty() {
+                return Ok((test, Vec::new()));
+            }
+            let rows: Vec<(usize, usize)> = train.iter().map(|&i| (off[i], off[i + 1])).collect();
+            let sub = |c: &[f64]| -> Vec<f64> {
+                rows.iter()
+                    .flat_map(|&(a, b)| c[a..b].iter().copied())
+                    .collect()
+            };
+            let jt: Vec<Vec<f64>> = fit.jacobian.iter().map(|c| sub(c)).collect();
+            let rt = sub(&flat(&fit.residual));
+            let (gm, gv) = normal_equations(layout, &fit.p, &jt, &rt);
+            let free = free_set(layout, &fit.p, &gm, &gv);
+            let d = damped_step(&gm, &gv, &free, 0.0);
+            let q = layout.clamp(&fit.p.iter().zip(&d).map(|(a, b)| a + b).collect::<Vec<_>>());
+            debug_assert_eq!(q.len(), k);
+            let r = ev.residuals(&test, &layout.model(&q)?)?;
+            Ok((test, r))
+        })
+        .collect::<Result<_>>()?;
+    let mut out = vec![Vec::new(); ev.runs.len()];
+    for (test, r) in parts {
+        for (i, v) in test.into_iter().zip(r) {
+            out[i] = v;
+        }
+    }
+    Ok(out)
 }
 
 /// Effective number of independent samples of a set of run residuals: the Bartlett
@@ -374,73 +652,135 @@ pub fn effective_samples(ev: &Evaluator, runs: &[usize], residual: &[Vec<f64>]) 
 /// A fitted parameter with its uncertainty.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FittedParam {
-    /// `effect.parameter`.
+    /// `effect.parameter` or `nuisance.kind`.
     pub name: String,
     /// Unit.
     pub unit: String,
     /// Fitted value.
     pub value: f64,
-    /// Half-width of the 95 % confidence interval (covariance inflated by n / n_eff);
-    /// infinite when not identifiable.
+    /// Half-width of the 95 % interval: the run-clustered sandwich with Student's t for
+    /// runs − 1 degrees of freedom, never below the classical interval inflated by
+    /// N/n_eff; infinite when not identifiable.
     pub ci95: f64,
     /// Lower bound.
     pub lower: f64,
     /// Upper bound.
     pub upper: f64,
-    /// The data do not determine it: zero sensitivity, or a confidence interval wider than
-    /// its bound range.
+    /// The data determine it: a finite interval narrower than its bound range (a nuisance:
+    /// narrower than 90 % of its prior's).
     pub identifiable: bool,
     /// At a bound after the fit.
     pub at_bound: bool,
+    /// A calibration nuisance (not an effect parameter).
+    #[serde(default)]
+    pub nuisance: bool,
 }
 
-/// Parameter statistics at a fit: values, confidence intervals and the correlation matrix.
+/// Parameter statistics at a fit: values, robust intervals and the correlation matrix.
 /// `n` residual samples, `n_eff` effective ones.
 pub fn parameter_stats(
     layout: &Layout,
     fit: &LmOutcome,
     n: usize,
     n_eff: f64,
-) -> (Vec<FittedParam>, Vec<Vec<f64>>) {
+) -> Result<(Vec<FittedParam>, Vec<Vec<f64>>)> {
     let k = layout.len();
-    let (gm, _) = normal_equations(&fit.jacobian, &flat(&fit.residual));
+    let r = flat(&fit.residual);
+    let (gm, _) = normal_equations(layout, &fit.p, &fit.jacobian, &r);
     let gmax = (0..k).map(|j| gm[(j, j)]).fold(0.0, f64::max);
     let sens: Vec<usize> = (0..k)
         .filter(|&j| gm[(j, j)] > 1e-12 * gmax.max(f64::MIN_POSITIVE))
         .collect();
     let s2 = fit.rss / (n.saturating_sub(k)).max(1) as f64;
     let inflate = n as f64 / n_eff.max(1.0);
-    let mut cov = DMatrix::from_element(k, k, f64::NAN);
+    let mut classical = DMatrix::from_element(k, k, f64::NAN);
     if !sens.is_empty() {
         let m = sens.len();
-        let a = DMatrix::from_fn(m, m, |i, j| gm[(sens[i], sens[j])]);
+        // Data information scaled by the residual variance and the autocorrelation, plus the
+        // prior's.
+        let a = DMatrix::from_fn(m, m, |i, j| {
+            let (a, b) = (sens[i], sens[j]);
+            let data = gm[(a, b)]
+                - if a == b {
+                    layout.prior_precision(a)
+                } else {
+                    0.0
+                };
+            data / (s2 * inflate)
+                + if a == b {
+                    layout.prior_precision(a)
+                } else {
+                    0.0
+                }
+        });
         if let Some(inv) = a.try_inverse() {
             for i in 0..m {
                 for j in 0..m {
-                    cov[(sens[i], sens[j])] = s2 * inflate * inv[(i, j)];
+                    classical[(sens[i], sens[j])] = inv[(i, j)];
                 }
             }
         }
     }
+    // The run-clustered sandwich: scores J_gᵀ r_g per run.
+    let off = offsets(&fit.residual);
+    let g = fit.residual.len();
+    let scores: Vec<DVector<f64>> = (0..g)
+        .map(|run| {
+            DVector::from_fn(k, |j, _| {
+                dot(
+                    &fit.jacobian[j][off[run]..off[run + 1]],
+                    &r[off[run]..off[run + 1]],
+                )
+            })
+        })
+        .collect();
+    let prior = DMatrix::from_fn(k, k, |i, j| {
+        if i == j {
+            layout.prior_precision(i)
+        } else {
+            0.0
+        }
+    });
+    let sandwich = if g >= 2 {
+        sysid::robust::cluster_sandwich(&gm, &scores, Some(&prior)).ok()
+    } else {
+        None
+    };
+    let t = if g >= 2 {
+        sysid::robust::t_quantile(0.95, (g - 1) as f64).map_err(|e| anyhow!("{e}"))?
+    } else {
+        1.96
+    };
+    let cov = sandwich.clone().unwrap_or_else(|| classical.clone());
     let params = (0..k)
         .map(|j| {
             let s = &layout.specs[j];
-            let var = cov[(j, j)];
-            let ci = if var.is_finite() && var >= 0.0 {
-                1.96 * var.sqrt()
-            } else {
-                f64::INFINITY
+            let vc = classical[(j, j)];
+            let vs = sandwich.as_ref().map_or(f64::NAN, |m| m[(j, j)]);
+            let half = match (vs.is_finite() && vs >= 0.0, vc.is_finite() && vc >= 0.0) {
+                (true, true) => (t * vs.sqrt()).max(1.96 * vc.sqrt()),
+                (true, false) => t * vs.sqrt(),
+                (false, true) => 1.96 * vc.sqrt(),
+                (false, false) => f64::INFINITY,
             };
             let range = s.upper - s.lower;
+            let nuisance = matches!(layout.coords[j], Coord::Nuisance(_));
+            let identifiable = half.is_finite()
+                && if let Coord::Nuisance(q) = layout.coords[j] {
+                    half < 0.9 * 1.96 * layout.priors[q].width
+                } else {
+                    2.0 * half < range
+                };
             FittedParam {
                 name: layout.name(j),
                 unit: s.unit.to_string(),
                 value: fit.p[j],
-                ci95: ci,
+                ci95: half,
                 lower: s.lower,
                 upper: s.upper,
-                identifiable: ci.is_finite() && 2.0 * ci < range,
+                identifiable,
                 at_bound: fit.p[j] <= s.lower || fit.p[j] >= s.upper,
+                nuisance,
             }
         })
         .collect();
@@ -448,7 +788,12 @@ pub fn parameter_stats(
         .map(|i| {
             (0..k)
                 .map(|j| {
-                    let c = cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt();
+                    let c = classical[(i, j)] / (classical[(i, i)] * classical[(j, j)]).sqrt();
+                    let c = if c.is_finite() {
+                        c
+                    } else {
+                        cov[(i, j)] / (cov[(i, i)] * cov[(j, j)]).sqrt()
+                    };
                     if c.is_finite() {
                         c
                     } else if i == j {
@@ -460,41 +805,59 @@ pub fn parameter_stats(
                 .collect()
         })
         .collect();
-    (params, corr)
+    Ok((params, corr))
 }
 
-/// The Gauss–Newton predicted RSS drop of a linearized residual r + J δ with δ kept within
-/// the bounds (active set: a parameter whose step leaves its bounds is fixed at the bound and
-/// the rest re-solved): ‖r‖² − min ‖r + J δ‖². Returns (drop, δ).
-pub fn predicted_drop(layout: &Layout, p: &[f64], jac: &[Vec<f64>], r: &[f64]) -> (f64, Vec<f64>) {
-    let k = jac.len();
-    let (gm, g) = normal_equations(jac, r);
-    let mut fixed = vec![None::<f64>; k];
-    let gmax = (0..k).map(|j| gm[(j, j)]).fold(0.0, f64::max);
-    for j in 0..k {
-        if gm[(j, j)] <= 1e-12 * gmax.max(f64::MIN_POSITIVE) {
-            fixed[j] = Some(0.0);
+/// The score statistic of adding the coordinates `new` (columns `jn` at their absent
+/// values) to a fitted model whose coordinates have columns `jo` at its optimum (residual
+/// `r`, prior precision `po` per old coordinate): the drop of the RSS predicted with the old
+/// coordinates re-optimized (the efficient score g* = g_n − G_no G_oo⁻¹ g_o and information
+/// I* = G_nn − G_no G_oo⁻¹ G_on), the step held within the bounds of the coordinates that
+/// start on one (`one_sided`: +1 may only grow, −1 only shrink, 0 free). Returns the drop
+/// and the predicted step of the new coordinates.
+pub fn score_drop(
+    jn: &[Vec<f64>],
+    one_sided: &[i8],
+    jo: &[Vec<f64>],
+    po: &[f64],
+    go_prior: &[f64],
+    r: &[f64],
+) -> (f64, Vec<f64>) {
+    let (kn, ko) = (jn.len(), jo.len());
+    let gnn = DMatrix::from_fn(kn, kn, |i, j| dot(&jn[i], &jn[j]));
+    let gno = DMatrix::from_fn(kn, ko, |i, j| dot(&jn[i], &jo[j]));
+    let goo = DMatrix::from_fn(ko, ko, |i, j| {
+        dot(&jo[i], &jo[j]) + if i == j { po[i] } else { 0.0 }
+    });
+    let gn = DVector::from_fn(kn, |i, _| dot(&jn[i], r));
+    let go = DVector::from_fn(ko, |i, _| dot(&jo[i], r) + go_prior[i]);
+    let (info, score) = if ko == 0 {
+        (gnn, gn)
+    } else {
+        match goo
+            .clone()
+            .pseudo_inverse(1e-12 * goo.norm().max(f64::MIN_POSITIVE))
+        {
+            Ok(inv) => {
+                let a = &gno * &inv;
+                (gnn - &a * gno.transpose(), gn - a * go)
+            }
+            Err(_) => (gnn, gn),
         }
-    }
-    let mut delta = vec![0.0; k];
-    for _ in 0..=k {
-        let free: Vec<usize> = (0..k).filter(|&j| fixed[j].is_none()).collect();
-        // g' = g + G δ_fixed on the free rows.
-        let gf = DVector::from_fn(k, |i, _| {
-            g[i] + (0..k)
-                .filter_map(|j| fixed[j].map(|d| gm[(i, j)] * d))
-                .sum::<f64>()
-        });
-        let d = damped_step(&gm, &gf, &free, 0.0);
-        for j in 0..k {
-            delta[j] = fixed[j].unwrap_or(d[j]);
-        }
+    };
+    let dmax = (0..kn).map(|j| info[(j, j)]).fold(0.0, f64::max);
+    let mut fixed: Vec<bool> = (0..kn)
+        .map(|j| info[(j, j)] <= 1e-12 * dmax.max(f64::MIN_POSITIVE))
+        .collect();
+    let mut delta = vec![0.0; kn];
+    for _ in 0..=kn {
+        let free: Vec<usize> = (0..kn).filter(|&j| !fixed[j]).collect();
+        delta = damped_step(&info, &score, &free, 0.0);
         let mut violated = false;
         for &j in &free {
-            let s = &layout.specs[j];
-            let v = p[j] + delta[j];
-            if v < s.lower || v > s.upper {
-                fixed[j] = Some(v.clamp(s.lower, s.upper) - p[j]);
+            let s = one_sided[j];
+            if (s > 0 && delta[j] < 0.0) || (s < 0 && delta[j] > 0.0) {
+                fixed[j] = true;
                 violated = true;
             }
         }
@@ -502,19 +865,44 @@ pub fn predicted_drop(layout: &Layout, p: &[f64], jac: &[Vec<f64>], r: &[f64]) -
             break;
         }
     }
-    for j in 0..k {
-        delta[j] = fixed[j].unwrap_or(delta[j]);
-    }
-    // ‖r + Jδ‖² = ‖r‖² + 2 δᵀg + δᵀGδ.
     let dv = DVector::from_vec(delta.clone());
-    let change = 2.0 * dv.dot(&g) + (dv.transpose() * &gm * &dv)[(0, 0)];
+    let change = 2.0 * dv.dot(&score) + (dv.transpose() * &info * &dv)[(0, 0)];
     ((-change).max(0.0), delta)
 }
 
-/// BIC difference of a fit with `k` parameters against the reference:
+/// BIC difference of a fit with `k` more parameters than the reference:
 /// n_eff ln(RSS₁/RSS₀) + k ln n_eff (`analysis::sysid::bic` with the same n_eff).
 pub fn delta_bic(rss1: f64, rss0: f64, n_eff: f64, k: usize) -> Result<f64> {
     let b1 = sysid::bic(rss1, n_eff, k).map_err(|e| anyhow!("{e}"))?;
     let b0 = sysid::bic(rss0, n_eff, 0).map_err(|e| anyhow!("{e}"))?;
     Ok(sysid::delta_bic(b1, b0))
+}
+
+/// The profile of an integer parameter: the campaign RSS at `base` with a control delay of
+/// each number of ticks 0, 1, 2, … (the other coordinates held), stopped two ticks after the
+/// RSS last fell or at `max_ticks`. Returns (ticks, per-run residuals) in tick order; tick
+/// 0 is `base_residual` itself.
+pub fn profile_ticks(
+    ev: &Evaluator,
+    base: &Model,
+    base_residual: &[Vec<f64>],
+    max_ticks: u32,
+) -> Result<Vec<(u32, Vec<Vec<f64>>)>> {
+    let all = ev.all_runs();
+    let mut out = vec![(0u32, base_residual.to_vec())];
+    let mut best = (0u32, rss(base_residual));
+    for t in 1..=max_ticks {
+        let mut m = base.clone();
+        m.effects.retain(|e| !is_integer(e));
+        m.effects.push(Effect::ControlDelay { ticks: t });
+        let r = ev.residuals(&all, &m)?;
+        let v = rss(&r);
+        out.push((t, r));
+        if v < best.1 {
+            best = (t, v);
+        } else if t >= best.0 + 2 {
+            break;
+        }
+    }
+    Ok(out)
 }

@@ -12,7 +12,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
 
-use super::evaluate::Evaluator;
+use super::evaluate::{Evaluator, Model};
 use super::{Diagnosis, ModelScore};
 use crate::compare::{CHANNEL_UNITS, CHANNELS};
 use crate::report::display_unit;
@@ -59,6 +59,51 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
     }
     h.push_str("</ul></section>\n");
 
+    if !d.calibration.is_empty() {
+        h.push_str("<section id=\"calibration\"><h2>Calibration</h2><p class=\"note\">Nuisance parameters fitted with their priors before any effect is ranked (and refitted with each effect): θ is the relative change of the nominal value; the interval is the run-clustered sandwich. Laser bias and drift are profiled out of every run.</p><table><tr><th class=\"l\">nuisance</th><th>θ %</th><th>± 95 % %</th><th>prior %</th><th class=\"l\">determined by the data</th></tr>\n");
+        for c in &d.calibration {
+            let _ = writeln!(
+                h,
+                "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+                escape(&c.name),
+                f(100.0 * c.theta, 2),
+                f(100.0 * c.ci95, 2),
+                f(100.0 * c.prior_width, 1),
+                if c.determined {
+                    "yes"
+                } else {
+                    "no: the prior's"
+                }
+            );
+        }
+        h.push_str("</table></section>\n");
+    }
+    if let Some(m) = d.ladder.last() {
+        h.push_str("<section id=\"location\"><h2>Where the residual lives</h2><p class=\"note\">The last model's held-out residual: each part's share of the excess over the noise and its RMS over the noise.</p>\n");
+        for (what, v) in [
+            ("channel", &m.location.channels),
+            ("control case", &m.location.cases),
+            ("wind speed", &m.location.winds),
+            ("frequency band", &m.location.bands),
+        ] {
+            let _ = writeln!(
+                h,
+                "<table><tr><th class=\"l\">{what}</th><th>share of the excess %</th><th>× noise</th></tr>"
+            );
+            for s in v {
+                let _ = writeln!(
+                    h,
+                    "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td></tr>",
+                    escape(&s.label),
+                    f(100.0 * s.share, 1),
+                    f(s.ratio, 3)
+                );
+            }
+            h.push_str("</table>\n");
+        }
+        h.push_str("</section>\n");
+    }
+
     let cats: Vec<String> = d.ladder.iter().map(|m| m.label.clone()).collect();
     let ratio = BarChart {
         title: "residual / noise RMS per model".into(),
@@ -77,7 +122,7 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
         reference: Some(("noise ceiling".into(), 1.0)),
     };
     let bic = BarChart {
-        title: "ΔBIC against the baseline".into(),
+        title: "ΔBIC against the previous model".into(),
         y_label: "ΔBIC".into(),
         categories: cats,
         groups: vec![(
@@ -89,11 +134,12 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
     h.push_str("<section id=\"ladder\"><h2>Ladder</h2>\n");
     h.push_str(&plots::bar_chart(&ratio).map_err(|e| anyhow!("{e}"))?);
     h.push_str(&plots::bar_chart(&bic).map_err(|e| anyhow!("{e}"))?);
-    h.push_str("<table><tr><th class=\"l\">model</th><th>train</th><th>held out</th><th>ΔBIC</th><th>n_eff</th><th>white %</th><th>max |Δf| %</th><th>max |Δζ|</th><th class=\"l\">worst</th><th class=\"l\">parameters (95 %)</th></tr>\n");
+    h.push_str("<table><tr><th class=\"l\">model</th><th>train</th><th>held out</th><th>ΔBIC</th><th>held-out stat</th><th>n_eff</th><th>white %</th><th>max |Δf| %</th><th>max |Δζ|</th><th class=\"l\">worst</th><th class=\"l\">parameters (95 %)</th></tr>\n");
     for m in &d.ladder {
         let params: Vec<String> = m
             .parameters
             .iter()
+            .filter(|p| !p.nuisance)
             .map(|p| {
                 format!(
                     "{} = {} ± {} {}{}",
@@ -111,12 +157,13 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
             .collect();
         let _ = writeln!(
             h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{} ({}×)</td><td class=\"l\">{}</td></tr>",
+            "<tr><td class=\"l\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{} ({}×)</td><td class=\"l\">{}</td></tr>",
             escape(&m.label),
             f(m.train_ratio, 3),
             if m.within_noise { "ok" } else { "bad" },
             f(m.heldout_ratio, 3),
             f(m.delta_bic, 0),
+            f(m.heldout_stat, 0),
             f(m.n_eff, 0),
             f(100.0 * m.white_fraction, 0),
             f(m.max_freq_error_pct.unwrap_or(f64::NAN), 2),
@@ -129,11 +176,12 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
     h.push_str("</table></section>\n");
 
     if !d.screening.is_empty() {
-        h.push_str("<section id=\"screening\"><h2>Screening</h2><p class=\"note\">Gauss–Newton predicted drop of the RSS from each candidate's sensitivities at its absent values, as a share of the excess over the noise.</p><table><tr><th class=\"l\">effect</th><th>predicted drop</th><th>share of excess %</th><th class=\"l\">meaning</th></tr>\n");
+        h.push_str("<section id=\"screening\"><h2>Screening</h2><p class=\"note\">Score statistic of each candidate against the model of its ladder step, the nuisance re-optimized (a short profile for whole ticks), as a share of that model's excess over the noise.</p><table><tr><th>step</th><th class=\"l\">effect</th><th>predicted drop</th><th>share of excess %</th><th class=\"l\">meaning</th></tr>\n");
         for s in &d.screening {
             let _ = writeln!(
                 h,
-                "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+                "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+                s.step + 1,
                 escape(&s.effect),
                 f(s.predicted_drop, 1),
                 f(100.0 * s.explained_fraction, 1),
@@ -271,7 +319,11 @@ pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<(
     let mut series = Vec::new();
     for m in ladder {
         for i in 0..ev.runs.len() {
-            let ys = ev.model_series(i, &m.effects)?;
+            let model = Model {
+                effects: m.effects.clone(),
+                theta: m.theta.clone(),
+            };
+            let ys = ev.model_series(i, &model)?;
             series.push((format!("{}__{}", ev.runs[i].id, slug(&m.label)), i, ys));
         }
     }

@@ -3,81 +3,102 @@
 //!
 //! The residual is the whole campaign's: every run replayed under the model plus candidate
 //! effects, through the same sensor and processing path as `compare`, minus the data, each
-//! channel divided by its noise RMS estimated from the data ([`evaluate`]). A model that
-//! reaches the noise ceiling leaves RSS/N ≈ 1.
+//! channel divided by its noise (measured noise plus the model's own timing resolution on
+//! the flap channels), with each laser channel's bias and slow drift profiled out
+//! ([`evaluate`]). A model that reaches the noise ceiling leaves RSS/N ≈ 1.
 //!
-//! 1. **Baseline.** When every run and every channel is within [`DiagnoseOptions::noise_tolerance`]
-//!    of its noise RMS, the verdict is "nothing is missing" and no term is added.
-//! 2. **Screening** (all candidates): the finite-difference sensitivity J of the residual to
-//!    each candidate's parameters at their "absent" values, and the Gauss–Newton predicted
-//!    drop of the RSS rᵀJ(JᵀJ)⁻¹Jᵀr with the step kept within the bounds
-//!    ([`fit::predicted_drop`]), as a fraction of the excess RSS − N over the noise.
-//! 3. **Refit** of the top candidates ([`DiagnoseOptions::top`]): bounded Levenberg–Marquardt
-//!    over all runs ([`fit::levenberg_marquardt`]), scored by the held-out error (leave one
-//!    wind speed out, or one control case when the campaign has one wind speed: each group is
-//!    refitted by the same multi-start procedure without it and then predicted),
-//!    ΔBIC = n_eff ln(RSS₁/RSS₀) + k ln n_eff with the effective sample size n_eff of the
-//!    post-fit residual (200 Hz
-//!    residuals are not independent), the parameters with 95 % intervals (covariance inflated
-//!    by N/n_eff) and correlations, flags for parameters the data do not determine and for
-//!    candidates that explain the same residual (confounded: |corr| of their fitted model
-//!    changes > 0.95).
-//! 4. **Verdict.** The best refit by held-out error is accepted when the held-out error falls,
-//!    ΔBIC < [`DiagnoseOptions::delta_bic_threshold`] and the held-out residual of every run
-//!    and channel comes within the noise tolerance; otherwise "unexplained: no candidate
-//!    accounts for the residual", with what was tried.
-//!
-//! The [`Diagnosis::ladder`] is the picture of the error falling: one [`ModelScore`] per
-//! model, baseline first ([`ladder`] writes it as JSON, HTML and a Rerun overlay).
+//! 1. **Calibration.** The nominal baseline is replayed, then the campaign's nuisance
+//!    parameters ([`nuisance`]: modal masses, frequencies and damping ratios, roll, air
+//!    density, the law's gain) are fitted with their priors: the *calibrated baseline*.
+//!    Effects are ranked against it, never against the nominal model.
+//! 2. **Nothing to find?** When the calibrated baseline's held-out residual is within
+//!    [`DiagnoseOptions::noise_tolerance`] of the noise, pooled and in every channel,
+//!    control case and wind speed, the verdict is "nothing is missing".
+//! 3. **Screening** (every candidate): the score statistic of adding the candidate to the
+//!    current model with the nuisance re-optimized ([`fit::score_drop`]; one-sided where the
+//!    absent value is a bound); the control delay's ticks by a short profile.
+//! 4. **Refit** of the top candidates ([`DiagnoseOptions::top`]): effect and nuisance
+//!    jointly by bounded Levenberg–Marquardt, the held-out residual by leaving one wind
+//!    speed (or one control case) out ([`fit::held_out`]), robust intervals
+//!    ([`fit::parameter_stats`]), confounding between candidates and with the nuisance.
+//! 5. **Acceptance** of the best refit by held-out RSS when it is a significant held-out
+//!    improvement over the current model, n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) below
+//!    −[`DiagnoseOptions::heldout_threshold`] (n_eff the Bartlett effective sample size of
+//!    the held-out residual), ΔBIC < [`DiagnoseOptions::delta_bic_threshold`] on the fit to
+//!    all runs, and it explains at least [`DiagnoseOptions::min_share`] of the calibrated
+//!    baseline's held-out excess over the noise. The ladder goes on from the extended model
+//!    while a further effect passes.
+//! 6. **Verdict**: "missing: X (explains N % of the excess); the model is now at K× the
+//!    noise", "nothing is missing", or "unexplained: the residual lives in …", with where
+//!    the remaining residual lives ([`Location`]: channel, control case, wind speed,
+//!    frequency band).
 
 pub mod evaluate;
 pub mod fit;
 pub mod ladder;
 pub mod modes;
+pub mod nuisance;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use analysis::sysid;
 use anyhow::{Context, Result, anyhow, bail};
+use indicatif::{ProgressBar, ProgressStyle};
 use measurements::{ProcessOptions, ReadOptions};
 use plant::effects::Effect;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::compare::CHANNELS;
-use evaluate::{Evaluator, rss};
-use fit::{FittedParam, Layout, LmOptions, LmOutcome};
+use evaluate::{EvalOptions, Evaluator, Model, rss};
+use fit::{Coord, FittedParam, Layout, LmOptions, LmOutcome};
 
-/// The verdict text when the baseline reaches the noise ceiling.
+/// The verdict text when the calibrated baseline reaches the noise ceiling.
 pub const NOTHING_MISSING: &str = "nothing is missing";
-/// The verdict text when no candidate accounts for the residual.
-pub const UNEXPLAINED: &str = "unexplained: no candidate accounts for the residual";
+/// The start of the verdict text when no candidate accounts for the residual.
+pub const UNEXPLAINED: &str = "unexplained";
+/// The start of the verdict text when an effect is found.
+pub const MISSING: &str = "missing";
 
 /// Options of [`diagnose`].
 #[derive(Debug, Clone)]
 pub struct DiagnoseOptions {
     /// Candidate effects at their "absent" values (default: [`default_candidates`]).
     pub candidates: Vec<Effect>,
-    /// Candidates refitted after the screening.
+    /// Candidates refitted after each screening.
     pub top: usize,
     /// Finite-difference step of the screening, fraction of each bound range.
     pub screening_step: f64,
     /// The refits.
     pub lm: LmOptions,
-    /// A run or channel is at the noise ceiling when its residual RMS is at most
-    /// (1 + this) × its noise RMS (0.10: 10 %).
+    /// How residuals are formed, and the nuisance priors.
+    pub eval: EvalOptions,
+    /// The model is at the noise floor when its held-out residual RMS is at most
+    /// (1 + this) × the noise, pooled and in every channel, case and wind speed (0.10).
     pub noise_tolerance: f64,
-    /// A candidate must lower the BIC by more than this (ΔBIC below −10: very strong).
+    /// A candidate must lower the BIC of the fit to all runs by more than this (−10).
     pub delta_bic_threshold: f64,
+    /// A candidate's held-out improvement n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) must be
+    /// below −this (10: as strong as the ΔBIC rule, on data the fit did not see).
+    pub heldout_threshold: f64,
+    /// A candidate must explain at least this share of the calibrated baseline's held-out
+    /// excess over the noise (0.1).
+    pub min_share: f64,
+    /// Most effects the ladder adds.
+    pub max_effects: usize,
     /// |correlation| above which two candidates' fits, or two parameters, are confounded.
     pub confounding: f64,
+    /// Largest control delay searched, ticks.
+    pub max_delay_ticks: u32,
     /// Significance of the Ljung–Box whiteness test.
     pub ljung_box_alpha: f64,
     /// Reader options.
     pub read: ReadOptions,
     /// Processing (the rig's).
     pub process: ProcessOptions,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
 }
 
 impl Default for DiagnoseOptions {
@@ -87,23 +108,29 @@ impl Default for DiagnoseOptions {
             top: 3,
             screening_step: 1e-2,
             lm: LmOptions::default(),
+            eval: EvalOptions::default(),
             noise_tolerance: 0.10,
             delta_bic_threshold: -10.0,
+            heldout_threshold: 10.0,
+            min_share: 0.10,
+            max_effects: 3,
             confounding: 0.95,
+            max_delay_ticks: 12,
             ljung_box_alpha: 0.01,
             read: ReadOptions::default(),
             process: ProcessOptions::default(),
+            progress: false,
         }
     }
 }
 
-/// The library's effects a fitter can adjust continuously: every entry of
-/// [`plant::effects::library`] except the control delay (whole ticks, no derivative) and the
-/// turbulence level (a random input: its replay is not the measured realization).
+/// The library's effects a fitter can search: every entry of [`plant::effects::library`]
+/// except the turbulence level (a random input: its replay is not the measured
+/// realization). The control delay is searched by profile over whole ticks.
 pub fn default_candidates() -> Vec<Effect> {
     plant::effects::library()
         .into_iter()
-        .filter(|e| !matches!(e, Effect::ControlDelay { .. } | Effect::Turbulence { .. }))
+        .filter(|e| !matches!(e, Effect::Turbulence { .. }))
         .collect()
 }
 
@@ -126,7 +153,8 @@ pub fn library_effect(name: &str) -> Result<Effect> {
 pub struct ChannelScore {
     /// Channel name ([`CHANNELS`]).
     pub name: String,
-    /// Noise RMS estimated from the data (m or rad).
+    /// Noise RMS of the channel (m or rad): measured, plus the model's timing resolution
+    /// on the flap channels.
     pub noise_rms: f64,
     /// Residual RMS of the fit to all runs (m or rad).
     pub train_rms: f64,
@@ -178,14 +206,78 @@ pub struct OperatingScore {
     pub modes: Vec<modes::ModalError>,
 }
 
+/// One part of the residual's excess over the noise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Share {
+    /// `alpha`, `I (none)`, `9.0 m/s`, `1.5–2.5 Hz`.
+    pub label: String,
+    /// Its share of the excess (Σ r² − its noise share), 0..1; negative: below the noise.
+    pub share: f64,
+    /// Its RMS over the noise.
+    pub ratio: f64,
+}
+
+/// Where a model's held-out residual lives: its excess over the noise by channel, control
+/// case, wind speed and frequency band, each list largest first.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+pub struct Location {
+    /// By channel.
+    pub channels: Vec<Share>,
+    /// By control case.
+    pub cases: Vec<Share>,
+    /// By wind speed.
+    pub winds: Vec<Share>,
+    /// By frequency band of the residual (Welch PSD per run and channel).
+    pub bands: Vec<Share>,
+}
+
+impl Location {
+    /// "channel α (64 %), case I (none) (40 %), 9.0 m/s (55 %), 1.5–2.5 Hz (70 %)".
+    pub fn summary(&self) -> String {
+        let top = |what: &str, v: &[Share]| {
+            v.first().filter(|s| s.share > 0.0).map(|s| {
+                format!(
+                    "{what}{} ({:.0} % of the excess, {:.2}×)",
+                    s.label,
+                    100.0 * s.share,
+                    s.ratio
+                )
+            })
+        };
+        [
+            top("channel ", &self.channels),
+            top("case ", &self.cases),
+            top("", &self.winds),
+            top("", &self.bands),
+        ]
+        .into_iter()
+        .flatten()
+        .collect::<Vec<_>>()
+        .join(", ")
+    }
+
+    /// The largest ratio of any channel, case or wind speed.
+    pub fn worst_ratio(&self) -> f64 {
+        self.channels
+            .iter()
+            .chain(&self.cases)
+            .chain(&self.winds)
+            .map(|s| s.ratio)
+            .fold(0.0, f64::max)
+    }
+}
+
 /// A model of the ladder: its effects, fitted parameters and scores.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelScore {
-    /// `baseline` or `+ wake_shadowing`, ….
+    /// `nominal baseline`, `calibrated baseline`, `+ wake_shadowing`, ….
     pub label: String,
     /// The added effects with their fitted values.
     pub effects: Vec<Effect>,
-    /// Their parameters.
+    /// Nuisance values θ (relative), one per [`Diagnosis::nuisance_names`] entry.
+    #[serde(default)]
+    pub theta: Vec<f64>,
+    /// Its parameters: the effects' then the nuisance ([`FittedParam::nuisance`]).
     pub parameters: Vec<FittedParam>,
     /// Correlation matrix of the parameters.
     pub correlation: Vec<Vec<f64>>,
@@ -199,18 +291,31 @@ pub struct ModelScore {
     pub n: usize,
     /// Effective independent samples of the train residual.
     pub n_eff: f64,
-    /// ΔBIC against the baseline (0 for the baseline).
+    /// Effective independent samples of the held-out residual.
+    #[serde(default)]
+    pub n_eff_heldout: f64,
+    /// ΔBIC against the previous model of the ladder (0 for the baselines).
     pub delta_bic: f64,
+    /// n_eff,ho · ln(RSS_ho / RSS_ho of the previous model) (0 for the baselines).
+    #[serde(default)]
+    pub heldout_stat: f64,
+    /// Share of the calibrated baseline's held-out excess this step explains.
+    #[serde(default)]
+    pub explained_share: f64,
     /// √(RSS/N) of the train residual (1: the noise ceiling).
     pub train_ratio: f64,
     /// √(RSS/N) held out.
     pub heldout_ratio: f64,
     /// Fraction of (run, channel) residuals that pass Ljung–Box.
     pub white_fraction: f64,
-    /// Every run and channel within the noise tolerance, held out.
+    /// Held-out residual within the noise tolerance, pooled and in every channel, case and
+    /// wind speed.
     pub within_noise: bool,
     /// The worst held-out run or channel: (what, ratio to the noise).
     pub worst: (String, f64),
+    /// Where the held-out residual lives.
+    #[serde(default)]
+    pub location: Location,
     /// Per run.
     pub runs: Vec<RunScore>,
     /// Per operating point.
@@ -220,7 +325,7 @@ pub struct ModelScore {
     pub max_freq_error_pct: Option<f64>,
     /// Largest |damping-ratio error| of a deck mode over the operating points.
     pub max_damping_error: Option<f64>,
-    /// LM iterations (0 for the baseline).
+    /// LM iterations (0 for the nominal baseline).
     pub iterations: usize,
 }
 
@@ -231,17 +336,20 @@ pub struct Screening {
     pub effect: String,
     /// Its physical meaning.
     pub meaning: String,
-    /// Its parameters.
+    /// Its coordinates.
     pub parameters: Vec<String>,
-    /// Gauss–Newton predicted drop of the RSS.
+    /// Score-statistic drop of the RSS with the nuisance re-optimized (a profile's drop for
+    /// an integer parameter).
     pub predicted_drop: f64,
-    /// The drop as a fraction of the excess over the noise, RSS₀ − N (may exceed 1 for a
-    /// linearization far from the optimum).
+    /// The drop as a fraction of the current model's excess over the noise.
     pub explained_fraction: f64,
-    /// ‖J_j‖ of each parameter at the absent values (0: no first-order effect).
+    /// ‖J_j‖ of each coordinate at the absent values (0: no first-order effect).
     pub sensitivity: Vec<f64>,
-    /// The predicted parameter values.
+    /// The predicted coordinate values.
     pub predicted: Vec<f64>,
+    /// Ladder step at which it was screened (0: against the calibrated baseline).
+    #[serde(default)]
+    pub step: usize,
 }
 
 /// Two candidates explaining the same residual.
@@ -258,9 +366,9 @@ pub struct Confounding {
 /// What was decided.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Verdict {
-    /// The baseline reaches the noise ceiling.
+    /// The calibrated baseline reaches the noise ceiling.
     NothingMissing,
-    /// This effect accounts for the residual.
+    /// This effect (the first of the ladder) accounts for the residual.
     Found {
         /// Effect name.
         effect: String,
@@ -283,19 +391,28 @@ pub struct Diagnosis {
     /// What a group is: `wind speed` or `control case`; `none` with a single group (held-out
     /// scores are then the train scores).
     pub held_out_by: String,
-    /// Every candidate, by predicted drop (largest first).
+    /// The nuisance parameters calibrated (θ order of [`ModelScore::theta`]).
+    #[serde(default)]
+    pub nuisance_names: Vec<String>,
+    /// The calibrated nuisance values with robust intervals.
+    #[serde(default)]
+    pub calibration: Vec<nuisance::Calibrated>,
+    /// Every candidate of every ladder step, by step then predicted drop.
     pub screening: Vec<Screening>,
-    /// The refitted candidates, by held-out RSS (smallest first).
+    /// The refitted candidates of every step, each step by held-out RSS (smallest first).
     pub refits: Vec<ModelScore>,
     /// Candidate pairs whose fits explain the same residual.
     pub confounded: Vec<Confounding>,
+    /// The effects accepted, in ladder order.
+    #[serde(default)]
+    pub found_effects: Vec<String>,
     /// The decision.
     pub verdict: Verdict,
     /// The decision as a sentence.
     pub verdict_text: String,
     /// Why (the numbers behind the verdict).
     pub reasons: Vec<String>,
-    /// Baseline, then the refits in the order of `refits`.
+    /// Nominal baseline, calibrated baseline, then each accepted model.
     pub ladder: Vec<ModelScore>,
     /// Simulated runs.
     pub simulations: usize,
@@ -303,65 +420,147 @@ pub struct Diagnosis {
     pub elapsed_s: f64,
 }
 
-/// The held-out residual of every run: each group refitted without the group by the same
-/// procedure as the fit to all runs (multi-start from `start`, the absent values), then
-/// predicted. With
-/// one group, the residual at `p` itself. Returns the residuals in run order and the
-/// simulations used.
-fn held_out(
-    ev: &Evaluator,
-    layout: &Layout,
-    p: &[f64],
-    start: &[f64],
-    opts: &LmOptions,
-) -> Result<(Vec<Vec<f64>>, usize)> {
-    if layout.is_empty() || ev.groups.len() < 2 {
-        let all = ev.all_runs();
-        return Ok((ev.residuals(&all, &layout.effects(p)?)?, all.len()));
-    }
-    let parts: Vec<(Vec<usize>, Vec<Vec<f64>>, usize)> = (0..ev.groups.len())
-        .into_par_iter()
-        .map(|g| -> Result<_> {
-            let (train, test) = ev.split(g);
-            let (f, _) = fit::multi_start(ev, &train, layout, start, opts)?;
-            let r = ev.residuals(&test, &layout.effects(&f.p)?)?;
-            Ok((test.clone(), r, f.simulations + test.len()))
-        })
-        .collect::<Result<_>>()?;
-    let mut out = vec![Vec::new(); ev.runs.len()];
-    let mut sims = 0;
-    for (test, r, s) in parts {
-        sims += s;
-        for (i, v) in test.into_iter().zip(r) {
-            out[i] = v;
-        }
-    }
-    Ok((out, sims))
-}
-
 fn mean_sq(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64
 }
 
-/// Scores a model from its train and held-out residuals (every run, run order).
-#[allow(clippy::too_many_arguments)]
+/// Frequency bands of [`Location::bands`], Hz (the last one ends at the Nyquist frequency).
+const BAND_EDGES_HZ: [f64; 10] = [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0, 10.0];
+
+fn shares(mut v: Vec<(String, f64, f64)>) -> Vec<Share> {
+    // (label, Σ r², expected noise Σ)
+    let total: f64 = v.iter().map(|(_, s, n)| (s - n).max(0.0)).sum();
+    v.sort_by(|a, b| (b.1 - b.2).total_cmp(&(a.1 - a.2)));
+    v.into_iter()
+        .map(|(label, s, n)| Share {
+            label,
+            share: if total > 0.0 { (s - n) / total } else { 0.0 },
+            ratio: if n > 0.0 { (s / n).sqrt() } else { f64::NAN },
+        })
+        .collect()
+}
+
+/// Where the residual `res` (every run, run order) lives ([`Location`]).
+pub fn locate(ev: &Evaluator, res: &[Vec<f64>]) -> Location {
+    let mut ch = vec![(0.0, 0.0); CHANNELS.len()];
+    let mut cases: Vec<(String, f64, f64)> = Vec::new();
+    let mut winds: Vec<(String, f64, f64)> = Vec::new();
+    let nb = BAND_EDGES_HZ.len();
+    let mut bands = vec![(0.0, 0.0); nb];
+    let add = |v: &mut Vec<(String, f64, f64)>, label: String, s: f64, n: f64| {
+        if let Some(e) = v.iter_mut().find(|e| e.0 == label) {
+            e.1 += s;
+            e.2 += n;
+        } else {
+            v.push((label, s, n));
+        }
+    };
+    for (i, r) in ev.runs.iter().enumerate() {
+        let x = &res[i];
+        if x.len() != r.len() {
+            continue;
+        }
+        let s: f64 = x.iter().map(|v| v * v).sum();
+        let n = (r.len() - ev.drift_dof(i)) as f64;
+        add(&mut cases, r.control.clone(), s, n);
+        add(&mut winds, format!("{:.1} m/s", r.wind_mps), s, n);
+        let nyq = 0.5 / r.dt_s;
+        for (c, &k) in r.channels.iter().enumerate() {
+            let xc = &x[c * r.n..(c + 1) * r.n];
+            let sc: f64 = xc.iter().map(|v| v * v).sum();
+            let dof = if k < evaluate::FIRST_FLAP_CHANNEL {
+                ev.options.drift_degree.map_or(0, |d| d + 1)
+            } else {
+                0
+            };
+            ch[k].0 += sc;
+            ch[k].1 += (r.n - dof.min(r.n)) as f64;
+            if let Ok(p) = sysid::welch(xc, r.dt_s, r.n.clamp(8, 2048)) {
+                let df = p.df_hz();
+                for (f, v) in p.freq_hz.iter().zip(&p.psd) {
+                    let b = BAND_EDGES_HZ.iter().rposition(|e| *f >= *e).unwrap_or(0);
+                    bands[b].0 += v * df * r.n as f64;
+                }
+                for b in 0..nb {
+                    let hi = if b + 1 < nb {
+                        BAND_EDGES_HZ[b + 1].min(nyq)
+                    } else {
+                        nyq
+                    };
+                    let w = (hi - BAND_EDGES_HZ[b]).max(0.0);
+                    bands[b].1 += w / nyq * r.n as f64;
+                }
+            }
+        }
+    }
+    let channels = shares(
+        ch.iter()
+            .enumerate()
+            .filter(|(_, v)| v.1 > 0.0)
+            .map(|(k, v)| (CHANNELS[k].to_string(), v.0, v.1))
+            .collect(),
+    );
+    let bands = shares(
+        (0..nb)
+            .filter(|&b| bands[b].1 > 0.0)
+            .map(|b| {
+                let label = if b + 1 < nb {
+                    format!("{}–{} Hz", BAND_EDGES_HZ[b], BAND_EDGES_HZ[b + 1])
+                } else {
+                    format!("above {} Hz", BAND_EDGES_HZ[b])
+                };
+                (label, bands[b].0, bands[b].1)
+            })
+            .collect(),
+    );
+    Location {
+        channels,
+        cases: shares(cases),
+        winds: shares(winds),
+        bands,
+    }
+}
+
+/// What a model is scored against: the previous model of the ladder.
+#[derive(Debug, Clone, Copy)]
+struct Reference {
+    rss_train: f64,
+    rss_heldout: f64,
+    /// The calibrated baseline's held-out excess over the noise (RSS_ho − N).
+    base_excess: f64,
+    /// Coordinates added over the reference.
+    k_added: usize,
+}
+
+/// Scores a model from its fit and held-out residuals (every run, run order).
 fn score(
     ev: &Evaluator,
     label: String,
     layout: &Layout,
     train: &LmOutcome,
     heldout: &[Vec<f64>],
-    rss_base: f64,
+    reference: Option<Reference>,
     opts: &DiagnoseOptions,
 ) -> Result<ModelScore> {
     let all = ev.all_runs();
     let n = ev.len();
     let n_eff = fit::effective_samples(ev, &all, &train.residual)?;
-    let (parameters, correlation) = fit::parameter_stats(layout, train, n, n_eff);
+    let n_eff_heldout = fit::effective_samples(ev, &all, heldout)?;
+    let (parameters, correlation) = if layout.is_empty() {
+        (Vec::new(), Vec::new())
+    } else {
+        fit::parameter_stats(layout, train, n, n_eff)?
+    };
     let mut correlated_parameters = Vec::new();
     for i in 0..parameters.len() {
         for j in i + 1..parameters.len() {
-            if correlation[i][j].abs() > opts.confounding {
+            let both_nuisance = parameters[i].nuisance && parameters[j].nuisance;
+            let limit = if both_nuisance {
+                opts.confounding
+            } else {
+                0.9f64.min(opts.confounding)
+            };
+            if correlation[i][j].abs() > limit {
                 correlated_parameters.push((
                     parameters[i].name.clone(),
                     parameters[j].name.clone(),
@@ -370,11 +569,18 @@ fn score(
             }
         }
     }
-    let k = layout.len();
-    let delta_bic = if k == 0 {
-        0.0
-    } else {
-        fit::delta_bic(train.rss, rss_base, n_eff, k)?
+    let rss_heldout = rss(heldout);
+    let (delta_bic, heldout_stat, explained_share) = match reference {
+        Some(rf) if rf.k_added > 0 => (
+            fit::delta_bic(train.rss, rf.rss_train, n_eff, rf.k_added)?,
+            n_eff_heldout * (rss_heldout / rf.rss_heldout).ln(),
+            if rf.base_excess > 0.0 {
+                (rf.rss_heldout - rss_heldout) / rf.base_excess
+            } else {
+                0.0
+            },
+        ),
+        _ => (0.0, 0.0, 0.0),
     };
     // Operating points, sorted as in `compare`: by case label then wind speed.
     let mut keys: Vec<(String, f64)> = ev
@@ -387,7 +593,6 @@ fn score(
     let mut runs = Vec::new();
     let mut white = (0usize, 0usize);
     let mut worst = (String::new(), 0.0f64);
-    let mut per_channel = vec![(0.0, 0usize); CHANNELS.len()];
     for (i, r) in ev.runs.iter().enumerate() {
         let (tr, ho) = (&train.residual[i], &heldout[i]);
         let mut channels = Vec::new();
@@ -402,8 +607,6 @@ fn score(
             let is_white = lb.is_white(opts.ljung_box_alpha);
             white.0 += usize::from(is_white);
             white.1 += 1;
-            per_channel[k].0 += b.iter().map(|v| v * v).sum::<f64>();
-            per_channel[k].1 += r.n;
             channels.push(ChannelScore {
                 name: CHANNELS[k].to_string(),
                 noise_rms: s,
@@ -430,12 +633,10 @@ fn score(
             channels,
         });
     }
-    for (k, (s, m)) in per_channel.iter().enumerate() {
-        if *m > 0 {
-            let v = (s / *m as f64).sqrt();
-            if v > worst.1 {
-                worst = (format!("channel {}", CHANNELS[k]), v);
-            }
+    let location = locate(ev, heldout);
+    for s in &location.channels {
+        if s.ratio > worst.1 {
+            worst = (format!("channel {}", s.label), s.ratio);
         }
     }
     let pairs: Vec<_> = ev
@@ -504,10 +705,13 @@ fn score(
     };
     let max_freq_error_pct = modal_max(&|m| m.freq_error_pct);
     let max_damping_error = modal_max(&|m| m.damping_error);
-    let rss_heldout = rss(heldout);
+    let heldout_ratio = (rss_heldout / n.max(1) as f64).sqrt();
+    let tol = 1.0 + opts.noise_tolerance;
+    let model = layout.model(&train.p)?;
     Ok(ModelScore {
         label,
-        effects: layout.effects(&train.p)?,
+        effects: model.effects,
+        theta: model.theta,
         parameters,
         correlation,
         correlated_parameters,
@@ -515,12 +719,16 @@ fn score(
         rss_heldout,
         n,
         n_eff,
+        n_eff_heldout,
         delta_bic,
+        heldout_stat,
+        explained_share,
         train_ratio: (train.rss / n.max(1) as f64).sqrt(),
-        heldout_ratio: (rss_heldout / n.max(1) as f64).sqrt(),
+        heldout_ratio,
         white_fraction: white.0 as f64 / white.1.max(1) as f64,
-        within_noise: worst.1 <= 1.0 + opts.noise_tolerance,
+        within_noise: heldout_ratio <= tol && location.worst_ratio() <= tol,
         worst,
+        location,
         runs,
         operating_points,
         max_freq_error_pct,
@@ -529,69 +737,359 @@ fn score(
     })
 }
 
-/// The baseline's score (no added effect).
-fn baseline(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, LmOutcome)> {
+/// The current model of the ladder.
+#[derive(Debug, Clone)]
+struct Current {
+    layout: Layout,
+    fit: LmOutcome,
+    heldout: Vec<Vec<f64>>,
+    score: ModelScore,
+}
+
+impl Current {
+    fn model(&self) -> Result<Model> {
+        self.layout.model(&self.fit.p)
+    }
+
+    /// Σ r² of the held-out residual.
+    fn rss_heldout(&self) -> f64 {
+        rss(&self.heldout)
+    }
+}
+
+fn stage(ev: &Evaluator, msg: &str) {
+    if let Some(pb) = &ev.progress {
+        pb.set_message(msg.to_string());
+    }
+}
+
+fn flat(r: &[Vec<f64>]) -> Vec<f64> {
+    r.iter().flatten().copied().collect()
+}
+
+/// Expected Σ r² of pure noise: every residual sample less the drift profile's.
+fn noise_rss(ev: &Evaluator) -> f64 {
+    (0..ev.runs.len())
+        .map(|i| ev.runs[i].len().saturating_sub(ev.drift_dof(i)) as f64)
+        .sum()
+}
+
+fn label_of(effects: &[Effect]) -> String {
+    let names: Vec<&str> = effects.iter().map(|e| e.name()).collect();
+    format!("+ {}", names.join(" + "))
+}
+
+/// The nominal baseline (every nuisance at 0) and the calibrated one.
+fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Current)> {
     let all = ev.all_runs();
-    let res = ev.residuals(&all, &[])?;
-    let out = LmOutcome {
+    stage(ev, "nominal baseline");
+    let res = ev.residuals(&all, &Model::default())?;
+    let nominal_fit = LmOutcome {
         p: Vec::new(),
         rss: rss(&res),
+        cost: rss(&res),
         residual: res.clone(),
         jacobian: Vec::new(),
         iterations: 0,
         converged: true,
-        simulations: all.len(),
     };
-    let layout = Layout::new(&[]);
-    let s = score(ev, "baseline".into(), &layout, &out, &res, out.rss, opts)?;
-    Ok((s, out))
-}
-
-/// Fits `effects` (starting from their own values) on every run and scores the fit with
-/// held-out error against the baseline RSS `rss_base`. Returns the score, the fit and the
-/// simulations used.
-pub fn fit_effects(
-    ev: &Evaluator,
-    effects: &[Effect],
-    rss_base: f64,
-    opts: &DiagnoseOptions,
-) -> Result<(ModelScore, LmOutcome, usize)> {
-    let layout = Layout::new(effects);
-    let all = ev.all_runs();
-    let (f, _) = fit::multi_start(ev, &all, &layout, &layout.start(), &opts.lm)?;
-    let (ho, sims) = held_out(ev, &layout, &f.p, &layout.start(), &opts.lm)?;
-    let names: Vec<&str> = effects.iter().map(|e| e.name()).collect();
+    let empty = Layout::new(&[], &ev.priors, &[], false);
+    let nominal = score(
+        ev,
+        "nominal baseline".into(),
+        &empty,
+        &nominal_fit,
+        &res,
+        None,
+        opts,
+    )?;
+    let layout = Layout::new(&[], &ev.priors, &[], true);
+    if layout.is_empty() {
+        let mut s = nominal.clone();
+        s.label = "calibrated baseline".into();
+        return Ok((
+            nominal,
+            Current {
+                layout,
+                fit: nominal_fit,
+                heldout: res,
+                score: s,
+            },
+        ));
+    }
+    stage(ev, "calibrating the nuisance");
+    let fit = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
+    let heldout = fit::held_out(ev, &layout, &fit)?;
     let s = score(
         ev,
-        format!("+ {}", names.join(" + ")),
+        "calibrated baseline".into(),
+        &layout,
+        &fit,
+        &heldout,
+        None,
+        opts,
+    )?;
+    Ok((
+        nominal,
+        Current {
+            layout,
+            fit,
+            heldout,
+            score: s,
+        },
+    ))
+}
+
+/// Screens `cand` against the current model (module documentation, step 3).
+fn screen(
+    ev: &Evaluator,
+    cur: &Current,
+    cand: &Effect,
+    step: usize,
+    opts: &DiagnoseOptions,
+) -> Result<Screening> {
+    let all = ev.all_runs();
+    let r = flat(&cur.fit.residual);
+    let excess = (cur.fit.rss - noise_rss(ev)).max(0.0);
+    let base = cur.model()?;
+    let mk = |drop: f64, sens: Vec<f64>, predicted: Vec<f64>, params: Vec<String>| Screening {
+        effect: cand.name().to_string(),
+        meaning: cand.meaning().to_string(),
+        parameters: params,
+        predicted_drop: drop,
+        explained_fraction: if excess > 0.0 { drop / excess } else { 0.0 },
+        sensitivity: sens,
+        predicted,
+        step,
+    };
+    if fit::is_integer(cand) {
+        // A short profile: one and two ticks.
+        let mut best = (0.0f64, 0.0f64);
+        for t in 1..=2u32.min(opts.max_delay_ticks) {
+            let mut m = base.clone();
+            m.effects.push(Effect::ControlDelay { ticks: t });
+            let v = rss(&ev.residuals(&all, &m)?);
+            if cur.fit.rss - v > best.0 {
+                best = (cur.fit.rss - v, f64::from(t));
+            }
+        }
+        return Ok(mk(
+            best.0,
+            vec![best.0.sqrt()],
+            vec![best.1],
+            vec![format!("{}.ticks", cand.name())],
+        ));
+    }
+    let mut effects: Vec<Effect> = cur.score.effects.clone();
+    effects.push(cand.clone());
+    let layout = Layout::new(&effects, &ev.priors, &cur.score.theta, true);
+    let p = layout.start();
+    let new: Vec<usize> = (0..layout.len())
+        .filter(|&j| match layout.coords[j] {
+            Coord::Param { effect, .. } | Coord::Spanwise { effect, .. } => {
+                effect == effects.len() - 1
+            }
+            Coord::Nuisance(_) => false,
+        })
+        .collect();
+    let jn: Vec<Vec<f64>> = new
+        .par_iter()
+        .map(|&j| -> Result<Vec<f64>> {
+            let h = layout.step(j, &p, opts.screening_step);
+            let mut q = p.clone();
+            q[j] += h;
+            let rq = flat(&ev.residuals(&all, &layout.model(&q)?)?);
+            Ok(rq.iter().zip(&r).map(|(a, b)| (a - b) / h).collect())
+        })
+        .collect::<Result<_>>()?;
+    let one_sided: Vec<i8> = new
+        .iter()
+        .map(|&j| {
+            let s = &layout.specs[j];
+            if p[j] <= s.lower {
+                1
+            } else if p[j] >= s.upper {
+                -1
+            } else {
+                0
+            }
+        })
+        .collect();
+    let po: Vec<f64> = (0..cur.layout.len())
+        .map(|j| cur.layout.prior_precision(j))
+        .collect();
+    let go_prior: Vec<f64> = po.iter().zip(&cur.fit.p).map(|(w, v)| w * v).collect();
+    let (drop, delta) = fit::score_drop(&jn, &one_sided, &cur.fit.jacobian, &po, &go_prior, &r);
+    Ok(mk(
+        drop,
+        jn.iter()
+            .map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt())
+            .collect(),
+        new.iter().zip(&delta).map(|(&j, d)| p[j] + d).collect(),
+        new.iter().map(|&j| layout.name(j)).collect(),
+    ))
+}
+
+/// A refit of the current model plus `cand`, scored against it.
+struct Refit {
+    current: Current,
+    name: String,
+}
+
+/// Refits the current model plus `cand` (module documentation, step 4).
+fn refit(
+    ev: &Evaluator,
+    cur: &Current,
+    cand: &Effect,
+    screened: Option<&Screening>,
+    base_excess: f64,
+    opts: &DiagnoseOptions,
+) -> Result<Option<Refit>> {
+    let all = ev.all_runs();
+    let mut effects: Vec<Effect> = cur.score.effects.clone();
+    let reference = |k_added| Reference {
+        rss_train: cur.fit.rss,
+        rss_heldout: cur.rss_heldout(),
+        base_excess,
+        k_added,
+    };
+    if fit::is_integer(cand) {
+        let base = cur.model()?;
+        let prof = fit::profile_ticks(ev, &base, &cur.fit.residual, opts.max_delay_ticks)?;
+        let rsses: Vec<f64> = prof.iter().map(|(_, r)| rss(r)).collect();
+        let best = (0..prof.len())
+            .min_by(|&a, &b| rsses[a].total_cmp(&rsses[b]))
+            .unwrap_or(0);
+        let ticks = prof[best].0;
+        if ticks == 0 {
+            return Ok(None);
+        }
+        effects.push(Effect::ControlDelay { ticks });
+        let layout = Layout::new(&effects, &ev.priors, &cur.score.theta, true);
+        let f = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
+        let mut ho = fit::held_out(ev, &layout, &f)?;
+        // A held-out group whose own profile prefers another tick is predicted at it.
+        for g in 0..ev.groups.len().max(1) {
+            if ev.groups.len() < 2 {
+                break;
+            }
+            let (train, test) = ev.split(g);
+            let train_rss = |k: usize| {
+                train
+                    .iter()
+                    .map(|&i| prof[k].1[i].iter().map(|v| v * v).sum::<f64>())
+                    .sum::<f64>()
+            };
+            let kbest = (0..prof.len())
+                .min_by(|&a, &b| train_rss(a).total_cmp(&train_rss(b)))
+                .unwrap_or(0);
+            if kbest != best {
+                for &i in &test {
+                    ho[i] = prof[kbest].1[i].clone();
+                }
+            }
+        }
+        let mut s = score(
+            ev,
+            label_of(&effects),
+            &layout,
+            &f,
+            &ho,
+            Some(reference(1)),
+            opts,
+        )?;
+        // The profile interval: ticks whose RSS, scaled to effective samples, is within
+        // χ²₁(95 %) = 3.84 of the best.
+        let scale = s.n_eff / s.n.max(1) as f64;
+        let inside: Vec<u32> = prof
+            .iter()
+            .zip(&rsses)
+            .filter(|(_, v)| (*v - rsses[best]) * scale <= 3.84)
+            .map(|((t, _), _)| *t)
+            .collect();
+        let lo = inside.iter().copied().min().unwrap_or(ticks);
+        let hi = inside.iter().copied().max().unwrap_or(ticks);
+        let open = hi == prof.last().map_or(ticks, |p| p.0) && hi < opts.max_delay_ticks;
+        s.parameters.insert(
+            0,
+            FittedParam {
+                name: "control_delay.ticks".into(),
+                unit: "ticks".into(),
+                value: f64::from(ticks),
+                ci95: f64::from((ticks - lo).max(hi - ticks)),
+                lower: 0.0,
+                upper: f64::from(opts.max_delay_ticks),
+                identifiable: lo > 0 && !open,
+                at_bound: ticks == opts.max_delay_ticks,
+                nuisance: false,
+            },
+        );
+        return Ok(Some(Refit {
+            current: Current {
+                layout,
+                fit: f,
+                heldout: ho,
+                score: s,
+            },
+            name: cand.name().into(),
+        }));
+    }
+    effects.push(cand.clone());
+    let layout = Layout::new(&effects, &ev.priors, &cur.score.theta, true);
+    let k_added = layout.n_effect_params() - cur.layout.n_effect_params();
+    // Start where the screening's score step pointed (off the bounds); a coordinate without
+    // first-order effect there gets the multi-start of `fit::starts`.
+    let new: Vec<usize> = (0..layout.len())
+        .filter(|&j| match layout.coords[j] {
+            Coord::Param { effect, .. } | Coord::Spanwise { effect, .. } => {
+                effect == effects.len() - 1
+            }
+            Coord::Nuisance(_) => false,
+        })
+        .collect();
+    let mut p0 = layout.start();
+    let mut zero = vec![false; layout.len()];
+    if let Some(s) = screened {
+        for (i, &j) in new.iter().enumerate() {
+            if s.sensitivity.get(i).is_none_or(|v| *v == 0.0) {
+                zero[j] = true;
+            } else if let Some(v) = s.predicted.get(i) {
+                let sp = &layout.specs[j];
+                let margin = 0.01 * (sp.upper - sp.lower);
+                p0[j] = v.clamp(sp.lower + margin, sp.upper - margin);
+            }
+        }
+    }
+    let mut f = fit::multi_start(
+        ev,
+        &all,
+        &layout,
+        &p0,
+        screened.map(|_| zero.as_slice()),
+        &opts.lm,
+    )?;
+    if !f.cost.is_finite() {
+        f = fit::multi_start(ev, &all, &layout, &layout.start(), None, &opts.lm)?;
+    }
+    let ho = fit::held_out(ev, &layout, &f)?;
+    let s = score(
+        ev,
+        label_of(&effects),
         &layout,
         &f,
         &ho,
-        rss_base,
+        Some(reference(k_added)),
         opts,
     )?;
-    let total = f.simulations + sims;
-    Ok((s, f, total))
-}
-
-/// Screens one candidate at its absent values against the baseline residual `r0`.
-fn screen(ev: &Evaluator, cand: &Effect, r0: &[f64], excess: f64, step: f64) -> Result<Screening> {
-    let layout = Layout::new(std::slice::from_ref(cand));
-    let p0 = layout.start();
-    let jac = fit::jacobian(ev, &ev.all_runs(), &layout, &p0, r0, step)?;
-    let (drop, delta) = fit::predicted_drop(&layout, &p0, &jac, r0);
-    Ok(Screening {
-        effect: cand.name().to_string(),
-        meaning: cand.meaning().to_string(),
-        parameters: (0..layout.len()).map(|j| layout.name(j)).collect(),
-        predicted_drop: drop,
-        explained_fraction: if excess > 0.0 { drop / excess } else { 0.0 },
-        sensitivity: jac
-            .iter()
-            .map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt())
-            .collect(),
-        predicted: p0.iter().zip(&delta).map(|(a, b)| a + b).collect(),
-    })
+    Ok(Some(Refit {
+        current: Current {
+            layout,
+            fit: f,
+            heldout: ho,
+            score: s,
+        },
+        name: cand.name().into(),
+    }))
 }
 
 fn correlation(a: &[f64], b: &[f64]) -> f64 {
@@ -616,11 +1114,86 @@ fn held_out_by(ev: &Evaluator) -> &'static str {
     }
 }
 
+fn fmt_param(p: &FittedParam) -> String {
+    let mut s = if p.nuisance {
+        format!(
+            "{} = {:+.2} % ± {:.2} %",
+            p.name,
+            100.0 * p.value,
+            100.0 * p.ci95
+        )
+    } else {
+        format!("{} = {:.4} ± {:.2e} {}", p.name, p.value, p.ci95, p.unit)
+    };
+    if !p.identifiable {
+        s.push_str(if p.nuisance {
+            " (the prior's)"
+        } else {
+            " (not identifiable)"
+        });
+    }
+    s
+}
+
+/// The calibrated nuisance of a model for people.
+fn calibration_of(m: &ModelScore, priors: &[nuisance::Prior]) -> Vec<nuisance::Calibrated> {
+    m.parameters
+        .iter()
+        .filter(|p| p.nuisance)
+        .filter_map(|p| {
+            let kind = p.name.strip_prefix("nuisance.")?;
+            let prior = priors.iter().find(|q| q.kind.name() == kind)?;
+            Some(nuisance::Calibrated {
+                name: kind.to_string(),
+                theta: p.value,
+                ci95: p.ci95,
+                prior_width: prior.width,
+                determined: p.identifiable,
+            })
+        })
+        .collect()
+}
+
+/// Effect parameters confounded with a nuisance parameter (|corr| > 0.9): sentences.
+fn nuisance_confounding(m: &ModelScore) -> Vec<String> {
+    m.correlated_parameters
+        .iter()
+        .filter_map(|(a, b, c)| {
+            let an = a.starts_with("nuisance.");
+            let bn = b.starts_with("nuisance.");
+            (an != bn).then(|| {
+                let (e, n) = if an { (b, a) } else { (a, b) };
+                format!(
+                    "{e} is confounded with {n} (corr {c:.2}): the data fix a combination of the two, so the effect's value rests on that nuisance's prior"
+                )
+            })
+        })
+        .collect()
+}
+
 /// Diagnoses the campaign `manifest` (module documentation).
 pub fn diagnose(manifest: &Path, opts: &DiagnoseOptions) -> Result<Diagnosis> {
     let t0 = Instant::now();
-    let ev = Evaluator::load(manifest, &opts.read, &opts.process)?;
-    diagnose_loaded(&ev, manifest, opts, t0)
+    let mut ev = Evaluator::load(manifest, &opts.read, &opts.process, &opts.eval)?;
+    let pb = opts.progress.then(progress_bar);
+    ev.progress = pb.clone();
+    let d = diagnose_loaded(&ev, manifest, opts, t0);
+    if let Some(pb) = pb {
+        pb.finish_and_clear();
+    }
+    d
+}
+
+/// A spinner on stderr: the stage, elapsed time and simulations so far.
+pub fn progress_bar() -> ProgressBar {
+    let pb = ProgressBar::new_spinner();
+    if let Ok(style) =
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {pos} simulations: {msg}")
+    {
+        pb.set_style(style);
+    }
+    pb.enable_steady_tick(std::time::Duration::from_millis(200));
+    pb
 }
 
 /// [`diagnose`] on an already loaded campaign.
@@ -636,134 +1209,250 @@ pub fn diagnose_loaded(
             manifest.display()
         );
     }
-    let (base, base_fit) = baseline(ev, opts)?;
-    let mut sims = base_fit.simulations;
-    let n = ev.len() as f64;
-    let r0: Vec<f64> = base_fit.residual.iter().flatten().copied().collect();
-    let excess = (base_fit.rss - n).max(0.0);
+    let sims0 = ev.simulations();
+    let (nominal, cal) = calibrate(ev, opts)?;
+    let n_noise = noise_rss(ev);
+    let base_excess = (cal.score.rss_heldout - n_noise).max(0.0);
+    let mut reasons = vec![
+        format!(
+            "nominal baseline: residual {:.2}× the noise (held-out {:.2}×), worst {} at {:.2}×, {} residual samples",
+            nominal.train_ratio, nominal.heldout_ratio, nominal.worst.0, nominal.worst.1, nominal.n
+        ),
+        format!(
+            "calibrated baseline ({} nuisance parameters, laser bias and drift profiled per run): residual {:.2}× the noise (held-out {:.2}×), n_eff {:.0}",
+            ev.priors.len(),
+            cal.score.train_ratio,
+            cal.score.heldout_ratio,
+            cal.score.n_eff
+        ),
+    ];
+    let cal_params: Vec<String> = cal
+        .score
+        .parameters
+        .iter()
+        .filter(|p| p.identifiable)
+        .map(fmt_param)
+        .collect();
+    if !cal_params.is_empty() {
+        reasons.push(format!("calibrated: {}", cal_params.join(", ")));
+    }
+    let mut diag = Diagnosis {
+        campaign: ev.campaign.campaign.name.clone(),
+        manifest: manifest.display().to_string(),
+        n_runs: ev.runs.len(),
+        groups: ev.groups.clone(),
+        held_out_by: held_out_by(ev).into(),
+        nuisance_names: ev
+            .priors
+            .iter()
+            .map(|p| p.kind.name().to_string())
+            .collect(),
+        calibration: calibration_of(&cal.score, &ev.priors),
+        screening: Vec::new(),
+        refits: Vec::new(),
+        confounded: Vec::new(),
+        found_effects: Vec::new(),
+        verdict: Verdict::NothingMissing,
+        verdict_text: NOTHING_MISSING.into(),
+        reasons: Vec::new(),
+        ladder: vec![nominal, cal.score.clone()],
+        simulations: 0,
+        elapsed_s: 0.0,
+    };
+    let finish = |mut diag: Diagnosis, reasons: Vec<String>| {
+        diag.reasons = reasons;
+        diag.simulations = ev.simulations() - sims0;
+        diag.elapsed_s = t0.elapsed().as_secs_f64();
+        diag
+    };
+    if cal.score.within_noise {
+        reasons.push(format!(
+            "the calibrated baseline's held-out residual is within {:.0} % of the noise, pooled ({:.2}×) and in every channel, case and wind speed (worst {:.2}×): no term is added",
+            100.0 * opts.noise_tolerance,
+            cal.score.heldout_ratio,
+            cal.score.location.worst_ratio()
+        ));
+        diag.verdict_text = format!(
+            "{NOTHING_MISSING} (the calibrated model is at {:.2}× the noise)",
+            cal.score.heldout_ratio
+        );
+        return Ok(finish(diag, reasons));
+    }
+
     let present: Vec<&str> = ev.runs[0]
         .scenario
         .effects
         .iter()
         .map(|e| e.name())
         .collect();
-    let candidates: Vec<&Effect> = opts
-        .candidates
-        .iter()
-        .filter(|c| !present.contains(&c.name()))
-        .collect();
-    let mut screening: Vec<Screening> = candidates
-        .par_iter()
-        .map(|c| screen(ev, c, &r0, excess, opts.screening_step))
-        .collect::<Result<_>>()?;
-    sims += candidates
-        .iter()
-        .map(|c| c.parameters().len() * ev.runs.len())
-        .sum::<usize>();
-    screening.sort_by(|a, b| b.predicted_drop.total_cmp(&a.predicted_drop));
-
-    let groups = ev.groups.clone();
-    let held_out_by = held_out_by(ev);
-    let mut reasons = vec![format!(
-        "baseline: residual {:.2}× the noise (held-out {:.2}×), worst {} at {:.2}×, {} residual samples, n_eff {:.0}",
-        base.train_ratio, base.heldout_ratio, base.worst.0, base.worst.1, base.n, base.n_eff
-    )];
-    let mut diag = Diagnosis {
-        campaign: ev.campaign.campaign.name.clone(),
-        manifest: manifest.display().to_string(),
-        n_runs: ev.runs.len(),
-        groups,
-        held_out_by: held_out_by.into(),
-        screening,
-        refits: Vec::new(),
-        confounded: Vec::new(),
-        verdict: Verdict::NothingMissing,
-        verdict_text: NOTHING_MISSING.into(),
-        reasons: Vec::new(),
-        ladder: vec![base.clone()],
-        simulations: 0,
-        elapsed_s: 0.0,
-    };
-    if base.within_noise {
-        reasons.push(format!(
-            "every run and channel is within {:.0} % of its noise RMS: no term is added",
-            100.0 * opts.noise_tolerance
-        ));
-        diag.reasons = reasons;
-        diag.simulations = sims;
-        diag.elapsed_s = t0.elapsed().as_secs_f64();
-        return Ok(diag);
-    }
-
-    let top: Vec<Effect> = diag
-        .screening
-        .iter()
-        .filter(|s| s.predicted_drop > 0.0)
-        .take(opts.top)
-        .filter_map(|s| {
-            candidates
-                .iter()
-                .find(|c| c.name() == s.effect)
-                .map(|c| (*c).clone())
-        })
-        .collect();
-    let fits: Vec<(ModelScore, LmOutcome, usize)> = top
-        .par_iter()
-        .map(|c| fit_effects(ev, std::slice::from_ref(c), base_fit.rss, opts))
-        .collect::<Result<_>>()?;
-    sims += fits.iter().map(|f| f.2).sum::<usize>();
-    // Confounding: candidates whose fitted model changes (r₁ − r₀) are nearly collinear.
-    let changes: Vec<Vec<f64>> = fits
-        .iter()
-        .map(|f| {
-            f.1.residual
-                .iter()
-                .flatten()
-                .zip(&r0)
-                .map(|(a, b)| a - b)
-                .collect()
-        })
-        .collect();
-    for i in 0..fits.len() {
-        for j in i + 1..fits.len() {
-            let c = correlation(&changes[i], &changes[j]);
-            let useful = |f: &ModelScore| f.rss_train < 0.9 * base_fit.rss;
-            if c.abs() > opts.confounding && useful(&fits[i].0) && useful(&fits[j].0) {
-                diag.confounded.push(Confounding {
-                    a: top[i].name().into(),
-                    b: top[j].name().into(),
-                    correlation: c,
-                });
+    let mut cur = cal.clone();
+    let mut accepted: Vec<ModelScore> = Vec::new();
+    for step in 0..opts.max_effects {
+        let in_model: Vec<&str> = cur.score.effects.iter().map(|e| e.name()).collect();
+        let candidates: Vec<&Effect> = opts
+            .candidates
+            .iter()
+            .filter(|c| !present.contains(&c.name()) && !in_model.contains(&c.name()))
+            .collect();
+        if candidates.is_empty() {
+            break;
+        }
+        stage(
+            ev,
+            &format!(
+                "step {}: screening {} candidates",
+                step + 1,
+                candidates.len()
+            ),
+        );
+        let mut screening: Vec<Screening> = candidates
+            .par_iter()
+            .map(|c| screen(ev, &cur, c, step, opts))
+            .collect::<Result<_>>()?;
+        screening.sort_by(|a, b| b.predicted_drop.total_cmp(&a.predicted_drop));
+        let top: Vec<(Effect, Screening)> = screening
+            .iter()
+            .filter(|s| s.predicted_drop > 0.0)
+            .take(opts.top)
+            .filter_map(|s| {
+                candidates
+                    .iter()
+                    .find(|c| c.name() == s.effect)
+                    .map(|c| ((*c).clone(), s.clone()))
+            })
+            .collect();
+        diag.screening.extend(screening);
+        stage(
+            ev,
+            &format!(
+                "step {}: refitting {}",
+                step + 1,
+                top.iter()
+                    .map(|e| e.0.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        );
+        let mut fits: Vec<Refit> = top
+            .par_iter()
+            .map(|(c, s)| refit(ev, &cur, c, Some(s), base_excess, opts))
+            .collect::<Result<Vec<_>>>()?
+            .into_iter()
+            .flatten()
+            .collect();
+        // Confounding: candidates whose fitted model changes are nearly collinear.
+        let r0 = flat(&cur.fit.residual);
+        let changes: Vec<Vec<f64>> = fits
+            .iter()
+            .map(|f| {
+                flat(&f.current.fit.residual)
+                    .iter()
+                    .zip(&r0)
+                    .map(|(a, b)| a - b)
+                    .collect()
+            })
+            .collect();
+        for i in 0..fits.len() {
+            for j in i + 1..fits.len() {
+                let c = correlation(&changes[i], &changes[j]);
+                let useful = |f: &Refit| f.current.fit.rss < 0.9 * cur.fit.rss;
+                if c.abs() > opts.confounding && useful(&fits[i]) && useful(&fits[j]) {
+                    diag.confounded.push(Confounding {
+                        a: fits[i].name.clone(),
+                        b: fits[j].name.clone(),
+                        correlation: c,
+                    });
+                }
             }
         }
-    }
-    let mut refits: Vec<ModelScore> = fits.into_iter().map(|f| f.0).collect();
-    refits.sort_by(|a, b| a.rss_heldout.total_cmp(&b.rss_heldout));
-    for r in &refits {
-        let params: Vec<String> = r
-            .parameters
-            .iter()
-            .map(|p| {
-                let mut s = format!("{} = {:.4} ± {:.2e} {}", p.name, p.value, p.ci95, p.unit);
-                if !p.identifiable {
-                    s.push_str(" (not identifiable)");
-                }
-                s
-            })
-            .chain(r.correlated_parameters.iter().map(|(a, b, c)| {
-                format!("{a} and {b} correlated (corr {c:.3}): the data fix a combination of them")
-            }))
-            .collect();
-        reasons.push(format!(
-            "{}: held-out residual {:.2}× the noise (train {:.2}×), ΔBIC {:.0}, worst {} at {:.2}×; {}",
-            r.label,
-            r.heldout_ratio,
-            r.train_ratio,
-            r.delta_bic,
-            r.worst.0,
-            r.worst.1,
-            params.join(", ")
-        ));
+        fits.sort_by(|a, b| {
+            a.current
+                .score
+                .rss_heldout
+                .total_cmp(&b.current.score.rss_heldout)
+        });
+        for f in &fits {
+            let r = &f.current.score;
+            let params: Vec<String> = r
+                .parameters
+                .iter()
+                .filter(|p| !p.nuisance)
+                .map(fmt_param)
+                .chain(r.correlated_parameters.iter().filter(|(a, b, _)| !a.starts_with("nuisance.") && !b.starts_with("nuisance.")).map(|(a, b, c)| {
+                    format!("{a} and {b} correlated (corr {c:.3}): the data fix a combination of them")
+                }))
+                .collect();
+            reasons.push(format!(
+                "step {}: {}: held-out {:.2}× the noise (train {:.2}×), held-out statistic {:.0}, ΔBIC {:.0}, explains {:.0} % of the excess; {}",
+                step + 1,
+                r.label,
+                r.heldout_ratio,
+                r.train_ratio,
+                r.heldout_stat,
+                r.delta_bic,
+                100.0 * r.explained_share,
+                params.join(", ")
+            ));
+            reasons.extend(nuisance_confounding(r));
+        }
+        diag.refits
+            .extend(fits.iter().map(|f| f.current.score.clone()));
+        let Some(best) = fits.into_iter().next() else {
+            break;
+        };
+        let b = &best.current.score;
+        let significant = b.heldout_stat < -opts.heldout_threshold;
+        let bic_ok = b.delta_bic < opts.delta_bic_threshold;
+        let material = b.explained_share >= opts.min_share;
+        if significant && bic_ok && material {
+            reasons.push(format!(
+                "step {}: {} accepted: held-out statistic {:.0} < −{:.0}, ΔBIC {:.0} < {:.0}, {:.0} % ≥ {:.0} % of the excess",
+                step + 1,
+                best.name,
+                b.heldout_stat,
+                opts.heldout_threshold,
+                b.delta_bic,
+                opts.delta_bic_threshold,
+                100.0 * b.explained_share,
+                100.0 * opts.min_share
+            ));
+            diag.found_effects.push(best.name.clone());
+            accepted.push(b.clone());
+            diag.ladder.push(b.clone());
+            let done = b.within_noise;
+            cur = best.current;
+            if done {
+                break;
+            }
+        } else {
+            let mut why = Vec::new();
+            if !significant {
+                why.push(format!(
+                    "held-out statistic {:.0} not below −{:.0}",
+                    b.heldout_stat, opts.heldout_threshold
+                ));
+            }
+            if !bic_ok {
+                why.push(format!(
+                    "ΔBIC {:.0} not below {:.0}",
+                    b.delta_bic, opts.delta_bic_threshold
+                ));
+            }
+            if !material {
+                why.push(format!(
+                    "explains {:.0} % of the excess, under {:.0} %",
+                    100.0 * b.explained_share,
+                    100.0 * opts.min_share
+                ));
+            }
+            reasons.push(format!(
+                "step {}: best refit {} not accepted: {}",
+                step + 1,
+                best.name,
+                why.join("; ")
+            ));
+            break;
+        }
     }
     for c in &diag.confounded {
         reasons.push(format!(
@@ -771,75 +1460,63 @@ pub fn diagnose_loaded(
             c.a, c.b, c.correlation
         ));
     }
-    let best = refits.first();
-    match best {
-        Some(b)
-            if b.rss_heldout < base_fit.rss
-                && b.delta_bic < opts.delta_bic_threshold
-                && b.within_noise =>
-        {
-            let name = b
-                .effects
-                .first()
-                .map(|e| e.name())
-                .unwrap_or("")
-                .to_string();
-            let confounded_with: Vec<&str> = diag
-                .confounded
-                .iter()
-                .filter_map(|c| {
-                    if c.a == name {
-                        Some(c.b.as_str())
-                    } else if c.b == name {
-                        Some(c.a.as_str())
-                    } else {
-                        None
-                    }
-                })
-                .collect();
-            diag.verdict_text = format!(
-                "missing: {name} ({}); held-out residual falls from {:.2}× to {:.2}× the noise, ΔBIC {:.0}{}",
-                b.effects.first().map(|e| e.meaning()).unwrap_or(""),
-                base.heldout_ratio,
-                b.heldout_ratio,
-                b.delta_bic,
-                if confounded_with.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (confounded with {})", confounded_with.join(", "))
-                }
-            );
-            diag.verdict = Verdict::Found { effect: name };
+    let last = diag
+        .ladder
+        .last()
+        .cloned()
+        .unwrap_or_else(|| cal.score.clone());
+    diag.calibration = calibration_of(&last, &ev.priors);
+    let where_ = last.location.summary();
+    if accepted.is_empty() {
+        let tried: Vec<String> = diag
+            .screening
+            .iter()
+            .filter(|s| s.step == 0)
+            .map(|s| format!("{} ({:.0} %)", s.effect, 100.0 * s.explained_fraction))
+            .collect();
+        diag.verdict = Verdict::Unexplained;
+        diag.verdict_text = format!(
+            "{UNEXPLAINED}: the residual lives in {where_}; the calibrated model is at {:.2}× the noise and no candidate accounts for it",
+            cal.score.heldout_ratio
+        );
+        reasons.push(format!(
+            "tried (screened share of the excess): {}",
+            tried.join(", ")
+        ));
+    } else {
+        let parts: Vec<String> = diag
+            .found_effects
+            .iter()
+            .zip(&accepted)
+            .map(|(n, m)| {
+                format!(
+                    "{n} (explains {:.0} % of the excess)",
+                    100.0 * m.explained_share
+                )
+            })
+            .collect();
+        let mut text = format!(
+            "{MISSING}: {}; the model is now at {:.2}× the noise",
+            parts.join(", "),
+            last.heldout_ratio
+        );
+        if !last.within_noise {
+            text.push_str(&format!("; what remains lives in {where_}"));
         }
-        _ => {
-            let tried: Vec<String> = diag
-                .screening
-                .iter()
-                .map(|s| format!("{} ({:.0} %)", s.effect, 100.0 * s.explained_fraction))
-                .collect();
-            diag.verdict = Verdict::Unexplained;
-            diag.verdict_text = format!(
-                "{UNEXPLAINED}; tried (predicted share of the excess): {}",
-                tried.join(", ")
-            );
-            if let Some(b) = best {
-                reasons.push(format!(
-                    "best refit {} leaves {:.2}× the noise ({}), ΔBIC {:.0}: not accepted",
-                    b.label, b.worst.1, b.worst.0, b.delta_bic
-                ));
-            }
+        let firsts: Vec<String> = accepted.iter().flat_map(nuisance_confounding).collect();
+        if !firsts.is_empty() {
+            text.push_str(" (confounded with the calibration: see the reasons)");
         }
+        diag.verdict = Verdict::Found {
+            effect: diag.found_effects[0].clone(),
+        };
+        diag.verdict_text = text;
     }
-    diag.ladder.extend(refits.iter().cloned());
-    diag.refits = refits;
-    diag.reasons = reasons;
-    diag.simulations = sims;
-    diag.elapsed_s = t0.elapsed().as_secs_f64();
-    Ok(diag)
+    Ok(finish(diag, reasons))
 }
 
 impl Diagnosis {
-    /// The effect the verdict names, if any.
+    /// The effect the verdict names first, if any.
     pub fn found(&self) -> Option<&str> {
         match &self.verdict {
             Verdict::Found { effect } => Some(effect),
@@ -847,7 +1524,14 @@ impl Diagnosis {
         }
     }
 
-    /// Plain text: verdict, screening table, refits and the ladder.
+    /// The refit of effect `name` at the first ladder step that tried it.
+    pub fn refit_of(&self, name: &str) -> Option<&ModelScore> {
+        self.refits
+            .iter()
+            .find(|m| m.effects.last().map(|e| e.name()) == Some(name))
+    }
+
+    /// Plain text: verdict, calibration, screening table, refits and the ladder.
     pub fn to_text(&self) -> String {
         use std::fmt::Write;
         let mut o = String::new();
@@ -860,20 +1544,38 @@ impl Diagnosis {
         for r in &self.reasons {
             let _ = writeln!(o, "  - {r}");
         }
+        if !self.calibration.is_empty() {
+            let _ = writeln!(
+                o,
+                "calibration (θ: relative change of the nominal, 95 % robust interval):"
+            );
+            for c in &self.calibration {
+                let _ = writeln!(
+                    o,
+                    "  {:<18} {:>+8.2} % ± {:>6.2} %  (prior {:.1} %){}",
+                    c.name,
+                    100.0 * c.theta,
+                    100.0 * c.ci95,
+                    100.0 * c.prior_width,
+                    if c.determined { "" } else { "  the prior's" }
+                );
+            }
+        }
         if !self.screening.is_empty() {
             let _ = writeln!(
                 o,
-                "screening (Gauss–Newton predicted drop of the RSS at the absent values):"
+                "screening (score statistic with the nuisance re-optimized):"
             );
             let _ = writeln!(
                 o,
-                "  {:<22} {:>12} {:>9}  parameters",
-                "effect", "drop", "excess %"
+                "  {:>4} {:<22} {:>12} {:>9}  parameters",
+                "step", "effect", "drop", "excess %"
             );
             for s in &self.screening {
                 let _ = writeln!(
                     o,
-                    "  {:<22} {:>12.1} {:>9.1}  {}",
+                    "  {:>4} {:<22} {:>12.1} {:>9.1}  {}",
+                    s.step + 1,
                     s.effect,
                     s.predicted_drop,
                     100.0 * s.explained_fraction,
@@ -884,25 +1586,43 @@ impl Diagnosis {
         let _ = writeln!(o, "model ladder (residual / noise RMS):");
         let _ = writeln!(
             o,
-            "  {:<28} {:>8} {:>9} {:>9} {:>7}  parameters",
-            "model", "train", "held-out", "ΔBIC", "white"
+            "  {:<34} {:>8} {:>9} {:>9} {:>9} {:>7}  parameters",
+            "model", "train", "held-out", "ΔBIC", "ho-stat", "white"
         );
         for m in &self.ladder {
             let params: Vec<String> = m
                 .parameters
                 .iter()
+                .filter(|p| !p.nuisance)
                 .map(|p| format!("{} = {:.4} ± {:.2e}", p.name, p.value, p.ci95))
                 .collect();
             let _ = writeln!(
                 o,
-                "  {:<28} {:>8.3} {:>9.3} {:>9.0} {:>6.0}%  {}",
+                "  {:<34} {:>8.3} {:>9.3} {:>9.0} {:>9.0} {:>6.0}%  {}",
                 m.label,
                 m.train_ratio,
                 m.heldout_ratio,
                 m.delta_bic,
+                m.heldout_stat,
                 100.0 * m.white_fraction,
                 params.join(", ")
             );
+        }
+        if let Some(m) = self.ladder.last() {
+            let _ = writeln!(o, "where the last model's held-out residual lives:");
+            for (what, v) in [
+                ("channel", &m.location.channels),
+                ("case", &m.location.cases),
+                ("wind", &m.location.winds),
+                ("band", &m.location.bands),
+            ] {
+                let parts: Vec<String> = v
+                    .iter()
+                    .take(4)
+                    .map(|s| format!("{} {:.0} % ({:.2}×)", s.label, 100.0 * s.share, s.ratio))
+                    .collect();
+                let _ = writeln!(o, "  {what:<8} {}", parts.join(", "));
+            }
         }
         let _ = writeln!(
             o,
@@ -913,7 +1633,7 @@ impl Diagnosis {
     }
 }
 
-/// Outputs of the CLI commands.
+/// Outputs and settings of the CLI commands.
 #[derive(Debug, Clone, Default)]
 pub struct CliOutputs {
     /// Write `DIR/diagnosis.json` and `DIR/ladder.html`.
@@ -922,26 +1642,50 @@ pub struct CliOutputs {
     pub rrd: Option<PathBuf>,
     /// Print JSON instead of text.
     pub json: bool,
+    /// Nuisance prior widths `NAME=WIDTH` ([`nuisance::set_prior`]).
+    pub priors: Vec<String>,
+    /// Hide the progress bar.
+    pub quiet: bool,
 }
 
 fn write_outputs(d: &Diagnosis, ev: &Evaluator, out: &CliOutputs) -> Result<()> {
+    let mut wrote = Vec::new();
     if let Some(dir) = &out.report_dir {
         ladder::write_report(d, dir)?;
+        wrote.push(format!(
+            "{} and {}",
+            dir.join("diagnosis.json").display(),
+            dir.join("ladder.html").display()
+        ));
     }
     if let Some(path) = &out.rrd {
         ladder::write_rrd(ev, &d.ladder, path)?;
+        wrote.push(path.display().to_string());
     }
     if out.json {
         println!("{}", serde_json::to_string_pretty(d)?);
     } else {
         print!("{}", d.to_text());
+        if !wrote.is_empty() {
+            println!("wrote {}", wrote.join(", "));
+        }
     }
     Ok(())
 }
 
-/// `flutterlab diagnose <campaign> [--candidate NAME…] [--json] [--report DIR] [--rrd FILE]`.
-pub fn cli_diagnose(manifest: &Path, candidates: &[String], out: &CliOutputs) -> Result<Diagnosis> {
+fn cli_options(out: &CliOutputs) -> Result<DiagnoseOptions> {
     let mut opts = DiagnoseOptions::default();
+    for p in &out.priors {
+        nuisance::set_prior(&mut opts.eval.priors, p)?;
+    }
+    opts.progress = !out.quiet && !out.json;
+    Ok(opts)
+}
+
+/// `flutterlab diagnose <campaign> [--candidate NAME…] [--prior NAME=WIDTH…] [--json]
+/// [--report DIR] [--rrd FILE]`.
+pub fn cli_diagnose(manifest: &Path, candidates: &[String], out: &CliOutputs) -> Result<Diagnosis> {
+    let mut opts = cli_options(out)?;
     if !candidates.is_empty() {
         opts.candidates = candidates
             .iter()
@@ -949,8 +1693,14 @@ pub fn cli_diagnose(manifest: &Path, candidates: &[String], out: &CliOutputs) ->
             .collect::<Result<_>>()?;
     }
     let t0 = Instant::now();
-    let ev = Evaluator::load(manifest, &opts.read, &opts.process)?;
-    let d = diagnose_loaded(&ev, manifest, &opts, t0)?;
+    let mut ev = Evaluator::load(manifest, &opts.read, &opts.process, &opts.eval)?;
+    let pb = opts.progress.then(progress_bar);
+    ev.progress = pb.clone();
+    let d = diagnose_loaded(&ev, manifest, &opts, t0);
+    if let Some(pb) = pb {
+        pb.finish_and_clear();
+    }
+    let d = d?;
     write_outputs(&d, &ev, out)?;
     Ok(d)
 }
@@ -962,14 +1712,17 @@ pub struct FitOutput {
     pub scenario: PathBuf,
     /// A campaign manifest whose runs point at it (beside the original manifest).
     pub manifest: PathBuf,
-    /// The ladder: baseline, then each prefix of the effect list.
+    /// The ladder: nominal and calibrated baselines, then each prefix of the effect list.
     pub ladder: Vec<ModelScore>,
 }
 
-/// Fits `names` jointly on the campaign, writes the scenario extended with the fitted
-/// effects to `out` (default `<manifest dir>/<scenario stem>_fitted.ron`) and a manifest
+/// Fits `names` on the campaign, one after the other, each jointly with the previous ones
+/// and the nuisance (the ladder: calibrated baseline, + the first, + the first two, …), writes
+/// the scenario extended with the fitted effects and the calibrated structure and air
+/// density to `out` (default `<manifest dir>/<scenario stem>_fitted.ron`) and a manifest
 /// `<manifest stem>_fitted.ron` beside the original whose runs point at it, so
-/// `flutterlab compare` on that manifest replays the extended model.
+/// `flutterlab compare` on that manifest replays the extended model. An integer parameter
+/// (the control delay's ticks) is fitted by profile.
 pub fn fit_campaign(
     manifest: &Path,
     names: &[String],
@@ -984,7 +1737,9 @@ pub fn fit_campaign(
         .iter()
         .map(|n| library_effect(n))
         .collect::<Result<_>>()?;
-    let ev = Evaluator::load(manifest, &opts.read, &opts.process)?;
+    let mut ev = Evaluator::load(manifest, &opts.read, &opts.process, &opts.eval)?;
+    let pb = opts.progress.then(progress_bar);
+    ev.progress = pb.clone();
     let mut scen_paths: Vec<PathBuf> = ev
         .campaign
         .runs()
@@ -999,19 +1754,31 @@ pub fn fit_campaign(
             scen_paths.len()
         );
     }
-    let (base, base_fit) = baseline(&ev, opts)?;
-    let mut sims = base_fit.simulations;
-    let mut ladder = vec![base];
-    for k in 1..=effects.len() {
-        let (s, _, n) = fit_effects(&ev, &effects[..k], base_fit.rss, opts)?;
-        sims += n;
-        ladder.push(s);
+    let (nominal, cal) = calibrate(&ev, opts)?;
+    let base_excess = (cal.score.rss_heldout - noise_rss(&ev)).max(0.0);
+    let mut ladder = vec![nominal, cal.score.clone()];
+    let mut cur = cal;
+    for e in &effects {
+        stage(&ev, &format!("fitting {}", e.name()));
+        let r = refit(&ev, &cur, e, None, base_excess, opts)?.ok_or_else(|| {
+            anyhow!(
+                "`{}`: the profile over 0..={} ticks is lowest at 0 ticks: the data want no delay",
+                e.name(),
+                opts.max_delay_ticks
+            )
+        })?;
+        ladder.push(r.current.score.clone());
+        cur = r.current;
     }
-    let fitted = ladder.last().map(|m| m.effects.clone()).unwrap_or_default();
+    if let Some(pb) = pb {
+        pb.finish_and_clear();
+    }
+    let last = ladder.last().cloned().unwrap_or_else(|| cur.score.clone());
     let src = &scen_paths[0];
     let mut scenario: scenarios::schema::Scenario =
         scenarios::load_validated(src, &[]).map_err(|e| anyhow!("{e}"))?;
-    scenario.effects.extend(fitted);
+    scenario.effects.extend(last.effects.iter().cloned());
+    nuisance::apply(&mut scenario, &ev.priors, &last.theta)?;
     let stem = src
         .file_stem()
         .and_then(|s| s.to_str())
@@ -1020,11 +1787,16 @@ pub fn fit_campaign(
     let body = ron::ser::to_string_pretty(&scenario, ron::ser::PrettyConfig::default())
         .context("serializing the fitted scenario")?;
     let names_s = names.join(", ");
+    let cal_s: Vec<String> = calibration_of(&last, &ev.priors)
+        .iter()
+        .map(|c| format!("{} {:+.2} %", c.name, 100.0 * c.theta))
+        .collect();
     std::fs::write(
         &out,
         format!(
-            "// Written by `flutterlab fit` from {} with the fitted effects {names_s}.\n{body}\n",
-            src.display()
+            "// Written by `flutterlab fit` from {} with the fitted effects {names_s}\n// and the calibrated nuisance ({}); the law gain, if calibrated, is not\n// written (each run of the manifest sets its own controller).\n{body}\n",
+            src.display(),
+            cal_s.join(", ")
         ),
     )
     .with_context(|| format!("writing {}", out.display()))?;
@@ -1060,16 +1832,26 @@ pub fn fit_campaign(
         n_runs: ev.runs.len(),
         groups: ev.groups.clone(),
         held_out_by: held_out_by(&ev).into(),
+        nuisance_names: ev
+            .priors
+            .iter()
+            .map(|p| p.kind.name().to_string())
+            .collect(),
+        calibration: calibration_of(&last, &ev.priors),
         screening: Vec::new(),
-        refits: ladder[1..].to_vec(),
+        refits: ladder[2..].to_vec(),
         confounded: Vec::new(),
+        found_effects: names.to_vec(),
         verdict: Verdict::Found {
             effect: names_s.clone(),
         },
-        verdict_text: format!("fitted {names_s}"),
-        reasons: Vec::new(),
+        verdict_text: format!(
+            "fitted {names_s}; the model is at {:.2}× the noise held out",
+            last.heldout_ratio
+        ),
+        reasons: ladder.iter().flat_map(nuisance_confounding).collect(),
         ladder: ladder.clone(),
-        simulations: sims,
+        simulations: ev.simulations(),
         elapsed_s: t0.elapsed().as_secs_f64(),
     };
     Ok((
@@ -1083,14 +1865,16 @@ pub fn fit_campaign(
     ))
 }
 
-/// `flutterlab fit <campaign> --effect NAME… [--out scenario.ron] [--json] [--report DIR]`.
+/// `flutterlab fit <campaign> --effect NAME… [--prior NAME=WIDTH…] [--out scenario.ron]
+/// [--json] [--report DIR]`.
 pub fn cli_fit(
     manifest: &Path,
     names: &[String],
     scenario_out: Option<PathBuf>,
     out: &CliOutputs,
 ) -> Result<FitOutput> {
-    let (o, d, ev) = fit_campaign(manifest, names, scenario_out, &DiagnoseOptions::default())?;
+    let opts = cli_options(out)?;
+    let (o, d, ev) = fit_campaign(manifest, names, scenario_out, &opts)?;
     write_outputs(&d, &ev, out)?;
     if !out.json {
         println!(

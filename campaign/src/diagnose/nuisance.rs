@@ -1,0 +1,324 @@
+//! Calibration nuisance: the rig values a user's baseline never has exactly, fitted before
+//! any effect is ranked (`docs/compare.md`, "Calibrate before diagnosing").
+//!
+//! Each campaign-wide nuisance parameter is a relative change θ of one rig value
+//! (value = nominal × (1 + θ)) with a Gaussian prior θ ~ N(0, w²) whose width w the user
+//! sets (`flutterlab diagnose --prior pitch_frequency=0.02`). The fit adds (θ/w)² to the
+//! residual sum of squares (a prior in the units of the normalized residual), so a value the
+//! data do not determine stays at its nominal and its interval is the prior's.
+//!
+//! Still-air runs fix the structure (the seed's chapter 10 identifies it from still-air
+//! decays); wind runs then carry the aerodynamics. Both enter the same joint fit: the
+//! structure's parameters are determined by every run, the still-air ones included.
+//!
+//! Per run, the lasers' bias and slow drift are not parameters here: they are linear, so
+//! they are profiled out of each deck channel's residual by least squares
+//! ([`analysis::sysid::robust::project_out`], [`super::evaluate`]).
+//!
+//! The law's timing is in whole control ticks (the board's delay line), so it is not a
+//! continuous nuisance: it is the `control_delay` candidate, searched by profile.
+
+use anyhow::{Result, anyhow, bail};
+use controllers::{ControllerConfig, Gain};
+use plant::{Eccentricity, IdentifiedStructure, StructureConfig, StructurePreset};
+use scenarios::schema::Scenario;
+use serde::{Deserialize, Serialize};
+
+/// One uncertain rig value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NuisanceKind {
+    /// Modal mass per unit span m (heave); K and C follow so that ω_h, ζ_h stay.
+    HeaveMass,
+    /// Pitch inertia per unit span I_α; K_α and C_α follow.
+    PitchInertia,
+    /// Heave natural frequency ω_h.
+    HeaveFrequency,
+    /// Pitch natural frequency ω_α.
+    PitchFrequency,
+    /// Heave damping ratio ζ_h.
+    HeaveDamping,
+    /// Pitch damping ratio ζ_α.
+    PitchDamping,
+    /// Roll natural frequency ω_β.
+    RollFrequency,
+    /// Roll damping ratio ζ_β.
+    RollDamping,
+    /// Air density ρ.
+    AirDensity,
+    /// Effective gain of the flap law (every edge law of an amplitude–phase controller).
+    LawGain,
+}
+
+impl NuisanceKind {
+    /// Every kind, in report order.
+    pub const ALL: [NuisanceKind; 10] = [
+        Self::HeaveMass,
+        Self::PitchInertia,
+        Self::HeaveFrequency,
+        Self::PitchFrequency,
+        Self::HeaveDamping,
+        Self::PitchDamping,
+        Self::RollFrequency,
+        Self::RollDamping,
+        Self::AirDensity,
+        Self::LawGain,
+    ];
+
+    /// snake_case name (`--prior NAME=WIDTH`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::HeaveMass => "heave_mass",
+            Self::PitchInertia => "pitch_inertia",
+            Self::HeaveFrequency => "heave_frequency",
+            Self::PitchFrequency => "pitch_frequency",
+            Self::HeaveDamping => "heave_damping",
+            Self::PitchDamping => "pitch_damping",
+            Self::RollFrequency => "roll_frequency",
+            Self::RollDamping => "roll_damping",
+            Self::AirDensity => "air_density",
+            Self::LawGain => "law_gain",
+        }
+    }
+
+    /// The default prior width w of θ (relative): masses, density and gain 5 %,
+    /// frequencies 3 %, damping ratios 50 % (a free-decay ζ is rarely better known).
+    pub fn default_width(self) -> f64 {
+        match self {
+            Self::HeaveMass | Self::PitchInertia | Self::AirDensity | Self::LawGain => 0.05,
+            Self::HeaveFrequency | Self::PitchFrequency | Self::RollFrequency => 0.03,
+            Self::HeaveDamping | Self::PitchDamping | Self::RollDamping => 0.5,
+        }
+    }
+
+    /// Physical bounds of θ: a value stays positive and within a factor the rig allows
+    /// (masses and frequencies ±40 %, damping ratios from 5 % to 5× their nominal).
+    pub fn bounds(self) -> (f64, f64) {
+        match self {
+            Self::HeaveDamping | Self::PitchDamping | Self::RollDamping => (-0.95, 4.0),
+            _ => (-0.4, 0.4),
+        }
+    }
+}
+
+/// A nuisance parameter with its prior width.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Prior {
+    /// What it is.
+    pub kind: NuisanceKind,
+    /// Prior standard deviation of θ (relative, –).
+    pub width: f64,
+}
+
+/// Every kind at its default width.
+pub fn default_priors() -> Vec<Prior> {
+    NuisanceKind::ALL
+        .iter()
+        .map(|&kind| Prior {
+            kind,
+            width: kind.default_width(),
+        })
+        .collect()
+}
+
+/// Sets the width of `NAME=WIDTH` in `priors` (a width of 0 removes the parameter: the
+/// nominal is taken as exact). Errors name the known kinds.
+pub fn set_prior(priors: &mut Vec<Prior>, spec: &str) -> Result<()> {
+    let (name, w) = spec.split_once('=').ok_or_else(|| {
+        anyhow!("--prior `{spec}`: expected NAME=WIDTH, e.g. pitch_frequency=0.02")
+    })?;
+    let kind = NuisanceKind::ALL
+        .iter()
+        .copied()
+        .find(|k| k.name() == name.trim())
+        .ok_or_else(|| {
+            let names: Vec<&str> = NuisanceKind::ALL.iter().map(|k| k.name()).collect();
+            anyhow!(
+                "--prior `{spec}`: no nuisance `{}` (known: {})",
+                name.trim(),
+                names.join(", ")
+            )
+        })?;
+    let width: f64 = w
+        .trim()
+        .parse()
+        .map_err(|_| anyhow!("--prior `{spec}`: width `{}` is not a number", w.trim()))?;
+    if !(width >= 0.0 && width.is_finite()) {
+        bail!("--prior `{spec}`: the width must be finite and ≥ 0");
+    }
+    priors.retain(|p| p.kind != kind);
+    if width > 0.0 {
+        priors.push(Prior { kind, width });
+        priors.sort_by_key(|p| NuisanceKind::ALL.iter().position(|k| *k == p.kind));
+    }
+    Ok(())
+}
+
+/// The structure as identified per-unit-span values, when the scenario's form allows it.
+fn identified(c: &StructureConfig) -> Option<IdentifiedStructure> {
+    match c {
+        StructureConfig::Identified(i) => Some(*i),
+        StructureConfig::Preset(StructurePreset::Table10_2) => {
+            Some(IdentifiedStructure::table_10_2())
+        }
+        StructureConfig::Preset(StructurePreset::Table10_2Eccentric) => Some(IdentifiedStructure {
+            eccentricity: Some(Eccentricity::TABLE_10_2),
+            ..IdentifiedStructure::table_10_2()
+        }),
+        StructureConfig::Preset(StructurePreset::Table14_1) => {
+            Some(IdentifiedStructure::table_14_1())
+        }
+        StructureConfig::Rig(_) | StructureConfig::Preset(StructurePreset::Table5_1) => None,
+    }
+}
+
+/// Whether `kind` can act on `s` (a structural value needs an identified structure or a
+/// preset of one; roll needs a roll DOF; the law gain an amplitude–phase controller).
+pub fn applicable(s: &Scenario, kind: NuisanceKind) -> bool {
+    use NuisanceKind::*;
+    match kind {
+        AirDensity => true,
+        LawGain => matches!(s.controller, ControllerConfig::AmplitudePhase(_)),
+        RollFrequency | RollDamping => {
+            identified(&s.deck.structure).is_some_and(|i| i.roll.is_some())
+        }
+        _ => identified(&s.deck.structure).is_some(),
+    }
+}
+
+/// Applies nuisance values `theta` (relative changes, one per prior) to `s`. A kind that
+/// cannot act on `s` ([`applicable`]) is left alone.
+pub fn apply(s: &mut Scenario, priors: &[Prior], theta: &[f64]) -> Result<()> {
+    if priors.len() != theta.len() {
+        bail!(
+            "{} nuisance values for {} nuisance parameters",
+            theta.len(),
+            priors.len()
+        );
+    }
+    let mut st = identified(&s.deck.structure);
+    let mut structural = false;
+    for (p, &t) in priors.iter().zip(theta) {
+        if t == 0.0 {
+            continue;
+        }
+        let f = 1.0 + t;
+        use NuisanceKind::*;
+        match p.kind {
+            AirDensity => s.deck.aero.air_density_kg_m3 *= f,
+            LawGain => {
+                if let ControllerConfig::AmplitudePhase(c) = &mut s.controller {
+                    for law in [&mut c.leading, &mut c.trailing].into_iter().flatten() {
+                        law.gain = match law.gain {
+                            Gain::RadPerRad(g) => Gain::RadPerRad(g * f),
+                            Gain::RadPerM(g) => Gain::RadPerM(g * f),
+                        };
+                    }
+                }
+            }
+            kind => {
+                let Some(i) = st.as_mut() else { continue };
+                let m = &mut i.modal;
+                match kind {
+                    HeaveMass => m.mass_kg_per_m *= f,
+                    PitchInertia => m.inertia_kg_m2_per_m *= f,
+                    HeaveFrequency => m.omega_h_rad_s *= f,
+                    PitchFrequency => m.omega_a_rad_s *= f,
+                    HeaveDamping => m.zeta_h *= f,
+                    PitchDamping => m.zeta_a *= f,
+                    RollFrequency => {
+                        if let Some(r) = i.roll.as_mut() {
+                            r.omega_b_rad_s *= f;
+                        }
+                    }
+                    RollDamping => {
+                        if let Some(r) = i.roll.as_mut() {
+                            r.zeta_b *= f;
+                        }
+                    }
+                    AirDensity | LawGain => unreachable!(),
+                }
+                structural = true;
+            }
+        }
+    }
+    if structural && let Some(i) = st {
+        s.deck.structure = StructureConfig::Identified(i);
+    }
+    Ok(())
+}
+
+/// A calibrated nuisance value for people.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Calibrated {
+    /// Kind name.
+    pub name: String,
+    /// Fitted θ (relative change of the nominal, –).
+    pub theta: f64,
+    /// Half-width of its 95 % interval (robust, [`super::fit::parameter_stats`]).
+    pub ci95: f64,
+    /// Prior width.
+    pub prior_width: f64,
+    /// The data narrowed the prior (interval below 1.96 × the prior width × 0.9); otherwise
+    /// the value is the prior's.
+    pub determined: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scenario() -> Scenario {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../campaigns/walkthrough/model.ron");
+        scenarios::load_validated(&p, &[]).unwrap()
+    }
+
+    #[test]
+    fn nuisance_values_change_the_structure_they_name() {
+        let s0 = scenario();
+        let base = s0.deck.structure.to_structure().unwrap();
+        let priors = default_priors();
+        let mut theta = vec![0.0; priors.len()];
+        let at = |k: NuisanceKind| priors.iter().position(|p| p.kind == k).unwrap();
+        theta[at(NuisanceKind::HeaveFrequency)] = 0.02;
+        theta[at(NuisanceKind::AirDensity)] = -0.1;
+        let mut s = s0.clone();
+        apply(&mut s, &priors, &theta).unwrap();
+        let st = s.deck.structure.to_structure().unwrap();
+        // K_h = m ω²: 2 % on ω is 4.04 % on K_h; the mass, pitch and eccentricity stay.
+        let r = st.heave_stiffness_n_per_m / base.heave_stiffness_n_per_m;
+        assert!((r - 1.02f64.powi(2)).abs() < 1e-12, "{r}");
+        assert_eq!(st.mass_kg, base.mass_kg);
+        assert_eq!(
+            st.pitch_stiffness_n_m_per_rad,
+            base.pitch_stiffness_n_m_per_rad
+        );
+        assert_eq!(st.eccentricity, base.eccentricity);
+        assert!((s.deck.aero.air_density_kg_m3 - 1.3 * 0.9).abs() < 1e-12);
+        // Zero everywhere is the scenario itself.
+        let mut z = s0.clone();
+        apply(&mut z, &priors, &vec![0.0; priors.len()]).unwrap();
+        assert_eq!(z, s0);
+    }
+
+    #[test]
+    fn priors_are_set_by_name_and_bad_names_are_listed() {
+        let mut p = default_priors();
+        set_prior(&mut p, "pitch_frequency=0.01").unwrap();
+        assert_eq!(
+            p.iter()
+                .find(|x| x.kind == NuisanceKind::PitchFrequency)
+                .unwrap()
+                .width,
+            0.01
+        );
+        set_prior(&mut p, "law_gain=0").unwrap();
+        assert!(p.iter().all(|x| x.kind != NuisanceKind::LawGain));
+        let e = set_prior(&mut p, "pitch_freq=0.01")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("pitch_frequency"), "{e}");
+        assert!(set_prior(&mut p, "air_density=-1").is_err());
+    }
+}
