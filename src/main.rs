@@ -62,6 +62,16 @@ enum Command {
         /// Stream to a running Rerun viewer, e.g. 127.0.0.1:9876.
         #[arg(long, conflicts_with = "spawn")]
         connect: Option<String>,
+        /// Run even when the recording is estimated beyond 2 GB.
+        #[arg(long)]
+        force: bool,
+        /// Exaggerate the deck's motion in the viewer's 3-D view (e.g. 10: a 14 mm heave
+        /// drawn as 140 mm); the plots keep true values.
+        #[arg(long)]
+        scale: Option<f64>,
+        /// No progress bar (it appears on runs that take more than 2 s of wall time).
+        #[arg(long)]
+        quiet: bool,
     },
     /// Identify the structure and the flutter derivatives from a campaign (ch. 10 method).
     Identify {
@@ -144,6 +154,10 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Exit 1 when any point did not converge (by default such points are data, and
+        /// the sweep fails only when a point errs or none converged).
+        #[arg(long)]
+        strict: bool,
     },
     /// Join the shard tables of a sweep, checking that they cover it exactly once.
     SweepMerge {
@@ -223,7 +237,7 @@ enum Command {
 
 #[derive(Subcommand)]
 enum PluginCommand {
-    /// Load a plugin, print its manifest and ABI version, run it for 2 s on the bundled ch. 10 scenario.
+    /// Load a plugin, print its manifest and ABI version, run it for 6 s on the bundled ch. 10 scenario.
     Check {
         /// The plugin's shared library.
         library: PathBuf,
@@ -261,6 +275,58 @@ fn load(path: &Path, set: &[String]) -> Result<(Scenario, String)> {
         scenarios::from_str_validated(&text, &path.display().to_string(), &overrides)
             .map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok((scenario, text))
+}
+
+/// The MCAP magic every recording starts with.
+const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+/// `flutterlab export --csv`: the recording's frames as the rig table, written by the
+/// rig-table writer (time to 1 ns, values to at most 4 decimals, docs/measurements.md).
+/// Refuses a file that is not a recording; says when the recording was cut off. Returns the
+/// lines to print.
+fn export_csv(recording: &Path, out: &Path) -> Result<Vec<String>> {
+    use std::io::Read;
+    let mut magic = [0u8; 8];
+    let mut f = std::fs::File::open(recording)
+        .with_context(|| format!("export: cannot open {}", recording.display()))?;
+    let n = f.read(&mut magic).unwrap_or(0);
+    if n < 8 || &magic != MCAP_MAGIC {
+        anyhow::bail!(
+            "export: {} is not a flutterlab recording (an MCAP file starts with the bytes \\x89MCAP0\\r\\n)",
+            recording.display()
+        );
+    }
+    let rec = recorder::read_recording(recording).map_err(|e| anyhow::anyhow!("export: {e}"))?;
+    if rec.frames.is_empty() {
+        anyhow::bail!(
+            "export: the recording {} holds no frames{}",
+            recording.display(),
+            match &rec.end {
+                recorder::EndOfData::Truncated { reason } => format!(" (it is cut off: {reason})"),
+                recorder::EndOfData::Complete => String::new(),
+            }
+        );
+    }
+    let m = measurements::Measurement::from_frames_named(
+        &rec.frames,
+        rec.header.step_ns,
+        recording,
+        &measurements::ReadOptions::default(),
+    )
+    .map_err(|e| anyhow::anyhow!("export: {e}"))?;
+    measurements::write_rig_csv(out, &m).map_err(|e| anyhow::anyhow!("export: {e}"))?;
+    let last = rec.time_s(rec.frames.last().expect("frames").step);
+    let mut lines = vec![format!(
+        "wrote {} ({} rows, 0 to {last:.3} s)",
+        out.display(),
+        rec.frames.len()
+    )];
+    if let recorder::EndOfData::Truncated { reason } = &rec.end {
+        lines.push(format!(
+            "note: the recording is cut off after t = {last:.3} s ({reason}); the table holds the frames before the cut"
+        ));
+    }
+    Ok(lines)
 }
 
 fn main() -> ExitCode {
@@ -305,6 +371,9 @@ fn real_main() -> Result<ExitCode> {
             rrd,
             spawn,
             connect,
+            force,
+            quiet,
+            scale,
         } => {
             let (s, text) = load(&scenario, &set)?;
             let flag = Arc::new(AtomicBool::new(false));
@@ -320,6 +389,9 @@ fn real_main() -> Result<ExitCode> {
                     .map(viewer::Sink::Save)
                     .or(spawn.then_some(viewer::Sink::Spawn))
                     .or(connect.map(viewer::Sink::Connect)),
+                max_recording_bytes: (!force).then_some(run::DEFAULT_MAX_RECORDING_BYTES),
+                progress: !quiet && !json,
+                viewer_scale: scale,
             };
             let report = run::run(&s, &text, &opts)?;
             if json {
@@ -395,20 +467,34 @@ fn real_main() -> Result<ExitCode> {
             shard,
             no_plots,
             quiet,
+            strict,
         } => {
+            let flag = Arc::new(AtomicBool::new(false));
+            {
+                let f = flag.clone();
+                let _ = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst));
+            }
             let opts = campaign::sweep::SweepOptions {
                 threads,
                 shard: shard
                     .map(|s| campaign::sweep::Shard::parse(&s))
                     .transpose()?,
                 progress: !quiet,
+                interrupt: Some(flag),
+                partial: None,
             };
-            let failed = campaign::sweep::cli_sweep(&sweep, &out, &opts, !no_plots)?;
-            Ok(if failed == 0 {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            })
+            match campaign::sweep::cli_sweep(&sweep, &out, &opts, !no_plots) {
+                Ok(o) => Ok(if o.is_failure(strict) {
+                    ExitCode::from(1)
+                } else {
+                    ExitCode::SUCCESS
+                }),
+                Err(e) if e.downcast_ref::<campaign::sweep::Interrupted>().is_some() => {
+                    eprintln!("flutterlab sweep: {e}");
+                    Ok(ExitCode::from(130))
+                }
+                Err(e) => Err(e),
+            }
         }
         Command::SweepMerge {
             sweep,
@@ -479,8 +565,9 @@ fn real_main() -> Result<ExitCode> {
                 anyhow::bail!("export: choose a format (--csv)");
             }
             let out = output.unwrap_or_else(|| recording.with_extension("csv"));
-            recorder::export_rig_csv(&recording, &out).map_err(|e| anyhow::anyhow!("{e}"))?;
-            eprintln!("wrote {}", out.display());
+            for line in export_csv(&recording, &out)? {
+                eprintln!("{line}");
+            }
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -114,12 +114,97 @@ fn wrong_heave_damping_is_found_in_heave_only() {
     assert_eq!(first.channel.as_deref(), Some("h"));
     assert!(first.sentence.starts_with("heave"), "{}", first.sentence);
     assert!(!first.evidence.is_empty());
-    for f in &report.findings[1..] {
-        assert_eq!(f.channel.as_deref(), Some("alpha"), "{}", f.sentence);
+    // Issue 22: consequences are grouped under their cause, not findings of their own: the
+    // pitch residual the heave error drives peaks at the same frequency, within the
+    // resolution of a 4 s record (0.5 Hz), so it is listed as following heave.
+    let alpha_flagged = report
+        .runs
+        .iter()
+        .any(|r| r.channels.iter().any(|c| c.name == "alpha" && c.flagged));
+    assert_eq!(report.findings.len(), 1, "{:#?}", report.findings);
+    assert_eq!(
+        first.following.contains(&"alpha".to_string()),
+        alpha_flagged
+    );
+    assert!(
+        first.following.iter().all(|c| c == "alpha"),
+        "{:?}",
+        first.following
+    );
+    if alpha_flagged {
         assert!(
-            f.sentence.contains("carried over from heave"),
-            "{}",
-            f.sentence
+            first
+                .evidence
+                .iter()
+                .any(|e| e.contains("carried over from heave")),
+            "{:?}",
+            first.evidence
+        );
+    }
+    // The residual peak is a frequency with its resolution and the mode it sits at, not the
+    // first Welch bin (1.56 Hz).
+    assert!(
+        first.sentence.contains(" Hz (resolution 0.5") && first.sentence.contains(", at the heave"),
+        "{}",
+        first.sentence
+    );
+    assert!(!first.sentence.contains("1.56 Hz"), "{}", first.sentence);
+}
+
+/// Issue 22 (item 1): one noise estimate and one residual definition. On the bundled example
+/// campaign every channel's fit is at most its ceiling, the ×noise ratio is at least 1, and
+/// "at the noise ceiling everywhere" is exactly "every channel with signal within 10 % of
+/// its noise" by `campaign::residual`.
+#[test]
+fn compare_uses_the_shared_residual_definition() {
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/example/campaign.ron");
+    let report = compare::compare(&manifest, &CompareOptions::default()).unwrap();
+    let mut all = true;
+    for r in &report.runs {
+        for c in &r.channels {
+            assert!(
+                c.fit_pct <= c.ceiling_pct + 1e-9,
+                "{} {}: {} > {}",
+                r.id,
+                c.name,
+                c.fit_pct,
+                c.ceiling_pct
+            );
+            assert!(c.residual_rms >= c.noise_rms, "{} {}", r.id, c.name);
+            let ratio = c.residual_rms / c.noise_rms;
+            let at = !c.has_signal || campaign::residual::at_noise_ceiling(ratio);
+            assert_eq!(at, !c.flagged || !c.has_signal, "{} {}", r.id, c.name);
+            all &= at;
+        }
+    }
+    assert_eq!(report.at_ceiling_everywhere, all);
+}
+
+/// Issue 22 (item 1): compare and diagnose give the same verdict on "at the noise ceiling
+/// or not" on every bundled and synthetic campaign. Pending: diagnose (being rewritten on
+/// another branch) must take its noise from `campaign::residual::channel_residual`.
+#[test]
+#[ignore = "enable once diagnose uses campaign::residual (issue 22, item 1)"]
+fn compare_and_diagnose_agree_on_the_noise_ceiling() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut manifests =
+        vec![Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/example/campaign.ron")];
+    for name in ["nominal.ron", "heave_damping.ron"] {
+        let mut spec = synth::load_spec(&spec_path(name)).unwrap();
+        spec.duration_s = 4.0;
+        let d = dir.path().join(name);
+        manifests.push(synth_into(&spec, name, &d).manifest);
+    }
+    for m in manifests {
+        let c = compare::compare(&m, &CompareOptions::default()).unwrap();
+        let d = campaign::diagnose::diagnose(&m, &Default::default()).unwrap();
+        assert_eq!(
+            c.at_ceiling_everywhere,
+            d.verdict_text == campaign::diagnose::NOTHING_MISSING,
+            "{}: compare {} vs diagnose {}",
+            m.display(),
+            c.at_ceiling_everywhere,
+            d.verdict_text
         );
     }
 }

@@ -144,3 +144,30 @@ fn flutter_report_is_the_same_for_any_thread_count() {
     );
     assert_eq!(one, two);
 }
+
+/// Issue 22: a phase "at the flutter frequency" is printed only when there is a flutter
+/// frequency (Table 14.2 with both flaps: none found up to the search limit).
+#[test]
+fn no_flap_phase_is_printed_without_a_flutter_frequency() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join("table14_2_both.ron");
+    let out = Command::new(env!("CARGO_BIN_EXE_flutterlab"))
+        .arg("flutter")
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let none = text.contains("flutter frequency   none found");
+    assert_eq!(
+        none,
+        !text.contains("at the flutter frequency"),
+        "a phase is printed exactly when a flutter frequency is:\n{text}"
+    );
+    let v = flutter_json("table14_2_both.ron", &[]);
+    if v["flutter_frequency_rad_s"].is_null() {
+        assert!(v["phase_leading_deg"].is_null(), "{v}");
+        assert!(v["phase_trailing_deg"].is_null(), "{v}");
+    }
+}

@@ -127,6 +127,7 @@ fn run_to(text: &str, dir: &Path) -> (RunReport, Recording) {
         out_dir: Some(dir.to_path_buf()),
         interrupt: None,
         viewer: None,
+        ..Default::default()
     };
     let report = run::run(&s, text, &opts).unwrap();
     let rec = read_recording(report.recording.as_ref().unwrap()).unwrap();

@@ -61,6 +61,8 @@ fn channel(
             noise_floor: floor,
             peak_hz: flagged.then_some(1.5625),
             peak_over_floor: flagged.then_some(40.0),
+            resolution_hz: flagged.then_some(0.33),
+            peak_mode: None,
         },
         sliding_error: SlidingError {
             window_s: 0.5,
@@ -143,6 +145,9 @@ fn run(id: &str, wind: f64, repeat: u32, op: usize, f_data: f64, flagged_h: bool
                 damping: 0.025,
             }),
             amplitude_dependence: vec![],
+            damping_interval: None,
+            freq_interval_hz: None,
+            note: None,
         }],
         series: RunSeries {
             decimation: 2,
@@ -171,6 +176,7 @@ fn sample_report() -> CompareReport {
         },
         data: None,
         method: "envelope".into(),
+        note: None,
     };
     let operating_points = vec![
         OperatingPoint {
@@ -225,6 +231,7 @@ fn sample_report() -> CompareReport {
             operating_points: vec!["none @ 4.0 m/s".into()],
             evidence: vec!["fit 90.0 % of ceiling 95.0 %".into()],
             score: 5.0,
+            following: Vec::new(),
         }],
         at_ceiling_everywhere: false,
         thresholds: Thresholds {

@@ -38,6 +38,7 @@ fn opts(threads: usize, shard: Option<Shard>) -> SweepOptions {
         threads: Some(threads),
         shard,
         progress: false,
+        ..Default::default()
     }
 }
 
@@ -240,4 +241,96 @@ fn every_bundled_sweep_loads_and_checks_its_axes() {
         n >= 6,
         "the six bundled sweeps (Fig 10.12 a/b, 14.1 a/b, 14.6, 14.7)"
     );
+}
+
+/// Issue 22: Ctrl-C discarded every finished point. Rows go to `<table>.partial` as they
+/// finish; a rerun reuses them (a doctored kept row comes back as written), the completed
+/// table is the same bytes as one run in one go, and an interrupt says what was kept.
+#[test]
+fn an_interrupted_sweep_keeps_its_rows_and_resumes() {
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicBool;
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = LoadedSweep::load(tiny_sweep(dir.path(), "wind.mean_speed.0.speed_mps")).unwrap();
+    let whole = run_sweep(&sweep, &opts(2, None)).unwrap();
+    let partial = dir.path().join("tiny.csv.partial");
+    // An interrupted run that finished rows 0..3, one of them doctored to prove reuse.
+    let mut kept = Table {
+        header: whole.header.clone(),
+        rows: whole.rows[..3].to_vec(),
+    };
+    let pk = kept.column("peak_h_mm").unwrap();
+    kept.rows[1][pk] = "123.456".into();
+    kept.write_csv(&partial).unwrap();
+    // Ctrl-C before anything new runs: the kept rows are counted, nothing is lost.
+    let flag = Arc::new(AtomicBool::new(true));
+    let o = SweepOptions {
+        interrupt: Some(flag.clone()),
+        partial: Some(partial.clone()),
+        ..opts(2, None)
+    };
+    let e = run_sweep(&sweep, &o).unwrap_err();
+    let i = e
+        .downcast_ref::<campaign::sweep::Interrupted>()
+        .expect("an interrupt");
+    assert_eq!((i.kept, i.total), (3, 8), "{e}");
+    assert!(
+        e.to_string()
+            .contains("run the same command again to resume")
+    );
+    assert_eq!(Table::read_csv(&partial).unwrap().rows.len(), 3);
+    // Resume: the five missing rows run, the kept ones are reused.
+    flag.store(false, std::sync::atomic::Ordering::SeqCst);
+    let resumed = run_sweep(&sweep, &o).unwrap();
+    assert_eq!(resumed.rows[1][pk], "123.456", "the kept row is reused");
+    let mut fixed = resumed.clone();
+    fixed.rows[1][pk] = whole.rows[1][pk].clone();
+    assert_eq!(fixed.to_csv().unwrap(), whole.to_csv().unwrap());
+    assert_eq!(
+        Table::read_csv(&partial).unwrap().rows.len(),
+        8,
+        "every row kept"
+    );
+}
+
+/// Issue 22: `sweep --out /proc/x` failed after computing everything, without the path;
+/// non-converged points made the bundled Fig 10.12/14.1 sweeps always exit 1.
+#[test]
+fn outputs_are_checked_first_and_non_converged_points_are_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = tiny_sweep(dir.path(), "wind.mean_speed.0.speed_mps");
+    let t0 = std::time::Instant::now();
+    let o = Command::new(env!("CARGO_BIN_EXE_flutterlab"))
+        .args([
+            "sweep",
+            p.to_str().unwrap(),
+            "--out",
+            "/proc/flutterlab/x",
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("/proc/flutterlab/x"), "{err}");
+    assert!(t0.elapsed().as_secs_f64() < 5.0, "checked before the work");
+    // The exit rule on tables with every kind of row.
+    use campaign::sweep::SweepOutcome;
+    let t = |statuses: &[&str]| Table {
+        header: vec!["point".into(), "status".into()],
+        rows: statuses
+            .iter()
+            .enumerate()
+            .map(|(k, s)| vec![k.to_string(), s.to_string()])
+            .collect(),
+    };
+    let mixed = SweepOutcome::of(&t(&["ok", "not_converged: delay phase did not converge"]));
+    assert_eq!((mixed.ok, mixed.not_converged, mixed.failed), (1, 1, 0));
+    assert!(!mixed.is_failure(false));
+    assert!(mixed.is_failure(true), "--strict");
+    assert!(
+        SweepOutcome::of(&t(&["not_converged: x"])).is_failure(false),
+        "none converged"
+    );
+    assert!(SweepOutcome::of(&t(&["ok", "error: x"])).is_failure(false));
 }

@@ -15,13 +15,24 @@
 //!    period is the least-squares slope of the extremum times against their index, giving
 //!    the damped frequency f_d; ζ = −σ / √(σ² + ω_d²) (the seed's Fig 14.5 pitch damping).
 //!    Verdict: |ζ| ≤ `neutral_damping_ratio` → Neutral, σ < 0 → Decaying, else Fluttering.
+//!    The standard error of σ (from the scatter of ln p_k about the line) gives the
+//!    interval σ ± 2 SE and the matching ζ interval; a σ whose interval contains 0 while
+//!    |ζ| is beyond the neutral band is *undetermined* (the record cannot tell growth from
+//!    decay).
 //! 4. Otherwise the motion is monotonic: x = c + a e^{λ t} is fitted by variable projection
 //!    (a grid then golden-section search over λ, c and a by linear least squares).
 //!    λ > `neutral_rate_1_s` with the departure growing → Diverging, λ < −`neutral_rate_1_s`
 //!    → Decaying, else Neutral.
 //!
-//! The run's verdict is the worst over the non-quiet DOFs (Diverging > Fluttering > Neutral
-//! > Decaying); a run with all DOFs quiet is Neutral.
+//! 5. A record must hold `min_cycles` cycles of the slowest oscillation it may contain: the
+//!    DOF's own damped frequency and, when given, `lowest_mode_hz` (the structure's lowest
+//!    natural frequency: a record shorter than a few of its periods cannot tell a slow
+//!    oscillation from a departure). A shorter record gets the verdict *undetermined* and
+//!    the reason ("record too short (3.8 cycles of the 1.87 Hz mode, needs 6)").
+//!
+//! The run's verdict is the worst determined growth over the non-quiet DOFs (Diverging >
+//! Fluttering); otherwise undetermined if any non-quiet DOF is, else the worst of the rest
+//! (Neutral > Decaying); a run with all DOFs quiet is Neutral.
 
 use serde::{Deserialize, Serialize};
 
@@ -31,6 +42,9 @@ use crate::error::{AnalysisError, Result, finite, positive};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
+    /// The record cannot support a verdict (too short for its slowest mode, or a growth
+    /// rate not distinguishable from zero); the analysis says why.
+    Undetermined,
     /// Oscillation or departure dies out.
     Decaying,
     /// Constant amplitude (within tolerance), or no motion at all.
@@ -55,6 +69,22 @@ pub struct DofOptions {
     pub neutral_damping_ratio: f64,
     /// |λ| up to which a monotonic motion counts as neutral, 1/s.
     pub neutral_rate_1_s: f64,
+    /// Cycles of the slowest oscillation (the DOF's own, or `lowest_mode_hz`) a record needs
+    /// for a verdict.
+    #[serde(default = "default_min_cycles")]
+    pub min_cycles: f64,
+    /// Lowest natural frequency the signal may carry, Hz (e.g. the structure's lowest mode);
+    /// `None`: only the DOF's own oscillation sets the needed length.
+    #[serde(default)]
+    pub lowest_mode_hz: Option<f64>,
+}
+
+/// Default [`DofOptions::min_cycles`]: 6 cycles give 11 peak-to-peak amplitudes for the
+/// envelope slope, and span more than the initial transient of a release.
+pub const DEFAULT_MIN_CYCLES: f64 = 6.0;
+
+fn default_min_cycles() -> f64 {
+    DEFAULT_MIN_CYCLES
 }
 
 impl DofOptions {
@@ -66,7 +96,15 @@ impl DofOptions {
             min_extrema: 4,
             neutral_damping_ratio: 5e-4,
             neutral_rate_1_s: 1e-3,
+            min_cycles: DEFAULT_MIN_CYCLES,
+            lowest_mode_hz: None,
         }
+    }
+
+    /// These options with the lowest natural frequency the signal may carry, Hz.
+    pub fn with_lowest_mode_hz(mut self, f_hz: Option<f64>) -> Self {
+        self.lowest_mode_hz = f_hz.filter(|f| f.is_finite() && *f > 0.0);
+        self
     }
 }
 
@@ -80,6 +118,18 @@ pub struct ClassifyOptions {
     pub alpha: DofOptions,
     /// Roll (signal in rad).
     pub beta: DofOptions,
+}
+
+impl ClassifyOptions {
+    /// The defaults with the structure's lowest natural frequency (Hz) on every DOF.
+    pub fn with_lowest_mode_hz(f_hz: Option<f64>) -> Self {
+        let d = Self::default();
+        Self {
+            h: d.h.with_lowest_mode_hz(f_hz),
+            alpha: d.alpha.with_lowest_mode_hz(f_hz),
+            beta: d.beta.with_lowest_mode_hz(f_hz),
+        }
+    }
 }
 
 impl Default for ClassifyOptions {
@@ -115,6 +165,18 @@ pub struct DofAnalysis {
     pub frequency_hz: Option<f64>,
     /// Damping ratio ζ = −σ / √(σ² + ω_d²) of the oscillation.
     pub damping_ratio: Option<f64>,
+    /// Standard error of σ from the envelope fit, 1/s (oscillatory DOFs with ≥ 3 amplitudes).
+    #[serde(default)]
+    pub growth_rate_se_1_s: Option<f64>,
+    /// ζ at σ ∓ 2 SE: the interval the record supports, (low, high).
+    #[serde(default)]
+    pub damping_ratio_interval: Option<(f64, f64)>,
+    /// Standard error of the damped frequency, Hz (scatter of the extremum times).
+    #[serde(default)]
+    pub frequency_se_hz: Option<f64>,
+    /// Why the verdict is [`Verdict::Undetermined`].
+    #[serde(default)]
+    pub undetermined: Option<String>,
     /// The verdict.
     pub verdict: Verdict,
 }
@@ -128,8 +190,11 @@ pub struct RunClassification {
     pub alpha: DofAnalysis,
     /// Roll.
     pub beta: DofAnalysis,
-    /// Worst verdict over the non-quiet DOFs.
+    /// The run's verdict (module documentation).
     pub verdict: Verdict,
+    /// Why the verdict is [`Verdict::Undetermined`] (the first undetermined DOF's reason).
+    #[serde(default)]
+    pub undetermined: Option<String>,
 }
 
 /// Classifies the heave, pitch and roll series of a run (same sampling, every `dt_s`).
@@ -143,17 +208,71 @@ pub fn classify_run(
     let h = analyze_dof(h_m, dt_s, &opts.h)?;
     let alpha = analyze_dof(alpha_rad, dt_s, &opts.alpha)?;
     let beta = analyze_dof(beta_rad, dt_s, &opts.beta)?;
-    let verdict = [&h, &alpha, &beta]
+    let moving: Vec<(&str, &DofAnalysis)> = [("heave", &h), ("pitch", &alpha), ("roll", &beta)]
+        .into_iter()
+        .filter(|(_, d)| !d.quiet)
+        .collect();
+    let worst = moving.iter().map(|(_, d)| d.verdict).max();
+    let open = moving
         .iter()
-        .filter(|d| !d.quiet)
-        .map(|d| d.verdict)
-        .max()
-        .unwrap_or(Verdict::Neutral);
+        .find(|(_, d)| d.verdict == Verdict::Undetermined);
+    let (verdict, undetermined) = match (worst, open) {
+        (Some(v), _) if v >= Verdict::Fluttering => (v, None),
+        (_, Some((name, d))) => {
+            let why = d.undetermined.as_deref().unwrap_or("undetermined");
+            // The record's length is the run's; a growth rate is one DOF's.
+            let why = if why.starts_with("record too short") {
+                why.to_string()
+            } else {
+                format!("{name} {why}")
+            };
+            (Verdict::Undetermined, Some(why))
+        }
+        (Some(v), None) => (v, None),
+        (None, None) => (Verdict::Neutral, None),
+    };
     Ok(RunClassification {
         h,
         alpha,
         beta,
         verdict,
+        undetermined,
+    })
+}
+
+/// Least-squares slope of y against x and its standard error (`None` with fewer than 3
+/// points).
+fn line_fit_se(x: &[f64], y: &[f64]) -> (f64, Option<f64>) {
+    let (slope, icpt) = line_fit(x, y);
+    let n = x.len();
+    if n < 3 {
+        return (slope, None);
+    }
+    let mx = x.iter().sum::<f64>() / n as f64;
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    let rss: f64 = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| {
+            let r = b - (icpt + slope * a);
+            r * r
+        })
+        .sum();
+    (slope, Some((rss / (n - 2) as f64 / sxx).sqrt()))
+}
+
+/// ζ = −σ / √(σ² + ω_d²).
+fn zeta_of(sigma: f64, wd: f64) -> f64 {
+    -sigma / (sigma * sigma + wd * wd).sqrt()
+}
+
+/// "record too short (…)" when `duration_s` holds fewer than `min_cycles` periods of `f_hz`.
+fn too_short(duration_s: f64, f_hz: f64, min_cycles: f64, what: &str) -> Option<String> {
+    let cycles = duration_s * f_hz;
+    (cycles < min_cycles).then(|| {
+        format!(
+            "record too short ({cycles:.1} cycles of the {f_hz:.2} Hz {what}, needs {min_cycles:.0})"
+        )
     })
 }
 
@@ -255,8 +374,13 @@ pub fn analyze_dof(x: &[f64], dt_s: f64, opts: &DofOptions) -> Result<DofAnalysi
         growth_rate_1_s: None,
         frequency_hz: None,
         damping_ratio: None,
+        growth_rate_se_1_s: None,
+        damping_ratio_interval: None,
+        frequency_se_hz: None,
+        undetermined: None,
         verdict: Verdict::Neutral,
     };
+    let duration_s = (x.len() - 1) as f64 * dt_s;
     let departure = x.iter().fold(0.0f64, |m, v| m.max((v - x[0]).abs()));
     if peak_excursion <= opts.noise_floor && departure <= opts.noise_floor {
         out.quiet = true;
@@ -276,24 +400,57 @@ pub fn analyze_dof(x: &[f64], dt_s: f64, opts: &DofOptions) -> Result<DofAnalysi
                 lp.push(p.ln());
             }
         }
-        let (sigma, _) = line_fit(&tm, &lp);
+        let (sigma, sigma_se) = line_fit_se(&tm, &lp);
         let idx: Vec<f64> = (0..ext.len()).map(|k| k as f64).collect();
         let times: Vec<f64> = ext.iter().map(|e| e.0).collect();
-        let (half_period, _) = line_fit(&idx, &times);
+        let (half_period, half_period_se) = line_fit_se(&idx, &times);
         let f = 1.0 / (2.0 * half_period);
         let wd = std::f64::consts::TAU * f;
-        let zeta = -sigma / (sigma * sigma + wd * wd).sqrt();
+        let zeta = zeta_of(sigma, wd);
         out.oscillatory = true;
         out.growth_rate_1_s = Some(sigma);
         out.frequency_hz = Some(f);
         out.damping_ratio = Some(zeta);
-        out.verdict = if zeta.abs() <= opts.neutral_damping_ratio {
+        out.growth_rate_se_1_s = sigma_se;
+        out.frequency_se_hz = half_period_se.map(|se| f * se / half_period);
+        out.damping_ratio_interval = sigma_se.map(|se| {
+            let (a, b) = (zeta_of(sigma + 2.0 * se, wd), zeta_of(sigma - 2.0 * se, wd));
+            (a.min(b), a.max(b))
+        });
+        let f_slowest = opts.lowest_mode_hz.map_or(f, |l| l.min(f));
+        let what = if opts.lowest_mode_hz.is_some_and(|l| l < f) {
+            "lowest mode"
+        } else {
+            "oscillation"
+        };
+        out.undetermined = too_short(duration_s, f_slowest, opts.min_cycles, what);
+        out.verdict = if out.undetermined.is_some() {
+            Verdict::Undetermined
+        } else if zeta.abs() <= opts.neutral_damping_ratio {
             Verdict::Neutral
+        } else if let Some(se) = sigma_se.filter(|se| sigma.abs() <= 2.0 * se) {
+            out.undetermined = Some(format!(
+                "growth rate {sigma:.3} ± {:.3} 1/s (2 standard errors) does not exclude 0",
+                2.0 * se
+            ));
+            Verdict::Undetermined
         } else if sigma < 0.0 {
             Verdict::Decaying
         } else {
             Verdict::Fluttering
         };
+        return Ok(out);
+    }
+    // A monotonic motion in a record shorter than a few periods of the lowest mode may be
+    // the start of a slow oscillation.
+    if let Some(reason) = opts
+        .lowest_mode_hz
+        .and_then(|l| too_short(duration_s, l, opts.min_cycles, "lowest mode"))
+    {
+        out.undetermined = Some(reason);
+        out.verdict = Verdict::Undetermined;
+        let (lambda, _) = fit_exponential(x, dt_s);
+        out.growth_rate_1_s = Some(lambda);
         return Ok(out);
     }
     let (lambda, c) = fit_exponential(x, dt_s);

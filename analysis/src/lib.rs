@@ -4,7 +4,8 @@
 //! - [`metrics`]: the seed's flap cost C_f, deck costs C_h, C_α, C_β, benefit B_X and the
 //!   performance indices P1, P2 (Eq 13.3–13.5) over a window (6 s, n = 1200 at 200 Hz).
 //! - [`classify_run`] / [`analyze_dof`]: peak amplitudes, envelope growth rate, dominant
-//!   frequency, damping ratio and a verdict (decaying, neutral, fluttering, diverging).
+//!   frequency, damping ratio and a verdict (decaying, neutral, fluttering, diverging, or
+//!   undetermined with the reason when the record cannot tell).
 //! - [`filter`]: the seed's velocity estimation (differentiation and a 3rd-order Butterworth
 //!   low-pass, W_n = 0.0742) and bias removal, for positions measured like the rig's.
 //! - [`sysid`]: fit %, noise floor, Welch PSD, ERA and envelope modal identification,
@@ -18,8 +19,8 @@ mod metrics;
 pub mod sysid;
 
 pub use classify::{
-    ClassifyOptions, DofAnalysis, DofOptions, RunClassification, Verdict, analyze_dof,
-    classify_run, half_wave_extrema,
+    ClassifyOptions, DEFAULT_MIN_CYCLES, DofAnalysis, DofOptions, RunClassification, Verdict,
+    analyze_dof, classify_run, half_wave_extrema,
 };
 pub use error::{AnalysisError, Result};
 pub use metrics::{

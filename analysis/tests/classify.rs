@@ -148,3 +148,87 @@ fn coupled_two_mode_response_reports_the_dominant_mode() {
     assert_relative_eq!(d.frequency_hz.unwrap(), 1.74, max_relative = 0.01);
     assert_relative_eq!(d.growth_rate_1_s.unwrap(), -0.04, epsilon = 0.015);
 }
+
+/// Issue 22: a record shorter than `min_cycles` periods of the lowest mode gets no verdict,
+/// and says why; the same signal, long enough, gets its verdict.
+#[test]
+fn a_record_too_short_for_its_lowest_mode_is_undetermined() {
+    // A slowly decaying 1.9 Hz pitch oscillation (ζ = 0.01), lowest mode 1.87 Hz.
+    let (f, z) = (1.9f64, 0.01f64);
+    let sigma = -z * TAU * f;
+    let o = opts().with_lowest_mode_hz(Some(1.87));
+    let short = damped(400, 1e-3, sigma, f, 0.4, 0.0); // 2 s: 3.7 cycles of 1.87 Hz
+    let d = analyze_dof(&short, DT, &o).unwrap();
+    assert_eq!(d.verdict, Verdict::Undetermined, "{d:?}");
+    let why = d.undetermined.as_deref().unwrap();
+    assert!(why.starts_with("record too short (3.7 cycles"), "{why}");
+    assert!(why.contains("1.87 Hz") && why.contains("needs 6"), "{why}");
+    let long = damped(1600, 1e-3, sigma, f, 0.4, 0.0); // 8 s: 15 cycles
+    let d = analyze_dof(&long, DT, &o).unwrap();
+    assert_eq!(d.verdict, Verdict::Decaying, "{d:?}");
+    assert!(d.undetermined.is_none());
+    // Its ζ interval holds the true value.
+    let (lo, hi) = d.damping_ratio_interval.unwrap();
+    assert!(lo <= z && z <= hi, "{lo} {hi}");
+}
+
+/// Issue 22: half a cycle of a 1.9 Hz mode (a run cut at 0.25 s) looks like a monotonic
+/// departure; it is not static divergence.
+#[test]
+fn a_cut_record_is_not_divergence() {
+    let x = damped(50, 1e-3, 0.0, 1.9, 0.0, 0.0); // 0.25 s of cos: a monotonic fall
+    let plain = analyze_dof(&x, DT, &opts()).unwrap();
+    assert_ne!(plain.verdict, Verdict::Undetermined, "{plain:?}");
+    let d = analyze_dof(&x, DT, &opts().with_lowest_mode_hz(Some(1.87))).unwrap();
+    assert_eq!(d.verdict, Verdict::Undetermined, "{d:?}");
+    let r = classify_run(
+        &x,
+        &x,
+        &x,
+        DT,
+        &ClassifyOptions::with_lowest_mode_hz(Some(1.87)),
+    )
+    .unwrap();
+    assert_eq!(r.verdict, Verdict::Undetermined);
+    assert!(
+        r.undetermined
+            .as_deref()
+            .unwrap()
+            .contains("record too short"),
+        "{r:?}"
+    );
+}
+
+/// Issue 22: a growth rate the record cannot tell from zero (noise on the envelope) is
+/// undetermined, with the interval; a clear one keeps its verdict.
+#[test]
+fn a_growth_rate_within_its_error_is_undetermined() {
+    let mut seed = 99u64;
+    let mut noise = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 6e-4
+    };
+    let mut noisy = |sigma: f64| -> Vec<f64> {
+        damped(1200, 1e-3, sigma, 1.9, 0.0, 0.0)
+            .into_iter()
+            .map(|v| v + noise())
+            .collect()
+    };
+    let o = DofOptions::with_noise_floor(1e-4);
+    // σ = 0.01 1/s (ζ = −8e-4, outside the neutral band) under ±0.3 mm of noise.
+    let d = analyze_dof(&noisy(0.01), DT, &o).unwrap();
+    assert_eq!(d.verdict, Verdict::Undetermined, "{d:?}");
+    assert!(
+        d.undetermined
+            .as_deref()
+            .unwrap()
+            .contains("does not exclude 0")
+    );
+    let (lo, hi) = d.damping_ratio_interval.unwrap();
+    assert!(lo < 0.0 && hi > 0.0, "{lo} {hi}");
+    // σ = 0.3 1/s under the same noise: flutter.
+    let d = analyze_dof(&noisy(0.3), DT, &o).unwrap();
+    assert_eq!(d.verdict, Verdict::Fluttering, "{d:?}");
+}

@@ -134,7 +134,8 @@ pub struct ChannelComparison {
     pub ceiling_pct: f64,
     /// RMS of the residual y − ŷ, channel units.
     pub residual_rms: f64,
-    /// Noise RMS of the measured channel, channel units, estimated from the data alone.
+    /// Noise RMS of the channel, channel units: [`crate::residual`]'s estimate from the
+    /// residual's band above 25 Hz (at most the residual RMS), shared with diagnose.
     pub noise_rms: f64,
     /// Standard deviation of the measured channel, channel units.
     pub signal_std: f64,
@@ -197,6 +198,12 @@ pub struct ResidualSpectrum {
     pub peak_hz: Option<f64>,
     /// That peak's height over the floor (ratio).
     pub peak_over_floor: Option<f64>,
+    /// The record's frequency resolution at the peak, Hz (2 / T).
+    #[serde(default)]
+    pub resolution_hz: Option<f64>,
+    /// The nearest identified mode (name, Hz) within the resolution.
+    #[serde(default)]
+    pub peak_mode: Option<(String, f64)>,
 }
 
 /// Sliding-window RMS of a residual.
@@ -238,6 +245,42 @@ pub struct ModeEstimate {
     /// Amplitude dependence from the Hilbert envelope: (amplitude, frequency, damping) for the
     /// data, channel units / Hz / fraction.
     pub amplitude_dependence: Vec<AmplitudePoint>,
+    /// The data's damping ratio ± 2 standard errors, from the scatter of the 1 s envelope
+    /// windows (every other one: they overlap by half); null with fewer than three.
+    #[serde(default)]
+    pub damping_interval: Option<(f64, f64)>,
+    /// The data's frequency ± 2 standard errors, Hz (as `damping_interval`).
+    #[serde(default)]
+    pub freq_interval_hz: Option<(f64, f64)>,
+    /// Why the estimate is not to be trusted (null: nothing known against it).
+    #[serde(default)]
+    pub note: Option<String>,
+}
+
+/// ± 2 standard errors of the mean of `v` (independent values), as (low, high) around
+/// `centre`; `None` with fewer than three values.
+fn two_se_interval(centre: f64, v: &[f64]) -> Option<(f64, f64)> {
+    let v: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.len() < 3 {
+        return None;
+    }
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let se = sd / n.sqrt();
+    Some((centre - 2.0 * se, centre + 2.0 * se))
+}
+
+/// Fill the intervals of a run's mode estimates from the scatter of their envelope windows.
+fn qualify_modes(est: &mut [ModeEstimate]) {
+    for m in est.iter_mut() {
+        let Some(d) = m.data else { continue };
+        let every_other: Vec<&AmplitudePoint> = m.amplitude_dependence.iter().step_by(2).collect();
+        let z: Vec<f64> = every_other.iter().map(|p| p.damping).collect();
+        let f: Vec<f64> = every_other.iter().map(|p| p.freq_hz).collect();
+        m.damping_interval = two_se_interval(d.damping, &z);
+        m.freq_interval_hz = two_se_interval(d.freq_hz, &f);
+    }
 }
 
 /// Frequency and damping.
@@ -287,6 +330,11 @@ pub struct ModeComparison {
     pub data: Option<Modal>,
     /// How: `envelope`, `era`, `envelope+era` (runs differ) or `none` (not found).
     pub method: String,
+    /// "not resolvable in this record: …" when another model mode at this wind speed lies
+    /// within the record's resolution 2 / T (the band-pass then holds both and their beat
+    /// reads as damping); null otherwise.
+    #[serde(default)]
+    pub note: Option<String>,
 }
 
 /// Channels × operating points fit map (medians over repeats).
@@ -336,6 +384,10 @@ pub struct Finding {
     pub evidence: Vec<String>,
     /// Ranking score (ceiling − fit, summed over the operating points), percent points.
     pub score: f64,
+    /// Channels whose failure follows this one (their residual peaks at the same
+    /// frequency, within the resolution): consequences grouped under their cause.
+    #[serde(default)]
+    pub following: Vec<String>,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -344,7 +396,7 @@ pub struct Finding {
 
 use std::path::{Path, PathBuf};
 
-use analysis::sysid::{self, fit_percent, median, noise_ceiling_percent, rms};
+use analysis::sysid::{self, median, rms};
 use anyhow::{Context, Result, anyhow};
 use measurements::campaign::{CaseInput, ControlCase};
 use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
@@ -357,26 +409,18 @@ use scenarios::schema::Scenario;
 use crate::synth::channels_of;
 use rig::flutter_analysis::{self, FlutterMethod};
 
-/// Lower edge of the band the white-noise floor is estimated in, Hz: the deck's modes and
-/// the flap motion are below 10 Hz; 25 Hz leaves the filter and alias region of the rig
-/// (200 Hz sampling) with 3/4 of the band for the estimate.
-pub const NOISE_BAND_MIN_HZ: f64 = 25.0;
+pub use crate::residual::{NOISE_BAND_MIN_HZ, PEAK_BAND_HZ, PEAK_OVER_FLOOR};
 /// Sliding-error window, s.
 pub const SLIDING_WINDOW_S: f64 = 0.5;
 /// Largest lag of the residual–flap cross-correlation, s.
 pub const XCORR_MAX_LAG_S: f64 = 0.5;
-/// A residual spectral peak counts when it is this many times the noise floor (a Welch
-/// estimate with ≥ 8 averaged segments exceeds 4× its mean by chance with p < 1e-4).
-pub const PEAK_OVER_FLOOR: f64 = 4.0;
-/// Band searched for residual peaks, Hz.
-pub const PEAK_BAND_HZ: (f64, f64) = (0.2, 20.0);
 
 impl Default for Thresholds {
     fn default() -> Self {
         Self {
-            residual_over_noise: 0.10,
+            residual_over_noise: crate::residual::CEILING_TOLERANCE,
             ljung_box_alpha: 0.01,
-            min_signal_to_noise: 3.0,
+            min_signal_to_noise: crate::residual::MIN_SIGNAL_TO_NOISE,
         }
     }
 }
@@ -442,6 +486,42 @@ pub fn case_label(c: &ControlCase) -> String {
         ControlCase::Leading(l) => law("leading", l),
         ControlCase::Trailing(l) => law("trailing", l),
         ControlCase::Both(l) => law("both", l),
+    }
+}
+
+/// The control case of a run as a label, naming the scenario's own controller when the
+/// manifest keeps it (`plugin decentralized`, `scenario AmplitudePhase`) instead of merging
+/// every such run into one case "scenario".
+pub fn run_case_label(c: &ControlCase, s: &Scenario) -> String {
+    fn of(cfg: &controllers::ControllerConfig) -> String {
+        use controllers::ControllerConfig as C;
+        match cfg {
+            C::Plugin(p) => {
+                let stem = p
+                    .library
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().to_string())
+                    .unwrap_or_default();
+                format!("plugin {}", stem.trim_start_matches("lib"))
+            }
+            C::Triggered(t) => of(&t.inner),
+            C::Fixed(f) if f.angles_deg.iter().all(|a| *a == 0.0) => "none".into(),
+            other => {
+                let text = ron::to_string(other).unwrap_or_default();
+                let name: String = text
+                    .chars()
+                    .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+                    .collect();
+                format!(
+                    "scenario {}",
+                    if name.is_empty() { "controller" } else { &name }
+                )
+            }
+        }
+    }
+    match c {
+        ControlCase::Scenario => of(&s.controller),
+        other => case_label(other),
     }
 }
 
@@ -635,14 +715,18 @@ fn compare_run(
             .map(|k| ym[k][off..off + n].iter().step_by(dec).copied().collect())
             .collect(),
     };
-    let modes = run_modes(&a, &channels);
+    let mut modes = run_modes(&a, &channels);
+    let mut channels = channels;
+    let named = named_modes(&s, &modes);
+    name_peaks(&mut channels, &named);
+    qualify_modes(&mut modes);
     Ok((
         RunComparison {
             id: run.id.clone(),
             data: run.data.display().to_string(),
             model: s.name.clone(),
             wind_mps: run.wind_mps,
-            control: case_label(&run.control),
+            control: run_case_label(&run.control, &s),
             repeat: run.repeat,
             operating_point: 0,
             n_samples: n,
@@ -673,22 +757,9 @@ fn channel_comparison(
 ) -> Result<ChannelComparison> {
     let n = y.len();
     let resid: Vec<f64> = y.iter().zip(yhat).map(|(a, b)| a - b).collect();
-    let residual_rms = rms(&resid);
-    let mean = y.iter().sum::<f64>() / n as f64;
-    let signal_std = (y.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
-    let noise_rms = sysid::estimate_noise_rms(y, dt, NOISE_BAND_MIN_HZ)
-        .map_err(|e| anyhow!("{name}: noise estimate: {e}"))?;
-    let (fit_pct, ceiling_pct) = if signal_std > 0.0 {
-        (
-            fit_percent(y, yhat).map_err(|e| anyhow!("{name}: {e}"))?,
-            noise_ceiling_percent(y, noise_rms).map_err(|e| anyhow!("{name}: {e}"))?,
-        )
-    } else {
-        // A constant channel: the fit is undefined; 100 % when the model matches it.
-        let f = if residual_rms == 0.0 { 100.0 } else { 0.0 };
-        (f, 100.0)
-    };
-    let has_signal = signal_std > th.min_signal_to_noise * noise_rms;
+    let cr = crate::residual::channel_residual(name, y, yhat, dt, th.min_signal_to_noise)?;
+    let (residual_rms, noise_rms, signal_std) = (cr.residual_rms, cr.noise_rms, cr.signal_std);
+    let (fit_pct, ceiling_pct, has_signal) = (cr.fit_pct, cr.ceiling_pct, cr.has_signal);
     let lb = sysid::residual::ljung_box(&resid, sysid::residual::default_lags(n), 0)
         .map_err(|e| anyhow!("{name}: Ljung–Box: {e}"))?;
     let ljung_box = LjungBoxResult {
@@ -765,11 +836,7 @@ fn channel_comparison(
                 x.input, x.peak, x.lag_s
             ));
         }
-        if let (Some(f), Some(r)) = (spectrum.peak_hz, spectrum.peak_over_floor) {
-            reasons.push(format!(
-                "residual spectrum peaks near {f:.2} Hz, {r:.0}× the noise floor"
-            ));
-        }
+        // The spectral peak's reason is added by `name_peaks` once the run's modes are known.
     }
     Ok(ChannelComparison {
         name: name.to_string(),
@@ -793,20 +860,67 @@ fn residual_spectrum(resid: &[f64], dt: f64, noise_rms: f64) -> Result<ResidualS
         .map_err(|e| anyhow!("residual spectrum: {e}"))?;
     // White noise of RMS σ spread over 0..f_s/2: σ² / (f_s / 2) = 2 σ² dt.
     let noise_floor = 2.0 * noise_rms * noise_rms * dt;
-    let peak = psd
-        .freq_hz
-        .iter()
-        .zip(&psd.psd)
-        .filter(|(f, _)| (PEAK_BAND_HZ.0..=PEAK_BAND_HZ.1).contains(*f))
-        .max_by(|a, b| a.1.total_cmp(b.1))
-        .filter(|(_, p)| noise_floor > 0.0 && **p > PEAK_OVER_FLOOR * noise_floor);
+    let peak = crate::residual::residual_peak("residual", resid, dt, noise_rms, &[])?;
     Ok(ResidualSpectrum {
-        peak_hz: peak.map(|(f, _)| *f),
-        peak_over_floor: peak.map(|(_, p)| p / noise_floor),
+        peak_hz: peak.as_ref().map(|p| p.f_hz),
+        peak_over_floor: peak.as_ref().map(|p| p.over_floor),
+        resolution_hz: peak.as_ref().map(|p| p.resolution_hz),
+        peak_mode: None,
         f_hz: psd.freq_hz,
         psd: psd.psd,
         noise_floor,
     })
+}
+
+/// The modes a residual peak is named after: those identified from the run's data (by the
+/// DOF of their channel), else the structure's uncoupled natural frequencies.
+fn named_modes(s: &Scenario, modes: &[ModeEstimate]) -> Vec<(String, f64)> {
+    let mut out: Vec<(String, f64)> = Vec::new();
+    for m in modes {
+        if let Some(d) = m.data {
+            let name = channel_label(&m.channel);
+            if !out.iter().any(|(n, _)| *n == name) {
+                out.push((name, d.freq_hz));
+            }
+        }
+    }
+    if let Ok(st) = s.deck.structure.to_structure() {
+        for (name, w) in ["heave", "pitch", "roll"]
+            .iter()
+            .zip(st.uncoupled_frequencies_rad_s())
+        {
+            if w > 0.0 && !out.iter().any(|(n, _)| n == name) {
+                out.push((name.to_string(), w / std::f64::consts::TAU));
+            }
+        }
+    }
+    out
+}
+
+/// Name each flagged channel's residual peak after the nearest mode and give its reason.
+fn name_peaks(channels: &mut [ChannelComparison], modes: &[(String, f64)]) {
+    for c in channels.iter_mut() {
+        let (Some(f), Some(res), Some(r)) = (
+            c.spectrum.peak_hz,
+            c.spectrum.resolution_hz,
+            c.spectrum.peak_over_floor,
+        ) else {
+            continue;
+        };
+        let peak = crate::residual::ResidualPeak {
+            f_hz: f,
+            resolution_hz: res,
+            over_floor: r,
+            mode: crate::residual::nearest_mode(f, res, modes),
+        };
+        c.spectrum.peak_mode = peak.mode.clone();
+        if c.flagged {
+            c.reasons.push(format!(
+                "residual spectrum peaks {}, {r:.0}× the noise floor",
+                peak.describe()
+            ));
+        }
+    }
 }
 
 /// The model's deck accelerations along a processed trajectory (samples `range` of `p`):
@@ -1130,6 +1244,9 @@ fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
                 data: de[i],
                 model_replay: me[i],
                 amplitude_dependence: Vec::new(),
+                damping_interval: None,
+                freq_interval_hz: None,
+                note: None,
             });
             continue;
         }
@@ -1139,6 +1256,9 @@ fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
             data: d.as_ref().map(|x| x.0),
             model_replay: m.map(|x| x.0),
             amplitude_dependence: d.map(|x| x.1).unwrap_or_default(),
+            damping_interval: None,
+            freq_interval_hz: None,
+            note: None,
         });
     }
     out
@@ -1215,6 +1335,23 @@ fn mode_comparisons(
                 freq_hz: f,
                 damping: median(est.iter().map(|m| m.damping).collect()).unwrap_or(f64::NAN),
             });
+            // The shortest record of the operating point sets its resolution.
+            let duration = members
+                .iter()
+                .map(|&r| runs[r].n_samples as f64 * runs[r].dt_s)
+                .fold(f64::INFINITY, f64::min);
+            let resolution = 2.0 / duration;
+            let close: Vec<String> = models
+                .iter()
+                .filter(|(_, m)| (m.freq_hz - model.freq_hz).abs() <= resolution)
+                .map(|(n, m)| format!("{n} ({:.2} Hz)", m.freq_hz))
+                .collect();
+            let note = (close.len() > 1 && resolution.is_finite()).then(|| {
+                format!(
+                    "not resolvable in this record: the {} modes are closer than its resolution {resolution:.2} Hz ({duration:.1} s)",
+                    close.join(" and ")
+                )
+            });
             ModeComparison {
                 mode: name.clone(),
                 model,
@@ -1224,6 +1361,7 @@ fn mode_comparisons(
                 } else {
                     methods.join("+")
                 },
+                note,
             }
         })
         .collect()
@@ -1360,16 +1498,12 @@ fn trend(points: &[(f64, f64)]) -> Option<&'static str> {
     })
 }
 
-/// The residual peak frequency a finding's sentence names ("residual near X Hz").
-fn peak_of(sentence: &str) -> Option<f64> {
-    let rest = sentence.split("residual near ").nth(1)?;
-    rest.split(" Hz").next()?.parse().ok()
-}
-
 /// The findings: one sentence per failing channel, ranked by the summed (ceiling − fit) of
-/// its flagged operating points; or the single sentence that the model reaches the ceiling.
+/// its flagged operating points, channels whose residual peaks where a stronger finding's
+/// does grouped under it; or the single sentence that the model reaches the ceiling.
 fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> Vec<Finding> {
-    let mut out = Vec::new();
+    // Each finding with its residual peak (Hz, resolution Hz).
+    let mut out: Vec<(Finding, Option<(f64, f64)>)> = Vec::new();
     for (k, ch) in CHANNELS.iter().enumerate() {
         let flagged_ops: Vec<&OperatingPoint> = ops
             .iter()
@@ -1420,22 +1554,51 @@ fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> 
             .flat_map(|o| cs(o).into_iter().filter_map(|c| c.spectrum.peak_hz))
             .collect();
         let peak = median(peaks);
+        let resolution = median(
+            flagged_ops
+                .iter()
+                .flat_map(|o| cs(o).into_iter().filter_map(|c| c.spectrum.resolution_hz))
+                .collect(),
+        );
+        // The mode most of the flagged runs' peaks sit at.
+        let mut mode_votes: Vec<((String, f64), usize)> = Vec::new();
+        for m in flagged_ops.iter().flat_map(|o| {
+            cs(o)
+                .into_iter()
+                .filter_map(|c| c.spectrum.peak_mode.clone())
+        }) {
+            match mode_votes.iter_mut().find(|(k, _)| k.0 == m.0) {
+                Some((_, n)) => *n += 1,
+                None => mode_votes.push((m, 1)),
+            }
+        }
+        let mode = mode_votes
+            .into_iter()
+            .max_by_key(|(_, n)| *n)
+            .map(|(m, _)| m);
+        // The residual over the noise per operating point (each its own runs).
+        let ratio_of = |o: &OperatingPoint| {
+            median(
+                cs(o)
+                    .iter()
+                    .map(|c| c.residual_rms / c.noise_rms.max(1e-300))
+                    .collect(),
+            )
+            .unwrap_or(0.0)
+        };
         let ratio_pts: Vec<(f64, f64)> = flagged_ops
             .iter()
-            .map(|o| {
-                let r = median(
-                    cs(o)
-                        .iter()
-                        .map(|c| c.residual_rms / c.noise_rms.max(1e-300))
-                        .collect(),
-                )
-                .unwrap_or(0.0);
-                (o.wind_mps, r)
-            })
+            .map(|o| (o.wind_mps, ratio_of(o)))
             .collect();
         let mut sentence = format!("{} fails {where_}", channel_label(ch));
         if let Some(f) = peak {
-            sentence += &format!(", residual near {f:.2} Hz");
+            let p = crate::residual::ResidualPeak {
+                f_hz: f,
+                resolution_hz: resolution.unwrap_or(f64::NAN),
+                over_floor: 0.0,
+                mode: mode.clone(),
+            };
+            sentence += &format!(", residual {}", p.describe());
         }
         if let Some(t) = trend(&ratio_pts) {
             sentence += &format!(", {t}");
@@ -1446,13 +1609,10 @@ fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> 
                 let c = cs(o);
                 let fit = median(c.iter().map(|c| c.fit_pct).collect()).unwrap_or(0.0);
                 let ceil = median(c.iter().map(|c| c.ceiling_pct).collect()).unwrap_or(0.0);
-                let ratio = ratio_pts
-                    .iter()
-                    .find(|p| p.0 == o.wind_mps)
-                    .map_or(0.0, |p| p.1);
                 format!(
-                    "{}: fit {fit:.1} % vs ceiling {ceil:.1} %, residual {ratio:.1}× noise",
-                    o.label
+                    "{}: fit {fit:.1} % vs ceiling {ceil:.1} %, residual {:.1}× noise",
+                    o.label,
+                    ratio_of(o)
                 )
             })
             .collect();
@@ -1485,26 +1645,45 @@ fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> 
                 r
             ));
         }
-        out.push(Finding {
-            sentence,
-            channel: Some(ch.to_string()),
-            operating_points: flagged_ops.iter().map(|o| o.label.clone()).collect(),
-            evidence,
-            score,
-        });
+        out.push((
+            Finding {
+                sentence,
+                channel: Some(ch.to_string()),
+                operating_points: flagged_ops.iter().map(|o| o.label.clone()).collect(),
+                evidence,
+                score,
+                following: Vec::new(),
+            },
+            peak.map(|f| (f, resolution.unwrap_or(0.0))),
+        ));
     }
-    out.sort_by(|a, b| b.score.total_cmp(&a.score));
-    // A channel whose residual peaks at the frequency of a stronger finding's residual is
-    // most likely driven by that error through the coupling (aerodynamic or inertial): say so.
-    for i in 1..out.len() {
-        let f_i = peak_of(&out[i].sentence);
-        if let Some(j) = (0..i).find(|&j| {
-            matches!((f_i, peak_of(&out[j].sentence)), (Some(a), Some(b)) if (a / b - 1.0).abs() < 0.1)
-        }) {
-            let src = out[j].channel.as_deref().map(channel_label).unwrap_or_default();
-            out[i].sentence += &format!(
-                " — at the frequency of the {src} residual: probably carried over from {src}"
-            );
+    out.sort_by(|a, b| b.0.score.total_cmp(&a.0.score));
+    // A channel whose residual peaks at the frequency of a stronger finding's residual (within
+    // the resolution) is most likely driven by that error through the coupling (aerodynamic
+    // or inertial): it is listed under that finding, not as one of its own.
+    let mut grouped: Vec<(Finding, Option<(f64, f64)>)> = Vec::new();
+    for (f, peak) in out {
+        let cause = grouped.iter_mut().find(|(_, p)| {
+            matches!((peak, p), (Some((a, ra)), Some((b, rb))) if (a - b).abs() <= ra.max(*rb).max(0.05 * b))
+        });
+        match cause {
+            Some((c, _)) => {
+                if let Some(ch) = &f.channel {
+                    c.following.push(ch.clone());
+                }
+            }
+            None => grouped.push((f, peak)),
+        }
+    }
+    let mut out: Vec<Finding> = grouped.into_iter().map(|(f, _)| f).collect();
+    for f in &mut out {
+        if !f.following.is_empty() {
+            let src = f.channel.as_deref().map(channel_label).unwrap_or_default();
+            let names: Vec<String> = f.following.iter().map(|c| channel_label(c)).collect();
+            f.evidence.push(format!(
+                "following it (residual at the same frequency, probably carried over from {src}): {}",
+                names.join(", ")
+            ));
         }
     }
     if out.is_empty() {
@@ -1535,6 +1714,7 @@ fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> 
             operating_points: ops.iter().map(|o| o.label.clone()).collect(),
             evidence,
             score: 0.0,
+            following: Vec::new(),
         });
     }
     out
@@ -1550,14 +1730,25 @@ impl CompareReport {
                 s += &format!("    {e}\n");
             }
         }
-        s += "fit % / ceiling % (median over repeats; - : no signal)\n";
-        s += &format!("{:<24}", "operating point");
+        s += "fit % / ceiling % (median over repeats; - : no signal; * : flagged). The ceiling is the fit\n\
+              a model leaving only the noise reaches; the noise is the residual's white level above 25 Hz,\n\
+              at most the residual itself, so a fit never exceeds its ceiling (campaign::residual).\n";
+        let w = self
+            .heatmap
+            .operating_points
+            .iter()
+            .map(|o| o.chars().count())
+            .max()
+            .unwrap_or(0)
+            .max("operating point".len())
+            + 2;
+        s += &format!("{:<w$}", "operating point");
         for c in &self.channels {
             s += &format!("{c:>14}");
         }
         s += "\n";
         for (j, op) in self.heatmap.operating_points.iter().enumerate() {
-            s += &format!("{op:<24}");
+            s += &format!("{op:<w$}");
             for k in 0..self.channels.len() {
                 match (self.heatmap.fit_pct[k][j], self.heatmap.ceiling_pct[k][j]) {
                     (Some(f), Some(c)) => {
@@ -1603,6 +1794,10 @@ pub fn cli(manifest: &Path, out: &CliOutputs) -> Result<CompareReport> {
         ..Default::default()
     };
     let report = compare(manifest, &opts)?;
+    // Repairs of the data (filled gaps, dropped cut-off lines) belong on the console too.
+    for r in report.runs.iter().filter(|r| !r.repairs.is_empty()) {
+        eprintln!("run {} ({}): repaired: {}", r.id, r.data, r.repairs);
+    }
     if let Some(dir) = &out.report_dir {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let p = dir.join("report.json");

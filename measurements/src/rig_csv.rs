@@ -165,7 +165,7 @@ fn check_header(name: &Path, line: usize, header: &[String]) -> Result<()> {
         .find(|(i, h)| header[..*i].contains(h))
         .map(|(_, h)| h.as_str());
     if let Some(d) = dup {
-        parts.push(format!("`{d}` appears twice"));
+        parts.push(format!("`{}` appears twice", shown(d)));
     }
     if parts.is_empty() {
         parts.push("columns out of order".to_string());
@@ -183,10 +183,11 @@ fn check_header(name: &Path, line: usize, header: &[String]) -> Result<()> {
                 .map(|(h, _)| h.as_str())
         })
         .unwrap_or("");
+    let first = shown(first);
     Err(MeasurementError::data(
         name,
         Some(line),
-        Some(first),
+        Some(&first),
         format!(
             "bad header: {}; expected exactly `{}`",
             parts.join(", "),
@@ -195,11 +196,43 @@ fn check_header(name: &Path, line: usize, header: &[String]) -> Result<()> {
     ))
 }
 
+/// A header cell as an error shows it: control and non-printable characters escaped, at
+/// most [`SHOWN_CHARS`] characters (a binary file given as CSV must not dump raw bytes
+/// into the message).
+pub(crate) fn shown(s: &str) -> String {
+    let escaped: String = s
+        .chars()
+        .flat_map(|c| {
+            if c.is_control() || c == char::REPLACEMENT_CHARACTER {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect();
+    if escaped.chars().count() > SHOWN_CHARS {
+        let cut: String = escaped.chars().take(SHOWN_CHARS).collect();
+        format!("{cut}…")
+    } else {
+        escaped
+    }
+}
+
+/// Longest header cell an error shows, characters.
+const SHOWN_CHARS: usize = 32;
+/// Most header cells an error lists.
+const SHOWN_CELLS: usize = 6;
+
 fn quote_list(v: &[&str]) -> String {
-    v.iter()
-        .map(|s| format!("`{s}`"))
-        .collect::<Vec<_>>()
-        .join(", ")
+    let mut out: Vec<String> = v
+        .iter()
+        .take(SHOWN_CELLS)
+        .map(|s| format!("`{}`", shown(s)))
+        .collect();
+    if v.len() > SHOWN_CELLS {
+        out.push(format!("and {} more", v.len() - SHOWN_CELLS));
+    }
+    out.join(", ")
 }
 
 /// A number with at most `decimals` decimals, trailing zeros dropped (`-0` written `0`).

@@ -87,11 +87,14 @@ impl FlutterReport {
                 f(self.critical_speed_mps, "m/s")
             );
         }
-        if let Some(p) = self.phase_leading_deg {
-            s += &format!("  leading phase       {p:.1} deg at the flutter frequency\n");
-        }
-        if let Some(p) = self.phase_trailing_deg {
-            s += &format!("  trailing phase      {p:.1} deg at the flutter frequency\n");
+        // A phase "at the flutter frequency" exists only when there is one.
+        if self.flutter_frequency_rad_s.is_some() {
+            if let Some(p) = self.phase_leading_deg {
+                s += &format!("  leading phase       {p:.1} deg at the flutter frequency\n");
+            }
+            if let Some(p) = self.phase_trailing_deg {
+                s += &format!("  trailing phase      {p:.1} deg at the flutter frequency\n");
+            }
         }
         for n in &self.notes {
             s += &format!("  note: {n}\n");
@@ -300,8 +303,11 @@ pub fn analyze_with(
             report.flutter_speed_mps = r.flutter_speed_mps;
             report.flutter_frequency_rad_s = r.flutter_frequency_rad_s;
             report.reduced_frequency = r.reduced_frequency;
-            report.phase_leading_deg = r.phase_leading_deg;
-            report.phase_trailing_deg = r.phase_trailing_deg;
+            // Phases at the flutter frequency: none without a flutter frequency.
+            if r.flutter_frequency_rad_s.is_some() {
+                report.phase_leading_deg = r.phase_leading_deg;
+                report.phase_trailing_deg = r.phase_trailing_deg;
+            }
             // Theodorsen's method only sees flutter: check divergence on the same deck.
             let div = if divergence_check {
                 eigen(&deck, &law, report.flutter_speed_mps)?.1

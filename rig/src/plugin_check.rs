@@ -1,6 +1,8 @@
 //! `flutterlab plugin check <library>`: load a controller plugin, print its manifest and ABI
-//! version, and run it for a short time on the bundled chapter-10 scenario
-//! (`scenarios/smartbridge_ch10.ron` with the controller replaced by the plugin).
+//! version, and run it on the bundled chapter-10 scenario (`scenarios/smartbridge_ch10.ron`
+//! with the controller replaced by the plugin) for 6 s: long enough for the deck's verdict
+//! (more than the six cycles of its 1.87 Hz lowest mode the classifier needs) and for the
+//! seed's 6 s metrics. "OK" means the plugin ran without a fault; the verdict is the deck's.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -19,8 +21,9 @@ use crate::run::{self, RunOptions, RunReport};
 pub const BUNDLED_SCENARIO: &str = include_str!("../../scenarios/smartbridge_ch10.ron");
 /// Its name for messages.
 pub const BUNDLED_SCENARIO_NAME: &str = "scenarios/smartbridge_ch10.ron (bundled)";
-/// Default length of the check run, s.
-pub const DEFAULT_CHECK_DURATION_S: f64 = 2.0;
+/// Default length of the check run, s (the seed's 6 s metric window; 11 cycles of the
+/// 1.87 Hz heave mode).
+pub const DEFAULT_CHECK_DURATION_S: f64 = 6.0;
 
 /// Options of a check.
 #[derive(Clone, Debug)]
@@ -68,11 +71,14 @@ impl CheckReport {
         }
         s += "\n";
         s += &self.run.to_text();
-        s += if self.ok() {
-            "plugin check: OK\n"
+        if self.ok() {
+            s += &format!(
+                "plugin check: OK (the plugin ran {:.1} s without a fault; the verdict above is the deck's response, not a pass mark)\n",
+                self.run.simulated_s
+            );
         } else {
-            "plugin check: FAILED (the run stopped early)\n"
-        };
+            s += &format!("plugin check: FAILED ({})\n", self.run.outcome);
+        }
         s
     }
 }
@@ -134,6 +140,7 @@ pub fn check(library: &Path, opts: &CheckOptions) -> Result<CheckReport> {
         out_dir: opts.out_dir.clone(),
         interrupt: None,
         viewer: None,
+        ..Default::default()
     };
     let report = run::run(&s, &text, &run_opts)
         .with_context(|| format!("running the plugin {}", library.display()))?;

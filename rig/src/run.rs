@@ -25,6 +25,9 @@ pub struct RunReport {
     pub recording: Option<PathBuf>,
     /// Why the run ended (`completed`, or the reason it stopped early).
     pub stop_reason: String,
+    /// How the run ended, as the user should read it first: `completed`, the stop (fault,
+    /// interrupt, numerical blow-up, output failure) or the safety trip.
+    pub outcome: String,
     /// The class of that reason (decides the exit code of `flutterlab run`).
     pub stop_kind: StopKind,
     pub completed: bool,
@@ -35,8 +38,14 @@ pub struct RunReport {
     pub peak_beta_deg: f64,
     pub peak_laser_mm: f64,
     pub peak_flap_deg: f64,
-    /// decaying | neutral | fluttering | diverging (from the recorded deck motion).
+    /// decaying | neutral | fluttering | diverging | undetermined (from the recorded deck
+    /// motion up to the stop or the safety trip).
     pub verdict: Verdict,
+    /// Why the verdict is undetermined (e.g. the record is too short for the lowest mode).
+    pub verdict_note: Option<String>,
+    /// The structure's lowest natural frequency (uncoupled, still air), Hz: the mode a
+    /// record must span a few cycles of for a verdict.
+    pub lowest_mode_hz: Option<f64>,
     /// Whether the deck fluttered (a growing oscillation).
     pub fluttered: bool,
     /// Whether it diverged statically (a growing monotonic departure).
@@ -61,27 +70,53 @@ impl RunReport {
             "{}: {} after {:.3} s simulated\n",
             self.scenario, self.stop_reason, self.simulated_s
         );
-        s += &format!(
-            "  verdict          {:?}{}\n",
-            self.verdict,
-            match (self.fluttered, self.diverged) {
-                (true, _) => " (flutter: a growing oscillation)",
-                (_, true) => " (static divergence: a growing monotonic departure)",
-                _ => "",
+        s += &format!("  outcome          {}\n", self.outcome);
+        let span = if self.completed && self.safety_trip_s.is_none() {
+            String::new()
+        } else {
+            let end = self.safety_trip_s.unwrap_or(self.simulated_s);
+            let what = if self.safety_trip_s.is_some() {
+                "the safety trip"
+            } else {
+                "the stop"
+            };
+            format!(" (deck motion up to {what} at {end:.3} s)")
+        };
+        s += &format!("  verdict          {}{span}\n", self.verdict_text());
+        let floors = ClassifyOptions::default();
+        let shown = |v: f64, floor: f64, digits: usize, unit: &str| {
+            if v <= floor {
+                "none".to_string()
+            } else {
+                format!("{v:.digits$} {unit}")
             }
-        );
+        };
         s += &format!(
-            "  peaks            h {:.2} mm, alpha {:.3} deg, beta {:.3} deg, laser {:.2} mm, flap {:.2} deg\n",
-            self.peak_h_mm,
-            self.peak_alpha_deg,
-            self.peak_beta_deg,
+            "  peaks            h {}, alpha {}, beta {}, laser {:.2} mm, flap {:.2} deg\n",
+            shown(self.peak_h_mm, floors.h.noise_floor * 1e3, 2, "mm"),
+            shown(
+                self.peak_alpha_deg,
+                floors.alpha.noise_floor.to_degrees(),
+                3,
+                "deg"
+            ),
+            shown(
+                self.peak_beta_deg,
+                floors.beta.noise_floor.to_degrees(),
+                3,
+                "deg"
+            ),
             self.peak_laser_mm,
             self.peak_flap_deg
         );
         if let Some(c) = &self.classification {
             for (name, d) in [("h", &c.h), ("alpha", &c.alpha), ("beta", &c.beta)] {
                 if let (Some(f), Some(z)) = (d.frequency_hz, d.damping_ratio) {
-                    s += &format!("  {name:<16} {f:.3} Hz, damping ratio {z:.4}\n");
+                    let interval = d
+                        .damping_ratio_interval
+                        .map(|(lo, hi)| format!(" (2 SE: {lo:.4} to {hi:.4})"))
+                        .unwrap_or_default();
+                    s += &format!("  {name:<16} {f:.3} Hz, damping ratio {z:.4}{interval}\n");
                 }
             }
         }
@@ -92,9 +127,24 @@ impl RunReport {
             s += &format!("  control trigger  at {t:.3} s\n");
         }
         if let Some(m) = &self.metrics {
+            let costs = [m.c_f_j, m.c_h_j, m.c_alpha_j, m.c_beta_j];
+            let floor = costs.iter().fold(0.0f64, |a, b| a.max(b.abs())) * COST_FLOOR_RELATIVE;
+            let e = |v: f64| {
+                if v.abs() <= floor {
+                    "0".to_string()
+                } else {
+                    format!("{v:.3e}")
+                }
+            };
             s += &format!(
-                "  metrics (6 s)    C_f {:.3e} J, C_h {:.3e} J, C_alpha {:.3e} J, C_beta {:.3e} J, B_X {:.3e} 1/J, P1 {:.3e} J, P2 {:.3e} J^2\n",
-                m.c_f_j, m.c_h_j, m.c_alpha_j, m.c_beta_j, m.b_x_per_j, m.p1_j, m.p2_j2
+                "  metrics (6 s)    C_f {} J, C_h {} J, C_alpha {} J, C_beta {} J, B_X {:.3e} 1/J, P1 {:.3e} J, P2 {:.3e} J^2\n",
+                e(m.c_f_j),
+                e(m.c_h_j),
+                e(m.c_alpha_j),
+                e(m.c_beta_j),
+                m.b_x_per_j,
+                m.p1_j,
+                m.p2_j2
             );
         }
         if let Some(p) = &self.recording {
@@ -102,7 +152,30 @@ impl RunReport {
         }
         s
     }
+
+    /// The verdict as a user reads it: the class and what it means, or `undetermined: why`.
+    pub fn verdict_text(&self) -> String {
+        match self.verdict {
+            Verdict::Undetermined => format!(
+                "undetermined: {}",
+                self.verdict_note
+                    .as_deref()
+                    .unwrap_or("the record cannot support a verdict")
+            ),
+            Verdict::Fluttering => "fluttering (a growing oscillation)".into(),
+            Verdict::Diverging => {
+                "diverging (static divergence: a growing monotonic departure)".into()
+            }
+            Verdict::Neutral => "neutral (constant amplitude, or at rest)".into(),
+            Verdict::Decaying => "decaying".into(),
+        }
+    }
 }
+
+/// A deck cost (C_f, C_h, C_α, C_β) below this fraction of the run's largest cost is
+/// summation round-off of a motion that is not there (e.g. C_β of a deck without roll
+/// excitation, 1e-35 J) and is printed as 0.
+pub const COST_FLOOR_RELATIVE: f64 = 1e-9;
 
 /// Why a run ended, as a class: each has its own exit code of `flutterlab run`
 /// (docs/reliability.md).
@@ -210,6 +283,49 @@ pub struct RunOptions {
     pub interrupt: Option<Arc<AtomicBool>>,
     /// Also stream the run to Rerun (save an .rrd, spawn or connect to a viewer).
     pub viewer: Option<viewer::Sink>,
+    /// Refuse a run whose recording is estimated beyond this many bytes
+    /// ([`estimated_recording_bytes`]); `None`: no limit (`flutterlab run --force`).
+    pub max_recording_bytes: Option<u64>,
+    /// Draw a progress bar on stderr once the run has taken more than
+    /// [`PROGRESS_AFTER_S`] of wall time.
+    pub progress: bool,
+    /// Exaggeration of the deck's motion in the viewer's 3-D view (`None`: true scale).
+    pub viewer_scale: Option<f64>,
+}
+
+/// Recording bytes per recorded frame, measured on the bundled scenarios (MCAP with JSON
+/// messages, 200 Hz: `out/smartbridge_ch10.mcap` of a 10 s run holds 2001 frames in
+/// 554 kB, 277 B per frame). An estimate for the size guard, not a promise.
+pub const RECORDING_BYTES_PER_FRAME: f64 = 280.0;
+
+/// Default [`RunOptions::max_recording_bytes`] of `flutterlab run`: 2 GB (about 10 simulated
+/// hours at 200 Hz).
+pub const DEFAULT_MAX_RECORDING_BYTES: u64 = 2_000_000_000;
+
+/// Wall time after which a run shows its progress, s.
+pub const PROGRESS_AFTER_S: f64 = 2.0;
+
+/// The estimated size of the recording of `s`, bytes: its frames (duration over the record
+/// period) times [`RECORDING_BYTES_PER_FRAME`].
+pub fn estimated_recording_bytes(s: &Scenario) -> f64 {
+    let frames = s.run.duration_s / s.run.engine.record_period_s + 1.0;
+    frames * RECORDING_BYTES_PER_FRAME
+}
+
+/// Bytes as a user reads them (`55.4 TB`).
+pub fn human_bytes(b: f64) -> String {
+    let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
+    let mut v = b;
+    let mut k = 0;
+    while v >= 1000.0 && k + 1 < units.len() {
+        v /= 1000.0;
+        k += 1;
+    }
+    if k == 0 {
+        format!("{v:.0} {}", units[k])
+    } else {
+        format!("{v:.1} {}", units[k])
+    }
 }
 
 /// The deck series kept for the summary (200 Hz, three DOFs, rates and flap rates).
@@ -236,6 +352,48 @@ struct RunObserver {
     safety_trip_step: Option<u64>,
     trigger_step: Option<u64>,
     summary: Option<RunSummary>,
+    progress: Option<Progress>,
+}
+
+/// A progress bar in simulated seconds, drawn once the run is slow enough to need one.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    started: std::time::Instant,
+    shown: bool,
+    total_s: f64,
+}
+
+impl Progress {
+    fn new(total_s: f64, name: &str) -> Self {
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some((total_s * 1000.0).round().max(1.0) as u64),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{msg} [{bar:40}] {percent}% of the simulated time, {elapsed} elapsed, eta {eta}",
+            )
+            .expect("a valid template")
+            .progress_chars("=> "),
+        );
+        bar.set_message(name.to_string());
+        Self {
+            bar,
+            started: std::time::Instant::now(),
+            shown: false,
+            total_s,
+        }
+    }
+
+    fn at(&mut self, t_s: f64) {
+        if !self.shown && self.started.elapsed().as_secs_f64() > PROGRESS_AFTER_S {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            self.shown = true;
+        }
+        self.bar
+            .set_position((t_s.min(self.total_s) * 1000.0).round() as u64);
+    }
 }
 
 impl RunObserver {
@@ -295,6 +453,11 @@ pub fn frame(view: &View<'_, DeckPlant, RigParts>) -> Frame {
 impl Observer<DeckPlant, RigParts> for RunObserver {
     fn on_tick(&mut self, view: &View<'_, DeckPlant, RigParts>) -> sim_core::system::Flow {
         let f = frame(view);
+        if let Some(p) = self.progress.as_mut()
+            && f.step % 200 == 0
+        {
+            p.at(f.step as f64 * self.step_s);
+        }
         let s = &mut self.series;
         s.h.push(f.deck.h_m);
         s.a.push(f.deck.alpha_rad);
@@ -389,6 +552,19 @@ pub fn run_with(
     opts: &RunOptions,
     customize: impl FnOnce(&mut RigParts),
 ) -> Result<RunReport> {
+    if let (Some(limit), Some(_)) = (opts.max_recording_bytes, &opts.out_dir) {
+        let est = estimated_recording_bytes(s);
+        if est > limit as f64 {
+            anyhow::bail!(
+                "run.duration_s = {} s would write a recording of about {} ({:.0} frames at {} B each), beyond the limit of {}; shorten the run or pass --force",
+                s.run.duration_s,
+                human_bytes(est),
+                est / RECORDING_BYTES_PER_FRAME,
+                RECORDING_BYTES_PER_FRAME,
+                human_bytes(limit as f64)
+            );
+        }
+    }
     let (deck, fit) = build::deck(s)?;
     let x0 = build::initial_state(s, &deck)?;
     let plant = DeckPlant { deck };
@@ -436,15 +612,37 @@ pub fn run_with(
     };
     customize(&mut parts);
     let viewer = match &opts.viewer {
-        Some(sink) => Some(
-            viewer::Viewer::open(
-                sink,
-                &info,
-                &viewer_geometry(s, &parts),
-                &viewer::ViewerOptions::default(),
-            )
-            .map_err(|e| anyhow::anyhow!("opening the Rerun stream: {e}"))?,
-        ),
+        Some(sink) => match viewer::Viewer::open(
+            sink,
+            &info,
+            &viewer_geometry(s, &parts),
+            &viewer::ViewerOptions {
+                motion_scale: opts.viewer_scale.unwrap_or(1.0),
+                ..viewer::ViewerOptions::default()
+            },
+        ) {
+            Ok(v) => Some(v),
+            Err(e) => {
+                // The recording is already open: close it saying why, and name it.
+                let note = match (recorder.take(), &recording) {
+                    (Some(r), Some(path)) => {
+                        let why = format!("not started: opening the Rerun stream failed: {e}");
+                        match r.abort(0, why) {
+                            Ok(_) => format!(
+                                "; the recording {} holds no frames and says why",
+                                path.display()
+                            ),
+                            Err(w) => format!(
+                                "; the recording {} could not be closed either ({w}): delete it",
+                                path.display()
+                            ),
+                        }
+                    }
+                    _ => String::new(),
+                };
+                anyhow::bail!("opening the Rerun stream: {e}{note}");
+            }
+        },
         None => None,
     };
     let mut obs = RunObserver {
@@ -457,6 +655,9 @@ pub fn run_with(
         safety_trip_step: None,
         trigger_step: None,
         summary: None,
+        progress: opts
+            .progress
+            .then(|| Progress::new(s.run.duration_s, &s.name)),
     };
     if let Some(r) = obs.recorder.as_mut() {
         let res = r.write_event(0, EventKind::Release, release_text(s));
@@ -468,6 +669,9 @@ pub fn run_with(
         obs.viewer_error.get_or_insert(e.to_string());
     }
     let result = engine.run(&plant, &mut parts, &x0, n_steps, &mut [&mut obs]);
+    if let Some(p) = obs.progress.take() {
+        p.bar.finish_and_clear();
+    }
     let summary = match result {
         Ok(sum) => sum,
         Err(e) => {
@@ -510,7 +714,15 @@ pub fn run_with(
         obs.viewer_error.get_or_insert(e.to_string());
     }
     if let Some(e) = obs.viewer_error {
-        anyhow::bail!("the Rerun stream failed: {e} (run: {})", report.stop_reason);
+        let rec = match (&report.recording, &obs.record_error) {
+            (Some(p), None) => format!("; the recording {} is complete", p.display()),
+            (Some(p), Some(w)) => format!("; the recording {} failed too: {w}", p.display()),
+            (None, _) => String::new(),
+        };
+        anyhow::bail!(
+            "the Rerun stream failed: {e} (run: {}{rec})",
+            report.stop_reason
+        );
     }
     if let Some(e) = obs.record_error {
         let run = if report.stop_kind == StopKind::Output {
@@ -557,6 +769,7 @@ fn not_started(s: &Scenario, reason: &str, recording: Option<PathBuf>, fit_err: 
         scenario: s.name.clone(),
         recording,
         stop_reason: format!("not started: {reason}"),
+        outcome: format!("not started: {reason}"),
         stop_kind: StopKind::NotStarted,
         completed: false,
         simulated_s: 0.0,
@@ -565,7 +778,9 @@ fn not_started(s: &Scenario, reason: &str, recording: Option<PathBuf>, fit_err: 
         peak_beta_deg: 0.0,
         peak_laser_mm: 0.0,
         peak_flap_deg: 0.0,
-        verdict: Verdict::Neutral,
+        verdict: Verdict::Undetermined,
+        verdict_note: Some("the run did not start".into()),
+        lowest_mode_hz: None,
         fluttered: false,
         diverged: false,
         classification: None,
@@ -599,9 +814,26 @@ fn viewer_geometry(s: &Scenario, parts: &RigParts) -> viewer::DeckGeometry {
     g
 }
 
-fn release_text(s: &Scenario) -> String {
+/// The release as a sentence ("released: upwind edge lifted 45 mm").
+pub fn release_text(s: &Scenario) -> String {
+    use plant::release::{Edge, Release};
     match &s.release {
-        Some(r) => format!("released from {r:?}"),
+        Some(Release::Heave { height_mm }) => format!("released: deck lifted {height_mm} mm"),
+        Some(Release::Edge { edge, height_mm }) => format!(
+            "released: {} edge lifted {height_mm} mm",
+            match edge {
+                Edge::Upwind => "upwind",
+                Edge::Downwind => "downwind",
+            }
+        ),
+        Some(Release::Corner { corner, height_mm }) => {
+            format!("released: corner at laser {corner:?} lifted {height_mm} mm")
+        }
+        Some(Release::Point {
+            x_m,
+            y_m,
+            height_mm,
+        }) => format!("released: point (x {x_m} m, y {y_m} m) lifted {height_mm} mm"),
         None => "started at rest".into(),
     }
 }
@@ -635,17 +867,28 @@ fn summarize(
         let rec_steps = (rec_dt / obs.step_s).round().max(1.0) as u64;
         ((k / rec_steps) as usize + 1).min(ser.h.len())
     });
+    let lowest_mode_hz = lowest_mode_hz(s);
     let classification = classify_run(
         &ser.h[..n_pre],
         &ser.a[..n_pre],
         &ser.b[..n_pre],
         rec_dt,
-        &ClassifyOptions::default(),
-    )
-    .ok();
-    let verdict = classification
-        .as_ref()
-        .map_or(Verdict::Neutral, |c| c.verdict);
+        &ClassifyOptions::with_lowest_mode_hz(lowest_mode_hz),
+    );
+    let (verdict, verdict_note) = match &classification {
+        Ok(c) => (c.verdict, c.undetermined.clone()),
+        Err(e) => (Verdict::Undetermined, Some(format!("no analysis: {e}"))),
+    };
+    let classification = classification.ok();
+    let safety_trip_s = obs.safety_trip_step.map(|k| k as f64 * obs.step_s);
+    let stop_reason = stop_text(&summary.reason);
+    let outcome = match (&summary.reason, safety_trip_s) {
+        (StopReason::Completed, None) => "completed".to_string(),
+        (StopReason::Completed, Some(t)) => {
+            format!("completed; the safety switch turned the wind off at {t:.3} s")
+        }
+        (_, _) => stop_reason.clone(),
+    };
     let trigger = obs.trigger_step.or(parts.trigger_step);
     let window_start_s = trigger.map_or(0.0, |k| k as f64 * obs.step_s);
     let metrics = metric_params(s).and_then(|p| {
@@ -662,7 +905,8 @@ fn summarize(
     RunReport {
         scenario: s.name.clone(),
         recording,
-        stop_reason: stop_text(&summary.reason),
+        stop_reason,
+        outcome,
         stop_kind: StopKind::of(&summary.reason),
         completed: summary.reason == StopReason::Completed,
         simulated_s: summary.t_end_s,
@@ -672,14 +916,26 @@ fn summarize(
         peak_laser_mm: ser.peak_laser_m * 1e3,
         peak_flap_deg: ser.peak_flap_rad.to_degrees(),
         verdict,
+        verdict_note,
+        lowest_mode_hz,
         fluttered: verdict == Verdict::Fluttering,
         diverged: verdict == Verdict::Diverging,
         classification,
-        safety_trip_s: obs.safety_trip_step.map(|k| k as f64 * obs.step_s),
+        safety_trip_s,
         control_trigger_s: trigger.map(|k| k as f64 * obs.step_s),
         metrics,
         rfa_fit_max_rel_error: fit_err,
     }
+}
+
+/// The structure's lowest uncoupled natural frequency (still air), Hz.
+pub fn lowest_mode_hz(s: &Scenario) -> Option<f64> {
+    let st = s.deck.structure.to_structure().ok()?;
+    st.uncoupled_frequencies_rad_s()
+        .into_iter()
+        .filter(|w| w.is_finite() && *w > 0.0)
+        .map(|w| w / std::f64::consts::TAU)
+        .reduce(f64::min)
 }
 
 /// Inertial parameters of the metrics from the deck's structure and its flaps (mass from

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use crate::overrides::{self, Doc, Edited, Kind, Origin, Override, Target};
@@ -172,10 +173,49 @@ fn ron_error(
     ScenarioError::Parse(Box::new(d))
 }
 
+/// The value at `path` of the document `text` deserialized as `T` with every default filled
+/// in, written back as RON (what an override inside a struct the file leaves out starts from).
+fn default_at<T: DeserializeOwned + Serialize>(
+    name: &str,
+    text: &str,
+    path: &[String],
+) -> Result<String, String> {
+    let plain = Edited {
+        text: text.to_string(),
+        edits: Vec::new(),
+    };
+    let v: T = deserialize(name, text, &plain, &[]).map_err(|e| e.to_string())?;
+    let full = ron::ser::to_string(&v).map_err(|e| e.to_string())?;
+    let doc = Doc::parse(&full).map_err(|e| e.msg)?;
+    let fields_of = |n: &overrides::Node| match &n.kind {
+        Kind::Fields { fields, .. } => fields
+            .iter()
+            .map(|f| f.name.clone())
+            .collect::<Vec<_>>()
+            .join(", "),
+        _ => String::new(),
+    };
+    match overrides::locate(&full, &doc.root, path)? {
+        Target::Value(n) => Ok(full[n.start..n.end].to_string()),
+        Target::Missing { parent, name } => Err(format!(
+            "`{}` has no field `{name}` (it has: {})",
+            path[..path.len() - 1].join("."),
+            fields_of(parent)
+        )),
+        Target::MissingPrefix { parent, depth } => Err(format!(
+            "`{}` has no field `{}` (it has: {})",
+            path[..depth].join("."),
+            path[depth],
+            fields_of(parent)
+        )),
+    }
+}
+
 fn run<T: DeserializeOwned>(
     text: &str,
     name: &str,
     overrides: &[Override],
+    materialize: Option<overrides::Materialize<'_>>,
 ) -> Result<(T, Edited), ScenarioError> {
     let edited = if overrides.is_empty() {
         Edited {
@@ -195,7 +235,7 @@ fn run<T: DeserializeOwned>(
                 return Err(syntax_error(name, text, e));
             }
         };
-        overrides::apply(&doc, overrides)?
+        overrides::apply(&doc, overrides, materialize)?
     };
     let v = deserialize(name, text, &edited, overrides)?;
     Ok((v, edited))
@@ -203,26 +243,29 @@ fn run<T: DeserializeOwned>(
 
 /// Deserialize `text` (named `name` in messages, e.g. its path) into `T`.
 pub fn from_str_named<T: DeserializeOwned>(text: &str, name: &str) -> Result<T, ScenarioError> {
-    run(text, name, &[]).map(|(v, _)| v)
+    run(text, name, &[], None).map(|(v, _)| v)
 }
 
-/// [`from_str_named`] after applying `overrides`.
-pub fn from_str_named_with<T: DeserializeOwned>(
+/// [`from_str_named`] after applying `overrides`. An override inside a struct the file
+/// leaves to its default starts from that default written in full.
+pub fn from_str_named_with<T: DeserializeOwned + Serialize>(
     text: &str,
     name: &str,
     overrides: &[Override],
 ) -> Result<T, ScenarioError> {
-    run(text, name, overrides).map(|(v, _)| v)
+    let m = |p: &[String]| default_at::<T>(name, text, p);
+    run(text, name, overrides, Some(&m)).map(|(v, _)| v)
 }
 
 /// [`from_str_named_with`], then [`Validate::validate`]; every issue is located in the file
 /// (or in the override that set the field).
-pub fn from_str_validated<T: DeserializeOwned + Validate>(
+pub fn from_str_validated<T: DeserializeOwned + Serialize + Validate>(
     text: &str,
     name: &str,
     overrides: &[Override],
 ) -> Result<T, ScenarioError> {
-    let (v, edited) = run::<T>(text, name, overrides)?;
+    let m = |p: &[String]| default_at::<T>(name, text, p);
+    let (v, edited) = run::<T>(text, name, overrides, Some(&m))?;
     match v.validate() {
         Ok(()) => Ok(v),
         Err(issues) => Err(ScenarioError::Invalid(locate_issues(
@@ -270,7 +313,7 @@ pub fn load_ron<T: DeserializeOwned>(path: impl AsRef<Path>) -> Result<T, Scenar
 }
 
 /// Read a RON file, apply `overrides`, deserialize.
-pub fn load_ron_with<T: DeserializeOwned>(
+pub fn load_ron_with<T: DeserializeOwned + Serialize>(
     path: impl AsRef<Path>,
     overrides: &[Override],
 ) -> Result<T, ScenarioError> {
@@ -279,7 +322,7 @@ pub fn load_ron_with<T: DeserializeOwned>(
 }
 
 /// Read a RON file, apply `overrides`, deserialize, validate.
-pub fn load_validated<T: DeserializeOwned + Validate>(
+pub fn load_validated<T: DeserializeOwned + Serialize + Validate>(
     path: impl AsRef<Path>,
     overrides: &[Override],
 ) -> Result<T, ScenarioError> {
@@ -321,7 +364,7 @@ fn locate_issues(
                     message.push_str(" (the field is not in the file: its default value)");
                     locate_offset(name, original, edited, overrides, parent.start)
                 }
-                None => {
+                Some(Target::MissingPrefix { .. }) | None => {
                     let last = segs.last().map(String::as_str).unwrap_or("");
                     // The innermost value of the path that the document does write.
                     let prefix = doc.as_ref().and_then(|d| {

@@ -18,6 +18,12 @@
 //!
 //! All overrides are located in the original document and applied in one pass; two overrides
 //! whose targets overlap (`a=..` and `a.b=..`) are rejected.
+//!
+//! A path through a struct the file leaves to its default (`run.engine.integrator=LinearExact`
+//! in a file without `engine`) inserts that struct written in full: its default value, as
+//! the typed document deserializes it, serialized back to RON, with the override applied
+//! inside it. The loader supplies the default (see [`Materialize`]); without one, such a
+//! path is an error naming the missing field.
 
 use std::str::FromStr;
 
@@ -566,7 +572,14 @@ pub(crate) enum Target<'n> {
     Value(&'n Node),
     /// The last segment names a field the struct `parent` does not write (default used).
     Missing { parent: &'n Node, name: String },
+    /// Segment `depth` names a field the struct `parent` (at `segs[..depth]`) does not
+    /// write, and the path goes on inside it.
+    MissingPrefix { parent: &'n Node, depth: usize },
 }
+
+/// The RON text of the value at a path of the document as deserialized with every default
+/// filled in (e.g. `run.engine` → `(base_step_s: 0.001, …)`); `Err` says why not.
+pub(crate) type Materialize<'m> = &'m dyn Fn(&[String]) -> Result<String, String>;
 
 fn seg_index(seg: &str) -> Option<usize> {
     seg.parse().ok()
@@ -620,15 +633,10 @@ pub(crate) fn locate<'n>(
                         name: seg.to_string(),
                     });
                 } else {
-                    let names: Vec<&str> = fields.iter().map(|f| f.name.as_str()).collect();
-                    return Err(format!(
-                        "{here} has no field `{seg}` in the file (it has: {})",
-                        if names.is_empty() {
-                            "none".to_string()
-                        } else {
-                            names.join(", ")
-                        }
-                    ));
+                    return Ok(Target::MissingPrefix {
+                        parent: node,
+                        depth: i,
+                    });
                 }
             }
             Kind::Items {
@@ -779,11 +787,29 @@ impl Edited {
     }
 }
 
+/// The insertion of field `name: value` into the struct `parent`: (at, text).
+fn insertion(parent: &Node, name: &str, value: &str) -> (usize, String) {
+    let Kind::Fields { fields, close, .. } = &parent.kind else {
+        unreachable!("Missing is only returned for structs")
+    };
+    match fields.last() {
+        Some(last) => (last.value.end, format!(", {name}: {value}")),
+        None => (*close, format!("{name}: {value}")),
+    }
+}
+
 /// Apply `overrides` to `text` (parsed as `doc`). Errors name the override.
-pub(crate) fn apply(doc: &Doc<'_>, overrides: &[Override]) -> Result<Edited, ScenarioError> {
+pub(crate) fn apply(
+    doc: &Doc<'_>,
+    overrides: &[Override],
+    materialize: Option<Materialize<'_>>,
+) -> Result<Edited, ScenarioError> {
     let text = doc.text;
     // (orig start, orig end, replacement, override index)
     let mut plan: Vec<(usize, usize, String, usize)> = Vec::new();
+    // Overrides inside structs the file does not write, by the struct's path: the parent
+    // node and the overrides (index, path inside the struct).
+    let mut absent: Vec<(Vec<String>, &Node, Vec<(usize, Vec<String>)>)> = Vec::new();
     for (k, o) in overrides.iter().enumerate() {
         let fail = |why: String| {
             ScenarioError::Override(Box::new(Diagnostic::for_override(&o.spec, None, why)))
@@ -791,18 +817,74 @@ pub(crate) fn apply(doc: &Doc<'_>, overrides: &[Override]) -> Result<Edited, Sce
         match locate(text, &doc.root, &o.path).map_err(fail)? {
             Target::Value(n) => plan.push((n.start, n.end, o.value.clone(), k)),
             Target::Missing { parent, name } => {
-                let Kind::Fields { fields, close, .. } = &parent.kind else {
-                    unreachable!("Missing is only returned for structs")
-                };
-                match fields.last() {
-                    Some(last) => {
-                        let at = last.value.end;
-                        plan.push((at, at, format!(", {name}: {}", o.value), k));
-                    }
-                    None => plan.push((*close, *close, format!("{name}: {}", o.value), k)),
+                let (at, rep) = insertion(parent, &name, &o.value);
+                plan.push((at, at, rep, k));
+            }
+            Target::MissingPrefix { parent, depth } => {
+                let prefix = o.path[..=depth].to_vec();
+                let inner = o.path[depth + 1..].to_vec();
+                match absent.iter_mut().find(|(p, _, _)| *p == prefix) {
+                    Some((_, _, list)) => list.push((k, inner)),
+                    None => absent.push((prefix, parent, vec![(k, inner)])),
                 }
             }
         }
+    }
+    for (prefix, parent, list) in absent {
+        let first = list[0].0;
+        let fail = |why: String| {
+            ScenarioError::Override(Box::new(Diagnostic::for_override(
+                &overrides[first].spec,
+                None,
+                why,
+            )))
+        };
+        let here = prefix[..prefix.len() - 1].join(".");
+        let name = prefix.last().expect("a prefix of one segment or more");
+        let Some(materialize) = materialize else {
+            let names: Vec<&str> = match &parent.kind {
+                Kind::Fields { fields, .. } => fields.iter().map(|f| f.name.as_str()).collect(),
+                _ => Vec::new(),
+            };
+            return Err(fail(format!(
+                "{} has no field `{name}` in the file (it has: {})",
+                if here.is_empty() {
+                    "the document".to_string()
+                } else {
+                    format!("`{here}`")
+                },
+                if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                }
+            )));
+        };
+        let default = materialize(&prefix).map_err(fail)?;
+        if default.trim() == "None" {
+            return Err(fail(format!(
+                "`{0}` is not in the file and defaults to None; set it whole (`{0}=Some(...)`)",
+                prefix.join(".")
+            )));
+        }
+        let sub = Doc::parse(&default).map_err(|e| {
+            fail(format!(
+                "the default of `{}` is not RON text: {}",
+                prefix.join("."),
+                e.msg
+            ))
+        })?;
+        let inner: Vec<Override> = list
+            .iter()
+            .map(|(k, path)| Override {
+                spec: overrides[*k].spec.clone(),
+                path: path.clone(),
+                value: overrides[*k].value.clone(),
+            })
+            .collect();
+        let edited = apply(&sub, &inner, None)?;
+        let (at, rep) = insertion(parent, name, &edited.text);
+        plan.push((at, at, rep, first));
     }
     plan.sort_by_key(|p| (p.0, p.1));
     for w in plan.windows(2) {

@@ -2,9 +2,9 @@
 
 use controllers::{ControllerConfig, Gain, Timing};
 use scenarios::*;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Deserialize, PartialEq)]
+#[derive(Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 struct Model {
     name: String,
@@ -21,7 +21,7 @@ fn default_zeta() -> f64 {
     0.006
 }
 
-#[derive(Debug, Deserialize, PartialEq)]
+#[derive(Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 struct Structure {
     mass_kg: f64,
@@ -30,7 +30,7 @@ struct Structure {
     zeta_h: f64,
 }
 
-#[derive(Debug, Deserialize, PartialEq)]
+#[derive(Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 struct Section {
     span_m: f64,
@@ -38,13 +38,13 @@ struct Section {
     truck: Option<Truck>,
 }
 
-#[derive(Debug, Deserialize, PartialEq)]
+#[derive(Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 struct Truck {
     height_m: f64,
 }
 
-#[derive(Debug, Deserialize, PartialEq)]
+#[derive(Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 enum Wind {
     Uniform {
@@ -255,7 +255,7 @@ fn a_defaulted_field_is_located_at_its_struct() {
     let err = from_str_validated::<Model>(&t, NAME, &[]).unwrap_err();
     assert_eq!(err.diagnostics()[0].line, Some(5));
     // A validator path that is not in the document falls back to the field's name.
-    #[derive(Debug)]
+    #[derive(Debug, Serialize)]
     struct Odd;
     impl Validate for Odd {
         fn validate(&self) -> Result<(), Vec<FieldIssue>> {
@@ -393,8 +393,8 @@ fn bad_overrides_are_clear() {
     let e = set("structure.springs.k=1");
     assert_eq!(
         e,
-        "override `structure.springs.k=1`: `structure` has no field `springs` in the file \
-         (it has: mass_kg, stiffness_n_per_m)"
+        "override `structure.springs.k=1`: `structure` has no field `springs` \
+         (it has: mass_kg, stiffness_n_per_m, zeta_h)"
     );
     let e = set("sections.5.span_m=1");
     assert!(
@@ -404,7 +404,10 @@ fn bad_overrides_are_clear() {
     let e = set("sections.first.span_m=1");
     assert!(e.contains("`first` is not an index"), "{e}");
     let e = set("sections.0.truck.height_m=1");
-    assert!(e.contains("has no field `truck` in the file"), "{e}");
+    assert!(
+        e.contains("`sections.0.truck` is not in the file and defaults to None"),
+        "{e}"
+    );
     let e = set("steps.x=1");
     assert!(
         e.contains("`steps` is `1200`, which has no field `x`"),
@@ -471,6 +474,59 @@ fn unreadable_file_names_the_file() {
     let e = err_text(load_ron::<Model>("scenarios/tests/data/does_not_exist.ron"));
     assert!(
         e.starts_with("scenarios/tests/data/does_not_exist.ron: cannot read:"),
+        "{e}"
+    );
+}
+
+/// Issue 22: `--set run.engine.integrator=LinearExact` (the README's speed tip) failed on
+/// every bundled scenario because none writes `run.engine`: a path through a struct the
+/// file leaves to its default now starts from that default, written in full.
+#[test]
+fn a_nested_override_of_an_absent_struct_starts_from_its_default() {
+    use scenarios::schema::Scenario;
+    use sim_core::{EngineConfig, IntegratorConfig};
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/smartbridge_ch10.ron");
+    let t = std::fs::read_to_string(path).unwrap();
+    assert!(
+        !t.contains("engine"),
+        "the fixture must leave run.engine out"
+    );
+    let s: Scenario =
+        from_str_validated(&t, path, &ov(&["run.engine.integrator=LinearExact"])).unwrap();
+    let want = EngineConfig {
+        integrator: IntegratorConfig::LinearExact,
+        ..EngineConfig::smartbridge_default()
+    };
+    assert_eq!(s.run.engine, want);
+    // Two overrides into the same absent struct both apply; the file's fields stay.
+    let plain: Scenario = from_str_validated(&t, path, &[]).unwrap();
+    let s: Scenario = from_str_validated(
+        &t,
+        path,
+        &ov(&[
+            "run.engine.integrator=LinearExact",
+            "run.engine.record_period_s=0.01",
+        ]),
+    )
+    .unwrap();
+    assert_eq!(s.run.engine.record_period_s, 0.01);
+    assert_eq!(s.run.engine.integrator, IntegratorConfig::LinearExact);
+    assert_eq!(s.run.duration_s, plain.run.duration_s);
+    // A misspelt field inside the absent struct is still an error naming it.
+    let e = err_text(from_str_validated::<Scenario>(
+        &t,
+        path,
+        &ov(&["run.engine.integratr=LinearExact"]),
+    ));
+    assert!(e.contains("integratr"), "{e}");
+    // A misspelt struct lists the fields that exist.
+    let e = err_text(from_str_validated::<Scenario>(
+        &t,
+        path,
+        &ov(&["run.engin.integrator=LinearExact"]),
+    ));
+    assert!(
+        e.contains("`run` has no field `engin`") && e.contains("engine"),
         "{e}"
     );
 }

@@ -4,9 +4,9 @@
 use std::collections::BTreeMap;
 
 use scenarios::*;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Deserialize, PartialEq)]
+#[derive(Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 struct Doc {
     gains: BTreeMap<String, f64>,
@@ -15,7 +15,7 @@ struct Doc {
     list: Vec<Option<Shape>>,
 }
 
-#[derive(Debug, Deserialize, PartialEq)]
+#[derive(Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 enum Shape {
     Point,

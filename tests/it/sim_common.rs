@@ -38,6 +38,7 @@ pub fn run_recorded(s: &Scenario, text: &str, dir: &Path) -> RunReport {
         out_dir: Some(dir.to_path_buf()),
         interrupt: None,
         viewer: None,
+        ..Default::default()
     };
     run(s, text, &opts).unwrap_or_else(|e| panic!("{}: {e:#}", s.name))
 }

@@ -118,6 +118,7 @@ fn controller_error_mid_run_aborts_with_a_readable_recording() {
         out_dir: Some(dir.path().to_path_buf()),
         interrupt: None,
         viewer: None,
+        ..Default::default()
     };
     let r = run_with(&s, &text, &opts, |p| {
         p.controller = Box::new(FailsAt { t_s: 0.3 });
@@ -130,6 +131,21 @@ fn controller_error_mid_run_aborts_with_a_readable_recording() {
         r.stop_reason
     );
     assert!((r.simulated_s - 0.3).abs() < 0.011, "{}", r.simulated_s);
+    // Issue 22: the stop is the outcome; 0.3 s of a 1.87 Hz deck supports no verdict (it
+    // was reported as static divergence).
+    assert!(r.outcome.contains("controller fails_at"), "{}", r.outcome);
+    assert_eq!(
+        r.verdict,
+        analysis::Verdict::Undetermined,
+        "{}",
+        r.to_text()
+    );
+    let text = r.to_text();
+    assert!(
+        text.contains("verdict          undetermined: record too short"),
+        "{text}"
+    );
+    assert!(!text.contains("diverg"), "{text}");
     let (rec, why) = aborted(r.recording.as_ref().unwrap());
     assert!(why.contains("not finite"), "{why}");
     let last = rec.frames.last().unwrap().step;
@@ -150,6 +166,7 @@ fn interrupt_flag_aborts_with_a_readable_recording() {
         out_dir: Some(dir.path().to_path_buf()),
         interrupt: Some(flag),
         viewer: None,
+        ..Default::default()
     };
     let r = run(&s, &text, &opts).unwrap();
     h.join().unwrap();
@@ -187,4 +204,146 @@ fn run_command_exits_non_zero_and_says_why() {
     let rec = dir.path().join("smartbridge_ch10.mcap");
     let (_, why) = aborted(&rec);
     assert!(why.contains("numerical blow-up"));
+}
+
+/// Issue 22: the chapter-10 deck at 10 m/s (just below flutter) gave "Fluttering" for 2 s,
+/// "Neutral" for 3 s and "Decaying" from 4 s. A record shorter than six cycles of its
+/// 1.87 Hz lowest mode is undetermined; a long one decays.
+#[test]
+fn a_short_record_gets_no_verdict() {
+    for (d, want) in [
+        (2.0, analysis::Verdict::Undetermined),
+        (10.0, analysis::Verdict::Decaying),
+    ] {
+        let set = format!("run.duration_s={d}");
+        let (s, text) = load("smartbridge_ch10.ron", &[set.as_str()]);
+        let r = run(&s, &text, &RunOptions::default()).unwrap();
+        assert_eq!(r.verdict, want, "{d} s: {}", r.to_text());
+        if want == analysis::Verdict::Undetermined {
+            let note = r.verdict_note.as_deref().unwrap();
+            assert!(
+                note.contains("cycles of the 1.87 Hz") && note.contains("needs 6"),
+                "{note}"
+            );
+        }
+    }
+}
+
+/// Issue 22: `duration_s: 1e9` started silently towards a 280 TB recording. The run is
+/// refused before it starts, with the estimate, unless `--force`.
+#[test]
+fn a_run_whose_recording_would_not_fit_is_refused_before_it_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let t0 = std::time::Instant::now();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flutterlab"))
+        .args(["run"])
+        .arg(crate::it_sim_common::scenario_path("smartbridge_ch10.ron"))
+        .arg("--out")
+        .arg(dir.path())
+        .args(["--set", "run.duration_s=1e9"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(t0.elapsed().as_secs_f64() < 30.0);
+    assert!(
+        err.contains("about 56.0 TB") && err.contains("--force"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "nothing written"
+    );
+    // The estimate against a real recording: within 10 % for a 10 s run.
+    let (s, text) = load("smartbridge_ch10.ron", &[]);
+    let r = run_recorded(&s, &text, dir.path());
+    let bytes = std::fs::metadata(r.recording.unwrap()).unwrap().len() as f64;
+    let est = rig::run::estimated_recording_bytes(&s);
+    assert!(
+        (est / bytes - 1.0).abs() < 0.1,
+        "estimate {est} B, written {bytes} B"
+    );
+}
+
+/// Issue 22: `export /etc/passwd --csv` exited 0 with a header-only table, a cut recording
+/// was exported without a word, and numbers came out as `14.200000000000001`.
+#[test]
+fn export_refuses_non_recordings_notes_a_cut_and_writes_short_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_flutterlab");
+    let export = |rec: &std::path::Path, out: &std::path::Path| {
+        std::process::Command::new(bin)
+            .arg("export")
+            .arg(rec)
+            .args(["--csv", "-o"])
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let junk = dir.path().join("passwd");
+    std::fs::write(&junk, "root:x:0:0:root:/root:/bin/bash\n").unwrap();
+    let o = export(&junk, &dir.path().join("j.csv"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("is not a flutterlab recording"), "{err}");
+    assert!(!dir.path().join("j.csv").exists());
+
+    let (s, text) = load("smartbridge_ch10.ron", &["run.duration_s=2"]);
+    let r = run_recorded(&s, &text, dir.path());
+    let rec = r.recording.unwrap();
+    let csv = dir.path().join("full.csv");
+    let o = export(&rec, &csv);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("401 rows") && !err.contains("cut off"),
+        "{err}"
+    );
+    let table = std::fs::read_to_string(&csv).unwrap();
+    for line in table.lines().skip(1) {
+        for (k, cell) in line.split(',').enumerate().skip(1) {
+            let decimals = cell.split_once('.').map_or(0, |(_, d)| d.len());
+            assert!(decimals <= 4, "column {k}: `{cell}` in `{line}`");
+        }
+    }
+    // Cut the recording in half: exported up to the cut, and said so.
+    let bytes = std::fs::read(&rec).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let o = export(&cut, &dir.path().join("cut.csv"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("note: the recording is cut off after t = "),
+        "{err}"
+    );
+}
+
+/// Issue 22: a failed `--rrd` left a half-written `.mcap` without saying so. The recording
+/// is closed with the reason, and the message names it.
+#[test]
+fn a_failed_rerun_stream_closes_the_recording_and_names_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flutterlab"))
+        .args(["run"])
+        .arg(crate::it_sim_common::scenario_path("smartbridge_ch10.ron"))
+        .arg("--out")
+        .arg(dir.path())
+        .args([
+            "--set",
+            "run.duration_s=0.2",
+            "--rrd",
+            "/proc/flutterlab/x.rrd",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains("opening the Rerun stream"), "{err}");
+    assert!(err.contains("holds no frames and says why"), "{err}");
+    let mcap = dir.path().join("smartbridge_ch10.mcap");
+    let (rec, why) = aborted(&mcap);
+    assert!(rec.frames.is_empty());
+    assert!(why.contains("Rerun stream failed"), "{why}");
 }

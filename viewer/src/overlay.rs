@@ -49,6 +49,15 @@ pub const TIMELINE_OVERLAY: &str = "time";
 pub const MEASURED_COLOUR: [u8; 4] = [200, 200, 200, 255];
 /// Colour of the model series (RGBA).
 pub const MODEL_COLOUR: [u8; 4] = [255, 150, 40, 255];
+/// Colour of the residual (measured − model) series (RGBA).
+pub const RESIDUAL_COLOUR: [u8; 4] = [220, 40, 60, 255];
+/// Colours of the further models of a ladder ([`ladder_blueprint`]), in turn.
+pub const LADDER_COLOURS: [[u8; 4]; 4] = [
+    [60, 140, 255, 255],
+    [60, 190, 90, 255],
+    [190, 90, 220, 255],
+    [240, 200, 40, 255],
+];
 
 /// One channel of one run: the measured and the model series on the run's times.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -91,6 +100,11 @@ pub fn measured_path(run: &str, channel: &str) -> EntityPath {
 /// Entity path of a run's model channel: `runs/<id>/model/<channel>`.
 pub fn model_path(run: &str, channel: &str) -> EntityPath {
     path_of(run, "model", channel)
+}
+
+/// Entity path of a run's residual (measured − model): `runs/<id>/residual/<channel>`.
+pub fn residual_path(run: &str, channel: &str) -> EntityPath {
+    path_of(run, "residual", channel)
 }
 
 /// Check the runs: ids and channel names non-empty and unique, every series as long as its
@@ -178,11 +192,15 @@ pub fn overlay_blueprint(runs: &[OverlayRun<'_>]) -> Blueprint {
                         .with_contents([
                             format!("+ {}", measured_path(run.id, ch.name)),
                             format!("+ {}", model_path(run.id, ch.name)),
+                            format!("+ {}", residual_path(run.id, ch.name)),
                         ])
                         .into()
                 })
                 .collect();
-            Grid::new(views).with_grid_columns(3).into()
+            Grid::new(views)
+                .with_grid_columns(3)
+                .with_name(format!("run {}", run.id))
+                .into()
         })
         .collect();
     Blueprint::new(Tabs::new(tabs))
@@ -191,8 +209,107 @@ pub fn overlay_blueprint(runs: &[OverlayRun<'_>]) -> Blueprint {
         .with_time_panel(TimePanel::new().with_timeline(TIMELINE_OVERLAY))
 }
 
-/// Log the runs to a recording stream (styles static, values as columns), and the layout when
-/// `blueprint` is set. Validates first ([`validate`]).
+/// One run of a model ladder (`flutterlab diagnose --rrd`) for [`ladder_blueprint`]: the run
+/// and, per ladder model (baseline first), the overlay run id under which that model's
+/// series of this run were logged (`runs/<overlay id>/{measured,model,residual}/<channel>`)
+/// and the model's label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LadderRun<'a> {
+    /// The campaign run's id (names its tab).
+    pub run: &'a str,
+    /// (overlay run id, model label), the baseline first.
+    pub models: Vec<(&'a str, &'a str)>,
+    /// Channel names, with their units (for the view titles).
+    pub channels: Vec<(&'a str, &'a str)>,
+}
+
+/// The layout of a model ladder: one tab per campaign run, named `run <id>`; in it one view
+/// per channel with the measured series, every ladder model's series and the baseline's
+/// residual overlaid. Without it the viewer laid ~1000 series out as 8 unrelated panels.
+pub fn ladder_blueprint(runs: &[LadderRun<'_>]) -> Blueprint {
+    let tabs: Vec<ContainerLike> = runs
+        .iter()
+        .map(|run| {
+            let views: Vec<ContainerLike> = run
+                .channels
+                .iter()
+                .map(|(ch, unit)| {
+                    let mut contents = Vec::new();
+                    if let Some((base, _)) = run.models.first() {
+                        contents.push(format!("+ {}", measured_path(base, ch)));
+                        contents.push(format!("+ {}", residual_path(base, ch)));
+                    }
+                    for (id, _) in &run.models {
+                        contents.push(format!("+ {}", model_path(id, ch)));
+                    }
+                    TimeSeriesView::new(format!("{} {ch} ({unit})", run.run))
+                        .with_origin("runs")
+                        .with_contents(contents)
+                        .into()
+                })
+                .collect();
+            Grid::new(views)
+                .with_grid_columns(3)
+                .with_name(format!("run {}", run.run))
+                .into()
+        })
+        .collect();
+    Blueprint::new(Tabs::new(tabs))
+        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+        .with_time_panel(TimePanel::new().with_timeline(TIMELINE_OVERLAY))
+}
+
+/// The series names of a ladder's models: `runs/<overlay id>/model/<channel>` named after
+/// the model's label, coloured in turn (the baseline keeps [`MODEL_COLOUR`]). Log after
+/// [`log_overlay`].
+pub fn log_ladder_styles(rec: &RecordingStream, runs: &[LadderRun<'_>]) -> Result<()> {
+    for run in runs {
+        for (k, (id, label)) in run.models.iter().enumerate() {
+            let colour = if k == 0 {
+                MODEL_COLOUR
+            } else {
+                LADDER_COLOURS[(k - 1) % LADDER_COLOURS.len()]
+            };
+            for (ch, unit) in &run.channels {
+                rec.log_static(
+                    model_path(id, ch),
+                    &SeriesLines::new()
+                        .with_names([format!("{label} {ch} ({unit})")])
+                        .with_colors([colour])
+                        .with_widths([1.5]),
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// [`write_overlay`] with a given layout (e.g. [`ladder_blueprint`]) instead of the default
+/// one, and the ladder's series styles.
+pub fn write_ladder_overlay(
+    path: &Path,
+    recording_name: &str,
+    runs: &[OverlayRun<'_>],
+    ladder: &[LadderRun<'_>],
+) -> Result<()> {
+    validate(runs)?;
+    let rec = RecordingStreamBuilder::new(APPLICATION_ID)
+        .recording_name(recording_name)
+        .default_enabled(true)
+        .save(path)?;
+    ladder_blueprint(ladder).send(&rec, BlueprintActivation::default())?;
+    log_overlay(&rec, runs, false)?;
+    log_ladder_styles(&rec, ladder)?;
+    rec.flush_blocking()
+        .map_err(|e| ViewerError::Flush(e.to_string()))?;
+    rec.finalize_deferred_sinks();
+    Ok(())
+}
+
+/// Log the runs to a recording stream (styles static, values as columns: measured, model
+/// and their residual measured − model), and the layout when `blueprint` is set. Validates
+/// first ([`validate`]).
 pub fn log_overlay(rec: &RecordingStream, runs: &[OverlayRun<'_>], blueprint: bool) -> Result<()> {
     validate(runs)?;
     if blueprint {
@@ -203,6 +320,7 @@ pub fn log_overlay(rec: &RecordingStream, runs: &[OverlayRun<'_>], blueprint: bo
             for (path, kind, colour) in [
                 (measured_path(run.id, ch.name), "measured", MEASURED_COLOUR),
                 (model_path(run.id, ch.name), "model", MODEL_COLOUR),
+                (residual_path(run.id, ch.name), "residual", RESIDUAL_COLOUR),
             ] {
                 rec.log_static(
                     path,
@@ -227,9 +345,16 @@ pub fn log_overlay(rec: &RecordingStream, runs: &[OverlayRun<'_>], blueprint: bo
             other => other,
         })?;
         for ch in &run.channels {
+            let residual: Vec<f64> = ch
+                .measured
+                .iter()
+                .zip(ch.model)
+                .map(|(a, b)| a - b)
+                .collect();
             for (path, values) in [
                 (measured_path(run.id, ch.name), ch.measured),
                 (model_path(run.id, ch.name), ch.model),
+                (residual_path(run.id, ch.name), residual.as_slice()),
             ] {
                 let cols = Scalars::new(values.iter().copied())
                     .columns_of_unit_batches()?
@@ -326,10 +451,16 @@ mod tests {
                 ("runs/r1/measured/h", 50),
                 ("runs/r1/model/alpha", 50),
                 ("runs/r1/model/h", 50),
+                ("runs/r1/residual/alpha", 50),
+                ("runs/r1/residual/h", 50),
                 ("runs/r2/measured/h", 30),
                 ("runs/r2/model/h", 30),
+                ("runs/r2/residual/h", 30),
             ]
         );
+        // Issue 22: the residual is drawn (measured − model), and the tabs are named.
+        let rows = read_rrd_f64_rows(&path, "runs/r1/residual/h", "Scalars:scalars").unwrap();
+        assert_eq!(rows[10].1, vec![h1[10] - h1m[10]]);
         let e = &s.entities["runs/r1/model/h"];
         assert!(e.timelines.contains(TIMELINE_OVERLAY), "{:?}", e.timelines);
         assert_eq!(e.step_range, Some((0, 49)));
@@ -343,6 +474,77 @@ mod tests {
             assert_eq!(*step, i as i64);
             assert_eq!(v, &vec![h1m[i]]);
         }
+    }
+
+    /// Issue 22: `diagnose --rrd` had no layout. The ladder layout has one named tab per run
+    /// and one view per channel holding the measured series, the baseline's residual and
+    /// every ladder model.
+    #[test]
+    fn a_ladder_file_has_one_named_tab_per_run_with_every_model_per_channel() {
+        let (t, h) = series(40, |t| (3.0 * t).sin());
+        let m0: Vec<f64> = h.iter().map(|v| 0.8 * v).collect();
+        let m1: Vec<f64> = h.iter().map(|v| 0.95 * v).collect();
+        let ch = |model| {
+            vec![OverlayChannel {
+                name: "h",
+                unit: "mm",
+                measured: &h,
+                model,
+            }]
+        };
+        let runs = [
+            OverlayRun {
+                id: "r1__baseline",
+                t_s: &t,
+                channels: ch(&m0[..]),
+            },
+            OverlayRun {
+                id: "r1__wake",
+                t_s: &t,
+                channels: ch(&m1[..]),
+            },
+        ];
+        let ladder = [LadderRun {
+            run: "r1",
+            models: vec![
+                ("r1__baseline", "baseline"),
+                ("r1__wake", "+ wake_shadowing"),
+            ],
+            channels: vec![("h", "mm")],
+        }];
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ladder.rrd");
+        write_ladder_overlay(&path, "ladder", &runs, &ladder).unwrap();
+        let s = read_rrd_summary(&path).unwrap();
+        assert!(s.has_blueprint && s.blueprint_activated);
+        for p in [
+            "runs/r1__baseline/measured/h",
+            "runs/r1__baseline/model/h",
+            "runs/r1__baseline/residual/h",
+            "runs/r1__wake/model/h",
+        ] {
+            assert!(
+                s.entities.get(p).is_some_and(|e| e.temporal_rows == 40),
+                "{p}"
+            );
+        }
+        // One tab container and one view (per run × channel) in the layout.
+        let views = s
+            .blueprint_entities
+            .iter()
+            .filter(|e| e.starts_with("view/"))
+            .count();
+        let containers = s
+            .blueprint_entities
+            .iter()
+            .filter(|e| e.starts_with("container/"))
+            .count();
+        assert_eq!(views, 1, "{:?}", s.blueprint_entities);
+        assert_eq!(
+            containers, 2,
+            "tabs and one grid: {:?}",
+            s.blueprint_entities
+        );
     }
 
     #[test]

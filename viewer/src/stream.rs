@@ -636,12 +636,19 @@ impl Viewer {
                 .columns(std::iter::repeat_n(N_SECTIONS, n))?
                 .collect(),
         )?;
-        // Time series.
-        let deg = f64::to_degrees;
+        // Time series. Values below PLOT_ROUND_OFF_FLOOR (e.g. the roll of a deck nothing
+        // excites, 1e-19°) are drawn as 0: autoscaled, round-off looked like a large
+        // oscillation.
+        let deg = |v: f64| zero_round_off(f64::to_degrees(v));
         self.send(
             paths::PLOT_H,
             &t,
-            scalar_columns(buf, |f| [f.deck.h_m * 1e3, f.derived.h_m * 1e3])?,
+            scalar_columns(buf, |f| {
+                [
+                    zero_round_off(f.deck.h_m * 1e3),
+                    zero_round_off(f.derived.h_m * 1e3),
+                ]
+            })?,
         )?;
         self.send(
             paths::PLOT_ALPHA,
@@ -700,6 +707,20 @@ impl Drop for Viewer {
     }
 }
 
+/// Magnitude below which a plotted value (mm or deg) is drawn as 0: a thousand times below
+/// the finest sensor resolution (the encoders' 0.0033°, the lasers' 0.1 mm), far above
+/// floating-point round-off.
+pub const PLOT_ROUND_OFF_FLOOR: f64 = 1e-6;
+
+/// `v`, or 0 when |v| < [`PLOT_ROUND_OFF_FLOOR`].
+pub fn zero_round_off(v: f64) -> f64 {
+    if v.abs() < PLOT_ROUND_OFF_FLOOR {
+        0.0
+    } else {
+        v
+    }
+}
+
 /// Columns of `K` scalars per frame.
 fn scalar_columns<const K: usize>(
     buf: &[Frame],
@@ -713,4 +734,16 @@ fn scalar_columns<const K: usize>(
 
 fn f32s(v: &[[f64; 3]]) -> Vec<[f32; 3]> {
     v.iter().map(|p| p.map(|x| x as f32)).collect()
+}
+
+#[cfg(test)]
+mod round_off_tests {
+    /// Issue 22: roll round-off (1e-19°) was drawn as a large oscillation.
+    #[test]
+    fn round_off_is_plotted_as_zero_and_real_motion_is_kept() {
+        assert_eq!(super::zero_round_off(1e-19), 0.0);
+        assert_eq!(super::zero_round_off(-3e-9), 0.0);
+        assert_eq!(super::zero_round_off(0.0033), 0.0033);
+        assert_eq!(super::zero_round_off(-0.1), -0.1);
+    }
 }

@@ -28,4 +28,6 @@ pub use residual::{
     CrossCorrelation, LjungBox, autocorrelation, cross_correlation, default_lags,
     effective_sample_size, effective_sample_size_bartlett, ljung_box, sliding_rms,
 };
-pub use spectrum::{Psd, bandpass_analytic, estimate_noise_rms, welch};
+pub use spectrum::{
+    Psd, SpectralPeak, bandpass_analytic, estimate_noise_rms, spectral_peak, welch,
+};

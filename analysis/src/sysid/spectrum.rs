@@ -112,6 +112,86 @@ pub fn welch(x: &[f64], dt_s: f64, nperseg: usize) -> Result<Psd> {
     Ok(Psd { freq_hz, psd })
 }
 
+/// The strongest spectral peak of a series in a band, resolved as finely as the record
+/// allows ([`spectral_peak`]).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SpectralPeak {
+    /// Peak frequency, Hz (parabolic interpolation of the zero-padded periodogram).
+    pub f_hz: f64,
+    /// Peak density, (unit of x)² / Hz.
+    pub psd: f64,
+    /// Frequency resolution of the record, Hz: 2 / T for the whole record of length T (the
+    /// half-width of the Hann window's main lobe). Two modes closer than this cannot be
+    /// told apart.
+    pub resolution_hz: f64,
+}
+
+/// The strongest peak of `x` (sampled every `dt_s`) with `f_lo_hz` ≤ f ≤ `f_hi_hz`: one
+/// Hann-windowed periodogram of the whole record (the finest resolution it has, 2 / T),
+/// zero-padded to `pad` times its length, the peak refined by a parabola through the log
+/// density of the three bins around it. `None` when the band holds no bin.
+///
+/// A Welch average of short segments (e.g. 128 samples at 200 Hz: 1.56 Hz bins) cannot
+/// place a peak between the deck's modes; this can, to within its stated resolution.
+pub fn spectral_peak(
+    x: &[f64],
+    dt_s: f64,
+    f_lo_hz: f64,
+    f_hi_hz: f64,
+    pad: usize,
+) -> Result<Option<SpectralPeak>> {
+    positive("dt_s", dt_s)?;
+    finite("series", x)?;
+    if x.len() < 8 {
+        return Err(AnalysisError::Empty(
+            "a series of fewer than 8 samples for a spectrum".into(),
+        ));
+    }
+    let n = x.len();
+    let nfft = n * pad.max(1);
+    let w = hann(n);
+    let wss: f64 = w.iter().map(|v| v * v).sum();
+    let m = x.iter().sum::<f64>() / n as f64;
+    let mut buf: Vec<Complex64> = x
+        .iter()
+        .zip(&w)
+        .map(|(v, wk)| Complex64::new((v - m) * wk, 0.0))
+        .chain(std::iter::repeat(Complex64::new(0.0, 0.0)))
+        .take(nfft)
+        .collect();
+    FftPlanner::new().plan_fft_forward(nfft).process(&mut buf);
+    let fs = 1.0 / dt_s;
+    let df = fs / nfft as f64;
+    let nbins = nfft / 2 + 1;
+    let dens: Vec<f64> = buf[..nbins]
+        .iter()
+        .map(|b| 2.0 * b.norm_sqr() / (fs * wss))
+        .collect();
+    let best = (0..nbins)
+        .filter(|k| {
+            let f = *k as f64 * df;
+            f >= f_lo_hz && f <= f_hi_hz
+        })
+        .max_by(|a, b| dens[*a].total_cmp(&dens[*b]));
+    let Some(k) = best else { return Ok(None) };
+    let mut f = k as f64 * df;
+    let mut p = dens[k];
+    if k > 0 && k + 1 < nbins && dens[k - 1] > 0.0 && dens[k + 1] > 0.0 && dens[k] > 0.0 {
+        let (a, b, c) = (dens[k - 1].ln(), dens[k].ln(), dens[k + 1].ln());
+        let den = a - 2.0 * b + c;
+        if den < 0.0 {
+            let d = (0.5 * (a - c) / den).clamp(-0.5, 0.5);
+            f += d * df;
+            p = (b - 0.25 * (a - c) * d).exp();
+        }
+    }
+    Ok(Some(SpectralPeak {
+        f_hz: f,
+        psd: p,
+        resolution_hz: 2.0 / (n as f64 * dt_s),
+    }))
+}
+
 /// A default Welch segment length for a series of `n` samples: the largest power of two not
 /// above n / 4, within 64..=4096 (and never above n).
 pub fn default_nperseg(n: usize) -> usize {

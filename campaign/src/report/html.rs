@@ -39,7 +39,7 @@ th,td{border:1px solid #ddd;padding:2px 6px;text-align:right}th{background:#f3f3
 td.l,th.l{text-align:left}tr.flag td{background:#fde8e8}\
 .meta{color:#555;font-size:.9em}.ok{color:#1a7f37}.bad{color:#b42318}\
 ul.evidence{color:#444;font-size:.9em}details{margin:.4em 0;border:1px solid #e3e3e3;padding:.3em .6em}\
-summary{cursor:pointer}.plots svg{display:block;margin:.3em 0}.note{color:#666;font-size:.85em}";
+summary{cursor:pointer}.plots svg{display:block;margin:.3em 0;max-width:100%;height:auto}.note{color:#666;font-size:.85em}";
 
 /// Number with `d` decimals, or `–` when absent or not finite.
 fn num(v: Option<f64>, d: usize) -> String {
@@ -262,6 +262,10 @@ pub fn vg_modes(r: &CompareReport, control: &str) -> Vec<VgMode> {
                     continue;
                 };
                 model.push((o.wind_mps, mc.model.freq_hz, mc.model.damping));
+                // A mode the record cannot resolve from its neighbour has no data point.
+                if mc.note.is_some() {
+                    continue;
+                }
                 let est: Vec<_> = o
                     .runs
                     .iter()
@@ -319,6 +323,24 @@ fn vg(h: &mut String, r: &CompareReport) -> Result<()> {
     if !any {
         h.push_str("<p class=\"note\">No modal estimates or model eigenvalues to plot.</p>\n");
     }
+    let notes: Vec<String> = r
+        .operating_points
+        .iter()
+        .flat_map(|o| {
+            o.modes.iter().filter_map(move |m| {
+                m.note
+                    .as_ref()
+                    .map(|n| format!("{} {}: {n}", o.label, m.mode))
+            })
+        })
+        .collect();
+    if !notes.is_empty() {
+        h.push_str("<p class=\"note\">Not drawn as data points:</p>\n<ul class=\"note\">\n");
+        for n in notes {
+            let _ = writeln!(h, "<li>{}</li>", escape(&n));
+        }
+        h.push_str("</ul>\n");
+    }
     h.push_str("</section>\n");
     Ok(())
 }
@@ -351,7 +373,9 @@ fn runs(h: &mut String, r: &CompareReport) -> Result<()> {
     h.push_str("<section id=\"runs\">\n<h2>Runs: measured against model</h2>\n");
     h.push_str(
         "<p class=\"note\">Measured (grey) and model replay (orange) of heave, pitch, roll (from the lasers, \
-         Eq 5.2) and the flap angles carrying signal; h in mm, angles in degrees.</p>\n",
+         Eq 5.2) and the flap angles carrying signal; h in mm, angles in degrees. Under each, the residual \
+         (measured − model, red), its RMS over a sliding window (grey) and the channel's noise RMS (orange \
+         line): a model at the noise ceiling keeps the sliding RMS on that line.</p>\n",
     );
     for run in &r.runs {
         let _ = writeln!(h, "<details>\n<summary>{}</summary>", run_summary(run));
@@ -407,6 +431,27 @@ fn runs(h: &mut String, r: &CompareReport) -> Result<()> {
                 &[("measured", &meas), ("model", &model)],
             )?;
             h.push_str(&svg);
+            if let Some(c) = ch {
+                let resid: Vec<f64> = meas.iter().zip(&model).map(|(a, b)| a - b).collect();
+                let sl: Vec<f64> = c.sliding_error.rms.iter().map(|v| v * f).collect();
+                // Window centres count from the run's first sample.
+                let t0 = s.t_s.first().copied().unwrap_or(0.0);
+                let st: Vec<f64> = c.sliding_error.t_s.iter().map(|t| t + t0).collect();
+                let svg = plots::residual_plot(
+                    &format!(
+                        "{} {} residual — {:.2}× the noise RMS",
+                        run.id,
+                        channel_label(name),
+                        c.residual_rms / c.noise_rms.max(f64::MIN_POSITIVE)
+                    ),
+                    &format!("measured − model ({u})"),
+                    &s.t_s,
+                    &resid,
+                    (&st, &sl, c.sliding_error.window_s),
+                    c.noise_rms * f,
+                )?;
+                h.push_str(&svg);
+            }
         }
         h.push_str("</div>\n");
         if !quiet.is_empty() {
@@ -585,27 +630,53 @@ fn modes(h: &mut String, r: &CompareReport) {
     h.push_str(
         "<table><tr><th class=\"l\">run</th><th class=\"l\">channel</th><th class=\"l\">method</th>\
          <th>data f (Hz)</th><th>data ζ (%)</th><th>model replay f (Hz)</th><th>model replay ζ (%)</th>\
-         <th>amplitude points</th></tr>\n",
+         <th>amplitude points</th><th class=\"l\">note</th></tr>\n",
     );
     let pct = |v: Option<f64>| v.map(|x| 100.0 * x);
+    let with_interval = |v: Option<f64>, iv: Option<(f64, f64)>, scale: f64, d: usize| match (v, iv)
+    {
+        (Some(x), Some((lo, hi))) => format!(
+            "{} [{}, {}]",
+            num(Some(x * scale), d),
+            num(Some(lo * scale), d),
+            num(Some(hi * scale), d)
+        ),
+        (Some(x), None) => format!("{} (no interval)", num(Some(x * scale), d)),
+        (None, _) => num(None, d),
+    };
     for run in &r.runs {
         for m in &run.modes {
+            let (f, z) = if m.note.is_some() {
+                ("not resolvable".to_string(), "not resolvable".to_string())
+            } else {
+                (
+                    with_interval(m.data.map(|x| x.freq_hz), m.freq_interval_hz, 1.0, 3),
+                    with_interval(m.data.map(|x| x.damping), m.damping_interval, 100.0, 2),
+                )
+            };
             let _ = writeln!(
                 h,
                 "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td>\
-                 <td>{}</td><td>{}</td><td>{}</td></tr>",
+                 <td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
                 escape(&run.id),
                 escape(&channel_label(&m.channel)),
                 escape(&m.method),
-                num(m.data.map(|x| x.freq_hz), 3),
-                num(pct(m.data.map(|x| x.damping)), 2),
+                f,
+                z,
                 num(m.model_replay.map(|x| x.freq_hz), 3),
                 num(pct(m.model_replay.map(|x| x.damping)), 2),
-                m.amplitude_dependence.len()
+                m.amplitude_dependence.len(),
+                escape(m.note.as_deref().unwrap_or(""))
             );
         }
     }
-    h.push_str("</table>\n</section>\n");
+    h.push_str("</table>\n");
+    h.push_str(
+        "<p class=\"note\">Intervals: ± 2 standard errors from the scatter of the 1 s envelope windows \
+         (every other window; ERA gives none). \"Not resolvable\": another structural mode lies within the \
+         record's resolution 2/T of the estimate, so the band-pass holds both and their beat reads as damping.</p>\n",
+    );
+    h.push_str("</section>\n");
 }
 
 #[cfg(test)]

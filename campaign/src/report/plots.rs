@@ -555,6 +555,65 @@ pub fn time_overlay(
     xy_plot(&p)
 }
 
+/// Colour of a residual trace.
+pub const RESIDUAL: Colour = (200, 30, 50);
+
+/// The residual (measured − model) of one channel over time, with its sliding-window RMS
+/// (`sliding_t_s`, `sliding_rms`, computed by compare) and the channel's noise RMS as a
+/// reference line: at 93 % fit the overlay alone hides where the model misses.
+pub fn residual_plot(
+    title: &str,
+    y_label: &str,
+    t_s: &[f64],
+    residual: &[f64],
+    sliding: (&[f64], &[f64], f64),
+    noise_rms: f64,
+) -> Result<String> {
+    let (sliding_t_s, sliding_rms, window_s) = sliding;
+    if residual.len() != t_s.len() || sliding_rms.len() != sliding_t_s.len() {
+        return Err(ReportError::Invalid {
+            field: format!("{title}: residual"),
+            reason: format!(
+                "{} residual values for {} times, {} sliding values for {} times",
+                residual.len(),
+                t_s.len(),
+                sliding_rms.len(),
+                sliding_t_s.len()
+            ),
+        });
+    }
+    let mut p = XyPlot::new(
+        title,
+        (760, 190),
+        Axis::linear("time (s)"),
+        Axis::linear(y_label),
+    );
+    p.lines.push(Line {
+        label: "residual".into(),
+        points: decimate_minmax(t_s, residual, 1500),
+        colour: RESIDUAL,
+        width: 1,
+        dashed: false,
+    });
+    p.lines.push(Line {
+        label: format!("sliding RMS ({window_s} s)"),
+        points: sliding_t_s
+            .iter()
+            .copied()
+            .zip(sliding_rms.iter().copied())
+            .collect(),
+        colour: MEASURED,
+        width: 2,
+        dashed: false,
+    });
+    p.hlines.push(HLine {
+        label: "noise RMS".into(),
+        y: noise_rms,
+        colour: MODEL,
+    });
+    xy_plot(&p)
+}
+
 /// One mode on a V–g plot.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VgMode {

@@ -11,11 +11,20 @@
 //! each point is independent and the rows are collected by index, so the table is the same
 //! bytes for any thread count. `--shard K/N` runs the points whose index % N == K; [`merge`]
 //! joins shard tables and checks that they cover the sweep exactly once.
+//!
+//! `flutterlab sweep` appends each row to `<table>.partial` as it finishes: Ctrl-C keeps
+//! the finished rows (and says so), and the same command run again skips them. The whole
+//! table is written in point order when the sweep completes, the same bytes as a sweep run
+//! in one go. A point whose delay-phase iteration does not converge is data
+//! (`status` = `not_converged: …`): the sweep exits non-zero only under `--strict`, or
+//! when a row failed otherwise, or when no row converged.
 
 pub mod plot;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 use scenarios::Override;
@@ -665,6 +674,47 @@ pub struct SweepOptions {
     pub shard: Option<Shard>,
     /// Draw a progress bar on stderr (when it is a terminal).
     pub progress: bool,
+    /// Ctrl-C flag: no new point starts once it is set, and a point it cut short is not
+    /// kept.
+    pub interrupt: Option<Arc<AtomicBool>>,
+    /// Append each finished row to this CSV file, and skip the rows it already holds
+    /// (resume).
+    pub partial: Option<PathBuf>,
+}
+
+/// A sweep stopped by Ctrl-C, with what was kept.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "interrupted: kept {kept} of {total} rows in {}; run the same command again to resume",
+    .partial.as_ref().map_or("memory only (no partial file)".to_string(), |p| p.display().to_string())
+)]
+pub struct Interrupted {
+    /// Rows finished (this run and earlier ones).
+    pub kept: usize,
+    /// Rows of the sweep (or shard).
+    pub total: usize,
+    /// The partial table.
+    pub partial: Option<PathBuf>,
+}
+
+/// Status prefix of a row whose delay-phase iteration did not converge.
+pub const NOT_CONVERGED: &str = "not_converged";
+
+/// The rows already in a partial table of the same header, by (point, seed) cells.
+fn read_partial(path: &Path, header: &[String]) -> BTreeMap<(String, String), Vec<String>> {
+    let mut done = BTreeMap::new();
+    let Ok(t) = Table::read_csv(path) else {
+        return done;
+    };
+    if t.header != header {
+        return done;
+    }
+    for r in t.rows {
+        if r.len() == header.len() {
+            done.insert((r[0].clone(), r[1].clone()), r);
+        }
+    }
+    done
 }
 
 /// A tidy table: the header and the rows (all cells text, numbers as Rust writes f64:
@@ -762,6 +812,37 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
         indicatif::ProgressBar::hidden()
     };
     let n_out = sweep.output_columns().len();
+    let header = sweep.header();
+    let stop = opts.interrupt.clone();
+    let stopped = || stop.as_ref().is_some_and(|f| f.load(Ordering::SeqCst));
+    // Rows a previous, interrupted run finished; the partial file gets the new ones.
+    let done = opts
+        .partial
+        .as_deref()
+        .map(|p| read_partial(p, &header))
+        .unwrap_or_default();
+    let writer = match &opts.partial {
+        Some(p) => {
+            let fresh = done.is_empty();
+            let f = std::fs::OpenOptions::new()
+                .create(true)
+                .write(true)
+                .append(!fresh)
+                .truncate(fresh)
+                .open(p)
+                .map_err(|e| {
+                    anyhow::anyhow!("cannot write the partial table {}: {e}", p.display())
+                })?;
+            let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(f);
+            if fresh {
+                w.write_record(&header)?;
+                w.flush()?;
+            }
+            Some(Mutex::new(w))
+        }
+        None => None,
+    };
+    let key = |j: &Job<'_>, s: &Scenario| (j.point.index.to_string(), s.run.seed.to_string());
     let rows = pool.install(|| {
         // Scenarios first: a bad combination stops the sweep before anything runs.
         let scenarios: Vec<Result<Scenario, String>> = jobs
@@ -780,38 +861,80 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
         // stops its turbulence; one that stops early is shorter), and rayon's adaptive
         // split would otherwise hand a thread a block of costly points that no idle thread
         // can steal from.
-        let rows: Vec<Vec<String>> = jobs
+        let rows: Vec<Option<Vec<String>>> = jobs
             .par_iter()
             .zip(scenarios.into_par_iter())
             .with_max_len(1)
             .map(|(j, s)| {
                 let s = s.expect("checked above");
+                if let Some(r) = done.get(&key(j, &s)) {
+                    bar.inc(1);
+                    return Some(r.clone());
+                }
+                if stopped() {
+                    return None;
+                }
                 let mut row = vec![j.point.index.to_string(), s.run.seed.to_string()];
                 row.extend(j.point.cells.iter().cloned());
-                let (outs, status) = match evaluate(sweep, &s) {
+                let (outs, status) = match evaluate(sweep, &s, stop.clone()) {
                     Ok(o) => (o, "ok".to_string()),
-                    Err(e) => (vec![String::new(); n_out], format!("error: {e:#}")),
+                    Err(e) => {
+                        let msg = format!("{e:#}");
+                        let status = if msg.contains("did not converge") {
+                            format!("{NOT_CONVERGED}: {msg}")
+                        } else {
+                            format!("error: {msg}")
+                        };
+                        (vec![String::new(); n_out], status)
+                    }
                 };
+                // A point Ctrl-C cut short is not a result.
+                if stopped() {
+                    return None;
+                }
                 row.extend(outs);
                 row.push(status);
+                if let Some(w) = &writer {
+                    let mut w = w.lock().expect("the partial table's lock");
+                    // A row that cannot be kept is still in the table at the end.
+                    let _ = w
+                        .write_record(&row)
+                        .and_then(|_| w.flush().map_err(Into::into));
+                }
                 bar.inc(1);
-                row
+                Some(row)
             })
             .collect();
         Ok(rows)
     })?;
     bar.finish_and_clear();
+    if rows.iter().any(Option::is_none) {
+        return Err(Interrupted {
+            kept: rows.iter().filter(|r| r.is_some()).count(),
+            total: rows.len(),
+            partial: opts.partial.clone(),
+        }
+        .into());
+    }
     Ok(Table {
-        header: sweep.header(),
-        rows,
+        header,
+        rows: rows.into_iter().flatten().collect(),
     })
 }
 
 /// The output cells of one point.
-fn evaluate(sweep: &LoadedSweep, s: &Scenario) -> anyhow::Result<Vec<String>> {
+fn evaluate(
+    sweep: &LoadedSweep,
+    s: &Scenario,
+    interrupt: Option<Arc<AtomicBool>>,
+) -> anyhow::Result<Vec<String>> {
     let mut out = Vec::new();
     if let Some(td) = &sweep.file.time_domain {
-        let report = run::run(s, "", &RunOptions::default())?;
+        let opts = RunOptions {
+            interrupt,
+            ..RunOptions::default()
+        };
+        let report = run::run(s, "", &opts)?;
         let ms: &[Metric] = if td.metrics.is_empty() {
             &Metric::ALL
         } else {
@@ -965,26 +1088,99 @@ pub fn write_plots(sweep: &LoadedSweep, table: &Table, dir: &Path) -> anyhow::Re
     Ok(files)
 }
 
-/// `flutterlab sweep`: run, write the table (and the plots of a whole sweep), report on
-/// stderr. Returns the number of rows whose status is not `ok`.
+/// What a finished sweep's rows say: converged, not converged (data, flagged), failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SweepOutcome {
+    pub ok: usize,
+    pub not_converged: usize,
+    pub failed: usize,
+}
+
+impl SweepOutcome {
+    /// Count the rows of a table by `status`.
+    pub fn of(t: &Table) -> Self {
+        let st = t
+            .column("status")
+            .expect("a sweep table has a status column");
+        let mut o = SweepOutcome {
+            ok: 0,
+            not_converged: 0,
+            failed: 0,
+        };
+        for r in &t.rows {
+            if r[st] == "ok" {
+                o.ok += 1;
+            } else if r[st].starts_with(NOT_CONVERGED) {
+                o.not_converged += 1;
+            } else {
+                o.failed += 1;
+            }
+        }
+        o
+    }
+
+    /// Whether `flutterlab sweep` exits non-zero: a failed row, no converged row (of a
+    /// non-empty table), or, under `strict`, any row not `ok`.
+    pub fn is_failure(&self, strict: bool) -> bool {
+        let rows = self.ok + self.not_converged + self.failed;
+        self.failed > 0 || (rows > 0 && self.ok == 0) || (strict && self.not_converged > 0)
+    }
+}
+
+/// Check that `dir` can hold the sweep's outputs before any point runs: create it and a
+/// probe file; the error names the path.
+pub fn check_output_dir(dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| anyhow::anyhow!("cannot create the output folder {}: {e}", dir.display()))?;
+    let probe = dir.join(".flutterlab-write-check");
+    std::fs::write(&probe, b"").map_err(|e| {
+        anyhow::anyhow!("cannot write into the output folder {}: {e}", dir.display())
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
+/// The partial table of a sweep's table: `<table>.partial`.
+pub fn partial_path(table: &Path) -> PathBuf {
+    let mut p = table.as_os_str().to_owned();
+    p.push(".partial");
+    PathBuf::from(p)
+}
+
+/// `flutterlab sweep`: check the output folder, run (resuming from `<table>.partial`),
+/// write the table (and the plots of a whole sweep), report on stderr. Returns the rows'
+/// outcome; Ctrl-C returns an [`Interrupted`] error after saying what was kept.
 pub fn cli_sweep(
     path: &Path,
     out: &Path,
     opts: &SweepOptions,
     plots: bool,
-) -> anyhow::Result<usize> {
+) -> anyhow::Result<SweepOutcome> {
     let sweep = LoadedSweep::load(path)?;
-    let t0 = std::time::Instant::now();
-    let table = run_sweep(&sweep, opts)?;
-    let wall = t0.elapsed().as_secs_f64();
+    check_output_dir(out)?;
     let csv = table_path(out, &sweep, opts.shard);
+    let partial = partial_path(&csv);
+    let mut opts = opts.clone();
+    opts.partial = Some(partial.clone());
+    let resumed = read_partial(&partial, &sweep.header()).len();
+    if resumed > 0 {
+        eprintln!(
+            "{}: resuming: {resumed} rows already in {}",
+            sweep.file.name,
+            partial.display()
+        );
+    }
+    let t0 = std::time::Instant::now();
+    let table = run_sweep(&sweep, &opts)?;
+    let wall = t0.elapsed().as_secs_f64();
     table.write_csv(&csv)?;
-    let failed = failed_rows(&table);
+    let _ = std::fs::remove_file(&partial);
+    let outcome = SweepOutcome::of(&table);
     eprintln!(
         "{}: {} rows in {wall:.2} s ({:.2} rows/s on {} threads); wrote {}",
         sweep.file.name,
         table.rows.len(),
-        table.rows.len() as f64 / wall.max(1e-9),
+        (table.rows.len() - resumed) as f64 / wall.max(1e-9),
         opts.threads.unwrap_or_else(rayon::current_num_threads),
         csv.display()
     );
@@ -993,10 +1189,19 @@ pub fn cli_sweep(
             eprintln!("wrote {}", f.display());
         }
     }
-    if failed > 0 {
-        eprintln!("{failed} rows failed (see their `status`)");
+    if outcome.not_converged > 0 {
+        eprintln!(
+            "{} rows did not converge (status `{NOT_CONVERGED}`: data, flagged in the table and the plots)",
+            outcome.not_converged
+        );
     }
-    Ok(failed)
+    if outcome.failed > 0 {
+        eprintln!("{} rows failed (see their `status`)", outcome.failed);
+    }
+    if outcome.ok == 0 && !table.rows.is_empty() {
+        eprintln!("no row converged");
+    }
+    Ok(outcome)
 }
 
 /// Rows whose `status` is not `ok`.

@@ -111,6 +111,65 @@ pub fn default_plots(table: &Table, axes: &[String], outputs: &[String]) -> Vec<
     }
 }
 
+/// A column's name as an axis or panel title: the quantity and its unit in brackets
+/// (`c_f_j` → `C_f (J)`, `flutter_speed_mps` → `flutter speed (m/s)`, `zeta_h` → `ζ heave`,
+/// no unit for a ratio). Axis columns named in the sweep file keep their name, with a unit
+/// read from its suffix.
+pub fn column_label(name: &str) -> String {
+    let known = match name {
+        "c_f_j" => Some("C_f (J)"),
+        "c_h_j" => Some("C_h (J)"),
+        "c_alpha_j" => Some("C_α (J)"),
+        "c_beta_j" => Some("C_β (J)"),
+        "b_x_per_j" => Some("B_X (1/J)"),
+        "p1_j" => Some("P1 (J)"),
+        "p2_j2" => Some("P2 (J²)"),
+        "peak_h_mm" => Some("peak heave (mm)"),
+        "peak_alpha_deg" => Some("peak pitch (deg)"),
+        "peak_beta_deg" => Some("peak roll (deg)"),
+        "peak_laser_mm" => Some("peak laser (mm)"),
+        "peak_flap_deg" => Some("peak flap angle (deg)"),
+        "f_h_hz" => Some("heave frequency (Hz)"),
+        "f_alpha_hz" => Some("pitch frequency (Hz)"),
+        "f_beta_hz" => Some("roll frequency (Hz)"),
+        "zeta_h" => Some("ζ heave"),
+        "zeta_alpha" => Some("ζ pitch"),
+        "zeta_beta" => Some("ζ roll"),
+        "flutter_speed_mps" => Some("flutter speed (m/s)"),
+        "flutter_frequency_rad_s" => Some("flutter frequency (rad/s)"),
+        "divergence_speed_mps" => Some("divergence speed (m/s)"),
+        "critical_speed_mps" => Some("critical speed (m/s)"),
+        "phase_leading_deg" => Some("leading-flap phase at the flutter frequency (deg)"),
+        "phase_trailing_deg" => Some("trailing-flap phase at the flutter frequency (deg)"),
+        "safety_trip_s" => Some("safety trip (s)"),
+        "control_trigger_s" => Some("control trigger (s)"),
+        _ => None,
+    };
+    if let Some(k) = known {
+        return k.to_string();
+    }
+    for (suffix, unit) in [
+        ("_mps", "m/s"),
+        ("_rad_s", "rad/s"),
+        ("_deg", "deg"),
+        ("_mm", "mm"),
+        ("_hz", "Hz"),
+        ("_s", "s"),
+        ("_m", "m"),
+    ] {
+        if let Some(stem) = name.strip_suffix(suffix).filter(|s| !s.is_empty()) {
+            return format!("{} ({unit})", stem.replace('_', " "));
+        }
+    }
+    name.replace('_', " ")
+}
+
+/// A phase column (`phase_*_deg`): drawn wrapped into [0°, 360°), so one point unwrapped to
+/// 550° does not stretch the axis.
+fn is_phase(name: &str) -> bool {
+    name.starts_with("phase_") && name.ends_with("_deg")
+}
+
 fn col(table: &Table, name: &str) -> Result<usize> {
     table.column(name).ok_or_else(|| {
         anyhow!(
@@ -217,11 +276,13 @@ fn curves(
     let rows: Vec<_> = rows.into_iter().filter(|r| !r[xi].is_empty()).collect();
     let categorical = rows.iter().any(|r| num(&r[xi]).is_none());
     let cats = distinct(rows.iter().map(|r| r[xi].as_str()));
+    let wrap_x = is_phase(x);
     let xv = |r: &Vec<String>| -> f64 {
         if categorical {
             cats.iter().position(|c| *c == r[xi]).unwrap_or(0) as f64
         } else {
-            num(&r[xi]).unwrap_or(f64::NAN)
+            let v = num(&r[xi]).unwrap_or(f64::NAN);
+            if wrap_x { v.rem_euclid(360.0) } else { v }
         }
     };
     let names = si.map_or(vec![String::new()], |i| {
@@ -233,9 +294,29 @@ fn curves(
     } else {
         (380 * n.div_ceil(2) as u32 + 40, 1100)
     };
-    let root = SVGBackend::with_string(out, (w, h)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(e)?;
+    let area = SVGBackend::with_string(out, (w, h)).into_drawing_area();
+    area.fill(&WHITE).map_err(e)?;
+    // Points whose delay phase did not converge are data: say how many are not drawn.
+    if let Some(st) = table.column("status") {
+        let nc = table
+            .rows
+            .iter()
+            .filter(|r| r[st].starts_with(super::NOT_CONVERGED))
+            .count();
+        if nc > 0 {
+            area.draw(&Text::new(
+                format!(
+                    "{nc} of {} points did not converge (status `{}` in the table): not drawn",
+                    table.rows.len(),
+                    super::NOT_CONVERGED
+                ),
+                (12, h as i32 - 16),
+                ("sans-serif", 12).into_font().color(&RGBColor(160, 60, 0)),
+            ))
+            .map_err(e)?;
+        }
+    }
+    let root = area.titled(title, ("sans-serif", 20)).map_err(e)?;
     let panels = if n == 1 {
         vec![root]
     } else {
@@ -319,9 +400,10 @@ fn curves(
                 .map_err(e)?;
             chart
                 .configure_mesh()
-                .x_desc(x)
-                .y_desc(yname.as_str())
+                .x_desc(column_label(x))
+                .y_desc(column_label(yname))
                 .x_labels(n_xlabels)
+                .y_labels(12)
                 .x_label_style(("sans-serif", x_font))
                 .x_label_formatter(&x_fmt)
                 .y_label_formatter(&|v| format!("{v:.1e}"))
@@ -333,8 +415,8 @@ fn curves(
             let mut chart = cb.build_cartesian_2d(x0..x1, lo..hi).map_err(e)?;
             chart
                 .configure_mesh()
-                .x_desc(x)
-                .y_desc(yname.as_str())
+                .x_desc(column_label(x))
+                .y_desc(column_label(yname))
                 .x_labels(n_xlabels)
                 .x_label_style(("sans-serif", x_font))
                 .x_label_formatter(&x_fmt)
@@ -528,8 +610,8 @@ fn heat_map(table: &Table, x: &str, y: &str, z: &str, title: &str, out: &mut Str
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc(x)
-        .y_desc(y)
+        .x_desc(column_label(x))
+        .y_desc(column_label(y))
         .draw()
         .map_err(e)?;
     let grey = RGBColor(200, 200, 200);
@@ -577,7 +659,7 @@ fn heat_map(table: &Table, x: &str, y: &str, z: &str, title: &str, out: &mut Str
         .margin_bottom(52)
         .margin_right(20)
         .y_label_area_size(56)
-        .caption(z, ("sans-serif", 12))
+        .caption(column_label(z), ("sans-serif", 12))
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(e)?;
     bar.configure_mesh()
@@ -614,4 +696,23 @@ fn heat_map(table: &Table, x: &str, y: &str, z: &str, title: &str, out: &mut Str
     }
     root.present().map_err(e)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod label_tests {
+    use super::*;
+
+    /// Issue 22: raw column names (`c_f_j`) were the panel titles; ratios got a stray unit.
+    #[test]
+    fn columns_are_titled_with_their_quantity_and_unit() {
+        assert_eq!(column_label("c_f_j"), "C_f (J)");
+        assert_eq!(column_label("p2_j2"), "P2 (J²)");
+        assert_eq!(column_label("zeta_alpha"), "ζ pitch");
+        assert_eq!(column_label("flutter_speed_mps"), "flutter speed (m/s)");
+        assert_eq!(column_label("delay_s"), "delay (s)");
+        assert_eq!(column_label("wind_mps"), "wind (m/s)");
+        assert_eq!(column_label("model"), "model");
+        assert!(is_phase("phase_trailing_deg") && !is_phase("delay_s"));
+        assert_eq!(550.0f64.rem_euclid(360.0), 190.0);
+    }
 }

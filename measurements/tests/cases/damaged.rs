@@ -387,3 +387,29 @@ proptest! {
         }
     }
 }
+
+/// Issue 22: a binary file given as CSV dumped its raw bytes into the error. Header cells
+/// are shown escaped, truncated, and only the first few.
+#[test]
+fn a_binary_file_as_csv_gives_a_short_printable_error() {
+    // Bytes of an ELF-like binary with commas: many long, unprintable "header cells".
+    let mut bytes = b"\x7fELF\x02\x01\x01\x00\x00\x00".to_vec();
+    for k in 0..400u32 {
+        bytes.extend_from_slice(&[0x00, 0x1b, 0x07, (k % 251) as u8, 0xff, 0xfe]);
+        bytes.extend_from_slice(&[b'x'; 50]);
+        if k % 3 == 0 {
+            bytes.push(b',');
+        }
+    }
+    let e = read_rig_csv_from(&bytes[..], Path::new("a.out"), &ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("a.out"), "{e}");
+    assert!(e.len() < 1200, "{} bytes: {e}", e.len());
+    assert!(
+        !e.chars()
+            .any(|c| c.is_control() || c == char::REPLACEMENT_CHARACTER),
+        "raw bytes in {e:?}"
+    );
+    assert!(e.contains("more"), "the list is cut: {e}");
+}
