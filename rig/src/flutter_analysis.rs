@@ -397,12 +397,28 @@ const DIVERGENCE_SCAN_STEP_MPS: f64 = 0.1;
 /// Highest wind speed swept by the eigen analysis, m/s.
 const EIGEN_MAX_SPEED_MPS: f64 = 40.0;
 
+/// The eigen (V–g) table of the scenario's deck with its flap law on `sweep`: the analysis
+/// of `--method eigen` (ideal actuators, Padé delays) on speeds of the caller's choice;
+/// `drop` as [`analyze`]'s.
+pub fn vg(s: &Scenario, sweep: &Sweep, drop: &[String]) -> Result<VgResult> {
+    let mut s = s.clone();
+    for d in parse_drop(drop)? {
+        if !s.aero.drop.contains(&d) {
+            s.aero.drop.push(d);
+        }
+    }
+    let (deck, _) = build::deck(&s)?;
+    let law = law_of(&s.controller)?;
+    eigen_analysis(&deck, &law)?
+        .vg(sweep)
+        .map_err(|e| anyhow!("eigen analysis: {e}"))
+}
+
 /// The eigen analysis of the deck with the scenario's law (ideal actuators, Padé delay).
-fn eigen(
-    deck: &plant::AeroelasticDeck,
+fn eigen_analysis<'a>(
+    deck: &'a plant::AeroelasticDeck,
     law: &Option<Law>,
-    near: Option<f64>,
-) -> Result<(VgResult, Option<f64>)> {
+) -> Result<EigenAnalysis<'a, plant::AeroelasticDeck>> {
     let flap_law = law.as_ref().map(|l| {
         let input = match l.input {
             ControlInput::Pitch => LawInput::Pitch,
@@ -427,7 +443,17 @@ fn eigen(
         actuator: ActuatorLag::ideal(),
         ..EigenConfig::default()
     };
-    let ea = EigenAnalysis::new(deck, cfg).map_err(|e| anyhow!("eigen analysis: {e}"))?;
+    EigenAnalysis::new(deck, cfg).map_err(|e| anyhow!("eigen analysis: {e}"))
+}
+
+/// The eigen analysis of the deck with the scenario's law: the V–g table up to 40 m/s (or
+/// 1.5 × `near`) and the divergence speed.
+fn eigen(
+    deck: &plant::AeroelasticDeck,
+    law: &Option<Law>,
+    near: Option<f64>,
+) -> Result<(VgResult, Option<f64>)> {
+    let ea = eigen_analysis(deck, law)?;
     let top = near.map_or(EIGEN_MAX_SPEED_MPS, |u| (1.5 * u).max(EIGEN_MAX_SPEED_MPS));
     let vg = ea
         .vg(&Sweep::new(0.0, top, 41))

@@ -12,6 +12,7 @@ pub mod plugin_check;
 pub mod regress;
 pub mod run;
 pub mod simulate;
+pub mod stream;
 
 pub use parts::*;
 

@@ -17,6 +17,7 @@ use sim_core::system::{Event, Flow, Observer, Phase, View};
 
 use crate::build;
 use crate::parts::{DeckPlant, N_FLAPS, RigParts};
+pub use crate::stream::{ViewerSink, ViewerStream};
 
 /// The summary of a run, printed by `flutterlab run` and stored in the recording.
 #[derive(Debug, Clone, Serialize)]
@@ -209,7 +210,7 @@ pub struct RunOptions {
     /// Ctrl-C flag.
     pub interrupt: Option<Arc<AtomicBool>>,
     /// Also stream the run to Rerun (save an .rrd, spawn or connect to a viewer).
-    pub viewer: Option<viewer::Sink>,
+    pub viewer: Option<ViewerSink>,
 }
 
 /// The deck series kept for the summary (200 Hz, three DOFs, rates and flap rates).
@@ -229,7 +230,7 @@ struct Series {
 struct RunObserver {
     recorder: Option<Recorder>,
     record_error: Option<String>,
-    viewer: Option<viewer::Viewer>,
+    viewer: Option<ViewerStream>,
     viewer_error: Option<String>,
     series: Series,
     step_s: f64,
@@ -326,26 +327,16 @@ impl Observer<DeckPlant, RigParts> for RunObserver {
     }
 
     fn on_event(&mut self, ev: &Event) {
-        let (kind, text) = match ev.name {
+        match ev.name {
             "safety_trip" => {
                 self.safety_trip_step.get_or_insert(ev.step);
-                (
-                    EventKind::SafetyTrip,
-                    format!(
-                        "laser L{} beyond the safety threshold: wind off",
-                        ev.value as usize + 1
-                    ),
-                )
             }
             "control_trigger" => {
                 self.trigger_step.get_or_insert(ev.step);
-                (
-                    EventKind::ControlTrigger,
-                    format!("control triggered by laser L{}", ev.value as usize + 1),
-                )
             }
-            other => (EventKind::Note, other.to_string()),
-        };
+            _ => {}
+        }
+        let (kind, text) = event_record(ev);
         if let Some(v) = self.viewer.as_mut()
             && let Err(e) = v.event(ev.step, kind, &text)
         {
@@ -359,6 +350,24 @@ impl Observer<DeckPlant, RigParts> for RunObserver {
 
     fn on_finish(&mut self, summary: &RunSummary) {
         self.summary = Some(summary.clone());
+    }
+}
+
+/// The kind and text an engine event is recorded with (in the MCAP and the Rerun stream).
+pub fn event_record(ev: &Event) -> (EventKind, String) {
+    match ev.name {
+        "safety_trip" => (
+            EventKind::SafetyTrip,
+            format!(
+                "laser L{} beyond the safety threshold: wind off",
+                ev.value as usize + 1
+            ),
+        ),
+        "control_trigger" => (
+            EventKind::ControlTrigger,
+            format!("control triggered by laser L{}", ev.value as usize + 1),
+        ),
+        other => (EventKind::Note, other.to_string()),
     }
 }
 
@@ -389,6 +398,20 @@ pub fn run_with(
     opts: &RunOptions,
     customize: impl FnOnce(&mut RigParts),
 ) -> Result<RunReport> {
+    run_custom(s, text, opts, None, customize, &mut [])
+}
+
+/// [`run_with`], writing the recording to the file `recording` when given (instead of
+/// `<out_dir>/<scenario name>.mcap`), with `extra` observers of the engine after the run's
+/// own (e.g. one that keeps the frames in memory).
+pub fn run_custom(
+    s: &Scenario,
+    text: &str,
+    opts: &RunOptions,
+    recording: Option<PathBuf>,
+    customize: impl FnOnce(&mut RigParts),
+    extra: &mut [&mut dyn Observer<DeckPlant, RigParts>],
+) -> Result<RunReport> {
     let (deck, fit) = build::deck(s)?;
     let x0 = build::initial_state(s, &deck)?;
     let plant = DeckPlant { deck };
@@ -402,10 +425,11 @@ pub fn run_with(
         .map_err(|e| anyhow::anyhow!("run.duration_s: {e}"))?;
     let step_s = s.run.engine.base_step_s;
     let step_ns = (step_s * 1e9).round() as u64;
-    let recording = opts
-        .out_dir
-        .as_ref()
-        .map(|d| d.join(format!("{}.mcap", file_stem(&s.name))));
+    let recording = recording.or_else(|| {
+        opts.out_dir
+            .as_ref()
+            .map(|d| d.join(format!("{}.mcap", file_stem(&s.name))))
+    });
     let info = RunInfo {
         scenario_name: s.name.clone(),
         scenario_format: "ron".into(),
@@ -436,15 +460,7 @@ pub fn run_with(
     };
     customize(&mut parts);
     let viewer = match &opts.viewer {
-        Some(sink) => Some(
-            viewer::Viewer::open(
-                sink,
-                &info,
-                &viewer_geometry(s, &parts),
-                &viewer::ViewerOptions::default(),
-            )
-            .map_err(|e| anyhow::anyhow!("opening the Rerun stream: {e}"))?,
-        ),
+        Some(sink) => Some(open_viewer(sink, &info, s, &parts)?),
         None => None,
     };
     let mut obs = RunObserver {
@@ -467,7 +483,15 @@ pub fn run_with(
     {
         obs.viewer_error.get_or_insert(e.to_string());
     }
-    let result = engine.run(&plant, &mut parts, &x0, n_steps, &mut [&mut obs]);
+    let result = {
+        let mut observers: Vec<&mut dyn Observer<DeckPlant, RigParts>> =
+            Vec::with_capacity(1 + extra.len());
+        observers.push(&mut obs);
+        for o in extra.iter_mut() {
+            observers.push(&mut **o);
+        }
+        engine.run(&plant, &mut parts, &x0, n_steps, &mut observers)
+    };
     let summary = match result {
         Ok(sum) => sum,
         Err(e) => {
@@ -576,7 +600,36 @@ fn not_started(s: &Scenario, reason: &str, recording: Option<PathBuf>, fit_err: 
     }
 }
 
+/// The Rerun stream of a run.
+#[cfg(feature = "viewer")]
+fn open_viewer(
+    sink: &ViewerSink,
+    info: &RunInfo,
+    s: &Scenario,
+    parts: &RigParts,
+) -> Result<ViewerStream> {
+    viewer::Viewer::open(
+        sink,
+        info,
+        &viewer_geometry(s, parts),
+        &viewer::ViewerOptions::default(),
+    )
+    .map_err(|e| anyhow::anyhow!("opening the Rerun stream: {e}"))
+}
+
+/// Without the `viewer` feature there is no sink to open.
+#[cfg(not(feature = "viewer"))]
+fn open_viewer(
+    sink: &ViewerSink,
+    _info: &RunInfo,
+    _s: &Scenario,
+    _parts: &RigParts,
+) -> Result<ViewerStream> {
+    match *sink {}
+}
+
 /// The deck's geometry for the viewer, from the scenario's sections and lasers.
+#[cfg(feature = "viewer")]
 fn viewer_geometry(s: &Scenario, parts: &RigParts) -> viewer::DeckGeometry {
     let secs = s.deck.sections.sections();
     let fl = |f: &plant::section::FlapGeometry| viewer::FlapGeometry {
@@ -599,7 +652,8 @@ fn viewer_geometry(s: &Scenario, parts: &RigParts) -> viewer::DeckGeometry {
     g
 }
 
-fn release_text(s: &Scenario) -> String {
+/// The text of a run's `release` event (step 0).
+pub fn release_text(s: &Scenario) -> String {
     match &s.release {
         Some(r) => format!("released from {r:?}"),
         None => "started at rest".into(),
