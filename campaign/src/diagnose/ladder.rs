@@ -255,6 +255,7 @@ pub fn write_report(d: &Diagnosis, dir: &Path) -> Result<()> {
 }
 
 /// One channel in display units: (unit, measured, model).
+#[cfg(feature = "viewer")]
 type Scaled = (String, Vec<f64>, Vec<f64>);
 
 fn slug(s: &str) -> String {
@@ -267,6 +268,7 @@ fn slug(s: &str) -> String {
 
 /// Writes measured against every ladder model's traces to an `.rrd`: one overlay run per
 /// (campaign run, model), id `<run>__<model>` (Rerun escapes `@`), channels in display units (mm, deg).
+#[cfg(feature = "viewer")]
 pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<()> {
     let mut series = Vec::new();
     for m in ladder {
@@ -315,4 +317,13 @@ pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<(
         .collect();
     viewer::overlay::write_overlay(path, "flutterlab diagnose", &runs, false)
         .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+}
+
+/// Without the `viewer` feature: the error that says so.
+#[cfg(not(feature = "viewer"))]
+pub fn write_rrd(_ev: &Evaluator, _ladder: &[ModelScore], path: &Path) -> Result<()> {
+    Err(anyhow!(
+        "{}: this build has no Rerun support (the `viewer` cargo feature)",
+        path.display()
+    ))
 }

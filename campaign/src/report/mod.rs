@@ -52,8 +52,15 @@ pub enum ReportError {
         source: std::io::Error,
     },
     /// Writing the Rerun overlay failed.
+    #[cfg(feature = "viewer")]
     #[error(transparent)]
     Viewer(#[from] viewer::ViewerError),
+    /// A Rerun overlay was asked of a build without the `viewer` feature.
+    #[error("{path}: this build has no Rerun support (the `viewer` cargo feature)")]
+    NoViewer {
+        /// The .rrd that was asked for.
+        path: String,
+    },
 }
 
 /// Result with [`ReportError`].
@@ -70,12 +77,14 @@ pub fn display_unit(unit: &str) -> (String, f64) {
 }
 
 /// A channel in display units: name, unit, measured, model.
+#[cfg(feature = "viewer")]
 type ScaledChannel = (String, String, Vec<f64>, Vec<f64>);
 
 /// Write the report's measured and model series to an `.rrd` file: per run
 /// `runs/<id>/measured/<channel>` and `runs/<id>/model/<channel>` in display units
 /// ([`display_unit`]), on the `time` timeline (see [`viewer::overlay`]), with a layout of one
 /// tab per run when `blueprint` is set.
+#[cfg(feature = "viewer")]
 pub fn write_rrd(report: &CompareReport, path: &Path, blueprint: bool) -> Result<()> {
     let mut scaled: Vec<Vec<ScaledChannel>> = Vec::new();
     for (r, run) in report.runs.iter().enumerate() {
@@ -123,4 +132,12 @@ pub fn write_rrd(report: &CompareReport, path: &Path, blueprint: bool) -> Result
         .collect();
     viewer::overlay::write_overlay(path, &report.campaign, &runs, blueprint)?;
     Ok(())
+}
+
+/// Without the `viewer` feature: the error that says so.
+#[cfg(not(feature = "viewer"))]
+pub fn write_rrd(_report: &CompareReport, path: &Path, _blueprint: bool) -> Result<()> {
+    Err(ReportError::NoViewer {
+        path: path.display().to_string(),
+    })
 }

@@ -16,6 +16,8 @@ pub mod plot;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 use scenarios::Override;
@@ -466,6 +468,19 @@ impl LoadedSweep {
                 base_path.display()
             ))
         })?;
+        Self::from_base(path, file, base_path, base_text)
+    }
+
+    /// [`LoadedSweep::from_file`] with the base scenario's text given (`file.base` is not
+    /// read; `base_path` names the scenario in messages): a sweep built in memory, e.g. from
+    /// Python over a scenario with overrides.
+    pub fn from_base(
+        path: &Path,
+        file: SweepFile,
+        base_path: PathBuf,
+        base_text: String,
+    ) -> Result<LoadedSweep, SweepError> {
+        let fname = path.display().to_string();
         let (axis_columns, per_axis, sources) = match &file.points {
             Points::Grid(axes) => {
                 if axes.is_empty() {
@@ -735,6 +750,20 @@ struct Job<'a> {
 /// the number of threads. Bad combinations of axis values stop the sweep before any point
 /// runs; a point whose computation fails has its message in `status` and empty outputs.
 pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Table> {
+    run_sweep_interruptible(sweep, opts, None)
+}
+
+/// The status of a point that a set `interrupt` flag stopped or kept from starting.
+pub const INTERRUPTED: &str = "interrupted";
+
+/// [`run_sweep`] that stops when `interrupt` is set (Ctrl-C): the points running end at their
+/// next step, the others do not start; their status is [`INTERRUPTED`] and their outputs
+/// are empty.
+pub fn run_sweep_interruptible(
+    sweep: &LoadedSweep,
+    opts: &SweepOptions,
+    interrupt: Option<&Arc<AtomicBool>>,
+) -> anyhow::Result<Table> {
     let seeds = sweep.seeds();
     let jobs: Vec<Job<'_>> = sweep
         .points
@@ -788,9 +817,15 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
                 let s = s.expect("checked above");
                 let mut row = vec![j.point.index.to_string(), s.run.seed.to_string()];
                 row.extend(j.point.cells.iter().cloned());
-                let (outs, status) = match evaluate(sweep, &s) {
-                    Ok(o) => (o, "ok".to_string()),
-                    Err(e) => (vec![String::new(); n_out], format!("error: {e:#}")),
+                let stopped = || interrupt.is_some_and(|f| f.load(Ordering::SeqCst));
+                let (outs, status) = if stopped() {
+                    (vec![String::new(); n_out], INTERRUPTED.to_string())
+                } else {
+                    match evaluate(sweep, &s, interrupt) {
+                        Ok(_) if stopped() => (vec![String::new(); n_out], INTERRUPTED.into()),
+                        Ok(o) => (o, "ok".to_string()),
+                        Err(e) => (vec![String::new(); n_out], format!("error: {e:#}")),
+                    }
                 };
                 row.extend(outs);
                 row.push(status);
@@ -808,10 +843,18 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
 }
 
 /// The output cells of one point.
-fn evaluate(sweep: &LoadedSweep, s: &Scenario) -> anyhow::Result<Vec<String>> {
+fn evaluate(
+    sweep: &LoadedSweep,
+    s: &Scenario,
+    interrupt: Option<&Arc<AtomicBool>>,
+) -> anyhow::Result<Vec<String>> {
     let mut out = Vec::new();
     if let Some(td) = &sweep.file.time_domain {
-        let report = run::run(s, "", &RunOptions::default())?;
+        let opts = RunOptions {
+            interrupt: interrupt.cloned(),
+            ..Default::default()
+        };
+        let report = run::run(s, "", &opts)?;
         let ms: &[Metric] = if td.metrics.is_empty() {
             &Metric::ALL
         } else {
