@@ -1,0 +1,112 @@
+//! Campaign workflows: the structures `flutterlab compare|diagnose|fit --json` print.
+
+use std::path::PathBuf;
+
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::{ScenarioError, convert, err};
+
+fn load(path: &PathBuf) -> PyResult<measurements::LoadedCampaign> {
+    measurements::LoadedCampaign::load(path).map_err(|e| ScenarioError::new_err(e.to_string()))
+}
+
+/// The manifest, validated: name, description, folder and runs (id, data, wind).
+#[pyfunction]
+pub fn campaign_info<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
+    let c = load(&path)?;
+    let d = PyDict::new(py);
+    d.set_item("name", &c.campaign.name)?;
+    d.set_item("description", &c.campaign.description)?;
+    d.set_item("path", c.path.display().to_string())?;
+    d.set_item("dir", c.dir.display().to_string())?;
+    let runs = pyo3::types::PyList::empty(py);
+    for r in c.runs() {
+        let e = PyDict::new(py);
+        e.set_item("id", &r.id)?;
+        e.set_item("data", c.data_path(r).display().to_string())?;
+        e.set_item("scenario", c.scenario_path(r).display().to_string())?;
+        e.set_item("wind_mps", r.wind_mps)?;
+        e.set_item("control", campaign::compare::case_label(&r.control))?;
+        runs.append(e)?;
+    }
+    d.set_item("runs", runs)?;
+    Ok(d)
+}
+
+/// `flutterlab compare --json`.
+#[pyfunction]
+#[pyo3(signature = (path, decimation = 4, eigen = true))]
+pub fn compare<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    decimation: usize,
+    eigen: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    load(&path)?;
+    if decimation == 0 {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "decimation must be at least 1",
+        ));
+    }
+    let opts = campaign::compare::CompareOptions {
+        decimation,
+        eigen,
+        progress: false,
+        ..Default::default()
+    };
+    let r = py
+        .detach(|| campaign::compare::compare(&path, &opts))
+        .map_err(|e| err(format!("{e:#}")))?;
+    convert::to_py(py, &r)
+}
+
+/// `flutterlab diagnose --json` with these candidates (library names; empty: the default
+/// candidates).
+#[pyfunction]
+#[pyo3(signature = (path, candidates = Vec::new()))]
+pub fn diagnose<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    candidates: Vec<String>,
+) -> PyResult<Bound<'py, PyAny>> {
+    load(&path)?;
+    let mut opts = campaign::diagnose::DiagnoseOptions::default();
+    if !candidates.is_empty() {
+        opts.candidates = candidates
+            .iter()
+            .map(|n| campaign::diagnose::library_effect(n))
+            .collect::<anyhow::Result<_>>()
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:#}")))?;
+    }
+    let d = py
+        .detach(|| campaign::diagnose::diagnose(&path, &opts))
+        .map_err(|e| err(format!("{e:#}")))?;
+    convert::to_py(py, &d)
+}
+
+/// `flutterlab fit --json`: the ladder, plus the files written (`scenario`, `manifest`).
+#[pyfunction]
+#[pyo3(signature = (path, effects, out = None))]
+pub fn fit<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    effects: Vec<String>,
+    out: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyAny>> {
+    load(&path)?;
+    for n in &effects {
+        campaign::diagnose::library_effect(n)
+            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:#}")))?;
+    }
+    let opts = campaign::diagnose::DiagnoseOptions::default();
+    let (o, d) = py
+        .detach(|| {
+            campaign::diagnose::fit_campaign(&path, &effects, out, &opts).map(|(o, d, _)| (o, d))
+        })
+        .map_err(|e| err(format!("{e:#}")))?;
+    let v = convert::to_py(py, &d)?;
+    v.set_item("scenario", o.scenario.display().to_string())?;
+    v.set_item("fitted_manifest", o.manifest.display().to_string())?;
+    Ok(v)
+}
