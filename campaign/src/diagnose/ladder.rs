@@ -14,7 +14,10 @@ use anyhow::{Context, Result, anyhow};
 
 use super::evaluate::Evaluator;
 use super::{Diagnosis, ModelScore};
-use crate::compare::{CHANNEL_UNITS, CHANNELS};
+#[cfg(feature = "viewer")]
+use crate::compare::CHANNEL_UNITS;
+use crate::compare::CHANNELS;
+#[cfg(feature = "viewer")]
 use crate::report::display_unit;
 use crate::report::html::escape;
 use crate::report::plots::{self, BarChart, HeatMap};
@@ -258,6 +261,7 @@ pub fn write_report(d: &Diagnosis, dir: &Path) -> Result<()> {
 #[cfg(feature = "viewer")]
 type Scaled = (String, Vec<f64>, Vec<f64>);
 
+#[cfg(feature = "viewer")]
 fn slug(s: &str) -> String {
     s.chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
