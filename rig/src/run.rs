@@ -17,6 +17,7 @@ use sim_core::system::{Event, Flow, Observer, Phase, View};
 
 use crate::build;
 use crate::parts::{DeckPlant, N_FLAPS, RigParts};
+pub use crate::stream::{ViewerSink, ViewerStream};
 
 /// The summary of a run, printed by `flutterlab run` and stored in the recording.
 #[derive(Debug, Clone, Serialize)]
@@ -282,7 +283,7 @@ pub struct RunOptions {
     /// Ctrl-C flag.
     pub interrupt: Option<Arc<AtomicBool>>,
     /// Also stream the run to Rerun (save an .rrd, spawn or connect to a viewer).
-    pub viewer: Option<viewer::Sink>,
+    pub viewer: Option<ViewerSink>,
     /// Refuse a run whose recording is estimated beyond this many bytes
     /// ([`estimated_recording_bytes`]); `None`: no limit (`flutterlab run --force`).
     pub max_recording_bytes: Option<u64>,
@@ -345,7 +346,7 @@ struct Series {
 struct RunObserver {
     recorder: Option<Recorder>,
     record_error: Option<String>,
-    viewer: Option<viewer::Viewer>,
+    viewer: Option<ViewerStream>,
     viewer_error: Option<String>,
     series: Series,
     step_s: f64,
@@ -489,26 +490,16 @@ impl Observer<DeckPlant, RigParts> for RunObserver {
     }
 
     fn on_event(&mut self, ev: &Event) {
-        let (kind, text) = match ev.name {
+        match ev.name {
             "safety_trip" => {
                 self.safety_trip_step.get_or_insert(ev.step);
-                (
-                    EventKind::SafetyTrip,
-                    format!(
-                        "laser L{} beyond the safety threshold: wind off",
-                        ev.value as usize + 1
-                    ),
-                )
             }
             "control_trigger" => {
                 self.trigger_step.get_or_insert(ev.step);
-                (
-                    EventKind::ControlTrigger,
-                    format!("control triggered by laser L{}", ev.value as usize + 1),
-                )
             }
-            other => (EventKind::Note, other.to_string()),
-        };
+            _ => {}
+        }
+        let (kind, text) = event_record(ev);
         if let Some(v) = self.viewer.as_mut()
             && let Err(e) = v.event(ev.step, kind, &text)
         {
@@ -522,6 +513,24 @@ impl Observer<DeckPlant, RigParts> for RunObserver {
 
     fn on_finish(&mut self, summary: &RunSummary) {
         self.summary = Some(summary.clone());
+    }
+}
+
+/// The kind and text an engine event is recorded with (in the MCAP and the Rerun stream).
+pub fn event_record(ev: &Event) -> (EventKind, String) {
+    match ev.name {
+        "safety_trip" => (
+            EventKind::SafetyTrip,
+            format!(
+                "laser L{} beyond the safety threshold: wind off",
+                ev.value as usize + 1
+            ),
+        ),
+        "control_trigger" => (
+            EventKind::ControlTrigger,
+            format!("control triggered by laser L{}", ev.value as usize + 1),
+        ),
+        other => (EventKind::Note, other.to_string()),
     }
 }
 
@@ -552,7 +561,24 @@ pub fn run_with(
     opts: &RunOptions,
     customize: impl FnOnce(&mut RigParts),
 ) -> Result<RunReport> {
-    if let (Some(limit), Some(_)) = (opts.max_recording_bytes, &opts.out_dir) {
+    run_custom(s, text, opts, None, customize, &mut [])
+}
+
+/// [`run_with`], writing the recording to the file `recording` when given (instead of
+/// `<out_dir>/<scenario name>.mcap`), with `extra` observers of the engine after the run's
+/// own (e.g. one that keeps the frames in memory).
+pub fn run_custom(
+    s: &Scenario,
+    text: &str,
+    opts: &RunOptions,
+    recording: Option<PathBuf>,
+    customize: impl FnOnce(&mut RigParts),
+    extra: &mut [&mut dyn Observer<DeckPlant, RigParts>],
+) -> Result<RunReport> {
+    if let (Some(limit), true) = (
+        opts.max_recording_bytes,
+        opts.out_dir.is_some() || recording.is_some(),
+    ) {
         let est = estimated_recording_bytes(s);
         if est > limit as f64 {
             anyhow::bail!(
@@ -578,10 +604,11 @@ pub fn run_with(
         .map_err(|e| anyhow::anyhow!("run.duration_s: {e}"))?;
     let step_s = s.run.engine.base_step_s;
     let step_ns = (step_s * 1e9).round() as u64;
-    let recording = opts
-        .out_dir
-        .as_ref()
-        .map(|d| d.join(format!("{}.mcap", file_stem(&s.name))));
+    let recording = recording.or_else(|| {
+        opts.out_dir
+            .as_ref()
+            .map(|d| d.join(format!("{}.mcap", file_stem(&s.name))))
+    });
     let info = RunInfo {
         scenario_name: s.name.clone(),
         scenario_format: "ron".into(),
@@ -612,15 +639,7 @@ pub fn run_with(
     };
     customize(&mut parts);
     let viewer = match &opts.viewer {
-        Some(sink) => match viewer::Viewer::open(
-            sink,
-            &info,
-            &viewer_geometry(s, &parts),
-            &viewer::ViewerOptions {
-                motion_scale: opts.viewer_scale.unwrap_or(1.0),
-                ..viewer::ViewerOptions::default()
-            },
-        ) {
+        Some(sink) => match open_viewer(sink, &info, s, &parts, opts.viewer_scale) {
             Ok(v) => Some(v),
             Err(e) => {
                 // The recording is already open: close it saying why, and name it.
@@ -668,7 +687,15 @@ pub fn run_with(
     {
         obs.viewer_error.get_or_insert(e.to_string());
     }
-    let result = engine.run(&plant, &mut parts, &x0, n_steps, &mut [&mut obs]);
+    let result = {
+        let mut observers: Vec<&mut dyn Observer<DeckPlant, RigParts>> =
+            Vec::with_capacity(1 + extra.len());
+        observers.push(&mut obs);
+        for o in extra.iter_mut() {
+            observers.push(&mut **o);
+        }
+        engine.run(&plant, &mut parts, &x0, n_steps, &mut observers)
+    };
     if let Some(p) = obs.progress.take() {
         p.bar.finish_and_clear();
     }
@@ -791,7 +818,41 @@ fn not_started(s: &Scenario, reason: &str, recording: Option<PathBuf>, fit_err: 
     }
 }
 
+/// The Rerun stream of a run.
+#[cfg(feature = "viewer")]
+fn open_viewer(
+    sink: &ViewerSink,
+    info: &RunInfo,
+    s: &Scenario,
+    parts: &RigParts,
+    scale: Option<f64>,
+) -> Result<ViewerStream, String> {
+    viewer::Viewer::open(
+        sink,
+        info,
+        &viewer_geometry(s, parts),
+        &viewer::ViewerOptions {
+            motion_scale: scale.unwrap_or(1.0),
+            ..viewer::ViewerOptions::default()
+        },
+    )
+    .map_err(|e| e.to_string())
+}
+
+/// Without the `viewer` feature there is no sink to open.
+#[cfg(not(feature = "viewer"))]
+fn open_viewer(
+    sink: &ViewerSink,
+    _info: &RunInfo,
+    _s: &Scenario,
+    _parts: &RigParts,
+    _scale: Option<f64>,
+) -> Result<ViewerStream, String> {
+    match *sink {}
+}
+
 /// The deck's geometry for the viewer, from the scenario's sections and lasers.
+#[cfg(feature = "viewer")]
 fn viewer_geometry(s: &Scenario, parts: &RigParts) -> viewer::DeckGeometry {
     let secs = s.deck.sections.sections();
     let fl = |f: &plant::section::FlapGeometry| viewer::FlapGeometry {

@@ -14,7 +14,10 @@ use anyhow::{Context, Result, anyhow};
 
 use super::evaluate::{Evaluator, Model};
 use super::{Diagnosis, ModelScore};
-use crate::compare::{CHANNEL_UNITS, CHANNELS};
+#[cfg(feature = "viewer")]
+use crate::compare::CHANNEL_UNITS;
+use crate::compare::CHANNELS;
+#[cfg(feature = "viewer")]
 use crate::report::display_unit;
 use crate::report::html::escape;
 use crate::report::plots::{self, BarChart, HeatMap};
@@ -303,8 +306,10 @@ pub fn write_report(d: &Diagnosis, dir: &Path) -> Result<()> {
 }
 
 /// One channel in display units: (unit, measured, model).
+#[cfg(feature = "viewer")]
 type Scaled = (String, Vec<f64>, Vec<f64>);
 
+#[cfg(feature = "viewer")]
 fn slug(s: &str) -> String {
     s.chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
@@ -315,6 +320,7 @@ fn slug(s: &str) -> String {
 
 /// Writes measured against every ladder model's traces to an `.rrd`: one overlay run per
 /// (campaign run, model), id `<run>__<model>` (Rerun escapes `@`), channels in display units (mm, deg).
+#[cfg(feature = "viewer")]
 pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<()> {
     let mut series = Vec::new();
     for m in ladder {
@@ -367,4 +373,13 @@ pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<(
         .collect();
     viewer::overlay::write_overlay(path, "flutterlab diagnose", &runs, false)
         .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+}
+
+/// Without the `viewer` feature: the error that says so.
+#[cfg(not(feature = "viewer"))]
+pub fn write_rrd(_ev: &Evaluator, _ladder: &[ModelScore], path: &Path) -> Result<()> {
+    Err(anyhow!(
+        "{}: this build has no Rerun support (the `viewer` cargo feature)",
+        path.display()
+    ))
 }

@@ -475,6 +475,19 @@ impl LoadedSweep {
                 base_path.display()
             ))
         })?;
+        Self::from_base(path, file, base_path, base_text)
+    }
+
+    /// [`LoadedSweep::from_file`] with the base scenario's text given (`file.base` is not
+    /// read; `base_path` names the scenario in messages): a sweep built in memory, e.g. from
+    /// Python over a scenario with overrides.
+    pub fn from_base(
+        path: &Path,
+        file: SweepFile,
+        base_path: PathBuf,
+        base_text: String,
+    ) -> Result<LoadedSweep, SweepError> {
+        let fname = path.display().to_string();
         let (axis_columns, per_axis, sources) = match &file.points {
             Points::Grid(axes) => {
                 if axes.is_empty() {
