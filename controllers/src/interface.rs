@@ -9,52 +9,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::ControlError;
 
-/// Number of spanwise sections S1..S4 (numbered from wall side A to side B).
-pub const N_SECTIONS: usize = 4;
-/// Number of flaps: a leading and a trailing flap per section.
-pub const N_FLAPS: usize = 2 * N_SECTIONS;
-/// Number of laser displacement sensors L1..L4.
-pub const N_LASERS: usize = 4;
+pub use smartbridge::{
+    Edge, FLAP_CHANNELS, N_FLAPS, N_LASERS, N_SECTIONS, flap_index, flap_of_index,
+};
 /// The control board's loop rate on the rig (ch. 5: CAN bus, 200 Hz loop), Hz.
 pub const RIG_TICK_HZ: f64 = 200.0;
 /// The flaps' software limit (ch. 5), degrees. Built-in laws clamp their set-points to it.
 pub const SOFTWARE_LIMIT_DEG: f64 = 30.0;
-
-/// A flap edge. The leading flap is upwind, the trailing flap downwind.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Edge {
-    Leading,
-    Trailing,
-}
-
-impl Edge {
-    pub const BOTH: [Edge; 2] = [Edge::Leading, Edge::Trailing];
-}
-
-/// Index of a flap in the 8-element arrays: `l1..l4` are 0..3, `t1..t4` are 4..7.
-/// `section` is 0-based (S1 is 0). Panics if `section >= N_SECTIONS`.
-pub const fn flap_index(edge: Edge, section: usize) -> usize {
-    assert!(section < N_SECTIONS);
-    match edge {
-        Edge::Leading => section,
-        Edge::Trailing => N_SECTIONS + section,
-    }
-}
-
-/// Edge and 0-based section of flap `index` (inverse of [`flap_index`]).
-pub const fn flap_of_index(index: usize) -> (Edge, usize) {
-    assert!(index < N_FLAPS);
-    if index < N_SECTIONS {
-        (Edge::Leading, index)
-    } else {
-        (Edge::Trailing, index - N_SECTIONS)
-    }
-}
-
-/// Names of the flaps in array order, as used in recordings (`flap_l1`..`flap_t4`).
-pub const FLAP_NAMES: [&str; N_FLAPS] = [
-    "flap_l1", "flap_l2", "flap_l3", "flap_l4", "flap_t1", "flap_t2", "flap_t3", "flap_t4",
-];
 
 /// Everything the rig's control board sees at one tick, in the units and signs of
 /// `docs/conventions.md`. Filled by the engine from the sensor models (lasers, encoders,

@@ -231,7 +231,7 @@ impl Controller for AmplitudePhase {
             ));
         }
         for (i, (slot, saved)) in self.flaps.iter_mut().zip(delays).enumerate() {
-            let flap = crate::FLAP_NAMES[i];
+            let flap = crate::FLAP_CHANNELS[i];
             match (slot, saved) {
                 (Some(f), Some(d)) => f
                     .delay

@@ -32,7 +32,7 @@ pub use config::{
     Sections, Timing, TriggerConfig, parse_section_notation,
 };
 pub use interface::{
-    BoardInputs, ControlEvent, Controller, Edge, FLAP_NAMES, FlapSetpoints, N_FLAPS, N_LASERS,
+    BoardInputs, ControlEvent, Controller, Edge, FLAP_CHANNELS, FlapSetpoints, N_FLAPS, N_LASERS,
     N_SECTIONS, RIG_TICK_HZ, SOFTWARE_LIMIT_DEG, flap_index, flap_of_index,
 };
 pub use laws::{AmplitudePhase, DelayLine, FixedFlaps, MAX_DELAY_S, Triggered, delay_ticks};

@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 use crate::ControlError;
 use crate::config::ConfigIssue;
 use crate::interface::{
-    BoardInputs, Controller, FLAP_NAMES, FlapSetpoints, N_FLAPS, SOFTWARE_LIMIT_DEG,
+    BoardInputs, Controller, FLAP_CHANNELS, FlapSetpoints, N_FLAPS, SOFTWARE_LIMIT_DEG,
 };
 use plugin_loader::{
     AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor, read_manifest, status_text,
@@ -661,7 +661,7 @@ impl Controller for PluginController {
             if !v.is_finite() {
                 return Err(self.fail(format!(
                     "non-finite set-point {v} for {} at t = {:.4} s",
-                    FLAP_NAMES[i], inp.t_s
+                    FLAP_CHANNELS[i], inp.t_s
                 )));
             }
             if v.abs() > self.limit_rad {
@@ -669,7 +669,7 @@ impl Controller for PluginController {
                     "set-point {:.3}° for {} at t = {:.4} s beyond the limit ±{:.3}° \
                      (setpoint_limit_deg)",
                     v.to_degrees(),
-                    FLAP_NAMES[i],
+                    FLAP_CHANNELS[i],
                     inp.t_s,
                     self.limit_rad.to_degrees()
                 )));

@@ -433,5 +433,5 @@ fn interface_structs_are_plain_c_layout() {
         let (e, j) = flap_of_index(i);
         assert_eq!(flap_index(e, j), i);
     }
-    assert_eq!(FLAP_NAMES[flap_index(Edge::Trailing, 0)], "flap_t1");
+    assert_eq!(FLAP_CHANNELS[flap_index(Edge::Trailing, 0)], "flap_t1");
 }

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ActuatorError, check_non_negative, check_positive};
-use crate::torque::{FlapEdge, GravityTorque, WindTorque};
+use crate::torque::{Edge, GravityTorque, WindTorque};
 
 /// Encoder steps per flap revolution (ch. 5): 512 counts × 4 edges × 53 gear = 108544.
 pub const ENCODER_STEPS_PER_FLAP_REV: u32 = 108_544;
@@ -310,7 +310,7 @@ pub struct DcMotorConfig {
     /// Extra flap inertia about the hinge (off in the presets, see [`FlapInertia::estimate`]).
     pub flap_inertia: Option<FlapInertia>,
     /// Which edge the flap is on (sets the signs of gravity and wind torque).
-    pub edge: FlapEdge,
+    pub edge: Edge,
     /// Gravity torque, Eq 6.3.
     pub gravity: Option<GravityTorque>,
     /// Wind torque, Eq 6.4–6.8.
@@ -348,13 +348,13 @@ impl DcMotorConfig {
                 efficiency: 1.0,
             },
             flap_inertia: None,
-            edge: FlapEdge::Leading,
+            edge: Edge::Leading,
             gravity: Some(GravityTorque {
                 mass_kg: 0.27,
                 cg_offset_m: 0.045,
                 g_m_s2: crate::torque::G_M_S2,
             }),
-            wind: Some(WindTorque::seed(0.400, 0.134, FlapEdge::Leading)),
+            wind: Some(WindTorque::seed(0.400, 0.134, Edge::Leading)),
             encoder_steps_per_flap_rev: Some(ENCODER_STEPS_PER_FLAP_REV),
             limits: Limits::default(),
             controller: CascadeConfig::seed(&motor, position),
@@ -364,7 +364,7 @@ impl DcMotorConfig {
 
     /// A final SmartBridge flap (400 mm × 139 mm, ch. 5) on `edge`, with the model-based
     /// 16 m/s gains (the set the seed recommends for all wind speeds, §6.5).
-    pub fn smartbridge_flap(edge: FlapEdge) -> Self {
+    pub fn smartbridge_flap(edge: Edge) -> Self {
         let mut c = Self::seed_test_rig(PositionGains::table_6_2_model_based_16());
         c.edge = edge;
         c.wind = Some(WindTorque::seed(0.400, 0.139, edge));

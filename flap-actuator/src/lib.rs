@@ -35,7 +35,7 @@ pub use error::ActuatorError;
 pub use plant::{MotorPlant, PlantState};
 pub use reduced::{IdealActuator, SecondOrderLagActuator, SecondOrderLagConfig};
 pub use snapshot::{ActuatorSnapshot, DcMotorSnapshot};
-pub use torque::{FlapEdge, GravityTorque, HeldTorque, LiftModel, WindTorque};
+pub use torque::{Edge, GravityTorque, HeldTorque, LiftModel, WindTorque};
 
 /// What the flap's surroundings impose on it during one plant step (held over the step).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

@@ -3,7 +3,7 @@
 //! Sign convention (docs/conventions.md): a flap angle δ is positive in the nose-up sense;
 //! a hinge torque is positive when it drives δ positive. A flap is a plate from its hinge
 //! towards its free edge, which points downwind for a trailing flap and upwind for a leading
-//! flap ([`FlapEdge::sign`] = +1 / −1).
+//! flap ([`Edge::free_edge_sign`] = +1 / −1).
 //!
 //! * Gravity (Eq 6.3): the centre of mass sits `cg_offset_m` from the hinge along the plate,
 //!   so `τ_G = e · r_G · m · g · cos(δ + α_deck)`: it pulls the free edge down (towards +δ for
@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::FlapEnvironment;
 use crate::error::{ActuatorError, check_non_negative, check_positive};
+pub use smartbridge::Edge;
 
 /// Hinge axis inside the flap's deck-side edge, m: the 139 mm flap adds only 120 mm to the
 /// deck width because it is partially incorporated in the deck (§5.1.3), 19 mm.
@@ -28,25 +29,6 @@ pub const HINGE_INSET_M: f64 = 0.139 - 0.120;
 
 /// Standard gravity, m/s² (the seed's 9.81).
 pub const G_M_S2: f64 = 9.81;
-
-/// Which deck edge the flap sits on; sets the direction of its free edge.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum FlapEdge {
-    /// Upwind flap: free edge points upwind (−x).
-    Leading,
-    /// Downwind flap: free edge points downwind (+x).
-    Trailing,
-}
-
-impl FlapEdge {
-    /// +1 for a trailing flap (free edge downwind), −1 for a leading flap.
-    pub fn sign(self) -> f64 {
-        match self {
-            FlapEdge::Leading => -1.0,
-            FlapEdge::Trailing => 1.0,
-        }
-    }
-}
 
 /// Gravity torque, Eq 6.3.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -64,8 +46,8 @@ pub struct GravityTorque {
 impl GravityTorque {
     /// τ_G (N m, positive towards +δ) for flap angle `angle_rad` relative to the deck and the
     /// deck's pitch `deck_pitch_rad`.
-    pub fn torque_nm(&self, edge: FlapEdge, angle_rad: f64, deck_pitch_rad: f64) -> f64 {
-        edge.sign()
+    pub fn torque_nm(&self, edge: Edge, angle_rad: f64, deck_pitch_rad: f64) -> f64 {
+        edge.free_edge_sign()
             * self.cg_offset_m
             * self.mass_kg
             * self.g_m_s2
@@ -139,12 +121,12 @@ impl WindTorque {
     /// [`HINGE_INSET_M`] inside the flap's deck-side edge, so the aerodynamic centre (quarter
     /// chord from the upwind edge) is x_W = c/4 − inset downwind of it for a trailing flap and
     /// x_W = −(3c/4 − inset) for a leading flap.
-    pub fn seed(span_m: f64, chord_m: f64, edge: FlapEdge) -> Self {
+    pub fn seed(span_m: f64, chord_m: f64, edge: Edge) -> Self {
         WindTorque {
             area_m2: span_m * chord_m,
             aero_center_downwind_of_hinge_m: match edge {
-                FlapEdge::Trailing => 0.25 * chord_m - HINGE_INSET_M,
-                FlapEdge::Leading => -(0.75 * chord_m - HINGE_INSET_M),
+                Edge::Trailing => 0.25 * chord_m - HINGE_INSET_M,
+                Edge::Leading => -(0.75 * chord_m - HINGE_INSET_M),
             },
             air_density_kg_m3: 1.3,
             lift: LiftModel::StallSine {
@@ -216,7 +198,7 @@ impl WindTorque {
 /// |Δ| ≤ [`HeldTorque::NEAR_RAD`]; farther angles use `sin_cos`), equal to rounding.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeldTorque {
-    gravity: Option<(GravityTorque, FlapEdge)>,
+    gravity: Option<(GravityTorque, Edge)>,
     wind: Option<WindTorque>,
     /// e · r_G · m · g.
     g_coef: f64,
@@ -255,7 +237,7 @@ impl HeldTorque {
     pub fn new(
         gravity: Option<GravityTorque>,
         wind: Option<WindTorque>,
-        edge: FlapEdge,
+        edge: Edge,
         wind_mps: f64,
         offset_rad: f64,
         pitch_rad: f64,
@@ -312,8 +294,10 @@ impl HeldTorque {
 
 /// e · r_G · m · g of [`HeldTorque`] (0 without gravity).
 #[inline]
-fn gravity_coef(gravity: Option<GravityTorque>, edge: FlapEdge) -> f64 {
-    gravity.map_or(0.0, |g| edge.sign() * g.cg_offset_m * g.mass_kg * g.g_m_s2)
+fn gravity_coef(gravity: Option<GravityTorque>, edge: Edge) -> f64 {
+    gravity.map_or(0.0, |g| {
+        edge.free_edge_sign() * g.cg_offset_m * g.mass_kg * g.g_m_s2
+    })
 }
 
 /// −x_W · ½ ρ U² A of [`HeldTorque`] (0 without wind).
@@ -359,7 +343,7 @@ impl<const N: usize> TorqueLanes<N> {
     /// set by [`Self::set`]; `None` unless every lift model is one the lanes handle (the
     /// seed's stall sine at θ_s = 30° or thin-airfoil theory).
     pub(crate) fn new(
-        loads: [(Option<GravityTorque>, Option<WindTorque>, FlapEdge); N],
+        loads: [(Option<GravityTorque>, Option<WindTorque>, Edge); N],
     ) -> Option<Self> {
         let mut lanes = TorqueLanes {
             wind: [None; N],

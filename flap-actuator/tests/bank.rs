@@ -2,19 +2,15 @@
 //! bits of each actuator advanced on its own.
 
 use flap_actuator::{
-    ActuatorBank, ActuatorConfig, DcMotorConfig, FlapActuator, FlapEdge, FlapEnvironment,
-    FlapState, LiftModel, Member,
+    ActuatorBank, ActuatorConfig, DcMotorConfig, Edge, FlapActuator, FlapEnvironment, FlapState,
+    LiftModel, Member,
 };
 
 /// The SmartBridge's eight flaps (l1..l4, t1..t4), each altered by `tweak(i, config)`.
 fn configs(tweak: impl Fn(usize, &mut DcMotorConfig)) -> Vec<ActuatorConfig> {
     (0..8)
         .map(|i| {
-            let edge = if i < 4 {
-                FlapEdge::Leading
-            } else {
-                FlapEdge::Trailing
-            };
+            let edge = if i < 4 { Edge::Leading } else { Edge::Trailing };
             let mut c = DcMotorConfig::smartbridge_flap(edge);
             tweak(i, &mut c);
             ActuatorConfig::Full(Box::new(c))

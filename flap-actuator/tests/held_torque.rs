@@ -2,7 +2,7 @@
 //! direct formulas of Eq 6.3–6.8, and the actuator's snapshot / restore.
 
 use flap_actuator::{
-    ActuatorError, DcMotorActuator, DcMotorConfig, FlapActuator, FlapEdge, FlapEnvironment,
+    ActuatorError, DcMotorActuator, DcMotorConfig, Edge, FlapActuator, FlapEnvironment,
     GravityTorque, HeldTorque, IdealActuator, LiftModel, Limits, SecondOrderLagActuator,
     SecondOrderLagConfig, WindTorque,
 };
@@ -24,7 +24,7 @@ fn held_torque_equals_direct_formulas() {
     let g = gravity();
     let mut worst = 0.0f64;
     let mut n = 0usize;
-    for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+    for edge in [Edge::Leading, Edge::Trailing] {
         for lift in [
             LiftModel::StallSine {
                 cl_max: 2.9,
@@ -85,7 +85,7 @@ fn held_torque_equals_direct_formulas() {
 fn held_torque_around_a_reference_equals_direct_formulas() {
     let g = gravity();
     let mut worst = 0.0f64;
-    for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+    for edge in [Edge::Leading, Edge::Trailing] {
         let w = WindTorque::seed(0.4, 0.134, edge);
         let (wind, pitch, offset) = (14.0, 0.03, 0.05);
         let scale = g.cg_offset_m * g.mass_kg * g.g_m_s2 + w.seed_torque_nm(wind, 0.5).abs();
@@ -106,7 +106,7 @@ fn held_torque_around_a_reference_equals_direct_formulas() {
 /// Without gravity or wind the kernel is the constant alone.
 #[test]
 fn held_torque_without_loads_is_the_constant() {
-    let k = HeldTorque::new(None, None, FlapEdge::Trailing, 12.0, 0.1, 0.05, -2e-3);
+    let k = HeldTorque::new(None, None, Edge::Trailing, 12.0, 0.1, 0.05, -2e-3);
     for a in [-1.0, 0.0, 0.3, 2.0] {
         assert_eq!(k.at(a), -2e-3);
     }
@@ -144,11 +144,7 @@ fn drive(a: &mut dyn FlapActuator, from: usize, to: usize) -> Vec<[f64; 8]> {
 #[test]
 fn snapshot_restore_continues_bit_for_bit() {
     let makers: [fn() -> Box<dyn FlapActuator>; 3] = [
-        || {
-            Box::new(
-                DcMotorActuator::new(DcMotorConfig::smartbridge_flap(FlapEdge::Leading)).unwrap(),
-            )
-        },
+        || Box::new(DcMotorActuator::new(DcMotorConfig::smartbridge_flap(Edge::Leading)).unwrap()),
         || Box::new(SecondOrderLagActuator::new(SecondOrderLagConfig::new(60.0, 0.7)).unwrap()),
         || Box::new(IdealActuator::new(Limits::default())),
     ];
@@ -170,7 +166,7 @@ fn snapshot_restore_continues_bit_for_bit() {
 #[test]
 fn restore_rejects_another_model() {
     let ideal = IdealActuator::new(Limits::default()).snapshot();
-    let mut dc = DcMotorActuator::new(DcMotorConfig::smartbridge_flap(FlapEdge::Trailing)).unwrap();
+    let mut dc = DcMotorActuator::new(DcMotorConfig::smartbridge_flap(Edge::Trailing)).unwrap();
     let e = dc.restore(&ideal).unwrap_err();
     assert!(matches!(e, ActuatorError::SnapshotModel { .. }), "{e}");
     assert_eq!(

@@ -132,8 +132,8 @@ fn encoder_quantizes_the_measured_angle() {
 /// restoring trailing flap) without reaching the stop.
 #[test]
 fn smartbridge_presets_track_in_wind() {
-    use flap_actuator::FlapEdge;
-    for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+    use flap_actuator::Edge;
+    for edge in [Edge::Leading, Edge::Trailing] {
         let mut act = DcMotorActuator::new(DcMotorConfig::smartbridge_flap(edge)).unwrap();
         let env = FlapEnvironment {
             wind_mps: 16.0,

@@ -2,8 +2,8 @@
 //! stall at ±30°), and the seed's way of measuring it: the holding current of the motor.
 
 use flap_actuator::{
-    DcMotorActuator, DcMotorConfig, FlapActuator, FlapEdge, FlapEnvironment, LiftModel,
-    PositionGains, WindTorque,
+    DcMotorActuator, DcMotorConfig, Edge, FlapActuator, FlapEnvironment, LiftModel, PositionGains,
+    WindTorque,
 };
 
 fn sweep_deg() -> Vec<f64> {
@@ -12,7 +12,7 @@ fn sweep_deg() -> Vec<f64> {
 
 #[test]
 fn wind_torque_peaks_at_stall_and_does_not_grow_past_it() {
-    let w = WindTorque::seed(0.4, 0.134, FlapEdge::Leading);
+    let w = WindTorque::seed(0.4, 0.134, Edge::Leading);
     let tau: Vec<(f64, f64)> = sweep_deg()
         .into_iter()
         .map(|d| (d, w.seed_torque_nm(16.0, d.to_radians())))
@@ -66,10 +66,10 @@ fn wind_torque_peaks_at_stall_and_does_not_grow_past_it() {
 #[test]
 fn wind_torque_signs_follow_the_hinge_position() {
     // Trailing flap (hinge upwind of the aerodynamic centre): restoring.
-    let t = WindTorque::seed(0.4, 0.139, FlapEdge::Trailing);
+    let t = WindTorque::seed(0.4, 0.139, Edge::Trailing);
     assert!(t.torque_nm(16.0, 0.2) < 0.0 && t.torque_nm(16.0, -0.2) > 0.0);
     // Leading flap (hinge downwind of it): divergent.
-    let l = WindTorque::seed(0.4, 0.139, FlapEdge::Leading);
+    let l = WindTorque::seed(0.4, 0.139, Edge::Leading);
     assert!(l.torque_nm(16.0, 0.2) > 0.0 && l.torque_nm(16.0, -0.2) < 0.0);
 }
 
@@ -77,18 +77,18 @@ fn wind_torque_signs_follow_the_hinge_position() {
 fn gravity_torque_is_cos_shaped() {
     let cfg = DcMotorConfig::seed_test_rig(PositionGains::table_6_2_auto_tuned());
     let g = cfg.gravity.unwrap();
-    let t0 = g.torque_nm(FlapEdge::Trailing, 0.0, 0.0);
+    let t0 = g.torque_nm(Edge::Trailing, 0.0, 0.0);
     assert!((t0 - 0.27 * 0.045 * 9.81).abs() < 1e-12);
     for d in sweep_deg() {
         let a = d.to_radians();
-        let t = g.torque_nm(FlapEdge::Trailing, a, 0.0);
+        let t = g.torque_nm(Edge::Trailing, a, 0.0);
         assert!((t / t0 - a.cos()).abs() < 1e-12);
         assert!(t <= t0 + 1e-15, "gravity torque largest at 0°");
         // A leading flap is pulled the other way.
-        assert!((g.torque_nm(FlapEdge::Leading, a, 0.0) + t).abs() < 1e-12);
+        assert!((g.torque_nm(Edge::Leading, a, 0.0) + t).abs() < 1e-12);
     }
     // Deck pitch adds to the flap's absolute angle.
-    let t = g.torque_nm(FlapEdge::Trailing, 0.1, 0.05);
+    let t = g.torque_nm(Edge::Trailing, 0.1, 0.05);
     assert!((t / t0 - 0.15f64.cos()).abs() < 1e-12);
 }
 

@@ -32,8 +32,7 @@ use crate::sensors::LaserArray;
 use crate::structure::DeckStructure;
 use crate::{Eccentricity, FlapInertia, Section};
 
-/// Number of spanwise sections the per-section effects are written for (the SmartBridge's).
-pub const N_SECTIONS: usize = 4;
+pub use smartbridge::N_SECTIONS;
 /// Largest number of sections an [`ExternalEffect`]'s effectiveness buffer holds.
 pub const MAX_SECTIONS: usize = 8;
 

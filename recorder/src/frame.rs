@@ -6,9 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Names of the eight flaps, in the order of [`Frame::flaps`]: leading edge l1..l4, then
-/// trailing edge t1..t4 (sections S1..S4 from wall side A to side B).
-pub const FLAP_NAMES: [&str; 8] = ["l1", "l2", "l3", "l4", "t1", "t2", "t3", "t4"];
+pub use smartbridge::FLAP_NAMES;
 
 /// True state of the deck's generalized coordinates and their rates.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]

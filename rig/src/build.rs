@@ -6,7 +6,7 @@
 
 use aero_rfa::rfa::{FitReport, RogerRfa};
 use anyhow::{Context, Result};
-use flap_actuator::{ActuatorBank, FlapEdge, Member};
+use flap_actuator::{ActuatorBank, Edge, Member};
 use plant::effects::{Effect, ExternalEffect};
 use plant::model::AeroelasticDeck;
 use scenarios::schema::Scenario;
@@ -152,7 +152,7 @@ pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
         .build(tick_s)
         .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
     let mut actuators = Vec::with_capacity(8);
-    for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+    for edge in [Edge::Leading, Edge::Trailing] {
         for j in 0..4 {
             let a = Member::build(&s.actuators.for_edge(edge))
                 .map_err(|e| anyhow::anyhow!("actuators ({edge:?} flap {}): {e}", j + 1))?;

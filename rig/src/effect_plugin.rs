@@ -13,11 +13,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use anyhow::{Result, bail};
-use plugin_loader::{AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor};
-use plugin_loader::{read_manifest, status_text};
-use plugin_loader::{ParamInfo, PluginError};
 use flutterlab_effect_abi as abi;
 use plant::model::{FlapInputs, SectionWinds};
+use plugin_loader::{AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor};
+use plugin_loader::{ParamInfo, PluginError};
+use plugin_loader::{read_manifest, status_text};
 
 /// What the checks of an effect library produce: its manifest and functions.
 pub struct EffectFns {

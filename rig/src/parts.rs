@@ -22,7 +22,7 @@
 
 use controllers::interface::ControllerState;
 use controllers::{BoardInputs, ControlEvent, Controller, FlapSetpoints};
-use flap_actuator::{ActuatorBank, ActuatorSnapshot, FlapEdge, FlapEnvironment, FlapState};
+use flap_actuator::{ActuatorBank, ActuatorSnapshot, Edge, FlapEnvironment, FlapState};
 use plant::effects::{Effect, FirstOrderLag, coulomb_torque_nm};
 use plant::model::{AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, SectionWinds};
 use plant::sensors::{Encoder, LaserArray};
@@ -32,16 +32,7 @@ use sim_core::snapshot::Snapshot;
 use sim_core::system::{ContinuousSystem, Ctx, DiscreteParts, Flow};
 use sim_core::wind::{SectionSample, WindField, WindSample};
 
-/// Number of flaps (order l1..l4, t1..t4).
-pub const N_FLAPS: usize = 8;
-
-/// Index of a flap in the l1..l4, t1..t4 order.
-pub fn flap_index(edge: FlapEdge, section: usize) -> usize {
-    match edge {
-        FlapEdge::Leading => section,
-        FlapEdge::Trailing => 4 + section,
-    }
-}
+pub use smartbridge::{N_FLAPS, flap_index};
 
 /// The continuous system: the deck with its lag states.
 pub struct DeckPlant {
@@ -309,8 +300,8 @@ impl DiscreteParts<DeckPlant> for RigParts {
             for j in 0..n {
                 let pair = &mut self.input.flaps.sections[j];
                 for (edge, motion) in [
-                    (FlapEdge::Leading, &mut pair.leading),
-                    (FlapEdge::Trailing, &mut pair.trailing),
+                    (Edge::Leading, &mut pair.leading),
+                    (Edge::Trailing, &mut pair.trailing),
                 ] {
                     let i = flap_index(edge, j);
                     let a = &mut ideal[i];
@@ -347,15 +338,15 @@ impl DiscreteParts<DeckPlant> for RigParts {
         }
         for j in (0..n).filter(|_| read) {
             let ws = self.wind_sample.per_section[j];
-            for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+            for edge in [Edge::Leading, Edge::Trailing] {
                 let i = flap_index(edge, j);
                 self.envs[i] = FlapEnvironment {
                     wind_mps: ws.speed_mps,
                     flow_angle_offset_rad: x[1] + ws.incidence_rad,
                     deck_pitch_rad: x[1],
                     reaction_torque_nm: match edge {
-                        FlapEdge::Leading => self.reactions[j].leading,
-                        FlapEdge::Trailing => self.reactions[j].trailing,
+                        Edge::Leading => self.reactions[j].leading,
+                        Edge::Trailing => self.reactions[j].trailing,
                     } + coulomb_torque_nm(
                         self.hinge_friction_nm,
                         self.flap_states[i].rate_rad_s,
@@ -372,7 +363,7 @@ impl DiscreteParts<DeckPlant> for RigParts {
             return Flow::Stop(format!("actuator {}: {}", flap_name(e.index), e.error));
         }
         for j in 0..n {
-            for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+            for edge in [Edge::Leading, Edge::Trailing] {
                 let i = flap_index(edge, j);
                 let ((angle0, rate0), next) = (prev[i], &self.flap_states[i]);
                 let mut motion =
@@ -385,8 +376,8 @@ impl DiscreteParts<DeckPlant> for RigParts {
                 }
                 let pair = &mut self.input.flaps.sections[j];
                 match edge {
-                    FlapEdge::Leading => pair.leading = motion,
-                    FlapEdge::Trailing => pair.trailing = motion,
+                    Edge::Leading => pair.leading = motion,
+                    Edge::Trailing => pair.trailing = motion,
                 }
             }
         }

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use aero_rfa::AeroConfig;
 use controllers::ControllerConfig;
-use flap_actuator::{ActuatorConfig, DcMotorConfig, FlapEdge};
+use flap_actuator::{ActuatorConfig, DcMotorConfig, Edge};
 use plant::effects::Effect;
 use plant::model::DeckConfig;
 use plant::release::Release;
@@ -86,15 +86,15 @@ pub enum ActuatorsConfig {
 
 impl ActuatorsConfig {
     /// The actuator model of one flap.
-    pub fn for_edge(&self, edge: FlapEdge) -> ActuatorConfig {
+    pub fn for_edge(&self, edge: Edge) -> ActuatorConfig {
         match self {
             Self::Ideal => ActuatorConfig::Ideal,
             Self::SmartBridgeFull => {
                 ActuatorConfig::Full(Box::new(DcMotorConfig::smartbridge_flap(edge)))
             }
             Self::Full { leading, trailing } => ActuatorConfig::Full(match edge {
-                FlapEdge::Leading => leading.clone(),
-                FlapEdge::Trailing => trailing.clone(),
+                Edge::Leading => leading.clone(),
+                Edge::Trailing => trailing.clone(),
             }),
             Self::All(c) => c.clone(),
         }

@@ -4,8 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Number of lasers (L1..L4, Eq 5.2).
-pub const N_LASERS: usize = 4;
+pub use smartbridge::N_LASERS;
 
 /// Threshold configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

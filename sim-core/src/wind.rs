@@ -32,8 +32,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::SimError;
 use crate::modes::Modes;
 
-/// Number of spanwise sections (S1..S4).
-pub const N_SECTIONS: usize = 4;
+pub use smartbridge::N_SECTIONS;
 
 /// The von Kármán constant 70.8 of the longitudinal spectrum.
 pub const VON_KARMAN_C: f64 = 70.8;

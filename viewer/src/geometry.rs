@@ -10,8 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, invalid};
 
-/// Number of spanwise sections (S1..S4), as in [`recorder::Frame`].
-pub const N_SECTIONS: usize = 4;
+pub use smartbridge::N_SECTIONS;
 
 /// One flap's geometry.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
