@@ -99,7 +99,8 @@ fn still_air_frequency_is_continuous_and_has_the_apparent_mass() {
 /// `pre_release: Held` with the leading-edge pitch law (A = 1.2, τ = 135 ms): the flaps
 /// start at rest at A·α(0) and stay there while the delay line empties its held α(0); with
 /// `Off` (the default) they sit at 0 for the 27 ticks of the delay. Flaps without a law are
-/// unaffected: fixed flaps give the same run either way, bit for bit.
+/// unaffected: fixed flaps give the same run either way, bit for bit (but for the wind the
+/// held board has sampled in the first frame).
 #[test]
 fn held_pre_release_starts_the_law_at_its_equilibrium() {
     let set = [
@@ -138,7 +139,16 @@ fn held_pre_release_starts_the_law_at_its_equilibrium() {
     let fixed = scenario("smartbridge_ch10.ron", &["run.duration_s=1"]);
     let mut fixed_held = fixed.clone();
     fixed_held.pre_release = PreRelease::Held;
-    assert!(simulate(&fixed).unwrap().frames == simulate(&fixed_held).unwrap().frames);
+    // (Frame 0 differs only in what the held board had already sampled: the wind.)
+    let (a, b) = (
+        simulate(&fixed).unwrap().frames,
+        simulate(&fixed_held).unwrap().frames,
+    );
+    assert!(a[0].deck == b[0].deck && a[0].flaps == b[0].flaps);
+    assert!(
+        a[1..] == b[1..],
+        "fixed flaps: Held must be Off after the first tick"
+    );
 
     // Full DC-motor actuators (case II of ch. 10): the motors settle at A·α(0) while held.
     let mut dc = scenario("ch10_case2_leading.ron", &["run.duration_s=0.2"]);
