@@ -138,33 +138,34 @@ fn heave_gain_is_rad_per_metre_with_sign_and_clamped_to_30_degrees() {
     let mut c = presets::table_14_3(false, Sections::All)
         .build(TICK_S)
         .unwrap();
-    // Constant heave of +10 mm: after 6 ticks the leading flaps go to +0.06 rad, after 59
-    // ticks the trailing flaps too.
+    // Constant heave of +10 mm (down): the preset reads the seed's heave positive up
+    // (`HeaveSense::Up`), so after 6 ticks the leading flaps go to −0.06 rad, after 59 ticks
+    // the trailing flaps too.
     let mut last = FlapSetpoints::ZERO;
     for k in 0..60u64 {
         let mut inp = inputs_at(k);
         inp.h_m = 0.010;
         last = c.step(&inp).unwrap();
-        let l_expect = if k >= 6 { 0.06 } else { 0.0 };
-        let t_expect = if k >= 59 { 0.06 } else { 0.0 };
+        let l_expect = if k >= 6 { -0.06 } else { 0.0 };
+        let t_expect = if k >= 59 { -0.06 } else { 0.0 };
         for j in 0..4 {
             assert_relative_eq!(last.get(Edge::Leading, j), l_expect, epsilon = 1e-15);
             assert_relative_eq!(last.get(Edge::Trailing, j), t_expect, epsilon = 1e-15);
         }
     }
     assert!(
-        last.rad.iter().all(|&v| v > 0.0),
-        "positive heave → positive flaps"
+        last.rad.iter().all(|&v| v < 0.0),
+        "positive (downward) heave → negative flaps (the seed's heave is positive up)"
     );
     c.reset();
-    // −200 mm asks for −1.2 rad: clamped at −30°.
+    // −200 mm (up) asks for +1.2 rad: clamped at +30°.
     for k in 0..60u64 {
         let mut inp = inputs_at(k);
         inp.h_m = -0.200;
         last = c.step(&inp).unwrap();
     }
     for v in last.rad {
-        assert_relative_eq!(v, -30f64.to_radians(), epsilon = 1e-15);
+        assert_relative_eq!(v, 30f64.to_radians(), epsilon = 1e-15);
     }
 }
 
@@ -188,10 +189,11 @@ fn decentralized_law_follows_each_sections_local_heave() {
     let dec = run(true);
     let sync = run(false);
     for (j, h_j) in local.iter().enumerate() {
-        assert_relative_eq!(dec.get(Edge::Leading, j), 6.0 * h_j, epsilon = 1e-15);
-        assert_relative_eq!(dec.get(Edge::Trailing, j), 6.0 * h_j, epsilon = 1e-15);
-        assert_relative_eq!(sync.get(Edge::Leading, j), 6.0 * 0.0015, epsilon = 1e-15);
-        assert_relative_eq!(sync.get(Edge::Trailing, j), 6.0 * 0.0015, epsilon = 1e-15);
+        // The preset's heave is read positive up: the flaps follow −6 h.
+        assert_relative_eq!(dec.get(Edge::Leading, j), -6.0 * h_j, epsilon = 1e-15);
+        assert_relative_eq!(dec.get(Edge::Trailing, j), -6.0 * h_j, epsilon = 1e-15);
+        assert_relative_eq!(sync.get(Edge::Leading, j), -6.0 * 0.0015, epsilon = 1e-15);
+        assert_relative_eq!(sync.get(Edge::Trailing, j), -6.0 * 0.0015, epsilon = 1e-15);
     }
 }
 
@@ -225,16 +227,17 @@ fn section_notation_switches_the_right_flaps() {
         out
     };
     let a6000 = steady(Sections::Seed("A6000".into()));
-    assert_eq!(a6000.rad, [0.06, 0.0, 0.0, 0.0, 0.06, 0.0, 0.0, 0.0]);
+    // (heave read positive up: −6 rad/m on the +10 mm heave)
+    assert_eq!(a6000.rad, [-0.06, 0.0, 0.0, 0.0, -0.06, 0.0, 0.0, 0.0]);
     let a0066 = steady(Sections::Seed("A0066".into()));
-    assert_eq!(a0066.rad, [0.0, 0.0, 0.06, 0.06, 0.0, 0.0, 0.06, 0.06]);
+    assert_eq!(a0066.rad, [0.0, 0.0, -0.06, -0.06, 0.0, 0.0, -0.06, -0.06]);
     // The notation's number is the gain: 12 on S1 and S2 doubles the flap angle there.
     let a12 = steady(Sections::Seed("A12-12-0-0".into()));
-    assert_relative_eq!(a12.rad[0], 0.12, epsilon = 1e-15);
-    assert_relative_eq!(a12.rad[5], 0.12, epsilon = 1e-15);
+    assert_relative_eq!(a12.rad[0], -0.12, epsilon = 1e-15);
+    assert_relative_eq!(a12.rad[5], -0.12, epsilon = 1e-15);
     assert_eq!(a12.rad[2], 0.0);
     let act = steady(Sections::Active([false, true, false, true]));
-    assert_eq!(act.rad, [0.0, 0.06, 0.0, 0.06, 0.0, 0.06, 0.0, 0.06]);
+    assert_eq!(act.rad, [0.0, -0.06, 0.0, -0.06, 0.0, -0.06, 0.0, -0.06]);
     // A bad notation is a configuration error naming the field.
     let err = presets::table_14_3(false, Sections::Seed("A60".into()))
         .build(TICK_S)
@@ -412,7 +415,7 @@ fn configs_round_trip_through_ron_and_parse_by_hand() {
     let text = "AmplitudePhase((input: Heave, \
                 leading: Some((gain: RadPerM(6.0), timing: Delay(delay_s: 0.030))), \
                 trailing: Some((gain: RadPerM(6.0), timing: Delay(delay_s: 0.295))), \
-                sections: Seed(\"A6600\")))";
+                sections: Seed(\"A6600\"), heave_positive: Up))";
     let parsed: ControllerConfig = ron::from_str(text).unwrap();
     assert_eq!(
         parsed,
