@@ -166,10 +166,24 @@ fn law_of(c: &ControllerConfig) -> Result<Option<Law>> {
                 .sections
                 .resolve()
                 .map_err(|e| anyhow!("controller.sections: {e}"))?;
+            // The seed's notation (`A6600`) *replaces* the edges' gain by the section's number
+            // (`controllers::Sections::Seed`); the solvers multiply the edge gain by the
+            // factor, so the factor is that number over the edge gain (both edges share it).
+            let base = [a.leading, a.trailing]
+                .iter()
+                .flatten()
+                .map(|e| e.gain.value())
+                .collect::<Vec<_>>();
+            let replaced = resolved.iter().any(|s| matches!(s, Some(Some(_))));
+            if replaced && (base.is_empty() || base.iter().any(|g| *g != base[0] || *g == 0.0)) {
+                bail!(
+                    "controller.sections: the seed's notation replaces the gains; the frequency-domain methods need equal, non-zero leading and trailing gains with it, found {base:?}"
+                );
+            }
             let sections = resolved.map(|s| match s {
                 None => 0.0,
                 Some(None) => 1.0,
-                Some(Some(g)) => g,
+                Some(Some(g)) => g / base[0],
             });
             Ok(Some(Law {
                 input: a.input,
