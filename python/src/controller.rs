@@ -10,7 +10,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use controllers::{BoardInputs, ControlError, ControlEvent, Controller, FLAP_NAMES, FlapSetpoints};
+use controllers::{BoardInputs, ControlError, ControlEvent, Controller, FLAP_CHANNELS, FlapSetpoints};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
@@ -269,7 +269,7 @@ impl Controller for PyController {
             if !v.is_finite() {
                 let m = format!(
                     "non-finite set-point {v} for {} at tick {} (t = {:.4} s)",
-                    FLAP_NAMES[i], self.tick, inp.t_s
+                    FLAP_CHANNELS[i], self.tick, inp.t_s
                 );
                 return Err(self.fail(inp.t_s, m, None));
             }
@@ -278,7 +278,7 @@ impl Controller for PyController {
                     "set-point {:.3}° for {} at tick {} (t = {:.4} s) beyond the limit ±{:.3}° \
                      (setpoint_limit_deg)",
                     v.to_degrees(),
-                    FLAP_NAMES[i],
+                    FLAP_CHANNELS[i],
                     self.tick,
                     inp.t_s,
                     self.limit_rad.to_degrees()

@@ -263,7 +263,7 @@ impl RigParts {
         for _ in 0..steps {
             for j in 0..n {
                 let ws = self.wind_sample.per_section[j];
-                for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+                for edge in [Edge::Leading, Edge::Trailing] {
                     let i = flap_index(edge, j);
                     self.envs[i] = FlapEnvironment {
                         wind_mps: ws.speed_mps,
@@ -281,7 +281,7 @@ impl RigParts {
                 .map_err(|e| format!("actuator {} (held): {}", flap_name(e.index), e.error))?;
         }
         for j in 0..n {
-            for edge in [FlapEdge::Leading, FlapEdge::Trailing] {
+            for edge in [Edge::Leading, Edge::Trailing] {
                 let i = flap_index(edge, j);
                 let f = &self.flap_states[i];
                 if let Some(lags) = self.lag.as_mut() {
@@ -294,8 +294,8 @@ impl RigParts {
                 };
                 let pair = &mut self.input.flaps.sections[j];
                 match edge {
-                    FlapEdge::Leading => pair.leading = motion,
-                    FlapEdge::Trailing => pair.trailing = motion,
+                    Edge::Leading => pair.leading = motion,
+                    Edge::Trailing => pair.trailing = motion,
                 }
             }
         }

@@ -895,6 +895,10 @@ pub fn release_text(s: &Scenario) -> String {
             y_m,
             height_mm,
         }) => format!("released: point (x {x_m} m, y {y_m} m) lifted {height_mm} mm"),
+        Some(Release::Lasers { readings_mm: l }) => format!(
+            "released where the lasers read L1 {:.2}, L2 {:.2}, L3 {:.2}, L4 {:.2} mm",
+            l[0], l[1], l[2], l[3]
+        ),
         None => "started at rest".into(),
     }
 }
