@@ -167,9 +167,12 @@ fn a_record_too_short_for_its_lowest_mode_is_undetermined() {
     let d = analyze_dof(&long, DT, &o).unwrap();
     assert_eq!(d.verdict, Verdict::Decaying, "{d:?}");
     assert!(d.undetermined.is_none());
-    // Its ζ interval holds the true value.
+    // Its ζ interval holds the signal's ζ = −σ / √(σ² + ω_d²) (ω_d = 2π f here).
+    let wd = TAU * f;
+    let z_true = -sigma / (sigma * sigma + wd * wd).sqrt();
     let (lo, hi) = d.damping_ratio_interval.unwrap();
-    assert!(lo <= z && z <= hi, "{lo} {hi}");
+    assert!(lo <= z_true + 1e-9 && z_true - 1e-9 <= hi, "{lo} {hi} vs {z_true}");
+    assert!((z_true - z).abs() < 1e-4);
 }
 
 /// Issue 22: half a cycle of a 1.9 Hz mode (a run cut at 0.25 s) looks like a monotonic
