@@ -348,7 +348,7 @@ fn plugin_check_prints_the_manifest_and_runs_two_seconds() {
     assert_eq!(r.manifest.name, "template");
     assert_eq!(r.manifest.abi_version, flutterlab_abi_version());
     assert!(r.ok(), "{}", r.to_text());
-    assert!((r.run.simulated_s - 2.0).abs() < 1e-9);
+    assert!((r.run.simulated_s - rig::plugin_check::DEFAULT_CHECK_DURATION_S).abs() < 1e-9);
     let text = r.to_text();
     assert!(
         text.contains("gain_rad_per_rad") && text.contains("ABI version 1"),

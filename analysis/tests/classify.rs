@@ -171,7 +171,10 @@ fn a_record_too_short_for_its_lowest_mode_is_undetermined() {
     let wd = TAU * f;
     let z_true = -sigma / (sigma * sigma + wd * wd).sqrt();
     let (lo, hi) = d.damping_ratio_interval.unwrap();
-    assert!(lo <= z_true + 1e-9 && z_true - 1e-9 <= hi, "{lo} {hi} vs {z_true}");
+    assert!(
+        lo <= z_true + 1e-9 && z_true - 1e-9 <= hi,
+        "{lo} {hi} vs {z_true}"
+    );
     assert!((z_true - z).abs() < 1e-4);
 }
 

@@ -1,7 +1,7 @@
 //! `flutterlab plugin check <library>`: load a controller plugin, print its manifest and ABI
 //! version, and run it on the bundled chapter-10 scenario (`scenarios/smartbridge_ch10.ron`
 //! with the controller replaced by the plugin) for 6 s: long enough for the deck's verdict
-//! (more than the six cycles of its 1.87 Hz lowest mode the classifier needs) and for the
+//! (more than the six cycles of its 1.74 Hz lowest mode the classifier needs) and for the
 //! seed's 6 s metrics. "OK" means the plugin ran without a fault; the verdict is the deck's.
 
 use std::collections::BTreeMap;
@@ -21,8 +21,8 @@ use crate::run::{self, RunOptions, RunReport};
 pub const BUNDLED_SCENARIO: &str = include_str!("../../scenarios/smartbridge_ch10.ron");
 /// Its name for messages.
 pub const BUNDLED_SCENARIO_NAME: &str = "scenarios/smartbridge_ch10.ron (bundled)";
-/// Default length of the check run, s (the seed's 6 s metric window; 11 cycles of the
-/// 1.87 Hz heave mode).
+/// Default length of the check run, s (the seed's 6 s metric window; 10 cycles of the
+/// 1.74 Hz lowest mode).
 pub const DEFAULT_CHECK_DURATION_S: f64 = 6.0;
 
 /// Options of a check.

@@ -294,9 +294,9 @@ pub struct RunOptions {
 }
 
 /// Recording bytes per recorded frame, measured on the bundled scenarios (MCAP with JSON
-/// messages, 200 Hz: `out/smartbridge_ch10.mcap` of a 10 s run holds 2001 frames in
-/// 554 kB, 277 B per frame). An estimate for the size guard, not a promise.
-pub const RECORDING_BYTES_PER_FRAME: f64 = 280.0;
+/// messages, 200 Hz: `smartbridge_ch10.mcap` of a 10 s run holds 2001 frames in 641 kB,
+/// 320 B per frame). An estimate for the size guard, not a promise.
+pub const RECORDING_BYTES_PER_FRAME: f64 = 320.0;
 
 /// Default [`RunOptions::max_recording_bytes`] of `flutterlab run`: 2 GB (about 10 simulated
 /// hours at 200 Hz).

@@ -222,7 +222,7 @@ fn a_short_record_gets_no_verdict() {
         if want == analysis::Verdict::Undetermined {
             let note = r.verdict_note.as_deref().unwrap();
             assert!(
-                note.contains("cycles of the 1.87 Hz") && note.contains("needs 6"),
+                note.contains("cycles of the 1.74 Hz") && note.contains("needs 6"),
                 "{note}"
             );
         }
@@ -247,7 +247,7 @@ fn a_run_whose_recording_would_not_fit_is_refused_before_it_starts() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(t0.elapsed().as_secs_f64() < 30.0);
     assert!(
-        err.contains("about 56.0 TB") && err.contains("--force"),
+        err.contains("about 64.0 TB") && err.contains("--force"),
         "{err}"
     );
     assert_eq!(

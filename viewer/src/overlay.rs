@@ -532,7 +532,7 @@ mod tests {
         let views = s
             .blueprint_entities
             .iter()
-            .filter(|e| e.starts_with("view/"))
+            .filter(|e| e.starts_with("view/") && e.matches('/').count() == 1)
             .count();
         let containers = s
             .blueprint_entities
