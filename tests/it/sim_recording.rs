@@ -131,7 +131,7 @@ fn controller_error_mid_run_aborts_with_a_readable_recording() {
         r.stop_reason
     );
     assert!((r.simulated_s - 0.3).abs() < 0.011, "{}", r.simulated_s);
-    // Issue 22: the stop is the outcome; 0.3 s of a 1.87 Hz deck supports no verdict (it
+    // Issue 22: the stop is the outcome; 0.3 s of a 1.74 Hz deck supports no verdict (it
     // was reported as static divergence).
     assert!(r.outcome.contains("controller fails_at"), "{}", r.outcome);
     assert_eq!(
@@ -208,7 +208,7 @@ fn run_command_exits_non_zero_and_says_why() {
 
 /// Issue 22: the chapter-10 deck at 10 m/s (just below flutter) gave "Fluttering" for 2 s,
 /// "Neutral" for 3 s and "Decaying" from 4 s. A record shorter than six cycles of its
-/// 1.87 Hz lowest mode is undetermined; a long one decays.
+/// 1.74 Hz lowest mode is undetermined; a long one decays.
 #[test]
 fn a_short_record_gets_no_verdict() {
     for (d, want) in [
