@@ -131,7 +131,7 @@ fn controller_error_mid_run_aborts_with_a_readable_recording() {
         r.stop_reason
     );
     assert!((r.simulated_s - 0.3).abs() < 0.011, "{}", r.simulated_s);
-    // Issue 22: the stop is the outcome; 0.3 s of a 1.87 Hz deck supports no verdict (it
+    // Issue 22: the stop is the outcome; 0.3 s of a 1.74 Hz deck supports no verdict (it
     // was reported as static divergence).
     assert!(r.outcome.contains("controller fails_at"), "{}", r.outcome);
     assert_eq!(
@@ -208,7 +208,7 @@ fn run_command_exits_non_zero_and_says_why() {
 
 /// Issue 22: the chapter-10 deck at 10 m/s (just below flutter) gave "Fluttering" for 2 s,
 /// "Neutral" for 3 s and "Decaying" from 4 s. A record shorter than six cycles of its
-/// 1.87 Hz lowest mode is undetermined; a long one decays.
+/// 1.74 Hz lowest mode is undetermined; a long one decays.
 #[test]
 fn a_short_record_gets_no_verdict() {
     for (d, want) in [
@@ -222,7 +222,7 @@ fn a_short_record_gets_no_verdict() {
         if want == analysis::Verdict::Undetermined {
             let note = r.verdict_note.as_deref().unwrap();
             assert!(
-                note.contains("cycles of the 1.87 Hz") && note.contains("needs 6"),
+                note.contains("cycles of the 1.74 Hz") && note.contains("needs 6"),
                 "{note}"
             );
         }
@@ -247,7 +247,7 @@ fn a_run_whose_recording_would_not_fit_is_refused_before_it_starts() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(t0.elapsed().as_secs_f64() < 30.0);
     assert!(
-        err.contains("about 56.0 TB") && err.contains("--force"),
+        err.contains("about 64.0 TB") && err.contains("--force"),
         "{err}"
     );
     assert_eq!(
