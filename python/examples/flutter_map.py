@@ -29,9 +29,9 @@ phases = np.linspace(0.0, 360.0, 25)
 df = flutterlab.sweep(
     sc,
     {
-        "controller.inner.leading.gain": [f"RadPerRad({g!r})" for g in gains],
+        "controller.inner.leading.gain": [f"RadPerRad({float(g)!r})" for g in gains],
         "controller.inner.leading.timing": [
-            f"Phase(phase_deg: {p!r}, design_omega_rad_s: 12.95)" for p in phases],
+            f"Phase(phase_deg: {float(p)!r}, design_omega_rad_s: 12.95)" for p in phases],
     },
     flutter={"method": "theodorsen", "divergence": False},
 )
