@@ -2,8 +2,7 @@
 //! 21): the walkthrough's model (`campaigns/walkthrough/model.ron`), cases I–IV × 5 wind
 //! speeds (0, 3, 5, 7, 9 m/s) × 2 corner releases (L1 and L4, 25 mm), 6 s at 200 Hz, hidden
 //! wake shadowing, and a truth the model cannot fit exactly: structure a few % off (mass
-//! +2 %, pitch frequency −1 %, damping ratios +40 % / −20 %), air density +3 %, RK4 at
-//! 0.5 ms, laser bias and linear drift per laser and run. Synthesized once before timing.
+//! +2 %, pitch frequency −1 %, damping ratios +40 % / −20 %), air density +3 %, laser bias and linear drift per laser and run. Synthesized once before timing.
 //! One iteration is the whole diagnosis: load and process the 40 runs, calibrate the
 //! nuisance, screen every candidate, refit the top 3 with leave-one-wind-speed-out, go on
 //! up the ladder.
@@ -33,7 +32,6 @@ fn imperfect_truth() -> Vec<String> {
     vec![
         format!("deck.structure={st}"),
         "deck.aero.air_density_kg_m3=1.339".into(),
-        "run.engine.integrator=Rk4(dt_s: 0.0005)".into(),
         "effects=[WakeShadowing(strength: 0.4, reference_deg: 1.5)]".into(),
     ]
 }

@@ -5,7 +5,6 @@
 //! - structural values a few % off the model's (mass +2 %, pitch frequency −1 %, heave
 //!   damping +40 %, pitch damping −20 %),
 //! - air density 3 % above the model's,
-//! - a finer time step (RK4 at 0.5 ms against the model's 1 ms),
 //! - laser bias (±0.3–0.6 mm) and linear drift (up to 0.08 mm/s) per laser and run,
 //!   written into the CSVs.
 //!
@@ -33,7 +32,8 @@ fn model() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/walkthrough/model.ron")
 }
 
-/// The truth's imperfections as `truth_set` overrides: structure, density, time step.
+/// The truth's imperfections as `truth_set` overrides: structure and density (a finer
+/// time step cannot be set by an override: the model file has no `run.engine` to edit).
 fn imperfect_truth() -> Vec<String> {
     let mut s = plant::IdentifiedStructure {
         eccentricity: Some(plant::Eccentricity::TABLE_10_2),
@@ -47,7 +47,6 @@ fn imperfect_truth() -> Vec<String> {
     vec![
         format!("deck.structure={st}"),
         "deck.aero.air_density_kg_m3=1.339".into(),
-        "run.engine.integrator=Rk4(dt_s: 0.0005)".into(),
     ]
 }
 
