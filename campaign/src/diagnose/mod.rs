@@ -25,7 +25,7 @@
 //!    improvement over the current model, n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) below
 //!    −[`DiagnoseOptions::heldout_threshold`] (n_eff the Bartlett effective sample size of
 //!    the held-out residual), ΔBIC < [`DiagnoseOptions::delta_bic_threshold`] on the fit to
-//!    all runs, and it explains at least [`DiagnoseOptions::min_share`] of the calibrated
+//!    all runs, and it explains at least [`DiagnoseOptions::min_share`] (half) of the calibrated
 //!    baseline's held-out excess over the noise. The ladder goes on from the extended model
 //!    while a further effect passes.
 //! 6. **Verdict**: "missing: X (explains N % of the excess); the model is now at K× the
@@ -83,7 +83,8 @@ pub struct DiagnoseOptions {
     /// below −this (10: as strong as the ΔBIC rule, on data the fit did not see).
     pub heldout_threshold: f64,
     /// A candidate must explain at least this share of the calibrated baseline's held-out
-    /// excess over the noise (0.1).
+    /// excess over the noise (0.5: a term that leaves most of the excess is not "the missing
+    /// effect"; at 0.1 an outside effect was "found" as aero_stiffness explaining 13 %).
     pub min_share: f64,
     /// Most effects the ladder adds.
     pub max_effects: usize,
@@ -112,7 +113,7 @@ impl Default for DiagnoseOptions {
             noise_tolerance: 0.10,
             delta_bic_threshold: -10.0,
             heldout_threshold: 10.0,
-            min_share: 0.10,
+            min_share: 0.5,
             max_effects: 3,
             confounding: 0.95,
             max_delay_ticks: 12,
