@@ -309,14 +309,19 @@ fn export_csv(recording: &Path, out: &Path) -> Result<Vec<String>> {
     }
     let rec = recorder::read_recording(recording).map_err(|e| anyhow::anyhow!("export: {e}"))?;
     if rec.frames.is_empty() {
-        anyhow::bail!(
-            "export: the recording {} holds no frames{}",
+        eprintln!(
+            "export: note: the recording {} holds no frames{}; the table has its header only",
             recording.display(),
             match &rec.end {
                 recorder::EndOfData::Truncated { reason } => format!(" (it is cut off: {reason})"),
                 recorder::EndOfData::Complete => String::new(),
             }
         );
+    }
+    if rec.frames.is_empty() {
+        std::fs::write(out, format!("{}\n", recorder::RIG_CSV_COLUMNS.join(",")))
+            .map_err(|e| anyhow::anyhow!("export: cannot write {}: {e}", out.display()))?;
+        return Ok(vec![format!("wrote {} (header only: no frames)", out.display())]);
     }
     let m = measurements::Measurement::from_frames_named(
         &rec.frames,
@@ -326,7 +331,7 @@ fn export_csv(recording: &Path, out: &Path) -> Result<Vec<String>> {
     )
     .map_err(|e| anyhow::anyhow!("export: {e}"))?;
     measurements::write_rig_csv(out, &m).map_err(|e| anyhow::anyhow!("export: {e}"))?;
-    let last = rec.time_s(rec.frames.last().expect("frames").step);
+    let last = rec.frames.last().map_or(0.0, |f| rec.time_s(f.step));
     let mut lines = vec![format!(
         "wrote {} ({} rows, 0 to {last:.3} s)",
         out.display(),

@@ -276,8 +276,9 @@ fn the_html_report_is_one_self_contained_deterministic_file() {
             && html.contains("fit 90.0 % of ceiling 95.0 %")
     );
     assert!(html.contains("does not reach the noise ceiling everywhere"));
-    // Plots: 1 heat map + 1 V–g + 4 runs × (h, α, β, flap l1) overlays + 4 runs × 3 spectra.
-    assert_eq!(html.matches("<svg").count(), 1 + 1 + 16 + 12);
+    // Plots: 1 heat map + 1 V–g + 4 runs × (h, α, β, flap l1) overlays, each with its residual
+    // plot, + 4 runs × 3 spectra.
+    assert_eq!(html.matches("<svg").count(), 1 + 1 + 16 + 16 + 12);
     assert_eq!(
         html.matches("<details>").count(),
         8,

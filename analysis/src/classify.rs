@@ -441,11 +441,12 @@ pub fn analyze_dof(x: &[f64], dt_s: f64, opts: &DofOptions) -> Result<DofAnalysi
         };
         return Ok(out);
     }
-    // A monotonic motion in a record shorter than a few periods of the lowest mode may be
-    // the start of a slow oscillation.
+    // A monotonic motion in a record shorter than one period of the lowest mode may be the
+    // start of a slow oscillation; one that stays monotonic over a whole period is not an
+    // oscillation of that mode (a static divergence cut by the safety switch).
     if let Some(reason) = opts
         .lowest_mode_hz
-        .and_then(|l| too_short(duration_s, l, opts.min_cycles, "lowest mode"))
+        .and_then(|l| too_short(duration_s, l, opts.min_cycles.min(1.0), "lowest mode"))
     {
         out.undetermined = Some(reason);
         out.verdict = Verdict::Undetermined;

@@ -10,7 +10,9 @@
 
 use std::sync::{Arc, Mutex};
 
-use controllers::{BoardInputs, ControlError, ControlEvent, Controller, FLAP_CHANNELS, FlapSetpoints};
+use controllers::{
+    BoardInputs, ControlError, ControlEvent, Controller, FLAP_CHANNELS, FlapSetpoints,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 

@@ -107,10 +107,6 @@ fn exact_integrator_matches_rk4_on_every_bundled_scenario() {
                 "{name} ({which}): exact {d_exact:.2e}, RK4 1 ms {d_coarse:.2e} \
                  (against RK4 0.25 ms)"
             );
-            if name == "ramp.ron" && actuators.is_empty() {
-                assert!(d_coarse > 1e-6, "{name}: RK4 1 ms {d_coarse:e}");
-                continue;
-            }
             assert!(
                 d_exact < 0.01 * d_coarse,
                 "{name} ({which}): exact {d_exact:e}, RK4 1 ms {d_coarse:e}"
