@@ -321,7 +321,10 @@ fn export_csv(recording: &Path, out: &Path) -> Result<Vec<String>> {
     if rec.frames.is_empty() {
         std::fs::write(out, format!("{}\n", recorder::RIG_CSV_COLUMNS.join(",")))
             .map_err(|e| anyhow::anyhow!("export: cannot write {}: {e}", out.display()))?;
-        return Ok(vec![format!("wrote {} (header only: no frames)", out.display())]);
+        return Ok(vec![format!(
+            "wrote {} (header only: no frames)",
+            out.display()
+        )]);
     }
     let m = measurements::Measurement::from_frames_named(
         &rec.frames,
