@@ -2,7 +2,7 @@
 # CI of the Python package (python/): a fresh virtual environment filled from PyPI, the
 # module built and installed into it (maturin develop, the dev profile that `cargo test`
 # uses, so most of the build is shared), pytest, then every example (PNGs in out/python/).
-# Called by .ci/run after `cargo test --workspace`; the tests compare with the
+# Run by hand after `cargo test --workspace` (not yet part of .ci/run); the tests compare with the
 # `flutterlab` binary of the same target folder.
 set -euo pipefail
 cd "$(dirname "$0")/.."
