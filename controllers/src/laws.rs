@@ -205,18 +205,23 @@ impl AmplitudePhase {
     }
 }
 
+/// The deck signal x(t) that flap `index` follows, with the law's heave sign applied.
+fn law_input(input: ControlInput, heave_sign: f64, inp: &BoardInputs, index: usize) -> f64 {
+    let (_, section) = flap_of_index(index);
+    match input {
+        ControlInput::Pitch => inp.alpha_rad,
+        ControlInput::Heave => heave_sign * inp.h_m,
+        ControlInput::LocalHeave => heave_sign * inp.local_heave_m[section],
+    }
+}
+
 impl Controller for AmplitudePhase {
     fn step(&mut self, inp: &BoardInputs) -> Result<FlapSetpoints, ControlError> {
         check_inputs(inp)?;
         let mut out = FlapSetpoints::ZERO;
         for (i, slot) in self.flaps.iter_mut().enumerate() {
             let Some(f) = slot else { continue };
-            let (_, j) = flap_of_index(i);
-            let x = match self.input {
-                ControlInput::Pitch => inp.alpha_rad,
-                ControlInput::Heave => self.heave_sign * inp.h_m,
-                ControlInput::LocalHeave => self.heave_sign * inp.local_heave_m[j],
-            };
+            let x = law_input(self.input, self.heave_sign, inp, i);
             out.rad[i] = f.gain * f.delay.push(x);
         }
         Ok(out.clamped(self.limit_rad))
@@ -232,12 +237,7 @@ impl Controller for AmplitudePhase {
         let mut out = FlapSetpoints::ZERO;
         for (i, slot) in self.flaps.iter_mut().enumerate() {
             let Some(f) = slot else { continue };
-            let (_, j) = flap_of_index(i);
-            let x = match self.input {
-                ControlInput::Pitch => inp.alpha_rad,
-                ControlInput::Heave => inp.h_m,
-                ControlInput::LocalHeave => inp.local_heave_m[j],
-            };
+            let x = law_input(self.input, self.heave_sign, inp, i);
             f.delay.fill(x);
             out.rad[i] = f.gain * x;
         }
