@@ -175,11 +175,12 @@ fn compare_uses_the_shared_residual_definition() {
     assert_eq!(report.at_ceiling_everywhere, all);
 }
 
-/// Issue 22 (item 1): compare and diagnose give the same verdict on "at the noise ceiling
-/// or not" on every bundled and synthetic campaign. Pending: diagnose (being rewritten on
-/// another branch) must take its noise from `campaign::residual::channel_residual`.
+/// Issue 22 (item 1): compare and diagnose agree on "at the noise ceiling or not" on every
+/// bundled and synthetic campaign: both take the nominal model's residual and noise from
+/// `campaign::residual`, and where compare finds the nominal model at the ceiling diagnose
+/// says "nothing is missing". (Where it is not, diagnose may still reach the noise after
+/// calibrating the rig's nuisance values: compare tests the nominal model only.)
 #[test]
-#[ignore = "enable once diagnose uses campaign::residual (issue 22, item 1)"]
 fn compare_and_diagnose_agree_on_the_noise_ceiling() {
     let dir = tempfile::tempdir().unwrap();
     let mut manifests =
@@ -190,18 +191,30 @@ fn compare_and_diagnose_agree_on_the_noise_ceiling() {
         let d = dir.path().join(name);
         manifests.push(synth_into(&spec, name, &d).manifest);
     }
+    let mut seen = [false; 2];
     for m in manifests {
         let c = compare::compare(&m, &CompareOptions::default()).unwrap();
         let d = campaign::diagnose::diagnose(&m, &Default::default()).unwrap();
         assert_eq!(
             c.at_ceiling_everywhere,
-            d.verdict_text == campaign::diagnose::NOTHING_MISSING,
+            d.nominal_at_ceiling,
             "{}: compare {} vs diagnose {}",
             m.display(),
             c.at_ceiling_everywhere,
             d.verdict_text
         );
+        if c.at_ceiling_everywhere {
+            assert!(
+                d.verdict_text
+                    .starts_with(campaign::diagnose::NOTHING_MISSING),
+                "{}: {}",
+                m.display(),
+                d.verdict_text
+            );
+        }
+        seen[c.at_ceiling_everywhere as usize] = true;
     }
+    assert_eq!(seen, [true, true], "both verdicts are exercised");
 }
 
 /// A long run of missing values in a data file: an error naming the file and the line, no

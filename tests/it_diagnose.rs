@@ -189,7 +189,6 @@ fn hidden_amplitude_damping_is_found_beyond_the_old_bound() {
 }
 
 #[test]
-#[ignore = "open (issue 21): failed at the deadline — actuation_lag not accepted on the imperfect campaign (seed 3); not investigated"]
 fn hidden_actuation_lag_is_found_on_an_imperfect_campaign() {
     recovers(
         "ActuationLag(tau_s: 0.03)",
@@ -419,4 +418,55 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
         worst(&before),
         worst(&after)
     );
+}
+
+/// The fast replay (exact integrator) is the scenario's own replay: on a perfect campaign
+/// the residual of each run and channel is the same either way, to 0.1 % of the noise, in
+/// the case-III run near its flutter speed too (stepping ideal actuators at the control rate
+/// had put its pitch at 5.8× the noise).
+#[test]
+fn the_fast_replay_is_the_faithful_replay() {
+    use campaign::diagnose::evaluate::{EvalOptions, Evaluator, Model};
+    let dir = tempfile::tempdir().unwrap();
+    let spec_path = Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/testset/ci/null.ron");
+    let mut spec = campaign::synth::load_spec(&spec_path).unwrap();
+    spec.imperfections = Default::default();
+    spec.duration_s = 3.0;
+    spec.runs.truncate(1);
+    spec.runs[0].wind_mps = vec![8.0];
+    spec.runs[0].control.remove(1);
+    let out = synth(
+        &spec,
+        &spec_path,
+        &SynthOptions {
+            out_dir: Some(dir.path().to_path_buf()),
+            progress: false,
+        },
+    )
+    .unwrap();
+    let residuals = |fast| {
+        let ev = Evaluator::load(
+            &out.manifest,
+            &Default::default(),
+            &Default::default(),
+            &EvalOptions {
+                fast_replay: fast,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        ev.residuals(&ev.all_runs(), &Model::default()).unwrap()
+    };
+    let (fast, slow) = (residuals(true), residuals(false));
+    for (a, b) in fast.iter().zip(&slow) {
+        let d = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            d < 1e-3,
+            "fast and faithful replays differ by {d:.2e} of the noise"
+        );
+    }
 }

@@ -9,8 +9,8 @@
 //! ceiling.
 //!
 //! What a residual holds, besides the model error:
-//! - **the noise** of each channel: the measurement noise estimated from the baseline
-//!   residual's band above `compare::NOISE_BAND_MIN_HZ`, plus, on the flap channels, the
+//! - **the noise** of each channel: the measurement noise of the nominal replay's residual
+//!   (`crate::residual`, the definition `compare` uses), plus, on the flap channels, the
 //!   model's own timing resolution: the rig and the model may disagree on where within a
 //!   control tick a set-point change lands, an error ẏ·Δt with Δt uniform over a tick T, of
 //!   variance T²·mean(ẏ²)/12 ([`EvalOptions::tick_timing_in_noise`]). Without it the
@@ -20,16 +20,17 @@
 //!   [`EvalOptions::drift_degree`] in time is removed from the residual by least squares, the
 //!   analytic profile of those per-run nuisance parameters.
 //!
-//! Replays are fast where the scenario allows ([`EvalOptions::fast_replay`]): ideal actuators
-//! without a lag are stepped at the control rate (their set-point only changes at a control
-//! tick) and an affine deck is integrated exactly (`LinearExact`); other scenarios replay
-//! with their own engine.
+//! Replays are fast where the scenario allows ([`EvalOptions::fast_replay`]): an affine deck
+//! with ideal actuators is integrated exactly (`LinearExact`) between the engine's own
+//! events; other scenarios replay with their own engine. The actuators keep their own period:
+//! an ideal actuator's flap rate and acceleration are finite differences over that period,
+//! and the aerodynamics' flap-rate terms see them (stepping the actuators at the control rate
+//! moved the pitch of a case-III run at 8 m/s by 7e-4 rad, 5.8× its noise).
 
 use std::path::Path;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use analysis::sysid;
 use analysis::sysid::robust::{polynomial_basis, project_out};
 use anyhow::{Context, Result, anyhow, bail};
 use indicatif::ProgressBar;
@@ -40,7 +41,8 @@ use scenarios::schema::{ActuatorsConfig, Scenario};
 use sim_core::IntegratorConfig;
 
 use super::nuisance::{self, Prior};
-use crate::compare::{CHANNELS, NOISE_BAND_MIN_HZ, Thresholds, case_label};
+use crate::compare::{CHANNELS, Thresholds, case_label};
+use crate::residual::{ChannelResidual, channel_residual};
 use crate::synth::channels_of;
 
 /// Index of the first flap channel in [`CHANNELS`] (h, α, β come first).
@@ -52,8 +54,7 @@ pub struct EvalOptions {
     /// Degree of the polynomial removed from each deck channel's residual per run (laser bias
     /// 0, + linear drift 1, + curvature 2); `None` keeps the residual as it is.
     pub drift_degree: Option<usize>,
-    /// Replay with ideal actuators at the control rate and the exact integrator where the
-    /// scenario allows (module docs).
+    /// Replay with the exact integrator where the scenario allows (module docs).
     pub fast_replay: bool,
     /// Add a control tick of timing to the flap channels' noise (module docs).
     pub tick_timing_in_noise: bool,
@@ -113,6 +114,10 @@ pub struct RunData {
     pub measured: Vec<Vec<f64>>,
     /// Sample times, s.
     pub t_s: Vec<f64>,
+    /// The nominal model's residual in every channel of [`CHANNELS`], by `compare`'s
+    /// definition (`crate::residual`; the scenario's own engine, no nuisance, no drift
+    /// profile): what `compare`'s noise-ceiling verdict is made of.
+    pub nominal: Vec<ChannelResidual>,
 }
 
 impl RunData {
@@ -199,7 +204,6 @@ fn replay(s: &Scenario, fast: bool, opts: &ProcessOptions) -> Result<Processed> 
     let sim = if fast && fast_allowed(s) {
         let mut f = s.clone();
         f.run.engine.integrator = IntegratorConfig::LinearExact;
-        f.run.engine.actuator_period_s = f.run.engine.control_period_s;
         rig::simulate::simulate(&f)?
     } else {
         rig::simulate::simulate(s)?
@@ -239,9 +243,8 @@ fn tick_timing_variance(y: &[f64], dt_s: f64, tick_s: f64) -> f64 {
 
 impl Evaluator {
     /// Reads and processes every run of the manifest (in parallel) and estimates each
-    /// channel's noise RMS: `analysis::sysid::estimate_noise_rms` of the baseline residual
-    /// (data − model replay), whose band above `compare::NOISE_BAND_MIN_HZ` holds only the
-    /// measurement noise, plus the model's timing resolution on the flap channels. Errors
+    /// channel's noise RMS: `crate::residual::channel_residual` of the nominal replay's
+    /// residual (data − model, the scenario's own engine, as `compare`), plus the model's timing resolution on the flap channels. Errors
     /// name the run and the file.
     pub fn load(
         manifest: &Path,
@@ -261,17 +264,21 @@ impl Evaluator {
             .par_iter()
             .enumerate()
             .map(|(i, r)| -> Result<RunData> {
-                let (s, _) = campaign.scenario(r).map_err(|e| anyhow!("{e}"))?;
                 let m = campaign.read(r, read).map_err(|e| anyhow!("{e}"))?;
+                // Released runs start where their own lasers read (the manifest's `start`,
+                // default `FromLasers`), as in `compare`.
+                let (s, _) = campaign
+                    .scenario_for_data(r, &m)
+                    .map_err(|e| anyhow!("{e}"))?;
                 let p = process(&m, &s.sensors.lasers, process_opts).map_err(|e| anyhow!("{e}"))?;
                 let n = p.t_s.len();
                 let ys = channels_of(&p);
-                // The noise from the baseline residual's band above NOISE_BAND_MIN_HZ: a
-                // model error lives below the deck's modes, while content the data and the
-                // model share above it (e.g. flap steps) cancels in the residual and would
-                // otherwise count as noise.
-                let model = replay(&s, options.fast_replay, process_opts)
-                    .with_context(|| format!("run `{}`", r.id))?;
+                // The nominal replay with the scenario's own engine, as `compare` replays it:
+                // its residual gives each channel's noise (`crate::residual`: the white
+                // level above NOISE_BAND_MIN_HZ, where content the data and the model share,
+                // e.g. flap steps, cancels) and compare's noise-ceiling verdict.
+                let model =
+                    replay(&s, false, process_opts).with_context(|| format!("run `{}`", r.id))?;
                 let off = model_offset(p.t_s[0], p.dt_s, &model)?;
                 let ym = channels_of(&model);
                 if ym[0].len() < off + n {
@@ -282,31 +289,28 @@ impl Evaluator {
                     );
                 }
                 let tick = s.run.engine.control_period_s;
-                let (mut channels, mut noise, mut meas_noise, mut dev, mut meas) =
-                    (vec![], vec![], vec![], vec![], vec![]);
+                let (mut channels, mut noise, mut meas_noise, mut dev, mut meas, mut nominal) =
+                    (vec![], vec![], vec![], vec![], vec![], vec![]);
                 for (k, y) in ys.iter().enumerate() {
-                    let resid: Vec<f64> = y
-                        .iter()
-                        .zip(&ym[k][off..off + n])
-                        .map(|(a, b)| a - b)
-                        .collect();
-                    let sigma = sysid::estimate_noise_rms(&resid, p.dt_s, NOISE_BAND_MIN_HZ)
-                        .map_err(|e| {
-                            anyhow!("run `{}` {}: noise estimate: {e}", r.id, CHANNELS[k])
-                        })?;
-                    let mean = y.iter().sum::<f64>() / n as f64;
-                    let d = y.iter().map(|v| (v - mean).powi(2)).sum::<f64>().sqrt();
-                    let std = d / (n as f64).sqrt();
-                    if sigma > 0.0 && std > th.min_signal_to_noise * sigma {
+                    let cr = channel_residual(
+                        CHANNELS[k],
+                        y,
+                        &ym[k][off..off + n],
+                        p.dt_s,
+                        th.min_signal_to_noise,
+                    )
+                    .map_err(|e| anyhow!("run `{}`: {e}", r.id))?;
+                    nominal.push(cr);
+                    if cr.has_signal && cr.noise_rms > 0.0 {
                         let timing = if options.tick_timing_in_noise && k >= FIRST_FLAP_CHANNEL {
                             tick_timing_variance(y, p.dt_s, tick)
                         } else {
                             0.0
                         };
                         channels.push(k);
-                        noise.push((sigma * sigma + timing).sqrt());
-                        meas_noise.push(sigma);
-                        dev.push(d);
+                        noise.push((cr.noise_rms * cr.noise_rms + timing).sqrt());
+                        meas_noise.push(cr.noise_rms);
+                        dev.push(cr.signal_std * (n as f64).sqrt());
                         meas.push(y.to_vec());
                     }
                 }
@@ -324,6 +328,7 @@ impl Evaluator {
                     deviation_norm: dev,
                     measured: meas,
                     t_s: p.t_s.clone(),
+                    nominal,
                 })
             })
             .collect::<Result<_>>()?;
@@ -358,6 +363,23 @@ impl Evaluator {
             simulations: Arc::new(AtomicUsize::new(0)),
             progress: None,
         })
+    }
+
+    /// `compare`'s verdict on the nominal model: true when every channel with signal of
+    /// every run is at the noise ceiling ([`RunData::nominal`]); with the worst channel with
+    /// signal (run id, channel, residual over noise).
+    pub fn nominal_at_ceiling(&self) -> (bool, Option<(String, &'static str, f64)>) {
+        let mut worst: Option<(String, &'static str, f64)> = None;
+        let mut all = true;
+        for r in &self.runs {
+            for (k, c) in r.nominal.iter().enumerate() {
+                all &= c.at_ceiling();
+                if c.has_signal && worst.as_ref().is_none_or(|w| c.ratio > w.2) {
+                    worst = Some((r.id.clone(), CHANNELS[k], c.ratio));
+                }
+            }
+        }
+        (all, worst)
     }
 
     /// Total length of the campaign's residual.

@@ -392,6 +392,10 @@ pub struct Diagnosis {
     /// What a group is: `wind speed` or `control case`; `none` with a single group (held-out
     /// scores are then the train scores).
     pub held_out_by: String,
+    /// `compare`'s verdict on the nominal model (every channel with signal of every run at
+    /// the noise ceiling, `crate::residual`): when true the verdict is "nothing is missing".
+    #[serde(default)]
+    pub nominal_at_ceiling: bool,
     /// The nuisance parameters calibrated (θ order of [`ModelScore::theta`]).
     #[serde(default)]
     pub nuisance_names: Vec<String>,
@@ -1214,7 +1218,19 @@ pub fn diagnose_loaded(
     let (nominal, cal) = calibrate(ev, opts)?;
     let n_noise = noise_rss(ev);
     let base_excess = (cal.score.rss_heldout - n_noise).max(0.0);
+    let (nominal_at_ceiling, worst_run) = ev.nominal_at_ceiling();
+    let worst_run = worst_run.map_or_else(String::new, |(id, ch, r)| {
+        format!("; worst run channel {id} {ch} at {r:.2}×")
+    });
     let mut reasons = vec![
+        format!(
+            "nominal model, per run and channel as compare tests it: {}{worst_run}",
+            if nominal_at_ceiling {
+                "at the noise ceiling everywhere"
+            } else {
+                "not at the noise ceiling"
+            }
+        ),
         format!(
             "nominal baseline: residual {:.2}× the noise (held-out {:.2}×), worst {} at {:.2}×, {} residual samples",
             nominal.train_ratio, nominal.heldout_ratio, nominal.worst.0, nominal.worst.1, nominal.n
@@ -1243,6 +1259,7 @@ pub fn diagnose_loaded(
         n_runs: ev.runs.len(),
         groups: ev.groups.clone(),
         held_out_by: held_out_by(ev).into(),
+        nominal_at_ceiling,
         nuisance_names: ev
             .priors
             .iter()
@@ -1266,6 +1283,15 @@ pub fn diagnose_loaded(
         diag.elapsed_s = t0.elapsed().as_secs_f64();
         diag
     };
+    if nominal_at_ceiling {
+        reasons.push(
+            "the nominal model leaves only the noise in every channel with signal of every run (compare's test): nothing to calibrate or add".into(),
+        );
+        diag.verdict_text = format!(
+            "{NOTHING_MISSING} (the nominal model is at the noise ceiling in every run and channel)"
+        );
+        return Ok(finish(diag, reasons));
+    }
     if cal.score.within_noise {
         reasons.push(format!(
             "the calibrated baseline's held-out residual is within {:.0} % of the noise, pooled ({:.2}×) and in every channel, case and wind speed (worst {:.2}×): no term is added",
@@ -1833,6 +1859,7 @@ pub fn fit_campaign(
         n_runs: ev.runs.len(),
         groups: ev.groups.clone(),
         held_out_by: held_out_by(&ev).into(),
+        nominal_at_ceiling: ev.nominal_at_ceiling().0,
         nuisance_names: ev
             .priors
             .iter()
