@@ -1277,6 +1277,7 @@ pub fn diagnose_loaded(
         simulations: 0,
         elapsed_s: 0.0,
     };
+    reasons.extend(nuisance::beyond_prior(&diag.calibration));
     let finish = |mut diag: Diagnosis, reasons: Vec<String>| {
         diag.reasons = reasons;
         diag.simulations = ev.simulations() - sims0;
@@ -1299,10 +1300,24 @@ pub fn diagnose_loaded(
             cal.score.heldout_ratio,
             cal.score.location.worst_ratio()
         ));
-        diag.verdict_text = format!(
-            "{NOTHING_MISSING} (the calibrated model is at {:.2}× the noise)",
-            cal.score.heldout_ratio
-        );
+        let names: Vec<&str> = diag
+            .calibration
+            .iter()
+            .filter(|c| c.beyond_prior())
+            .map(|c| c.name.as_str())
+            .collect();
+        diag.verdict_text = if names.is_empty() {
+            format!(
+                "{NOTHING_MISSING} (the calibrated model is at {:.2}× the noise)",
+                cal.score.heldout_ratio
+            )
+        } else {
+            format!(
+                "{NOTHING_MISSING} once the calibration moves {} beyond the prior (the calibrated model is at {:.2}× the noise): a missing effect may act like it",
+                names.join(", "),
+                cal.score.heldout_ratio
+            )
+        };
         return Ok(finish(diag, reasons));
     }
 

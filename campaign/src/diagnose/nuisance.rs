@@ -91,6 +91,25 @@ impl NuisanceKind {
         }
     }
 
+    /// The library effects (`plant::effects`, by name) whose first action on the deck is
+    /// a change of this value, so that a calibration far off the prior may be one of them:
+    /// a drag wire or an aerodynamic heave stiffness (H4*) raises the heave frequency;
+    /// amplitude-dependent damping and a damping coupling change the decay rates; flap
+    /// inertia and an eccentric centre of mass add to the inertia the modes see; wake
+    /// shadowing and a spanwise wind change what the flap law achieves; a spanwise wind's
+    /// mean changes the dynamic pressure, as the air density does.
+    pub fn acts_like(self) -> &'static [&'static str] {
+        match self {
+            Self::HeaveFrequency => &["drag_wire_stiffness", "aero_stiffness"],
+            Self::HeaveDamping | Self::PitchDamping => &["amplitude_damping", "damping_coupling"],
+            Self::HeaveMass | Self::PitchInertia => &["flap_inertia", "eccentricity"],
+            Self::PitchFrequency => &["aero_stiffness", "eccentricity"],
+            Self::LawGain => &["wake_shadowing", "spanwise_wind"],
+            Self::AirDensity => &["spanwise_wind"],
+            Self::RollFrequency | Self::RollDamping => &[],
+        }
+    }
+
     /// Physical bounds of θ: a value stays positive and within a factor the rig allows
     /// (masses and frequencies ±40 %, damping ratios from 5 % to 5× their nominal).
     pub fn bounds(self) -> (f64, f64) {
@@ -262,6 +281,44 @@ pub struct Calibrated {
     /// The data narrowed the prior (interval below 1.96 × the prior width × 0.9); otherwise
     /// the value is the prior's.
     pub determined: bool,
+}
+
+impl Calibrated {
+    /// The calibrated value lies outside its prior's 95 % range (|θ| > 1.96 w): the data
+    /// contradict the prior.
+    pub fn beyond_prior(&self) -> bool {
+        self.theta.abs() > 1.96 * self.prior_width
+    }
+}
+
+/// Sentences on the calibrated values that lie beyond their prior's 95 % range, each with
+/// the effects that act like it ([`NuisanceKind::acts_like`]).
+pub fn beyond_prior(calibration: &[Calibrated]) -> Vec<String> {
+    calibration
+        .iter()
+        .filter(|c| c.beyond_prior())
+        .map(|c| {
+            let like = NuisanceKind::ALL
+                .iter()
+                .find(|k| k.name() == c.name)
+                .map(|k| k.acts_like())
+                .unwrap_or(&[]);
+            let or = if like.is_empty() {
+                String::new()
+            } else {
+                format!(", or a missing effect acts like it ({})", like.join(", "))
+            };
+            format!(
+                "calibration moved {} by {:+.2} % ± {:.2} %, {:.1} times its prior width {:.1} %: either the rig's value is that far off{or}; narrow its prior (`--prior {}=WIDTH`, e.g. from still-air runs) to tell them apart",
+                c.name,
+                100.0 * c.theta,
+                100.0 * c.ci95,
+                c.theta.abs() / c.prior_width,
+                100.0 * c.prior_width,
+                c.name
+            )
+        })
+        .collect()
 }
 
 #[cfg(test)]
