@@ -30,4 +30,5 @@ mod it_snapshot;
 mod it_speed;
 mod it_sweep;
 mod it_synth;
+mod it_testset;
 mod it_viewer;
