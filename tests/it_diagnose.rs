@@ -418,8 +418,13 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
     let text = std::fs::read_to_string(&out.scenario).unwrap();
     assert!(text.contains("WakeShadowing"), "{text}");
     let s: scenarios::schema::Scenario = scenarios::load_validated(&out.scenario, &[]).unwrap();
+    // The fitted effect, and the calibrated law timing (a nuisance) when it moved.
     let strength = match &s.effects[..] {
-        [plant::effects::Effect::WakeShadowing { strength, .. }] => *strength,
+        [plant::effects::Effect::WakeShadowing { strength, .. }]
+        | [
+            plant::effects::Effect::WakeShadowing { strength, .. },
+            plant::effects::Effect::ControlTiming { .. },
+        ] => *strength,
         other => panic!("{other:?}"),
     };
     assert!((strength - 0.4).abs() < 0.15 * 0.4, "{strength}");

@@ -124,6 +124,47 @@ fn control_delay_shifts_the_flap_response_by_exactly_n_ticks() {
     }
 }
 
+/// The sub-tick control timing interpolates between consecutive set-points,
+/// u_k − s·(u_k − u_{k−1}): on a set-point step the flaps take (1 − s) of the step at the
+/// tick of the step and the whole step one tick later; s < 0 leads (1 − s > 1).
+#[test]
+fn control_timing_interpolates_between_consecutive_setpoints() {
+    let mut base = scenario("ch10_case1_none.ron", 0.3);
+    base.actuators = scenarios::schema::ActuatorsConfig::Ideal;
+    base.controller = controllers::ControllerConfig::Fixed(controllers::config::FixedConfig {
+        angles_deg: [3.0, -2.0, 1.0, 4.0, 5.0, 6.0, -7.0, 8.0],
+    });
+    let a = simulate(&base).unwrap();
+    let first = a
+        .frames
+        .iter()
+        .position(|f| f.flaps[0].setpoint_rad != 0.0)
+        .expect("the step reaches the set-point");
+    for shift in [0.25, -0.5] {
+        let s = Scenario {
+            effects: vec![Effect::ControlTiming { shift_ticks: shift }],
+            ..base.clone()
+        };
+        let b = simulate(&s).unwrap();
+        for i in 0..8 {
+            let step = a.frames[first].flaps[i].angle_rad;
+            assert_eq!(b.frames[first - 1].flaps[i].angle_rad, 0.0);
+            let got = b.frames[first].flaps[i].angle_rad;
+            assert!(
+                (got - (1.0 - shift) * step).abs() < 1e-15,
+                "flap {i}, s = {shift}: {got} vs {}",
+                (1.0 - shift) * step
+            );
+            for k in first + 1..a.frames.len() {
+                assert_eq!(
+                    b.frames[k].flaps[i].angle_rad,
+                    a.frames[k].flaps[i].angle_rad
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn spanwise_factors_give_the_per_section_speeds() {
     let mut base = scenario("ch10_case1_none.ron", 0.1);

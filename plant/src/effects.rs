@@ -85,6 +85,15 @@ pub enum Effect {
         /// n, ticks; absent 0.
         ticks: u32,
     },
+    /// Sub-tick timing of the set-points: each reaches the actuators `shift_ticks` of a
+    /// control tick later (positive) or earlier (negative) than the model's sampling puts it,
+    /// by linear interpolation (extrapolation) between consecutive set-points,
+    /// u_k − s·(u_k − u_{k−1}). It stands for a law the rig samples faster or with another
+    /// latency than the model (a 1 kHz board against a 200 Hz model is s ≈ −0.4).
+    ControlTiming {
+        /// s, control ticks, in [−1, 1]; absent 0.
+        shift_ticks: f64,
+    },
     /// The heave aerodynamic stiffness terms H4*, A4*: `scale` × the derivative set's own
     /// H4*, A4* added to the aerodynamics (scale 1 restores them when `aero.drop` removes them).
     AeroStiffness {
@@ -164,6 +173,7 @@ impl Effect {
             Self::WakeShadowing { .. } => "wake_shadowing",
             Self::ActuationLag { .. } => "actuation_lag",
             Self::ControlDelay { .. } => "control_delay",
+            Self::ControlTiming { .. } => "control_timing",
             Self::AeroStiffness { .. } => "aero_stiffness",
             Self::AmplitudeDamping { .. } => "amplitude_damping",
             Self::DragWireStiffness { .. } => "drag_wire_stiffness",
@@ -193,6 +203,9 @@ impl Effect {
             }
             Self::ControlDelay { .. } => {
                 "extra latency of the control board between sensing and set-point, in ticks"
+            }
+            Self::ControlTiming { .. } => {
+                "set-points land a fraction of a control tick later or earlier (sampled control)"
             }
             Self::AeroStiffness { .. } => {
                 "aerodynamic lift and moment proportional to heave displacement (H4*, A4*)"
@@ -234,6 +247,9 @@ impl Effect {
             Self::ActuationLag { tau_s } => vec![p("tau_s", "s", *tau_s, 0.0, 0.2)],
             Self::ControlDelay { ticks } => {
                 vec![p("ticks", "ticks", f64::from(*ticks), 0.0, 100.0)]
+            }
+            Self::ControlTiming { shift_ticks } => {
+                vec![p("shift_ticks", "ticks", *shift_ticks, -1.0, 1.0)]
             }
             Self::AeroStiffness { scale } => vec![p("scale", "–", *scale, -2.0, 2.0)],
             Self::AmplitudeDamping {
@@ -316,6 +332,7 @@ impl Effect {
                 }
                 Self::ControlDelay { ticks: v[0] as u32 }
             }
+            Self::ControlTiming { .. } => Self::ControlTiming { shift_ticks: v[0] },
             Self::AeroStiffness { .. } => Self::AeroStiffness { scale: v[0] },
             Self::AmplitudeDamping { .. } => Self::AmplitudeDamping {
                 heave_coefficient: v[0],
@@ -403,6 +420,7 @@ pub fn library() -> Vec<Effect> {
         },
         Effect::ActuationLag { tau_s: 0.0 },
         Effect::ControlDelay { ticks: 0 },
+        Effect::ControlTiming { shift_ticks: 0.0 },
         Effect::AeroStiffness { scale: 0.0 },
         Effect::AmplitudeDamping {
             heave_coefficient: 0.0,

@@ -111,9 +111,12 @@ pub struct RigParts {
     pub trigger_step: Option<u64>,
     /// Where the lasers really are (differs from `lasers` with a laser geometry effect).
     pub true_lasers: LaserArray,
-    /// Set-points of the last `n + 1` control ticks (control delay n), a ring.
+    /// Set-points of the last `n + 1` control ticks (control delay n; one more with a
+    /// control timing shift), a ring.
     delay_ring: Vec<FlapSetpoints>,
     delay_pos: usize,
+    /// [`Effect::ControlTiming`]'s shift, control ticks (0: none).
+    timing_shift: f64,
     /// Coulomb hinge friction torque, N m.
     hinge_friction_nm: f64,
     /// Actuation lag of every flap (l1..l4, t1..t4), when τ > 0.
@@ -160,6 +163,7 @@ impl RigParts {
             true_lasers: lasers,
             delay_ring: vec![FlapSetpoints::ZERO],
             delay_pos: 0,
+            timing_shift: 0.0,
             hinge_friction_nm: 0.0,
             lag: None,
         }
@@ -170,16 +174,22 @@ impl RigParts {
     pub fn with_effects(mut self, effects: &[Effect]) -> Self {
         let mut delay = 0usize;
         let mut tau = 0.0;
+        let mut shift = 0.0;
         for e in effects {
             self.true_lasers = e.true_lasers(&self.true_lasers);
             match e {
                 Effect::ControlDelay { ticks } => delay += *ticks as usize,
+                Effect::ControlTiming { shift_ticks } => shift += shift_ticks,
                 Effect::HingeFriction { torque_nm } => self.hinge_friction_nm += torque_nm,
                 Effect::ActuationLag { tau_s } => tau += tau_s,
                 _ => {}
             }
         }
-        self.delay_ring = vec![self.setpoints; delay + 1];
+        // A sub-tick shift interpolates between the delayed set-point and the one before:
+        // one more slot.
+        self.timing_shift = shift;
+        let slots = delay + 1 + usize::from(shift != 0.0);
+        self.delay_ring = vec![self.setpoints; slots];
         self.delay_pos = 0;
         if tau > 0.0 {
             self.lag = Some(std::array::from_fn(|i| {
@@ -196,12 +206,22 @@ impl RigParts {
         (l, self.lasers.derive(&l))
     }
 
-    /// The controller's set-points delayed by the control delay (exact identity without).
+    /// The controller's set-points delayed by the control delay and shifted by the control
+    /// timing (exact identity without either).
     fn delayed(&mut self, sp: FlapSetpoints) -> FlapSetpoints {
         let n = self.delay_ring.len();
         self.delay_ring[self.delay_pos] = sp;
         self.delay_pos = (self.delay_pos + 1) % n;
-        self.delay_ring[self.delay_pos]
+        let oldest = self.delay_ring[self.delay_pos];
+        if self.timing_shift == 0.0 {
+            return oldest;
+        }
+        // u_k − s·(u_k − u_{k−1}), u_k the delayed set-point, u_{k−1} the one before it
+        let next = self.delay_ring[(self.delay_pos + 1) % n];
+        let s = self.timing_shift;
+        FlapSetpoints {
+            rad: std::array::from_fn(|i| next.rad[i] - s * (next.rad[i] - oldest.rad[i])),
+        }
     }
 }
 

@@ -155,6 +155,9 @@ pub struct Evaluator {
     simulations: Arc<AtomicUsize>,
     /// A progress bar ticked by every simulation.
     pub progress: Option<ProgressBar>,
+    /// N / n_eff of the nominal baseline's residual, set once by the calibration
+    /// ([`Self::fit_priors`]).
+    pub prior_weight: std::sync::OnceLock<f64>,
 }
 
 fn group_labels(runs: &[(f64, String)]) -> (Vec<String>, Vec<usize>) {
@@ -362,6 +365,7 @@ impl Evaluator {
             drift,
             simulations: Arc::new(AtomicUsize::new(0)),
             progress: None,
+            prior_weight: std::sync::OnceLock::new(),
         })
     }
 
@@ -380,6 +384,23 @@ impl Evaluator {
             }
         }
         (all, worst)
+    }
+
+    /// The priors as the fits weigh them: each width divided by √(N / n_eff) of the nominal
+    /// baseline's residual ([`Self::prior_weight`], 1 before it is set). The residual sum
+    /// counts N samples whose autocorrelation leaves n_eff independent ones (Bartlett), so
+    /// against a white-noise likelihood a prior of the user's width would count N / n_eff
+    /// times too little: parameters the data barely determine (masses against air density)
+    /// wandered to their bounds. The user's widths are what the report states.
+    pub fn fit_priors(&self) -> Vec<Prior> {
+        let k = self.prior_weight.get().copied().unwrap_or(1.0).sqrt();
+        self.priors
+            .iter()
+            .map(|p| Prior {
+                kind: p.kind,
+                width: p.width / k,
+            })
+            .collect()
     }
 
     /// Total length of the campaign's residual.

@@ -127,11 +127,12 @@ impl Default for DiagnoseOptions {
 
 /// The library's effects a fitter can search: every entry of [`plant::effects::library`]
 /// except the turbulence level (a random input: its replay is not the measured
-/// realization). The control delay is searched by profile over whole ticks.
+/// realization) and the sub-tick control timing (calibrated as the `law_timing` nuisance).
+/// The control delay is searched by profile over whole ticks.
 pub fn default_candidates() -> Vec<Effect> {
     plant::effects::library()
         .into_iter()
-        .filter(|e| !matches!(e, Effect::Turbulence { .. }))
+        .filter(|e| !matches!(e, Effect::Turbulence { .. } | Effect::ControlTiming { .. }))
         .collect()
 }
 
@@ -772,6 +773,22 @@ fn flat(r: &[Vec<f64>]) -> Vec<f64> {
     r.iter().flatten().copied().collect()
 }
 
+/// `m` with the law's sub-tick timing (the `law_timing` nuisance) at 0: the control delay
+/// is profiled over whole ticks of the law as it is written, and the refit then finds the
+/// sub-tick part (profiled from a calibrated timing at its bound, 2 ticks + ½ had tied 3
+/// ticks + ½ against a true 3 and won).
+fn whole_ticks(ev: &Evaluator, mut m: Model) -> Model {
+    if let Some(k) = ev
+        .priors
+        .iter()
+        .position(|p| p.kind == nuisance::NuisanceKind::LawTiming)
+        && k < m.theta.len()
+    {
+        m.theta[k] = 0.0;
+    }
+    m
+}
+
 /// Expected Σ r² of pure noise: every residual sample less the drift profile's.
 fn noise_rss(ev: &Evaluator) -> f64 {
     (0..ev.runs.len())
@@ -798,7 +815,7 @@ fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Curr
         iterations: 0,
         converged: true,
     };
-    let empty = Layout::new(&[], &ev.priors, &[], false);
+    let empty = Layout::new(&[], &ev.fit_priors(), &[], false);
     let nominal = score(
         ev,
         "nominal baseline".into(),
@@ -808,7 +825,12 @@ fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Curr
         None,
         opts,
     )?;
-    let layout = Layout::new(&[], &ev.priors, &[], true);
+    // The priors weigh against the data as N / n_eff more samples than a white residual
+    // would count (evaluate::Evaluator::fit_priors).
+    let _ = ev
+        .prior_weight
+        .set((nominal.n as f64 / nominal.n_eff.max(1.0)).max(1.0));
+    let layout = Layout::new(&[], &ev.fit_priors(), &[], true);
     if layout.is_empty() {
         let mut s = nominal.clone();
         s.label = "calibrated baseline".into();
@@ -868,6 +890,7 @@ fn screen(
         step,
     };
     if fit::is_integer(cand) {
+        let base = whole_ticks(ev, base);
         // A short profile: one and two ticks.
         let mut best = (0.0f64, 0.0f64);
         for t in 1..=2u32.min(opts.max_delay_ticks) {
@@ -887,7 +910,7 @@ fn screen(
     }
     let mut effects: Vec<Effect> = cur.score.effects.clone();
     effects.push(cand.clone());
-    let layout = Layout::new(&effects, &ev.priors, &cur.score.theta, true);
+    let layout = Layout::new(&effects, &ev.fit_priors(), &cur.score.theta, true);
     let p = layout.start();
     let new: Vec<usize> = (0..layout.len())
         .filter(|&j| match layout.coords[j] {
@@ -959,7 +982,7 @@ fn refit(
         k_added,
     };
     if fit::is_integer(cand) {
-        let base = cur.model()?;
+        let base = whole_ticks(ev, cur.model()?);
         let prof = fit::profile_ticks(ev, &base, &cur.fit.residual, opts.max_delay_ticks)?;
         let rsses: Vec<f64> = prof.iter().map(|(_, r)| rss(r)).collect();
         let best = (0..prof.len())
@@ -970,7 +993,7 @@ fn refit(
             return Ok(None);
         }
         effects.push(Effect::ControlDelay { ticks });
-        let layout = Layout::new(&effects, &ev.priors, &cur.score.theta, true);
+        let layout = Layout::new(&effects, &ev.fit_priors(), &cur.score.theta, true);
         let f = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
         let mut ho = fit::held_out(ev, &layout, &f)?;
         // A held-out group whose own profile prefers another tick is predicted at it.
@@ -1040,7 +1063,7 @@ fn refit(
         }));
     }
     effects.push(cand.clone());
-    let layout = Layout::new(&effects, &ev.priors, &cur.score.theta, true);
+    let layout = Layout::new(&effects, &ev.fit_priors(), &cur.score.theta, true);
     let k_added = layout.n_effect_params() - cur.layout.n_effect_params();
     // Start where the screening's score step pointed (off the bounds); a coordinate without
     // first-order effect there gets the multi-start of `fit::starts`.
@@ -1277,8 +1300,10 @@ pub fn diagnose_loaded(
         simulations: 0,
         elapsed_s: 0.0,
     };
-    reasons.extend(nuisance::beyond_prior(&diag.calibration));
-    let finish = |mut diag: Diagnosis, reasons: Vec<String>| {
+    // Calibrated values beyond their priors: those of the final model (diag.calibration is
+    // the calibrated baseline's until an effect is accepted).
+    let finish = |mut diag: Diagnosis, mut reasons: Vec<String>| {
+        reasons.extend(nuisance::beyond_prior(&diag.calibration));
         diag.reasons = reasons;
         diag.simulations = ev.simulations() - sims0;
         diag.elapsed_s = t0.elapsed().as_secs_f64();

@@ -15,11 +15,16 @@
 //! they are profiled out of each deck channel's residual by least squares
 //! ([`analysis::sysid::robust::project_out`], [`super::evaluate`]).
 //!
-//! The law's timing is in whole control ticks (the board's delay line), so it is not a
-//! continuous nuisance: it is the `control_delay` candidate, searched by profile.
+//! The law's timing has two parts. Whole control ticks (the board's delay line) are the
+//! `control_delay` candidate, searched by profile. The sub-tick part is a nuisance,
+//! `law_timing`: the rig's board rarely samples exactly as the model does (a faster board,
+//! another latency), so its set-points land a fraction of a tick earlier or later. Its θ is
+//! that shift as a fraction of one control tick (`plant::effects::Effect::ControlTiming`),
+//! not a relative change.
 
 use anyhow::{Result, anyhow, bail};
 use controllers::{ControllerConfig, Gain};
+use plant::effects::Effect;
 use plant::{Eccentricity, IdentifiedStructure, StructureConfig, StructurePreset};
 use scenarios::schema::Scenario;
 use serde::{Deserialize, Serialize};
@@ -48,11 +53,14 @@ pub enum NuisanceKind {
     AirDensity,
     /// Effective gain of the flap law (every edge law of an amplitude–phase controller).
     LawGain,
+    /// Sub-tick timing of the flap law's set-points: θ is the shift in control ticks
+    /// (`Effect::ControlTiming`), positive later.
+    LawTiming,
 }
 
 impl NuisanceKind {
     /// Every kind, in report order.
-    pub const ALL: [NuisanceKind; 10] = [
+    pub const ALL: [NuisanceKind; 11] = [
         Self::HeaveMass,
         Self::PitchInertia,
         Self::HeaveFrequency,
@@ -63,6 +71,7 @@ impl NuisanceKind {
         Self::RollDamping,
         Self::AirDensity,
         Self::LawGain,
+        Self::LawTiming,
     ];
 
     /// snake_case name (`--prior NAME=WIDTH`).
@@ -78,13 +87,16 @@ impl NuisanceKind {
             Self::RollDamping => "roll_damping",
             Self::AirDensity => "air_density",
             Self::LawGain => "law_gain",
+            Self::LawTiming => "law_timing",
         }
     }
 
     /// The default prior width w of θ (relative): masses, density and gain 5 %,
-    /// frequencies 3 %, damping ratios 50 % (a free-decay ζ is rarely better known).
+    /// frequencies 3 %, damping ratios 50 % (a free-decay ζ is rarely better known); the
+    /// law's timing a quarter of a control tick.
     pub fn default_width(self) -> f64 {
         match self {
+            Self::LawTiming => 0.25,
             Self::HeaveMass | Self::PitchInertia | Self::AirDensity | Self::LawGain => 0.05,
             Self::HeaveFrequency | Self::PitchFrequency | Self::RollFrequency => 0.03,
             Self::HeaveDamping | Self::PitchDamping | Self::RollDamping => 0.5,
@@ -105,15 +117,19 @@ impl NuisanceKind {
             Self::HeaveMass | Self::PitchInertia => &["flap_inertia", "eccentricity"],
             Self::PitchFrequency => &["aero_stiffness", "eccentricity"],
             Self::LawGain => &["wake_shadowing", "spanwise_wind"],
+            Self::LawTiming => &["actuation_lag", "control_delay"],
             Self::AirDensity => &["spanwise_wind"],
             Self::RollFrequency | Self::RollDamping => &[],
         }
     }
 
     /// Physical bounds of θ: a value stays positive and within a factor the rig allows
-    /// (masses and frequencies ±40 %, damping ratios from 5 % to 5× their nominal).
+    /// (masses and frequencies ±40 %, damping ratios from 5 % to 5× their nominal); the
+    /// law's timing within half a control tick either way (whole ticks are the
+    /// `control_delay` candidate's).
     pub fn bounds(self) -> (f64, f64) {
         match self {
+            Self::LawTiming => (-0.5, 0.5),
             Self::HeaveDamping | Self::PitchDamping | Self::RollDamping => (-0.95, 4.0),
             _ => (-0.4, 0.4),
         }
@@ -197,7 +213,7 @@ pub fn applicable(s: &Scenario, kind: NuisanceKind) -> bool {
     use NuisanceKind::*;
     match kind {
         AirDensity => true,
-        LawGain => matches!(s.controller, ControllerConfig::AmplitudePhase(_)),
+        LawGain | LawTiming => matches!(s.controller, ControllerConfig::AmplitudePhase(_)),
         RollFrequency | RollDamping => {
             identified(&s.deck.structure).is_some_and(|i| i.roll.is_some())
         }
@@ -235,6 +251,17 @@ pub fn apply(s: &mut Scenario, priors: &[Prior], theta: &[f64]) -> Result<()> {
                     }
                 }
             }
+            LawTiming => {
+                if let Some(Effect::ControlTiming { shift_ticks }) = s
+                    .effects
+                    .iter_mut()
+                    .find(|e| matches!(e, Effect::ControlTiming { .. }))
+                {
+                    *shift_ticks += t;
+                } else {
+                    s.effects.push(Effect::ControlTiming { shift_ticks: t });
+                }
+            }
             kind => {
                 let Some(i) = st.as_mut() else { continue };
                 let m = &mut i.modal;
@@ -255,7 +282,7 @@ pub fn apply(s: &mut Scenario, priors: &[Prior], theta: &[f64]) -> Result<()> {
                             r.zeta_b *= f;
                         }
                     }
-                    AirDensity | LawGain => unreachable!(),
+                    AirDensity | LawGain | LawTiming => unreachable!(),
                 }
                 structural = true;
             }
