@@ -64,7 +64,7 @@ pub struct CompareReport {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Thresholds {
     /// A channel is flagged when its residual RMS exceeds its noise RMS by more than this
-    /// fraction (0.05: 5 %).
+    /// fraction (default `crate::residual::CEILING_TOLERANCE`, 10 %).
     pub residual_over_noise: f64,
     /// Significance level of the Ljung–Box whiteness test.
     pub ljung_box_alpha: f64,
