@@ -37,7 +37,7 @@ df = flutterlab.sweep(
 )
 u = np.asarray(df["flutter_speed_mps"], dtype=float).reshape(len(gains), len(phases))
 
-fig, ax = plt.subplots(figsize=(9, 5))
+fig, ax = plt.subplots(figsize=(9, 5.4), layout="constrained")
 masked = np.ma.masked_invalid(u)
 cmap = plt.get_cmap("viridis").copy()
 cmap.set_bad("0.8")
@@ -52,9 +52,10 @@ best = np.nanargmax(u)
 gi, pi = np.unravel_index(best, u.shape)
 ax.plot(phases[pi], gains[gi], "r*", ms=12,
         label=f"highest: {u[gi, pi]:.2f} m/s at A = {gains[gi]:.1f}, φ = {phases[pi]:.0f}°")
-ax.set_title(f"Fig 14.1 (leading flaps): uncontrolled {u[0, 0]:.2f} m/s")
-ax.legend(loc="upper right", fontsize=8)
-fig.tight_layout()
+ax.plot([], [], "s", color="0.8", ms=9, label="no flutter found by Theodorsen's method")
+ax.set_title(f"Fig 14.1 (leading flaps, Table 14.1 deck): flutter speed over gain and phase; "
+             f"uncontrolled (A = 0) {u[0, 0]:.2f} m/s", fontsize=10)
+ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=8, frameon=False)
 png = out / "flutter_map.png"
 fig.savefig(png, dpi=110)
 print(f"wrote {png}: {np.isfinite(u).sum()} of {u.size} points flutter; "

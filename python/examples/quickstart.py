@@ -39,12 +39,21 @@ ax1.set_title(f"{sc.name}: 11.5 m/s, released from 45 mm "
               f"(controlled: {controlled.summary['verdict']}, fixed: {fixed.summary['verdict']})")
 ax1.legend(loc="upper right")
 ax1.grid(alpha=0.3)
-for i, name in enumerate(flutterlab._api.FLAP_NAMES):
-    ax2.plot(controlled.t, np.degrees(controlled.flaps[:, i]), lw=0.9,
-             color=f"C{i % 4}", ls="-" if i < 4 else "--", label=name[5:])
-ax2.set_ylabel("flap angle (deg)")
+# The law sets every leading flap alike and every trailing flap alike: one line per group
+# when its four flaps move together (otherwise one line per flap).
+names = [n[5:] for n in flutterlab._api.FLAP_NAMES]
+for group, cols, color in (("leading", range(0, 4), "C1"), ("trailing", range(4, 8), "C2")):
+    flaps = np.degrees(controlled.flaps[:, list(cols)])
+    if np.array_equal(flaps, np.repeat(flaps[:, :1], flaps.shape[1], axis=1)):
+        ax2.plot(controlled.t, flaps[:, 0], lw=1, color=color,
+                 label=f"{group} {names[cols[0]]}–{names[cols[-1]]} (all four alike)")
+    else:
+        for j, i in enumerate(cols):
+            ax2.plot(controlled.t, flaps[:, j], lw=0.9, color=color, alpha=1 - 0.2 * j,
+                     label=f"{group} {names[i]}")
+ax2.set_ylabel("flap angle, controlled run (deg)")
 ax2.set_xlabel("t (s)")
-ax2.legend(ncol=8, fontsize=8, loc="upper right")
+ax2.legend(fontsize=8, loc="upper right")
 ax2.grid(alpha=0.3)
 fig.tight_layout()
 png = out / "quickstart.png"

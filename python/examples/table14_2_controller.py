@@ -99,9 +99,16 @@ def main(argv: Sequence[str]) -> int:
     builtin = sc.run()
     t2 = time.perf_counter()
     same = all((getattr(py, k) == getattr(builtin, k)).all() for k in ("alpha", "h", "flaps"))
+    a = py.summary["classification"]["alpha"]
+    # a pitch that no longer oscillates has no damping ratio, only a growth rate
+    if a["damping_ratio"] is not None:
+        pitch = f"damping ratio {a['damping_ratio']:.3f}"
+    elif a["growth_rate_1_s"] is not None:
+        pitch = f"not oscillatory, growth rate {a['growth_rate_1_s']:.2f} 1/s"
+    else:
+        pitch = "neither damping ratio nor growth rate"
     print(f"{sc.name}: Python law {t1 - t0:.3f} s, built-in {t2 - t1:.3f} s; "
-          f"identical series: {same}; damping ratio (pitch) "
-          f"{py.summary['classification']['alpha']['damping_ratio']}")
+          f"identical series: {same}; pitch {a['verdict']}, {pitch}")
     return 0 if same else 1
 
 
