@@ -12,7 +12,9 @@ use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
 
-use super::evaluate::{Evaluator, Model};
+use super::evaluate::Evaluator;
+#[cfg(feature = "viewer")]
+use super::evaluate::Model;
 use super::{Diagnosis, ModelScore};
 #[cfg(feature = "viewer")]
 use crate::compare::CHANNEL_UNITS;
