@@ -106,17 +106,14 @@ pub struct RunData {
     /// Noise RMS of each used channel (m or rad): the measurement's and the model's timing
     /// resolution in quadrature (module docs).
     pub noise_rms: Vec<f64>,
-    /// The measurement noise alone (m or rad), from the baseline residual's high band.
-    pub measurement_noise_rms: Vec<f64>,
-    /// ‖y − ȳ‖ of each used channel (m or rad), for fit percentages.
-    pub deviation_norm: Vec<f64>,
     /// The measured series of each used channel, `n` samples (m or rad).
     pub measured: Vec<Vec<f64>>,
     /// Sample times, s.
     pub t_s: Vec<f64>,
     /// The nominal model's residual in every channel of [`CHANNELS`], by `compare`'s
     /// definition (`crate::residual`; the scenario's own engine, no nuisance, no drift
-    /// profile): what `compare`'s noise-ceiling verdict is made of.
+    /// profile): what `compare`'s noise-ceiling verdict is made of; its `noise_rms` is the
+    /// measurement noise alone, its `signal_std` gives fit percentages.
     pub nominal: Vec<ChannelResidual>,
 }
 
@@ -247,8 +244,8 @@ fn tick_timing_variance(y: &[f64], dt_s: f64, tick_s: f64) -> f64 {
 impl Evaluator {
     /// Reads and processes every run of the manifest (in parallel) and estimates each
     /// channel's noise RMS: `crate::residual::channel_residual` of the nominal replay's
-    /// residual (data − model, the scenario's own engine, as `compare`), plus the model's timing resolution on the flap channels. Errors
-    /// name the run and the file.
+    /// residual (data − model, the scenario's own engine, as `compare`), plus the model's
+    /// timing resolution on the flap channels. Errors name the run and the file.
     pub fn load(
         manifest: &Path,
         read: &ReadOptions,
@@ -292,8 +289,8 @@ impl Evaluator {
                     );
                 }
                 let tick = s.run.engine.control_period_s;
-                let (mut channels, mut noise, mut meas_noise, mut dev, mut meas, mut nominal) =
-                    (vec![], vec![], vec![], vec![], vec![], vec![]);
+                let (mut channels, mut noise, mut meas, mut nominal) =
+                    (vec![], vec![], vec![], vec![]);
                 for (k, y) in ys.iter().enumerate() {
                     let cr = channel_residual(
                         CHANNELS[k],
@@ -312,8 +309,6 @@ impl Evaluator {
                         };
                         channels.push(k);
                         noise.push((cr.noise_rms * cr.noise_rms + timing).sqrt());
-                        meas_noise.push(cr.noise_rms);
-                        dev.push(cr.signal_std * (n as f64).sqrt());
                         meas.push(y.to_vec());
                     }
                 }
@@ -327,8 +322,6 @@ impl Evaluator {
                     dt_s: p.dt_s,
                     channels,
                     noise_rms: noise,
-                    measurement_noise_rms: meas_noise,
-                    deviation_norm: dev,
                     measured: meas,
                     t_s: p.t_s.clone(),
                     nominal,

@@ -606,8 +606,9 @@ fn score(
             let (a, b) = (&tr[c * r.n..(c + 1) * r.n], &ho[c * r.n..(c + 1) * r.n]);
             let s = r.noise_rms[c];
             let (rt, rh) = (mean_sq(a).sqrt() * s, mean_sq(b).sqrt() * s);
-            let dev = r.deviation_norm[c];
             let sq = (r.n as f64).sqrt();
+            // ‖y − ȳ‖ of the channel
+            let dev = r.nominal[k].signal_std * sq;
             let lb = sysid::residual::ljung_box(a, sysid::residual::default_lags(r.n), 0)
                 .map_err(|e| anyhow!("run `{}` {}: {e}", r.id, CHANNELS[k]))?;
             let is_white = lb.is_white(opts.ljung_box_alpha);
