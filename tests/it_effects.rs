@@ -80,13 +80,19 @@ fn absent_effects_reproduce_the_baseline_run_bit_for_bit() {
     }
 }
 
-#[test]
-fn control_delay_shifts_the_flap_response_by_exactly_n_ticks() {
+/// Ideal actuators and fixed flaps: every set-point steps once, from 0 to its angle.
+fn fixed_flap_step() -> Scenario {
     let mut base = scenario("ch10_case1_none.ron", 0.3);
     base.actuators = scenarios::schema::ActuatorsConfig::Ideal;
     base.controller = controllers::ControllerConfig::Fixed(controllers::config::FixedConfig {
         angles_deg: [3.0, -2.0, 1.0, 4.0, 5.0, 6.0, -7.0, 8.0],
     });
+    base
+}
+
+#[test]
+fn control_delay_shifts_the_flap_response_by_exactly_n_ticks() {
+    let base = fixed_flap_step();
     let a = simulate(&base).unwrap();
     let n = 7;
     let s = Scenario {
@@ -129,11 +135,7 @@ fn control_delay_shifts_the_flap_response_by_exactly_n_ticks() {
 /// tick of the step and the whole step one tick later; s < 0 leads (1 − s > 1).
 #[test]
 fn control_timing_interpolates_between_consecutive_setpoints() {
-    let mut base = scenario("ch10_case1_none.ron", 0.3);
-    base.actuators = scenarios::schema::ActuatorsConfig::Ideal;
-    base.controller = controllers::ControllerConfig::Fixed(controllers::config::FixedConfig {
-        angles_deg: [3.0, -2.0, 1.0, 4.0, 5.0, 6.0, -7.0, 8.0],
-    });
+    let base = fixed_flap_step();
     let a = simulate(&base).unwrap();
     let first = a
         .frames
