@@ -11,7 +11,7 @@
 //! - [`t_quantile`]: Student's t quantile for G − 1 degrees of freedom (few clusters).
 
 use nalgebra::{DMatrix, DVector};
-use statrs::distribution::{ContinuousCDF, StudentsT};
+use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, StudentsT};
 
 use crate::error::{AnalysisError, Result};
 
@@ -160,6 +160,46 @@ pub fn t_quantile(level: f64, df: f64) -> Result<f64> {
     Ok(t.inverse_cdf(0.5 + 0.5 * level))
 }
 
+/// The p-value of a cluster-robust Wald statistic `w` of `k` restrictions from `clusters`
+/// clusters: P(F(k, clusters − 1) > w / k), the small-sample calibration that matches the
+/// t intervals of [`t_quantile`] (k = 1: the two-sided t test). Errors: k = 0, fewer than
+/// two clusters or a negative or non-finite `w`.
+pub fn wald_p_value(w: f64, k: usize, clusters: usize) -> Result<f64> {
+    if !(w.is_finite() && w >= 0.0) {
+        return Err(AnalysisError::InvalidParameter {
+            name: "w",
+            value: w,
+            why: "must be finite and non-negative",
+        });
+    }
+    let f = FisherSnedecor::new(k as f64, clusters as f64 - 1.0).map_err(|_| {
+        AnalysisError::InvalidParameter {
+            name: "k, clusters",
+            value: k as f64,
+            why: "need k ≥ 1 restrictions and at least two clusters",
+        }
+    })?;
+    Ok(f.sf(w / k as f64))
+}
+
+/// P(χ²_dof > x), the p-value of a likelihood-ratio statistic `x` of `dof` restrictions.
+/// Errors: dof = 0 or a negative or non-finite `x`.
+pub fn chi2_survival(x: f64, dof: usize) -> Result<f64> {
+    if !(x.is_finite() && x >= 0.0) {
+        return Err(AnalysisError::InvalidParameter {
+            name: "x",
+            value: x,
+            why: "must be finite and non-negative",
+        });
+    }
+    let c = ChiSquared::new(dof as f64).map_err(|_| AnalysisError::InvalidParameter {
+        name: "dof",
+        value: dof as f64,
+        why: "must be at least 1",
+    })?;
+    Ok(c.sf(x))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,6 +298,23 @@ mod tests {
         assert!((t_quantile(0.95, 3.0).unwrap() - 3.182).abs() < 1e-3);
         assert!((t_quantile(0.95, 1e6).unwrap() - 1.960).abs() < 1e-3);
         assert!(t_quantile(1.5, 3.0).is_err());
+    }
+
+    #[test]
+    fn wald_p_values_match_tables() {
+        // k = 1: the two-sided t test (t = 2.023 is t(0.975) for 39 degrees of freedom).
+        let p = wald_p_value(2.023f64.powi(2), 1, 40).unwrap();
+        assert!((p - 0.05).abs() < 1e-3, "{p}");
+        // F(2, 20) has its 99 % point at 5.849.
+        let p = wald_p_value(2.0 * 5.849, 2, 21).unwrap();
+        assert!((p - 0.01).abs() < 1e-4, "{p}");
+        assert!(wald_p_value(1.0, 0, 40).is_err());
+        assert!(wald_p_value(1.0, 1, 1).is_err());
+        assert!(wald_p_value(f64::NAN, 1, 40).is_err());
+        // χ²₁ has its 95 % point at 3.841, χ²₂ its 99 % point at 9.210.
+        assert!((chi2_survival(3.841, 1).unwrap() - 0.05).abs() < 1e-4);
+        assert!((chi2_survival(9.210, 2).unwrap() - 0.01).abs() < 1e-4);
+        assert!(chi2_survival(1.0, 0).is_err());
         assert!(cluster_sandwich(&DMatrix::identity(1, 1), &[DVector::zeros(1)], None).is_err());
     }
 }

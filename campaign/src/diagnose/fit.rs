@@ -167,6 +167,19 @@ impl Layout {
             .count()
     }
 
+    /// The coordinates of the last effect (the candidate being added).
+    pub fn last_effect_coords(&self) -> Vec<usize> {
+        let last = self.effects.len().checked_sub(1);
+        (0..self.len())
+            .filter(|&j| match self.coords[j] {
+                Coord::Param { effect, .. } | Coord::Spanwise { effect, .. } => {
+                    Some(effect) == last
+                }
+                Coord::Nuisance(_) => false,
+            })
+            .collect()
+    }
+
     /// The start values.
     pub fn start(&self) -> Vec<f64> {
         self.specs.iter().map(|s| s.value).collect()
@@ -676,14 +689,58 @@ pub struct FittedParam {
     pub nuisance: bool,
 }
 
-/// Parameter statistics at a fit: values, robust intervals and the correlation matrix.
-/// `n` residual samples, `n_eff` effective ones.
+/// Parameter statistics at a fit ([`parameter_stats`]).
+#[derive(Debug, Clone)]
+pub struct ParamStats {
+    /// Values and robust intervals, one per coordinate.
+    pub params: Vec<FittedParam>,
+    /// Correlation matrix of the coordinates.
+    pub correlation: Vec<Vec<f64>>,
+    /// The run-clustered sandwich covariance (the classical one with fewer than two runs).
+    /// NaN where not identifiable.
+    pub covariance: DMatrix<f64>,
+    /// The classical covariance, inflated by N/n_eff.
+    pub classical: DMatrix<f64>,
+    /// Clusters (runs) of the sandwich.
+    pub clusters: usize,
+}
+
+impl ParamStats {
+    /// The Wald test of the coordinates `new` against the values `p0`:
+    /// (p − p0)ᵀ C⁻¹ (p − p0) over `new`, the smaller of the sandwich's and the classical
+    /// one's (the intervals take the wider of the two), and its p-value
+    /// (`sysid::robust::wald_p_value`, F(k, runs − 1)). `None` when neither covariance is
+    /// finite and invertible there, or with fewer than two runs.
+    pub fn wald(&self, p0: &[f64], new: &[usize]) -> Option<(f64, f64)> {
+        let k = new.len();
+        if k == 0 {
+            return None;
+        }
+        let d = DVector::from_fn(k, |i, _| self.params[new[i]].value - p0[new[i]]);
+        let w_of = |m: &DMatrix<f64>| -> Option<f64> {
+            let c = DMatrix::from_fn(k, k, |i, j| m[(new[i], new[j])]);
+            if c.iter().any(|v| !v.is_finite()) {
+                return None;
+            }
+            Some((d.transpose() * c.try_inverse()? * &d)[(0, 0)].max(0.0))
+        };
+        let w = match (w_of(&self.covariance), w_of(&self.classical)) {
+            (Some(a), Some(b)) => a.min(b),
+            (a, b) => a.or(b)?,
+        };
+        let pv = sysid::robust::wald_p_value(w, k, self.clusters).ok()?;
+        Some((w, pv))
+    }
+}
+
+/// Parameter statistics at a fit: values, robust intervals, the correlation and covariance
+/// matrices. `n` residual samples, `n_eff` effective ones.
 pub fn parameter_stats(
     layout: &Layout,
     fit: &LmOutcome,
     n: usize,
     n_eff: f64,
-) -> Result<(Vec<FittedParam>, Vec<Vec<f64>>)> {
+) -> Result<ParamStats> {
     let k = layout.len();
     let r = flat(&fit.residual);
     let (gm, _) = normal_equations(layout, &fit.p, &fit.jacobian, &r);
@@ -805,7 +862,13 @@ pub fn parameter_stats(
                 .collect()
         })
         .collect();
-    Ok((params, corr))
+    Ok(ParamStats {
+        params,
+        correlation: corr,
+        covariance: cov,
+        classical,
+        clusters: g,
+    })
 }
 
 /// The score statistic of adding the coordinates `new` (columns `jn` at their absent

@@ -25,9 +25,12 @@
 //!    improvement over the current model, n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) below
 //!    −[`DiagnoseOptions::heldout_threshold`] (n_eff the Bartlett effective sample size of
 //!    the held-out residual), ΔBIC < [`DiagnoseOptions::delta_bic_threshold`] on the fit to
-//!    all runs, and it explains at least [`DiagnoseOptions::min_share`] (half) of the calibrated
-//!    baseline's held-out excess over the noise. The ladder goes on from the extended model
-//!    while a further effect passes.
+//!    all runs, it explains at least [`DiagnoseOptions::min_share`] (half) of the calibrated
+//!    baseline's excess over the noise both held out and in the fit to all runs, and its
+//!    parameters differ from their absent values ([`EffectTest`]: a robust Wald test, or the
+//!    profile likelihood ratio of a whole-tick delay) at p below
+//!    [`DiagnoseOptions::family_alpha`] over the step's candidates. The ladder goes on from
+//!    the extended model while a further effect passes.
 //! 6. **Verdict**: "missing: X (explains N % of the excess); the model is now at K× the
 //!    noise", "nothing is missing", or "unexplained: the residual lives in …", with where
 //!    the remaining residual lives ([`Location`]: channel, control case, wind speed,
@@ -52,7 +55,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::compare::CHANNELS;
 use evaluate::{EvalOptions, Evaluator, Model, rss};
-use fit::{Coord, FittedParam, Layout, LmOptions, LmOutcome};
+use fit::{FittedParam, Layout, LmOptions, LmOutcome};
 
 /// The verdict text when the calibrated baseline reaches the noise ceiling.
 pub const NOTHING_MISSING: &str = "nothing is missing";
@@ -82,10 +85,16 @@ pub struct DiagnoseOptions {
     /// A candidate's held-out improvement n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) must be
     /// below −this (10: as strong as the ΔBIC rule, on data the fit did not see).
     pub heldout_threshold: f64,
-    /// A candidate must explain at least this share of the calibrated baseline's held-out
-    /// excess over the noise (0.5: a term that leaves most of the excess is not "the missing
-    /// effect"; at 0.1 an outside effect was "found" as aero_stiffness explaining 13 %).
+    /// A candidate must explain at least this share of the calibrated baseline's excess over
+    /// the noise, both of the fit to all runs and held out (0.5: a term that leaves most of
+    /// the excess is not "the missing effect"; at 0.1 an outside effect was "found" as
+    /// aero_stiffness explaining 13 %; a term that only mends the calibration's
+    /// extrapolation to a held-out wind speed explains little of the fit's own excess).
     pub min_share: f64,
+    /// Family-wise error rate of the presence test over one step's candidates: the added
+    /// effect's parameters must differ from their absent values at p < this / candidates
+    /// (Bonferroni; [`ModelScore::effect_test`]) (0.05).
+    pub family_alpha: f64,
     /// Most effects the ladder adds.
     pub max_effects: usize,
     /// |correlation| above which two candidates' fits, or two parameters, are confounded.
@@ -114,6 +123,7 @@ impl Default for DiagnoseOptions {
             delta_bic_threshold: -10.0,
             heldout_threshold: 10.0,
             min_share: 0.5,
+            family_alpha: 0.05,
             max_effects: 3,
             confounding: 0.95,
             max_delay_ticks: 12,
@@ -304,6 +314,13 @@ pub struct ModelScore {
     /// Share of the calibrated baseline's held-out excess this step explains.
     #[serde(default)]
     pub explained_share: f64,
+    /// Share of the calibrated baseline's excess in the fit to all runs this step explains.
+    #[serde(default)]
+    pub explained_share_train: f64,
+    /// The test that the added effect is present (`None` for the baselines, or when its
+    /// covariance is singular).
+    #[serde(default)]
+    pub effect_test: Option<EffectTest>,
     /// √(RSS/N) of the train residual (1: the noise ceiling).
     pub train_ratio: f64,
     /// √(RSS/N) held out.
@@ -329,6 +346,20 @@ pub struct ModelScore {
     pub max_damping_error: Option<f64>,
     /// LM iterations (0 for the nominal baseline).
     pub iterations: usize,
+}
+
+/// The test that an added effect is present: its parameters against their absent values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EffectTest {
+    /// `Wald` (the robust covariance, F(k, runs − 1)) or `profile likelihood ratio` (a
+    /// whole-tick parameter, χ²₁ on the RSS scaled to effective samples).
+    pub kind: String,
+    /// The statistic.
+    pub statistic: f64,
+    /// Parameters tested.
+    pub dof: usize,
+    /// Its p-value.
+    pub p_value: f64,
 }
 
 /// A candidate's screening result.
@@ -527,13 +558,31 @@ pub fn locate(ev: &Evaluator, res: &[Vec<f64>]) -> Location {
     }
 }
 
+/// The calibrated baseline's excess over the noise (RSS − N), of the fit to all runs and
+/// held out.
+#[derive(Debug, Clone, Copy)]
+struct Excess {
+    train: f64,
+    heldout: f64,
+}
+
+impl Excess {
+    /// The excess of `base` over `noise_rss` (never below 0).
+    fn of(base: &ModelScore, noise_rss: f64) -> Self {
+        Self {
+            train: (base.rss_train - noise_rss).max(0.0),
+            heldout: (base.rss_heldout - noise_rss).max(0.0),
+        }
+    }
+}
+
 /// What a model is scored against: the previous model of the ladder.
 #[derive(Debug, Clone, Copy)]
 struct Reference {
     rss_train: f64,
     rss_heldout: f64,
-    /// The calibrated baseline's held-out excess over the noise (RSS_ho − N).
-    base_excess: f64,
+    /// The calibrated baseline's excess over the noise (RSS − N).
+    base_excess: Excess,
     /// Coordinates added over the reference.
     k_added: usize,
 }
@@ -552,11 +601,28 @@ fn score(
     let n = ev.len();
     let n_eff = fit::effective_samples(ev, &all, &train.residual)?;
     let n_eff_heldout = fit::effective_samples(ev, &all, heldout)?;
-    let (parameters, correlation) = if layout.is_empty() {
-        (Vec::new(), Vec::new())
+    let stats = if layout.is_empty() {
+        None
     } else {
-        fit::parameter_stats(layout, train, n, n_eff)?
+        Some(fit::parameter_stats(layout, train, n, n_eff)?)
     };
+    let effect_test = match (&stats, reference) {
+        (Some(st), Some(rf)) if rf.k_added > 0 => {
+            let new = layout.last_effect_coords();
+            st.wald(&layout.start(), &new)
+                .map(|(statistic, p_value)| EffectTest {
+                    kind: "Wald".into(),
+                    statistic,
+                    dof: new.len(),
+                    p_value,
+                })
+        }
+        _ => None,
+    };
+    let (parameters, correlation) = stats.map_or_else(
+        || (Vec::new(), Vec::new()),
+        |st| (st.params, st.correlation),
+    );
     let mut correlated_parameters = Vec::new();
     for i in 0..parameters.len() {
         for j in i + 1..parameters.len() {
@@ -576,17 +642,21 @@ fn score(
         }
     }
     let rss_heldout = rss(heldout);
-    let (delta_bic, heldout_stat, explained_share) = match reference {
+    let share = |before: f64, after: f64, excess: f64| {
+        if excess > 0.0 {
+            (before - after) / excess
+        } else {
+            0.0
+        }
+    };
+    let (delta_bic, heldout_stat, explained_share, explained_share_train) = match reference {
         Some(rf) if rf.k_added > 0 => (
             fit::delta_bic(train.rss, rf.rss_train, n_eff, rf.k_added)?,
             n_eff_heldout * (rss_heldout / rf.rss_heldout).ln(),
-            if rf.base_excess > 0.0 {
-                (rf.rss_heldout - rss_heldout) / rf.base_excess
-            } else {
-                0.0
-            },
+            share(rf.rss_heldout, rss_heldout, rf.base_excess.heldout),
+            share(rf.rss_train, train.rss, rf.base_excess.train),
         ),
-        _ => (0.0, 0.0, 0.0),
+        _ => (0.0, 0.0, 0.0, 0.0),
     };
     // Operating points, sorted as in `compare`: by case label then wind speed.
     let mut keys: Vec<(String, f64)> = ev
@@ -730,6 +800,8 @@ fn score(
         delta_bic,
         heldout_stat,
         explained_share,
+        explained_share_train,
+        effect_test,
         train_ratio: (train.rss / n.max(1) as f64).sqrt(),
         heldout_ratio,
         white_fraction: white.0 as f64 / white.1.max(1) as f64,
@@ -913,14 +985,7 @@ fn screen(
     effects.push(cand.clone());
     let layout = Layout::new(&effects, &ev.fit_priors(), &cur.score.theta, true);
     let p = layout.start();
-    let new: Vec<usize> = (0..layout.len())
-        .filter(|&j| match layout.coords[j] {
-            Coord::Param { effect, .. } | Coord::Spanwise { effect, .. } => {
-                effect == effects.len() - 1
-            }
-            Coord::Nuisance(_) => false,
-        })
-        .collect();
+    let new = layout.last_effect_coords();
     let jn: Vec<Vec<f64>> = new
         .par_iter()
         .map(|&j| -> Result<Vec<f64>> {
@@ -971,7 +1036,7 @@ fn refit(
     cur: &Current,
     cand: &Effect,
     screened: Option<&Screening>,
-    base_excess: f64,
+    base_excess: Excess,
     opts: &DiagnoseOptions,
 ) -> Result<Option<Refit>> {
     let all = ev.all_runs();
@@ -1036,6 +1101,18 @@ fn refit(
             .filter(|(_, v)| (*v - rsses[best]) * scale <= 3.84)
             .map(|((t, _), _)| *t)
             .collect();
+        let rss0 = prof
+            .iter()
+            .zip(&rsses)
+            .find(|((t, _), _)| *t == 0)
+            .map_or(cur.fit.rss, |(_, v)| *v);
+        let lr = ((rss0 - rsses[best]) * scale).max(0.0);
+        s.effect_test = Some(EffectTest {
+            kind: "profile likelihood ratio".into(),
+            statistic: lr,
+            dof: 1,
+            p_value: sysid::robust::chi2_survival(lr, 1).map_err(|e| anyhow!("{e}"))?,
+        });
         let lo = inside.iter().copied().min().unwrap_or(ticks);
         let hi = inside.iter().copied().max().unwrap_or(ticks);
         let open = hi == prof.last().map_or(ticks, |p| p.0) && hi < opts.max_delay_ticks;
@@ -1068,14 +1145,7 @@ fn refit(
     let k_added = layout.n_effect_params() - cur.layout.n_effect_params();
     // Start where the screening's score step pointed (off the bounds); a coordinate without
     // first-order effect there gets the multi-start of `fit::starts`.
-    let new: Vec<usize> = (0..layout.len())
-        .filter(|&j| match layout.coords[j] {
-            Coord::Param { effect, .. } | Coord::Spanwise { effect, .. } => {
-                effect == effects.len() - 1
-            }
-            Coord::Nuisance(_) => false,
-        })
-        .collect();
+    let new = layout.last_effect_coords();
     let mut p0 = layout.start();
     let mut zero = vec![false; layout.len()];
     if let Some(s) = screened {
@@ -1099,6 +1169,14 @@ fn refit(
     )?;
     if !f.cost.is_finite() {
         f = fit::multi_start(ev, &all, &layout, &layout.start(), None, &opts.lm)?;
+    }
+    // The model without the candidate is a point of this one (its absent values): a refit
+    // that ends above its cost started in another basin, so it is fitted from there too.
+    if !(f.cost <= cur.fit.cost) {
+        let g = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
+        if g.cost < f.cost || !f.cost.is_finite() {
+            f = g;
+        }
     }
     let ho = fit::held_out(ev, &layout, &f)?;
     let s = score(
@@ -1241,7 +1319,7 @@ pub fn diagnose_loaded(
     let sims0 = ev.simulations();
     let (nominal, cal) = calibrate(ev, opts)?;
     let n_noise = noise_rss(ev);
-    let base_excess = (cal.score.rss_heldout - n_noise).max(0.0);
+    let base_excess = Excess::of(&cal.score, n_noise);
     let (nominal_at_ceiling, worst_run) = ev.nominal_at_ceiling();
     let worst_run = worst_run.map_or_else(String::new, |(id, ch, r)| {
         format!("; worst run channel {id} {ch} at {r:.2}×")
@@ -1471,10 +1549,22 @@ pub fn diagnose_loaded(
         let b = &best.current.score;
         let significant = b.heldout_stat < -opts.heldout_threshold;
         let bic_ok = b.delta_bic < opts.delta_bic_threshold;
-        let material = b.explained_share >= opts.min_share;
-        if significant && bic_ok && material {
+        let share = b.explained_share.min(b.explained_share_train);
+        let material = share >= opts.min_share;
+        let alpha = opts.family_alpha / candidates.len() as f64;
+        let present = b.effect_test.as_ref().is_some_and(|t| t.p_value < alpha);
+        let test_text = b.effect_test.as_ref().map_or_else(
+            || "no presence test (the parameters' covariance is singular)".to_string(),
+            |t| {
+                format!(
+                    "{} test of its parameters against absent p = {:.1e}",
+                    t.kind, t.p_value
+                )
+            },
+        );
+        if significant && bic_ok && material && present {
             reasons.push(format!(
-                "step {}: {} accepted: held-out statistic {:.0} < −{:.0}, ΔBIC {:.0} < {:.0}, {:.0} % ≥ {:.0} % of the excess",
+                "step {}: {} accepted: held-out statistic {:.0} < −{:.0}, ΔBIC {:.0} < {:.0}, {:.0} % of the excess held out and {:.0} % in the fit ≥ {:.0} %, {test_text} < {:.0e} ({} over {} candidates)",
                 step + 1,
                 best.name,
                 b.heldout_stat,
@@ -1482,7 +1572,11 @@ pub fn diagnose_loaded(
                 b.delta_bic,
                 opts.delta_bic_threshold,
                 100.0 * b.explained_share,
-                100.0 * opts.min_share
+                100.0 * b.explained_share_train,
+                100.0 * opts.min_share,
+                alpha,
+                opts.family_alpha,
+                candidates.len()
             ));
             diag.found_effects.push(best.name.clone());
             accepted.push(b.clone());
@@ -1508,9 +1602,18 @@ pub fn diagnose_loaded(
             }
             if !material {
                 why.push(format!(
-                    "explains {:.0} % of the excess, under {:.0} %",
+                    "explains {:.0} % of the excess held out and {:.0} % in the fit to all runs, under {:.0} %",
                     100.0 * b.explained_share,
+                    100.0 * b.explained_share_train,
                     100.0 * opts.min_share
+                ));
+            }
+            if !present {
+                why.push(format!(
+                    "{test_text}, not below {:.0e} ({} over {} candidates): the data do not tell it from absent",
+                    alpha,
+                    opts.family_alpha,
+                    candidates.len()
                 ));
             }
             reasons.push(format!(
@@ -1823,7 +1926,7 @@ pub fn fit_campaign(
         );
     }
     let (nominal, cal) = calibrate(&ev, opts)?;
-    let base_excess = (cal.score.rss_heldout - noise_rss(&ev)).max(0.0);
+    let base_excess = Excess::of(&cal.score, noise_rss(&ev));
     let mut ladder = vec![nominal, cal.score.clone()];
     let mut cur = cal;
     for e in &effects {
