@@ -350,9 +350,15 @@ fn the_rrd_overlay_holds_measured_and_model_per_run_in_display_units() {
     report::write_rrd(&r, &rrd, true).unwrap();
     let s = viewer::read_rrd_summary(&rrd).unwrap();
     for run in ["r2", "r3", "r4"] {
-        for ch in CHANNELS {
+        for (k, ch) in CHANNELS.iter().enumerate() {
             for kind in ["measured", "model"] {
                 let p = format!("runs/{run}/{kind}/{ch}");
+                // The deck's channels and the moving flap l1; the fixed flaps (no signal,
+                // `sample_report`) are left out, as in the HTML report.
+                if k > 3 {
+                    assert!(!s.entities.contains_key(&p), "{p}");
+                    continue;
+                }
                 assert_eq!(
                     s.entities.get(&p).map(|e| e.temporal_rows),
                     Some(300),

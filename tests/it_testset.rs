@@ -21,7 +21,7 @@ use campaign::diagnose::{self, DiagnoseOptions, Verdict};
 use campaign::synth::{self, SynthOptions};
 
 /// Library cases whose hidden effect must be the best first-step refit.
-const MIN_RANKED_FIRST: usize = 7;
+const MIN_RANKED_FIRST: usize = 8;
 /// Accepted true effects whose 95 % intervals must cover every true parameter value.
 const MIN_COVERED: usize = 3;
 

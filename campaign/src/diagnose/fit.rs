@@ -466,6 +466,13 @@ pub fn levenberg_marquardt(
                 iterations += 1;
                 lambda = (lambda / 3.0).max(1e-9);
                 if gain < opts.tolerance {
+                    // A small gain along an updated Jacobian says little: the Broyden
+                    // direction may be poor. Only a finite-difference one ends the fit.
+                    if !exact {
+                        jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
+                        exact = true;
+                        continue 'outer;
+                    }
                     converged = true;
                     break 'outer;
                 }
@@ -598,19 +605,28 @@ fn offsets(residual: &[Vec<f64>]) -> Vec<usize> {
     o
 }
 
+/// Halvings of a held-out step before the full fit's point is kept ([`held_out`]).
+const HELD_OUT_HALVINGS: usize = 4;
+
 /// The leave-one-group-out prediction of a fit: for each held-out group, one Gauss–Newton
 /// step of the fit to the other groups from the full fit (the full fit's Jacobian and
-/// residual restricted to their rows, the prior kept), then the group's runs replayed at
-/// that point. With one group, the fit's own residual. Returns the residuals in run order.
+/// residual restricted to their rows, the prior kept), halved until it lowers their cost
+/// (at most [`HELD_OUT_HALVINGS`] tries, then the full fit's point), then the group's runs
+/// replayed at that point. With one group, the fit's own residual. Returns the residuals in
+/// run order.
 ///
 /// Why one step from the full fit rather than a new fit per group: the full fit is the
 /// others' fit plus one group's pull, a small perturbation the linearization carries (the
-/// usual approximate cross-validation), and it costs one replay of each run instead of a
-/// multi-start fit per group.
+/// usual approximate cross-validation), and it costs one to four replays of every run per
+/// group instead of a multi-start fit per group. The halving matters near flutter: leaving
+/// out the top wind speed, an undamped step overshot and its prediction there was up to 3×
+/// worse than the fit's.
+
 pub fn held_out(ev: &Evaluator, layout: &Layout, fit: &LmOutcome) -> Result<Vec<Vec<f64>>> {
     if ev.groups.len() < 2 || layout.is_empty() {
         return Ok(fit.residual.clone());
     }
+    let all = ev.all_runs();
     let off = offsets(&fit.residual);
     let k = layout.len();
     let parts: Vec<(Vec<usize>, Vec<Vec<f64>>)> = (0..ev.groups.len())
@@ -631,9 +647,28 @@ pub fn held_out(ev: &Evaluator, layout: &Layout, fit: &LmOutcome) -> Result<Vec<
             let (gm, gv) = normal_equations(layout, &fit.p, &jt, &rt);
             let free = free_set(layout, &fit.p, &gm, &gv);
             let d = damped_step(&gm, &gv, &free, 0.0);
-            let q = layout.clamp(&fit.p.iter().zip(&d).map(|(a, b)| a + b).collect::<Vec<_>>());
-            debug_assert_eq!(q.len(), k);
-            let r = ev.residuals(&test, &layout.model(&q)?)?;
+            debug_assert_eq!(d.len(), k);
+            // The step is kept, or halved, only while it lowers the other groups' cost: a
+            // linearization that overshoots is no fit to them.
+            let c0 = dot(&rt, &rt) + layout.prior_cost(&fit.p);
+            let mut scale = 1.0;
+            for _ in 0..HELD_OUT_HALVINGS {
+                let q = layout.clamp(
+                    &fit.p
+                        .iter()
+                        .zip(&d)
+                        .map(|(a, b)| a + scale * b)
+                        .collect::<Vec<_>>(),
+                );
+                let r = ev.residuals(&all, &layout.model(&q)?)?;
+                let c =
+                    train.iter().map(|&i| dot(&r[i], &r[i])).sum::<f64>() + layout.prior_cost(&q);
+                if c < c0 {
+                    return Ok((test.clone(), test.iter().map(|&i| r[i].clone()).collect()));
+                }
+                scale *= 0.5;
+            }
+            let r = test.iter().map(|&i| fit.residual[i].clone()).collect();
             Ok((test, r))
         })
         .collect::<Result<_>>()?;
@@ -968,4 +1003,52 @@ pub fn profile_ticks(
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn param(value: f64) -> FittedParam {
+        FittedParam {
+            name: "x".into(),
+            unit: "-".into(),
+            value,
+            ci95: 0.0,
+            lower: -10.0,
+            upper: 10.0,
+            identifiable: true,
+            at_bound: false,
+            nuisance: false,
+        }
+    }
+
+    #[test]
+    fn the_wald_test_uses_the_joint_covariance_and_the_smaller_statistic() {
+        // Two parameters at (2, 2), each z = 2 alone; positively correlated (0.8) they test
+        // jointly at W = dᵀC⁻¹d = 8 / 1.8 = 4.444, not the 8 of independent ones.
+        let cov = DMatrix::from_row_slice(3, 3, &[1.0, 0.8, 0.0, 0.8, 1.0, 0.0, 0.0, 0.0, 4.0]);
+        let st = ParamStats {
+            params: vec![param(2.0), param(2.0), param(5.0)],
+            correlation: Vec::new(),
+            covariance: cov.clone(),
+            classical: cov * 0.25,
+            clusters: 40,
+        };
+        let (w, p) = st.wald(&[0.0, 0.0, 0.0], &[0, 1]).unwrap();
+        assert!((w - 8.0 / 1.8).abs() < 1e-12, "{w}");
+        let expect = sysid::robust::wald_p_value(8.0 / 1.8, 2, 40).unwrap();
+        assert!((p - expect).abs() < 1e-15);
+        // One coordinate against a non-zero absent value: (5 − 1)² / 4.
+        let (w, _) = st.wald(&[0.0, 0.0, 1.0], &[2]).unwrap();
+        assert!((w - 4.0).abs() < 1e-12, "{w}");
+        // A non-finite covariance entry leaves the classical one; none at all, no test.
+        let mut nan = st.clone();
+        nan.covariance[(0, 1)] = f64::NAN;
+        let (w, _) = nan.wald(&[0.0; 3], &[0, 1]).unwrap();
+        assert!((w - 4.0 * 8.0 / 1.8).abs() < 1e-9, "{w}");
+        nan.classical[(0, 1)] = f64::NAN;
+        assert!(nan.wald(&[0.0; 3], &[0, 1]).is_none());
+        assert!(st.wald(&[0.0; 3], &[]).is_none());
+    }
 }

@@ -21,8 +21,9 @@
 //!    jointly by bounded Levenberg–Marquardt, the held-out residual by leaving one wind
 //!    speed (or one control case) out ([`fit::held_out`]), robust intervals
 //!    ([`fit::parameter_stats`]), confounding between candidates and with the nuisance.
-//! 5. **Acceptance** of the best refit by held-out RSS when it is a significant held-out
-//!    improvement over the current model, n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) below
+//! 5. **Acceptance** of the best refit by BIC (of the fit to all runs) when it is a
+//!    significant held-out improvement over the current model,
+//!    n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) below
 //!    −[`DiagnoseOptions::heldout_threshold`] (n_eff the Bartlett effective sample size of
 //!    the held-out residual), ΔBIC < [`DiagnoseOptions::delta_bic_threshold`] on the fit to
 //!    all runs, it explains at least [`DiagnoseOptions::min_share`] (half) of the calibrated
@@ -75,6 +76,10 @@ pub struct DiagnoseOptions {
     pub screening_step: f64,
     /// The refits.
     pub lm: LmOptions,
+    /// The calibration of the nuisance from the nominal model (40 steps: it starts far from
+    /// its optimum, and every effect is ranked against it; with the refits' 10 it stopped
+    /// short, and each refit's gain was mostly the calibration's unfinished descent).
+    pub calibration_lm: LmOptions,
     /// How residuals are formed, and the nuisance priors.
     pub eval: EvalOptions,
     /// The model is at the noise floor when its held-out residual RMS is at most
@@ -118,6 +123,10 @@ impl Default for DiagnoseOptions {
             top: 3,
             screening_step: 1e-2,
             lm: LmOptions::default(),
+            calibration_lm: LmOptions {
+                max_iterations: 40,
+                ..LmOptions::default()
+            },
             eval: EvalOptions::default(),
             noise_tolerance: 0.10,
             delta_bic_threshold: -10.0,
@@ -436,7 +445,7 @@ pub struct Diagnosis {
     pub calibration: Vec<nuisance::Calibrated>,
     /// Every candidate of every ladder step, by step then predicted drop.
     pub screening: Vec<Screening>,
-    /// The refitted candidates of every step, each step by held-out RSS (smallest first).
+    /// The refitted candidates of every step, each step by ΔBIC (smallest first).
     pub refits: Vec<ModelScore>,
     /// Candidate pairs whose fits explain the same residual.
     pub confounded: Vec<Confounding>,
@@ -918,7 +927,7 @@ fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Curr
         ));
     }
     stage(ev, "calibrating the nuisance");
-    let fit = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
+    let fit = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.calibration_lm)?;
     let heldout = fit::held_out(ev, &layout, &fit)?;
     let s = score(
         ev,
@@ -1511,11 +1520,15 @@ pub fn diagnose_loaded(
                 }
             }
         }
+        // Ranked by BIC of the fit to all runs (ΔBIC against the same current model): the
+        // held-out residual tests the best, it does not pick it. Leaving out the top wind
+        // speed, near flutter, makes the held-out residual of a term that grows with U² the
+        // most sensitive of all, so ranking by it put the right effect below a weaker one.
         fits.sort_by(|a, b| {
             a.current
                 .score
-                .rss_heldout
-                .total_cmp(&b.current.score.rss_heldout)
+                .delta_bic
+                .total_cmp(&b.current.score.delta_bic)
         });
         for f in &fits {
             let r = &f.current.score;
