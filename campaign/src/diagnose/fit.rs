@@ -621,7 +621,6 @@ const HELD_OUT_HALVINGS: usize = 4;
 /// group instead of a multi-start fit per group. The halving matters near flutter: leaving
 /// out the top wind speed, an undamped step overshot and its prediction there was up to 3×
 /// worse than the fit's.
-
 pub fn held_out(ev: &Evaluator, layout: &Layout, fit: &LmOutcome) -> Result<Vec<Vec<f64>>> {
     if ev.groups.len() < 2 || layout.is_empty() {
         return Ok(fit.residual.clone());

@@ -1110,12 +1110,8 @@ fn refit(
             .filter(|(_, v)| (*v - rsses[best]) * scale <= 3.84)
             .map(|((t, _), _)| *t)
             .collect();
-        let rss0 = prof
-            .iter()
-            .zip(&rsses)
-            .find(|((t, _), _)| *t == 0)
-            .map_or(cur.fit.rss, |(_, v)| *v);
-        let lr = ((rss0 - rsses[best]) * scale).max(0.0);
+        // The profile starts at 0 ticks (the current model's residual).
+        let lr = ((rsses[0] - rsses[best]) * scale).max(0.0);
         s.effect_test = Some(EffectTest {
             kind: "profile likelihood ratio".into(),
             statistic: lr,
