@@ -458,7 +458,7 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
 /// The fast replay (exact integrator) is the scenario's own replay: on a perfect campaign
 /// the residual of each run and channel is the same either way, to 0.1 % of the noise, in
 /// the case-III run near its flutter speed too (stepping ideal actuators at the control rate
-/// had put its pitch at 5.8× the noise).
+/// had put its pitch at 5.8× the noise), with and without an actuation lag.
 #[test]
 fn the_fast_replay_is_the_faithful_replay() {
     use campaign::diagnose::evaluate::{EvalOptions, Evaluator, Model};
@@ -490,7 +490,13 @@ fn the_fast_replay_is_the_faithful_replay() {
             },
         )
         .unwrap();
-        ev.residuals(&ev.all_runs(), &Model::default()).unwrap()
+        let lag = Model {
+            effects: vec![plant::effects::Effect::ActuationLag { tau_s: 0.02 }],
+            ..Default::default()
+        };
+        let mut r = ev.residuals(&ev.all_runs(), &Model::default()).unwrap();
+        r.extend(ev.residuals(&ev.all_runs(), &lag).unwrap());
+        r
     };
     let (fast, slow) = (residuals(true), residuals(false));
     for (a, b) in fast.iter().zip(&slow) {

@@ -89,6 +89,14 @@ impl Default for RfaConfig {
     }
 }
 
+/// How many RFA fits [`AeroConfig::rfa`] keeps.
+pub const FITS_KEPT: usize = 8;
+
+/// The RFA fits kept by [`AeroConfig::rfa`], oldest first (a plain list: a handful of
+/// entries compared with `==`, no cache crate needed).
+static FITS: std::sync::Mutex<Vec<(AeroConfig, RogerRfa, FitReport)>> =
+    std::sync::Mutex::new(Vec::new());
+
 /// A deck's aerodynamics as a scenario gives it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -150,8 +158,28 @@ impl AeroConfig {
     }
 
     /// The RFA of the set and its fit report (errors relative to each element's peak over the
-    /// fitting range).
+    /// fitting range). The fits of the last [`FITS_KEPT`] configurations are kept for the
+    /// process: diagnose and sweeps build the same aerodynamics thousands of times, and a
+    /// fit (sampling the set, a least-squares solve per element) cost about a tenth of a
+    /// 6 s replay. A kept fit is returned as a clone, bit for bit the fit itself.
     pub fn rfa(&self) -> Result<(RogerRfa, FitReport), AeroConfigError> {
+        if let Ok(kept) = FITS.lock()
+            && let Some((_, rfa, report)) = kept.iter().find(|(c, _, _)| c == self)
+        {
+            return Ok((rfa.clone(), report.clone()));
+        }
+        let (rfa, report) = self.fit_rfa()?;
+        if let Ok(mut kept) = FITS.lock() {
+            if kept.len() >= FITS_KEPT {
+                kept.remove(0);
+            }
+            kept.push((self.clone(), rfa.clone(), report.clone()));
+        }
+        Ok((rfa, report))
+    }
+
+    /// The fit behind [`Self::rfa`].
+    fn fit_rfa(&self) -> Result<(RogerRfa, FitReport), AeroConfigError> {
         let set = self.derivative_set()?;
         let opts = RfaFitOptions {
             weighting: KWeighting::Uniform,
@@ -192,5 +220,28 @@ impl AeroConfig {
             ));
         }
         Ok(fp.circulation.jones_poles_full_width().to_vec())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A kept fit is the fit itself, and a changed configuration is fitted anew.
+    #[test]
+    fn kept_fits_are_the_fits_of_their_configuration() {
+        let a = AeroConfig::smartbridge_flat_plate();
+        let first = a.rfa().expect("fit");
+        let again = a.rfa().expect("kept fit");
+        assert_eq!(first, again);
+        assert_eq!(first, a.fit_rfa().expect("fresh fit"));
+        let mut b = a.clone();
+        b.rfa.n_k += 4;
+        let other = b.rfa().expect("fit");
+        assert_eq!(other, b.fit_rfa().expect("fresh fit"));
+        assert_ne!(
+            other.1, first.1,
+            "a different sampling gives a different fit report"
+        );
     }
 }

@@ -115,6 +115,8 @@ pub struct RunData {
     /// profile): what `compare`'s noise-ceiling verdict is made of; its `noise_rms` is the
     /// measurement noise alone, its `signal_std` gives fit percentages.
     pub nominal: Vec<ChannelResidual>,
+    /// The data's modes per used deck channel, identified once (`super::modes::run_pairs`).
+    pub data_modes: std::sync::OnceLock<Vec<Option<analysis::sysid::Mode>>>,
 }
 
 impl RunData {
@@ -181,17 +183,17 @@ fn group_labels(runs: &[(f64, String)]) -> (Vec<String>, Vec<usize>) {
 }
 
 /// Whether a fast replay ([`EvalOptions::fast_replay`]) reproduces `s`: ideal actuators,
-/// no actuation lag or hinge friction (they act in the actuator loop), no turbulence (its
-/// section winds change at every actuator step) and an affine deck (no amplitude damping,
-/// no effect plugin).
+/// no hinge friction (it acts in the actuator loop), no turbulence (its section winds change
+/// at every actuator step, and with them the state matrix) and an affine deck (no amplitude
+/// damping, no effect plugin). An actuation lag is allowed: it is advanced exactly in the
+/// actuator step, and the deck sees its output as a held input like any flap motion.
 fn fast_allowed(s: &Scenario) -> bool {
     matches!(s.actuators, ActuatorsConfig::Ideal)
         && s.wind.turbulence.is_none()
         && !s.effects.iter().any(|e| {
             matches!(
                 e,
-                Effect::ActuationLag { .. }
-                    | Effect::HingeFriction { .. }
+                Effect::HingeFriction { .. }
                     | Effect::AmplitudeDamping { .. }
                     | Effect::Turbulence { .. }
                     | Effect::Plugin { .. }
@@ -325,6 +327,7 @@ impl Evaluator {
                     measured: meas,
                     t_s: p.t_s.clone(),
                     nominal,
+                    data_modes: std::sync::OnceLock::new(),
                 })
             })
             .collect::<Result<_>>()?;

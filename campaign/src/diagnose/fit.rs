@@ -267,7 +267,9 @@ impl Layout {
 pub struct LmOptions {
     /// Maximum accepted steps.
     pub max_iterations: usize,
-    /// Stop when an accepted step lowers the cost by less than this fraction.
+    /// Stop when an accepted step along a finite-difference Jacobian lowers the cost by less
+    /// than this fraction, and the undamped Gauss–Newton step from its start promised less
+    /// than this fraction too.
     pub tolerance: f64,
     /// Finite-difference step as a fraction of each parameter's bound range.
     pub fd_step: f64,
@@ -347,8 +349,19 @@ pub fn normal_equations(
     r: &[f64],
 ) -> (DMatrix<f64>, DVector<f64>) {
     let k = jac.len();
-    let mut g = DMatrix::from_fn(k, k, |i, j| dot(&jac[i], &jac[j]));
-    let mut b = DVector::from_fn(k, |i, _| dot(&jac[i], r));
+    // The upper triangle in parallel (each product in its own order: the bits do not
+    // depend on the thread count), mirrored.
+    let pairs: Vec<(usize, usize)> = (0..k).flat_map(|i| (i..k).map(move |j| (i, j))).collect();
+    let products: Vec<f64> = pairs
+        .par_iter()
+        .map(|&(i, j)| dot(&jac[i], &jac[j]))
+        .collect();
+    let mut g = DMatrix::zeros(k, k);
+    for (&(i, j), v) in pairs.iter().zip(products) {
+        g[(i, j)] = v;
+        g[(j, i)] = v;
+    }
+    let mut b = DVector::from_vec(jac.par_iter().map(|c| dot(c, r)).collect());
     for j in 0..k {
         let w = layout.prior_precision(j);
         g[(j, j)] += w;
@@ -369,6 +382,13 @@ fn free_set(layout: &Layout, p: &[f64], gm: &DMatrix<f64>, g: &DVector<f64>) -> 
                 && !(p[j] >= s.upper && g[j] <= 0.0)
         })
         .collect()
+}
+
+/// The decrease of the cost that the undamped Gauss–Newton step on the free set promises:
+/// gᵀ G⁻¹ g (the quadratic model's minimum below the current cost).
+fn gauss_newton_decrease(gm: &DMatrix<f64>, g: &DVector<f64>, free: &[usize]) -> f64 {
+    let d = damped_step(gm, g, free, 0.0);
+    -d.iter().zip(g.iter()).map(|(a, b)| a * b).sum::<f64>()
 }
 
 /// Solve (G + λ diag G) δ = −g on the free set (δ = 0 elsewhere).
@@ -450,7 +470,10 @@ pub fn levenberg_marquardt(
             let dq = rss(&rq);
             let cq = dq + layout.prior_cost(&q);
             if cq < cost {
+                let cost0 = cost;
                 let gain = (cost - cq) / cost;
+                // Whether this step was taken along a finite-difference Jacobian.
+                let step_exact = exact;
                 let rnew = flat(&rq);
                 if opts.broyden {
                     broyden_update(&mut jac, &p, &q, &r, &rnew);
@@ -467,14 +490,19 @@ pub fn levenberg_marquardt(
                 lambda = (lambda / 3.0).max(1e-9);
                 if gain < opts.tolerance {
                     // A small gain along an updated Jacobian says little: the Broyden
-                    // direction may be poor. Only a finite-difference one ends the fit.
-                    if !exact {
+                    // direction may be poor. Only a step along a finite-difference one
+                    // ends the fit, and only when the Gauss–Newton model at its start
+                    // promised little more: a small gain from a heavily damped step (a
+                    // short gradient step in a long valley) is not a minimum.
+                    if !step_exact {
                         jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
                         exact = true;
                         continue 'outer;
                     }
-                    converged = true;
-                    break 'outer;
+                    if gauss_newton_decrease(&gm, &g, &free) < opts.tolerance * cost0 {
+                        converged = true;
+                        break 'outer;
+                    }
                 }
                 continue 'outer;
             }
@@ -721,6 +749,17 @@ pub struct FittedParam {
     /// A calibration nuisance (not an effect parameter).
     #[serde(default)]
     pub nuisance: bool,
+}
+
+impl FittedParam {
+    /// The unit as it follows a number in text: ` mm`, or nothing for a dimensionless
+    /// parameter (unit `–`).
+    pub fn unit_suffix(&self) -> String {
+        match self.unit.as_str() {
+            "" | "–" => String::new(),
+            u => format!(" {u}"),
+        }
+    }
 }
 
 /// Parameter statistics at a fit ([`parameter_stats`]).

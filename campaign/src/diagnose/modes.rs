@@ -59,7 +59,10 @@ pub fn run_pairs(r: &RunData, resid: &[f64]) -> Vec<(usize, Mode, Mode)> {
     if deck.is_empty() {
         return Vec::new();
     }
-    let md = era_channel_modes(&slices(&data), r.dt_s);
+    let md = r
+        .data_modes
+        .get_or_init(|| era_channel_modes(&slices(&data), r.dt_s))
+        .clone();
     let mm = era_channel_modes(&slices(&model), r.dt_s);
     deck.iter()
         .zip(md.into_iter().zip(mm))
