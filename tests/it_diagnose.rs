@@ -399,6 +399,25 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
     assert!(html.contains("<svg") && html.contains("+ wake_shadowing"));
     assert!(html.contains("id=\"calibration\"") && html.contains("id=\"location\""));
     assert!(!html.contains("http://") && !html.contains("https://"));
+    // Parts under the noise are said to be, never printed as a negative share.
+    let location = html
+        .split("id=\"location\"")
+        .nth(1)
+        .and_then(|s| s.split("</section>").next())
+        .unwrap();
+    assert!(!location.contains("<td>-"), "a negative share: {location}");
+    let loc = &d.ladder[2].location;
+    let parts = || {
+        loc.channels
+            .iter()
+            .chain(&loc.cases)
+            .chain(&loc.winds)
+            .chain(&loc.bands)
+    };
+    assert_eq!(
+        location.matches("<td>below the noise</td>").count(),
+        parts().filter(|s| s.share < 0.0).count()
+    );
     let back: Diagnosis =
         serde_json::from_str(&std::fs::read_to_string(rep.join("diagnosis.json")).unwrap())
             .unwrap();

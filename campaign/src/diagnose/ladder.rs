@@ -100,7 +100,7 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                     h,
                     "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td></tr>",
                     escape(&s.label),
-                    f(100.0 * s.share, 1),
+                    s.percent_text(1),
                     f(s.ratio, 3)
                 );
             }
@@ -147,11 +147,11 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
             .filter(|p| !p.nuisance)
             .map(|p| {
                 format!(
-                    "{} = {} ± {} {}{}",
+                    "{} = {} ± {}{}{}",
                     p.name,
                     plots::fmt_num(p.value),
                     plots::fmt_num(p.ci95),
-                    p.unit,
+                    p.unit_suffix(),
                     if p.identifiable {
                         ""
                     } else {

@@ -238,6 +238,19 @@ pub struct Share {
     pub ratio: f64,
 }
 
+impl Share {
+    /// The share as a percentage with `decimals` decimals, or `below the noise` for a part
+    /// whose residual is under its expected noise (a negative share: it holds none of the
+    /// excess).
+    pub fn percent_text(&self, decimals: usize) -> String {
+        if self.share < 0.0 {
+            "below the noise".into()
+        } else {
+            format!("{:.decimals$}", 100.0 * self.share)
+        }
+    }
+}
+
 /// Where a model's held-out residual lives: its excess over the noise by channel, control
 /// case, wind speed and frequency band, each list largest first.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -1235,7 +1248,13 @@ fn fmt_param(p: &FittedParam) -> String {
             100.0 * p.ci95
         )
     } else {
-        format!("{} = {:.4} ± {:.2e} {}", p.name, p.value, p.ci95, p.unit)
+        format!(
+            "{} = {:.4} ± {:.2e}{}",
+            p.name,
+            p.value,
+            p.ci95,
+            p.unit_suffix()
+        )
     };
     if !p.identifiable {
         s.push_str(if p.nuisance {
@@ -1799,7 +1818,11 @@ impl Diagnosis {
                 let parts: Vec<String> = v
                     .iter()
                     .take(4)
-                    .map(|s| format!("{} {:.0} % ({:.2}×)", s.label, 100.0 * s.share, s.ratio))
+                    .map(|s| {
+                        let pct = s.percent_text(0);
+                        let unit = if s.share < 0.0 { "" } else { " %" };
+                        format!("{} {pct}{unit} ({:.2}×)", s.label, s.ratio)
+                    })
                     .collect();
                 let _ = writeln!(o, "  {what:<8} {}", parts.join(", "));
             }
@@ -2066,4 +2089,47 @@ pub fn cli_fit(
         );
     }
     Ok(o)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Share;
+
+    #[test]
+    fn a_part_under_the_noise_holds_no_share_of_the_excess() {
+        let part = |share| Share {
+            label: "1.5–2 Hz".into(),
+            share,
+            ratio: 1.0,
+        };
+        assert_eq!(part(0.4321).percent_text(1), "43.2");
+        assert_eq!(part(0.0).percent_text(0), "0");
+        assert_eq!(part(-1e-6).percent_text(1), "below the noise");
+        assert_eq!(part(-0.01).percent_text(0), "below the noise");
+    }
+
+    /// Issue 22: a stray `–` followed every dimensionless parameter in the text.
+    #[test]
+    fn a_dimensionless_parameter_has_no_unit_in_text() {
+        let mut p = super::FittedParam {
+            name: "flap_inertia.scale".into(),
+            unit: "–".into(),
+            value: 1.0881,
+            ci95: 0.221,
+            lower: 0.0,
+            upper: 3.0,
+            identifiable: true,
+            at_bound: false,
+            nuisance: false,
+        };
+        assert_eq!(
+            super::fmt_param(&p),
+            "flap_inertia.scale = 1.0881 ± 2.21e-1"
+        );
+        p.unit = "mm".into();
+        assert_eq!(
+            super::fmt_param(&p),
+            "flap_inertia.scale = 1.0881 ± 2.21e-1 mm"
+        );
+    }
 }

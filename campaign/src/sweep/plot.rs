@@ -26,7 +26,8 @@ pub enum PlotSpec {
         /// Column whose values make separate lines.
         #[serde(default)]
         series: Option<String>,
-        /// Logarithmic y axes.
+        /// Logarithmic y axes; a panel whose values span less than 1.5 decades (or reach 0)
+        /// is drawn linear, since a log axis is labelled only at its decades.
         #[serde(default)]
         log_y: bool,
         /// Title (default: the sweep's name).
@@ -150,6 +151,7 @@ pub fn column_label(name: &str) -> String {
     }
     for (suffix, unit) in [
         ("_mps", "m/s"),
+        ("_rad_per_m", "rad/m"),
         ("_rad_s", "rad/s"),
         ("_deg", "deg"),
         ("_mm", "mm"),
@@ -163,6 +165,25 @@ pub fn column_label(name: &str) -> String {
     }
     name.replace('_', " ")
 }
+
+/// A linear axis' tick label for an axis spanning `span`: enough decimals to tell ticks
+/// apart, or an exponent for spans under 10⁻³ and values from 10⁵ (plotters' default
+/// printed the ticks of a 5e-6…2e-5 axis as `0.00001` and `0.0`).
+fn tick_label(v: f64, span: f64) -> String {
+    if span > 0.0 && (span < 1e-3 || v.abs() >= 1e5) {
+        return format!("{v:.2e}");
+    }
+    let decimals = if span > 0.0 {
+        (1.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
+    } else {
+        2
+    };
+    format!("{v:.decimals$}")
+}
+
+/// The smallest max/min ratio drawn on a log axis (1.5 decades: at least one labelled
+/// decade inside the padded range).
+const LOG_MIN_SPAN: f64 = 30.0;
 
 /// A phase column (`phase_*_deg`): drawn wrapped into [0°, 360°), so one point unwrapped to
 /// 550° does not stretch the axis.
@@ -389,6 +410,10 @@ fn curves(
             12
         };
         let has_missing = lines.iter().any(|(_, l)| l.iter().any(|(_, _, m)| *m));
+        // A log axis is labelled at its decades: over less than [`LOG_MIN_SPAN`] it would
+        // carry no label at all, so such a panel is drawn linear.
+        let log_y = log_y && ymin > 0.0 && ymax / ymin >= LOG_MIN_SPAN;
+        let x_light = if categorical { 0 } else { 10 };
         if log_y {
             let (lo, hi) = if ymin.is_finite() {
                 (ymin / 1.5, ymax * 1.5)
@@ -403,6 +428,7 @@ fn curves(
                 .x_desc(column_label(x))
                 .y_desc(column_label(yname))
                 .x_labels(n_xlabels)
+                .x_max_light_lines(x_light)
                 .y_labels(12)
                 .x_label_style(("sans-serif", x_font))
                 .x_label_formatter(&x_fmt)
@@ -413,13 +439,16 @@ fn curves(
         } else {
             let (lo, hi) = pad(ymin, ymax);
             let mut chart = cb.build_cartesian_2d(x0..x1, lo..hi).map_err(e)?;
+            let y_fmt = |v: &f64| tick_label(*v, hi - lo);
             chart
                 .configure_mesh()
                 .x_desc(column_label(x))
                 .y_desc(column_label(yname))
                 .x_labels(n_xlabels)
+                .x_max_light_lines(x_light)
                 .x_label_style(("sans-serif", x_font))
                 .x_label_formatter(&x_fmt)
+                .y_label_formatter(&y_fmt)
                 .draw()
                 .map_err(e)?;
             draw_lines(&mut chart, &lines, hi, si.is_some(), has_missing)?;
@@ -710,9 +739,59 @@ mod label_tests {
         assert_eq!(column_label("zeta_alpha"), "ζ pitch");
         assert_eq!(column_label("flutter_speed_mps"), "flutter speed (m/s)");
         assert_eq!(column_label("delay_s"), "delay (s)");
+        assert_eq!(column_label("gain_rad_per_m"), "gain (rad/m)");
         assert_eq!(column_label("wind_mps"), "wind (m/s)");
         assert_eq!(column_label("model"), "model");
         assert!(is_phase("phase_trailing_deg") && !is_phase("delay_s"));
         assert_eq!(550.0f64.rem_euclid(360.0), 190.0);
+    }
+
+    /// Issue 22: a log axis over less than a decade (B_X 40…60 in Fig 14.6) had no label at
+    /// all; it is drawn linear, with labels, while a panel spanning decades stays log.
+    #[test]
+    fn a_log_axis_over_less_than_a_decade_is_drawn_linear_and_labelled() {
+        let table = Table {
+            header: ["gain", "b_x_per_j", "c_f_j", "status"]
+                .map(String::from)
+                .to_vec(),
+            rows: (0..5)
+                .map(|i| {
+                    let i = f64::from(i);
+                    vec![
+                        format!("{i}"),
+                        format!("{}", 40.0 + 5.0 * i),
+                        format!("{}", 1e-7 * 10f64.powf(i)),
+                        "ok".into(),
+                    ]
+                })
+                .collect(),
+        };
+        let spec = PlotSpec::Curves {
+            x: "gain".into(),
+            y: vec!["b_x_per_j".into(), "c_f_j".into()],
+            series: None,
+            log_y: true,
+            title: None,
+            file: None,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.svg");
+        draw(&table, &spec, "t", &path).unwrap();
+        let svg = std::fs::read_to_string(&path).unwrap();
+        // Linear labels on the narrow panel, decade labels on the wide one (plotters writes
+        // each text on its own line).
+        let has = |label: &str| svg.lines().any(|l| l.trim() == label);
+        assert!(has("50") && has("44"), "no linear labels: {svg}");
+        assert!(has("1.0e-5"), "no decade label on the log panel");
+    }
+
+    #[test]
+    fn linear_tick_labels_tell_their_ticks_apart() {
+        assert_eq!(tick_label(5e-6, 2e-5), "5.00e-6");
+        assert_eq!(tick_label(0.0215, 0.009), "0.0215");
+        assert_eq!(tick_label(0.02, 0.009), "0.0200");
+        assert_eq!(tick_label(65.0, 40.0), "65");
+        assert_eq!(tick_label(2.5, 4.0), "2.5");
+        assert_eq!(tick_label(2.0e5, 1e5), "2.00e5");
     }
 }
