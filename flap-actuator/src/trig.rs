@@ -8,11 +8,15 @@
 //! place of the correctly rounded values for |x| ≤ [`MAX_RAD`] (`tests` below); farther or
 //! non-finite angles go to [`f64::sin_cos`].
 
+// fdlibm's constants are kept digit for digit as published, so they can be checked against it.
+#![allow(clippy::excessive_precision)]
+
 /// Largest |x|, rad, that [`sin_cos`] reduces itself (the two rounds hold while n π/2 has
 /// at most 20 bits of n).
 pub const MAX_RAD: f64 = 1e5;
 
-const INV_PIO2: f64 = 6.366_197_723_675_813_824_33e-1;
+/// 2/π (the same f64 as `std::f64::consts::FRAC_2_PI`, written as in fdlibm's `__rem_pio2`).
+const INV_PIO2: f64 = std::f64::consts::FRAC_2_PI;
 /// 1.5 · 2⁵²: adding and subtracting it rounds to an integer, whose low bits are the
 /// quadrant.
 const TO_INT: f64 = 1.5 / f64::EPSILON;

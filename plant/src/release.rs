@@ -163,7 +163,7 @@ impl Release {
     /// noise, not exactly. `None` when a laser has fewer than six finite samples there.
     pub fn from_laser_record(t_s: &[f64], lasers_mm: &[Vec<f64>; 4]) -> Option<Release> {
         let t0 = *t_s.first()?;
-        let span = t_s.iter().take(START_FIT_SAMPLES).last()? - t0;
+        let span = t_s[..t_s.len().min(START_FIT_SAMPLES)].last()? - t0;
         if !(span > 0.0 && span.is_finite()) {
             return None;
         }

@@ -185,7 +185,7 @@ pub struct AbiId {
     pub crate_name: &'static str,
 }
 
-/// The controller plugin ABI.
+// The controller plugin ABI.
 
 /// Look up the entry symbol of `id`, call it and check the descriptor's first two fields
 /// (ABI version, then `size_of::<D>()`).
