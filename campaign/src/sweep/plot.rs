@@ -152,6 +152,7 @@ pub fn column_label(name: &str) -> String {
     for (suffix, unit) in [
         ("_mps", "m/s"),
         ("_rad_per_m", "rad/m"),
+        ("_rad_per_rad", "rad/rad"),
         ("_rad_s", "rad/s"),
         ("_deg", "deg"),
         ("_mm", "mm"),
@@ -317,26 +318,32 @@ fn curves(
     };
     let area = SVGBackend::with_string(out, (w, h)).into_drawing_area();
     area.fill(&WHITE).map_err(e)?;
-    // Points whose delay phase did not converge are data: say how many are not drawn.
-    if let Some(st) = table.column("status") {
-        let nc = table
+    // Points whose delay phase did not converge are data: say how many are not drawn, in a
+    // footer of its own (under the panels' axis titles).
+    let not_converged = table.column("status").map_or(0, |st| {
+        table
             .rows
             .iter()
             .filter(|r| r[st].starts_with(super::NOT_CONVERGED))
-            .count();
-        if nc > 0 {
-            area.draw(&Text::new(
+            .count()
+    });
+    let area = if not_converged > 0 {
+        let (plots, footer) = area.split_vertically(h - 22);
+        footer
+            .draw(&Text::new(
                 format!(
-                    "{nc} of {} points did not converge (status `{}` in the table): not drawn",
+                    "{not_converged} of {} points did not converge (status `{}` in the table): not drawn",
                     table.rows.len(),
                     super::NOT_CONVERGED
                 ),
-                (12, h as i32 - 16),
+                (12, 4),
                 ("sans-serif", 12).into_font().color(&RGBColor(160, 60, 0)),
             ))
             .map_err(e)?;
-        }
-    }
+        plots
+    } else {
+        area
+    };
     let root = area.titled(title, ("sans-serif", 20)).map_err(e)?;
     let panels = if n == 1 {
         vec![root]
@@ -400,7 +407,7 @@ fn curves(
                     String::new()
                 }
             } else {
-                format!("{v}")
+                tick_label(*v, x1 - x0)
             }
         };
         let n_xlabels = if categorical { cats.len() + 1 } else { 10 };
@@ -414,12 +421,16 @@ fn curves(
         // carry no label at all, so such a panel is drawn linear.
         let log_y = log_y && ymin > 0.0 && ymax / ymin >= LOG_MIN_SPAN;
         let x_light = if categorical { 0 } else { 10 };
+        // Room above the data for the legend (a fraction of the y span).
+        let legend = si.is_some() || has_missing;
+        let headroom = if legend { 0.3 } else { 0.0 };
         if log_y {
             let (lo, hi) = if ymin.is_finite() {
                 (ymin / 1.5, ymax * 1.5)
             } else {
                 (1e-3, 1.0)
             };
+            let hi = hi * (hi / lo).powf(headroom);
             let mut chart = cb
                 .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
                 .map_err(e)?;
@@ -438,6 +449,7 @@ fn curves(
             draw_lines(&mut chart, &lines, hi, si.is_some(), has_missing)?;
         } else {
             let (lo, hi) = pad(ymin, ymax);
+            let hi = hi + headroom * (hi - lo);
             let mut chart = cb.build_cartesian_2d(x0..x1, lo..hi).map_err(e)?;
             let y_fmt = |v: &f64| tick_label(*v, hi - lo);
             chart
@@ -524,15 +536,56 @@ where
                 .label("triangle at top: none found (empty cell)")
                 .legend(|(x, y)| TriangleMarker::new((x + 10, y), 5, BLACK.stroke_width(2)));
         }
+        // The legend goes to the corner with the fewest data points under it.
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        let pixels: Vec<(i32, i32)> = lines
+            .iter()
+            .flat_map(|(_, l)| {
+                l.iter().flat_map(|(x, v, missing)| {
+                    v.iter()
+                        .map(move |y| (*x, *y))
+                        .chain(missing.then_some((*x, y_top)))
+                })
+            })
+            .map(|p| chart.backend_coord(&p))
+            .collect();
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
+            .position(quietest_corner(&pixels, xr, yr))
             .draw()
             .map_err(e)?;
     }
     Ok(())
+}
+
+/// The corner of the plotting area (pixel ranges `xr`, `yr`) whose box of 40 % × 30 % holds
+/// the fewest of `pixels`; the upper right on a tie.
+fn quietest_corner(
+    pixels: &[(i32, i32)],
+    xr: std::ops::Range<i32>,
+    yr: std::ops::Range<i32>,
+) -> SeriesLabelPosition {
+    let (w, h) = (xr.end - xr.start, yr.end - yr.start);
+    let (bw, bh) = (w * 2 / 5, h * 3 / 10);
+    let count = |left: bool, top: bool| {
+        let x0 = if left { xr.start } else { xr.end - bw };
+        let y0 = if top { yr.start } else { yr.end - bh };
+        pixels
+            .iter()
+            .filter(|(x, y)| (x0..x0 + bw).contains(x) && (y0..y0 + bh).contains(y))
+            .count()
+    };
+    [
+        (SeriesLabelPosition::UpperRight, count(false, true)),
+        (SeriesLabelPosition::UpperLeft, count(true, true)),
+        (SeriesLabelPosition::LowerRight, count(false, false)),
+        (SeriesLabelPosition::LowerLeft, count(true, false)),
+    ]
+    .into_iter()
+    .min_by_key(|(_, n)| *n)
+    .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
 }
 
 /// A perceptually ordered colour scale (viridis, 5 stops), `t` in 0..1.
@@ -740,6 +793,7 @@ mod label_tests {
         assert_eq!(column_label("flutter_speed_mps"), "flutter speed (m/s)");
         assert_eq!(column_label("delay_s"), "delay (s)");
         assert_eq!(column_label("gain_rad_per_m"), "gain (rad/m)");
+        assert_eq!(column_label("gain_rad_per_rad"), "gain (rad/rad)");
         assert_eq!(column_label("wind_mps"), "wind (m/s)");
         assert_eq!(column_label("model"), "model");
         assert!(is_phase("phase_trailing_deg") && !is_phase("delay_s"));
@@ -783,6 +837,26 @@ mod label_tests {
         let has = |label: &str| svg.lines().any(|l| l.trim() == label);
         assert!(has("50") && has("44"), "no linear labels: {svg}");
         assert!(has("1.0e-5"), "no decade label on the log panel");
+    }
+
+    /// Issue 22: legends sat on the data.
+    #[test]
+    fn the_legend_goes_to_the_corner_without_data() {
+        let busy_top: Vec<(i32, i32)> = (0..100).map(|i| (i * 10, 5)).collect();
+        assert!(matches!(
+            quietest_corner(&busy_top, 0..1000, 0..500),
+            SeriesLabelPosition::LowerRight
+        ));
+        let mut busy = busy_top;
+        busy.extend((0..60).map(|i| (600 + i * 5, 480)));
+        assert!(matches!(
+            quietest_corner(&busy, 0..1000, 0..500),
+            SeriesLabelPosition::LowerLeft
+        ));
+        assert!(matches!(
+            quietest_corner(&[], 0..1000, 0..500),
+            SeriesLabelPosition::UpperRight
+        ));
     }
 
     #[test]
