@@ -530,3 +530,35 @@ fn the_fast_replay_is_the_faithful_replay() {
         );
     }
 }
+
+/// The interrupt flag (Ctrl-C in the Python module) stops compare, diagnose and fit before
+/// their next replay, with `campaign::INTERRUPTED`.
+#[test]
+fn a_set_interrupt_flag_stops_compare_diagnose_and_fit() {
+    use std::sync::Arc;
+    use std::sync::atomic::AtomicBool;
+    let dir = tempfile::tempdir().unwrap();
+    let (manifest, _) = campaign(
+        dir.path(),
+        "WakeShadowing(strength: 0.4, reference_deg: 1.5)",
+        [ControlCase::None, ControlCase::Both(LAW)],
+        9,
+    );
+    let flag = Some(Arc::new(AtomicBool::new(true)));
+    let opts = DiagnoseOptions {
+        interrupt: flag.clone(),
+        ..Default::default()
+    };
+    let said = |e: anyhow::Error| format!("{e:#}");
+    let e = said(diagnose::diagnose(&manifest, &opts).unwrap_err());
+    assert!(e.ends_with(campaign::INTERRUPTED), "{e}");
+    let e =
+        said(diagnose::fit_campaign(&manifest, &["flap_inertia".into()], None, &opts).unwrap_err());
+    assert!(e.ends_with(campaign::INTERRUPTED), "{e}");
+    let copts = campaign::compare::CompareOptions {
+        interrupt: flag,
+        ..Default::default()
+    };
+    let e = said(campaign::compare::compare(&manifest, &copts).unwrap_err());
+    assert!(e.ends_with(campaign::INTERRUPTED), "{e}");
+}

@@ -441,6 +441,8 @@ pub struct CompareOptions {
     /// Also run the eigen analysis per control case (modal comparison and predicted
     /// flutter speed).
     pub eigen: bool,
+    /// Stop (with [`crate::INTERRUPTED`]) before the next replay once this is set.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Default for CompareOptions {
@@ -452,6 +454,7 @@ impl Default for CompareOptions {
             process: ProcessOptions::default(),
             progress: false,
             eigen: true,
+            interrupt: None,
         }
     }
 }
@@ -664,6 +667,7 @@ fn compare_run(
     run: &measurements::CampaignRun,
     opts: &CompareOptions,
 ) -> Result<(RunComparison, Scenario)> {
+    crate::check_interrupt(&opts.interrupt)?;
     let data = loaded.read(run, &opts.read).map_err(|e| anyhow!("{e}"))?;
     // Released runs start where their own lasers read (the manifest's `start`, default
     // `FromLasers`): a pull-up set by hand is millimetres off its nominal height.

@@ -4,6 +4,9 @@
 //! ([`diagnose`]) and parameter sweeps ([`sweep`]); [`residual`] is the one definition of a
 //! channel's residual, noise and noise ceiling they share.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
 pub mod compare;
 pub mod diagnose;
 pub mod identify;
@@ -11,3 +14,15 @@ pub mod report;
 pub mod residual;
 pub mod sweep;
 pub mod synth;
+
+/// The error text of work stopped by its interrupt flag (Ctrl-C in a notebook).
+pub const INTERRUPTED: &str = "interrupted";
+
+/// An error when `flag` is set: long work (compare's replays, every replay of diagnose and
+/// fit) looks at its flag before each simulation and stops there.
+pub fn check_interrupt(flag: &Option<Arc<AtomicBool>>) -> anyhow::Result<()> {
+    if flag.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
+        anyhow::bail!(INTERRUPTED);
+    }
+    Ok(())
+}

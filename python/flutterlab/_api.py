@@ -462,7 +462,8 @@ class Campaign:
 
     def diagnose(self, candidates: Optional[Sequence[str]] = None) -> Dict[str, Any]:
         """Rank candidate effects (``flutterlab diagnose --json``); ``candidates``: library
-        names (default: the library's continuous effects)."""
+        names (default: the library's continuous effects). Ctrl-C stops it before the next
+        replay and raises ``KeyboardInterrupt`` (so do ``compare`` and ``fit``)."""
         return _native.diagnose(self.path, list(candidates or []))
 
     def fit(self, effects: Sequence[str], out: Optional[PathLike] = None) -> Dict[str, Any]:

@@ -1,11 +1,28 @@
 //! Campaign workflows: the structures `flutterlab compare|diagnose|fit --json` print.
 
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{ScenarioError, convert, err};
+use crate::{ScenarioError, convert, err, interrupt};
+
+/// `work` without the GIL, stopped by Ctrl-C through `flag` (the `interrupt` option of
+/// compare, diagnose and fit): a KeyboardInterrupt raised meanwhile is raised again, in
+/// place of the work's own "interrupted" error.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    flag: &Arc<AtomicBool>,
+    work: impl FnOnce() -> anyhow::Result<T> + Send,
+) -> PyResult<T> {
+    let (result, signal) = interrupt::run(py, flag, work)?;
+    if let Some(e) = signal {
+        return Err(e);
+    }
+    result.map_err(|e| err(format!("{e:#}")))
+}
 
 fn load(path: &PathBuf) -> PyResult<measurements::LoadedCampaign> {
     measurements::LoadedCampaign::load(path).map_err(|e| ScenarioError::new_err(e.to_string()))
@@ -49,15 +66,15 @@ pub fn compare<'py>(
             "decimation must be at least 1",
         ));
     }
+    let flag = Arc::new(AtomicBool::new(false));
     let opts = campaign::compare::CompareOptions {
         decimation,
         eigen,
         progress: false,
+        interrupt: Some(flag.clone()),
         ..Default::default()
     };
-    let r = py
-        .detach(|| campaign::compare::compare(&path, &opts))
-        .map_err(|e| err(format!("{e:#}")))?;
+    let r = interruptible(py, &flag, || campaign::compare::compare(&path, &opts))?;
     convert::to_py(py, &r)
 }
 
@@ -71,7 +88,11 @@ pub fn diagnose<'py>(
     candidates: Vec<String>,
 ) -> PyResult<Bound<'py, PyAny>> {
     load(&path)?;
-    let mut opts = campaign::diagnose::DiagnoseOptions::default();
+    let flag = Arc::new(AtomicBool::new(false));
+    let mut opts = campaign::diagnose::DiagnoseOptions {
+        interrupt: Some(flag.clone()),
+        ..Default::default()
+    };
     if !candidates.is_empty() {
         opts.candidates = candidates
             .iter()
@@ -79,9 +100,7 @@ pub fn diagnose<'py>(
             .collect::<anyhow::Result<_>>()
             .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:#}")))?;
     }
-    let d = py
-        .detach(|| campaign::diagnose::diagnose(&path, &opts))
-        .map_err(|e| err(format!("{e:#}")))?;
+    let d = interruptible(py, &flag, || campaign::diagnose::diagnose(&path, &opts))?;
     convert::to_py(py, &d)
 }
 
@@ -99,12 +118,14 @@ pub fn fit<'py>(
         campaign::diagnose::library_effect(n)
             .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:#}")))?;
     }
-    let opts = campaign::diagnose::DiagnoseOptions::default();
-    let (o, d) = py
-        .detach(|| {
-            campaign::diagnose::fit_campaign(&path, &effects, out, &opts).map(|(o, d, _)| (o, d))
-        })
-        .map_err(|e| err(format!("{e:#}")))?;
+    let flag = Arc::new(AtomicBool::new(false));
+    let opts = campaign::diagnose::DiagnoseOptions {
+        interrupt: Some(flag.clone()),
+        ..Default::default()
+    };
+    let (o, d) = interruptible(py, &flag, || {
+        campaign::diagnose::fit_campaign(&path, &effects, out, &opts).map(|(o, d, _)| (o, d))
+    })?;
     let v = convert::to_py(py, &d)?;
     v.set_item("scenario", o.scenario.display().to_string())?;
     v.set_item("fitted_manifest", o.manifest.display().to_string())?;

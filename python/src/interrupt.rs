@@ -4,7 +4,8 @@
 //! waits for it and every [`POLL`] attaches to run Python's signal handlers
 //! (`PyErr_CheckSignals`). A KeyboardInterrupt (Ctrl-C in a terminal, "interrupt the
 //! kernel" in a notebook) sets the flag the work watches (the engine's interrupt flag, the
-//! sweep's); the work then ends at its next step and finalizes what it writes, and the
+//! sweep's, the `interrupt` option of compare, diagnose and fit); the work then ends at its
+//! next step (a replay, for the campaign workflows) and finalizes what it writes, and the
 //! caller re-raises the KeyboardInterrupt.
 
 use std::sync::Arc;

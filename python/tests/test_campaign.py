@@ -64,3 +64,17 @@ def test_read_rig_csv_and_its_repairs(tmp_path, root):
                           np.delete(t.lasers_mm, [9, 10], axis=0))
     with pytest.raises(flutterlab.ScenarioError):
         flutterlab.read_rig_csv(f, max_gap_samples=1)
+
+
+def test_ctrl_c_stops_diagnose(root):
+    import _thread
+    import threading
+    import time
+
+    camp = flutterlab.Campaign.load(root / "campaigns" / "example" / "campaign.ron")
+    timer = threading.Timer(0.3, _thread.interrupt_main)
+    t0 = time.perf_counter()
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        camp.diagnose()
+    assert time.perf_counter() - t0 < 30.0

@@ -154,6 +154,8 @@ pub struct Evaluator {
     simulations: Arc<AtomicUsize>,
     /// A progress bar ticked by every simulation.
     pub progress: Option<ProgressBar>,
+    /// Replays stop with [`crate::INTERRUPTED`] once this is set.
+    pub interrupt: Option<Arc<std::sync::atomic::AtomicBool>>,
     /// N / n_eff of the nominal baseline's residual, set once by the calibration
     /// ([`Self::fit_priors`]).
     pub prior_weight: std::sync::OnceLock<f64>,
@@ -361,6 +363,7 @@ impl Evaluator {
             drift,
             simulations: Arc::new(AtomicUsize::new(0)),
             progress: None,
+            interrupt: None,
             prior_weight: std::sync::OnceLock::new(),
         })
     }
@@ -440,6 +443,7 @@ impl Evaluator {
     /// the data.
     pub fn model_series(&self, i: usize, model: &Model) -> Result<Vec<Vec<f64>>> {
         let r = &self.runs[i];
+        crate::check_interrupt(&self.interrupt)?;
         let s = self.scenario_with(i, model)?;
         let out = replay(&s, self.options.fast_replay, &self.process)
             .with_context(|| format!("run `{}`", r.id))?;

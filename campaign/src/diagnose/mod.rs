@@ -114,6 +114,8 @@ pub struct DiagnoseOptions {
     pub process: ProcessOptions,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// Stop (with [`crate::INTERRUPTED`]) before the next replay once this is set.
+    pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Default for DiagnoseOptions {
@@ -140,6 +142,7 @@ impl Default for DiagnoseOptions {
             read: ReadOptions::default(),
             process: ProcessOptions::default(),
             progress: false,
+            interrupt: None,
         }
     }
 }
@@ -1305,14 +1308,24 @@ fn nuisance_confounding(m: &ModelScore) -> Vec<String> {
 /// Diagnoses the campaign `manifest` (module documentation).
 pub fn diagnose(manifest: &Path, opts: &DiagnoseOptions) -> Result<Diagnosis> {
     let t0 = Instant::now();
-    let mut ev = Evaluator::load(manifest, &opts.read, &opts.process, &opts.eval)?;
-    let pb = opts.progress.then(progress_bar);
-    ev.progress = pb.clone();
+    let (ev, pb) = load_evaluator(manifest, opts)?;
     let d = diagnose_loaded(&ev, manifest, opts, t0);
     if let Some(pb) = pb {
         pb.finish_and_clear();
     }
     d
+}
+
+/// The campaign loaded for `opts`: its progress spinner (when asked) and interrupt flag on.
+fn load_evaluator(
+    manifest: &Path,
+    opts: &DiagnoseOptions,
+) -> Result<(Evaluator, Option<ProgressBar>)> {
+    let mut ev = Evaluator::load(manifest, &opts.read, &opts.process, &opts.eval)?;
+    let pb = opts.progress.then(progress_bar);
+    ev.progress = pb.clone();
+    ev.interrupt = opts.interrupt.clone();
+    Ok((ev, pb))
 }
 
 /// A spinner on stderr: the stage, elapsed time and simulations so far.
@@ -1896,9 +1909,7 @@ pub fn cli_diagnose(manifest: &Path, candidates: &[String], out: &CliOutputs) ->
             .collect::<Result<_>>()?;
     }
     let t0 = Instant::now();
-    let mut ev = Evaluator::load(manifest, &opts.read, &opts.process, &opts.eval)?;
-    let pb = opts.progress.then(progress_bar);
-    ev.progress = pb.clone();
+    let (ev, pb) = load_evaluator(manifest, &opts)?;
     let d = diagnose_loaded(&ev, manifest, &opts, t0);
     if let Some(pb) = pb {
         pb.finish_and_clear();
@@ -1940,9 +1951,7 @@ pub fn fit_campaign(
         .iter()
         .map(|n| library_effect(n))
         .collect::<Result<_>>()?;
-    let mut ev = Evaluator::load(manifest, &opts.read, &opts.process, &opts.eval)?;
-    let pb = opts.progress.then(progress_bar);
-    ev.progress = pb.clone();
+    let (ev, pb) = load_evaluator(manifest, opts)?;
     let mut scen_paths: Vec<PathBuf> = ev
         .campaign
         .runs()
