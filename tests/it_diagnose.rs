@@ -372,17 +372,24 @@ fn a_hidden_effect_outside_the_library_is_unexplained_and_located() {
     assert!(loc.channels[0].share > 0.0 && loc.bands[0].share > 0.0);
 }
 
+/// The imperfect campaign with hidden wake shadowing (cases I and IV, seed 9) that `fit`
+/// and the interrupt test use.
+fn wake_campaign(dir: &Path) -> PathBuf {
+    campaign(
+        dir,
+        "WakeShadowing(strength: 0.4, reference_deg: 1.5)",
+        [ControlCase::None, ControlCase::Both(LAW)],
+        9,
+    )
+    .0
+}
+
 /// `fit` writes the extended scenario and a manifest pointing at it; `compare` on that
 /// manifest shows the error fallen to the noise ceiling.
 #[test]
 fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
     let dir = tempfile::tempdir().unwrap();
-    let (manifest, _) = campaign(
-        dir.path(),
-        "WakeShadowing(strength: 0.4, reference_deg: 1.5)",
-        [ControlCase::None, ControlCase::Both(LAW)],
-        9,
-    );
+    let manifest = wake_campaign(dir.path());
     let (out, d, ev) = diagnose::fit_campaign(
         &manifest,
         &["wake_shadowing".to_string()],
@@ -538,12 +545,7 @@ fn a_set_interrupt_flag_stops_compare_diagnose_and_fit() {
     use std::sync::Arc;
     use std::sync::atomic::AtomicBool;
     let dir = tempfile::tempdir().unwrap();
-    let (manifest, _) = campaign(
-        dir.path(),
-        "WakeShadowing(strength: 0.4, reference_deg: 1.5)",
-        [ControlCase::None, ControlCase::Both(LAW)],
-        9,
-    );
+    let manifest = wake_campaign(dir.path());
     let flag = Some(Arc::new(AtomicBool::new(true)));
     let opts = DiagnoseOptions {
         interrupt: flag.clone(),
