@@ -1047,6 +1047,18 @@ pub fn profile_ticks(
 mod tests {
     use super::*;
 
+    /// The quadratic model's promise: for cost c + 2gᵀδ + δᵀGδ (normal equations G = JᵀJ,
+    /// g = Jᵀr) the undamped step δ = −G⁻¹g lowers it by gᵀG⁻¹g; a coordinate outside the
+    /// free set does not move.
+    #[test]
+    fn the_gauss_newton_promise_is_the_quadratic_models_decrease() {
+        let gm = DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 8.0]);
+        let g = DVector::from_vec(vec![2.0, 4.0]);
+        assert!((gauss_newton_decrease(&gm, &g, &[0, 1]) - 4.0).abs() < 1e-12);
+        assert!((gauss_newton_decrease(&gm, &g, &[1]) - 2.0).abs() < 1e-12);
+        assert_eq!(gauss_newton_decrease(&gm, &g, &[]), 0.0);
+    }
+
     fn param(value: f64) -> FittedParam {
         FittedParam {
             name: "x".into(),
