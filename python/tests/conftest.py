@@ -33,6 +33,30 @@ def root():
     return ROOT
 
 
+@pytest.fixture
+def ctrl_c():
+    """Ctrl-C as a terminal delivers it, `ctrl_c(after_s)`: `_thread.interrupt_main` from a
+    timer. Python's own SIGINT handler is installed for the test: a process started in the
+    background (`cmd &` in a script) inherits SIGINT ignored, and then `interrupt_main` does
+    nothing."""
+    import _thread
+    import signal
+    import threading
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    timers = []
+
+    def arm(after_s):
+        t = threading.Timer(after_s, _thread.interrupt_main)
+        timers.append(t)
+        t.start()
+
+    yield arm
+    for t in timers:
+        t.cancel()
+    signal.signal(signal.SIGINT, previous)
+
+
 @pytest.fixture(scope="session")
 def cli():
     """Run the CLI: cli(args..., check=True) -> CompletedProcess (text)."""

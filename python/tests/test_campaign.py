@@ -66,15 +66,12 @@ def test_read_rig_csv_and_its_repairs(tmp_path, root):
         flutterlab.read_rig_csv(f, max_gap_samples=1)
 
 
-def test_ctrl_c_stops_diagnose(root):
-    import _thread
-    import threading
+def test_ctrl_c_stops_diagnose(root, ctrl_c):
     import time
 
     camp = flutterlab.Campaign.load(root / "campaigns" / "example" / "campaign.ron")
-    timer = threading.Timer(0.3, _thread.interrupt_main)
     t0 = time.perf_counter()
-    timer.start()
+    ctrl_c(0.3)
     with pytest.raises(KeyboardInterrupt):
         camp.diagnose()
     assert time.perf_counter() - t0 < 30.0

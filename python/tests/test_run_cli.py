@@ -100,16 +100,13 @@ def test_rrd_needs_the_rerun_build(root, tmp_path):
             sc.run(duration_s=0.2, rrd=tmp_path / "x.rrd")
 
 
-def test_ctrl_c_stops_a_long_run_cleanly(root, tmp_path):
-    import _thread
-    import threading
+def test_ctrl_c_stops_a_long_run_cleanly(root, tmp_path, ctrl_c):
     import time
 
     sc = flutterlab.Scenario.load(root / "scenarios" / "smartbridge_ch10.ron")
     path = tmp_path / "long.mcap"
-    timer = threading.Timer(0.5, _thread.interrupt_main)
     t0 = time.perf_counter()
-    timer.start()
+    ctrl_c(0.5)
     with pytest.raises(KeyboardInterrupt):
         sc.run(duration_s=3600.0, record=path)
     assert time.perf_counter() - t0 < 30.0
