@@ -15,6 +15,9 @@ pub const CHANNELS: [&str; 11] = [
     "flap_t3", "flap_t4",
 ];
 
+/// Index of the first flap channel in [`CHANNELS`] (h, α, β come first).
+pub const FIRST_FLAP_CHANNEL: usize = 3;
+
 /// The unit of each entry of [`CHANNELS`] as stored in the report.
 pub const CHANNEL_UNITS: [&str; 11] = [
     "m", "rad", "rad", "rad", "rad", "rad", "rad", "rad", "rad", "rad", "rad",
@@ -108,6 +111,15 @@ pub struct RunComparison {
     pub modes: Vec<ModeEstimate>,
     /// Measured and model series for plots, decimated.
     pub series: RunSeries,
+}
+
+impl RunComparison {
+    /// Whether the report and its `.rrd` draw channel `k` (`name`, [`CHANNELS`] order): the
+    /// deck's three channels always, a flap channel only when it carries signal (a fixed
+    /// flap's encoder noise, autoscaled, looks like motion).
+    pub fn draws_channel(&self, k: usize, name: &str) -> bool {
+        k < FIRST_FLAP_CHANNEL || self.channels.iter().any(|c| c.name == name && c.has_signal)
+    }
 }
 
 /// Measured and model series of one run, decimated for plots.

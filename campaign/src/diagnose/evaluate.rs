@@ -41,12 +41,9 @@ use scenarios::schema::{ActuatorsConfig, Scenario};
 use sim_core::IntegratorConfig;
 
 use super::nuisance::{self, Prior};
-use crate::compare::{CHANNELS, Thresholds, case_label};
+use crate::compare::{CHANNELS, FIRST_FLAP_CHANNEL, Thresholds, case_label};
 use crate::residual::{ChannelResidual, channel_residual};
 use crate::synth::channels_of;
-
-/// Index of the first flap channel in [`CHANNELS`] (h, α, β come first).
-pub const FIRST_FLAP_CHANNEL: usize = 3;
 
 /// How residuals are formed.
 #[derive(Debug, Clone, PartialEq)]

@@ -530,7 +530,7 @@ pub fn locate(ev: &Evaluator, res: &[Vec<f64>]) -> Location {
         for (c, &k) in r.channels.iter().enumerate() {
             let xc = &x[c * r.n..(c + 1) * r.n];
             let sc: f64 = xc.iter().map(|v| v * v).sum();
-            let dof = if k < evaluate::FIRST_FLAP_CHANNEL {
+            let dof = if k < crate::compare::FIRST_FLAP_CHANNEL {
                 ev.options.drift_degree.map_or(0, |d| d + 1)
             } else {
                 0

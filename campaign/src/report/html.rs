@@ -402,15 +402,14 @@ fn runs(h: &mut String, r: &CompareReport) -> Result<()> {
         let mut quiet = Vec::new();
         h.push_str("<div class=\"plots\">\n");
         for (k, name) in r.channels.iter().enumerate() {
-            let ch = run.channels.iter().find(|c| &c.name == name);
             let (Some(meas), Some(model)) = (s.measured.get(k), s.model.get(k)) else {
                 continue;
             };
-            // The deck's three DOF always; a flap only when it moves.
-            if k >= 3 && !ch.is_some_and(|c| c.has_signal) {
+            if !run.draws_channel(k, name) {
                 quiet.push(channel_label(name));
                 continue;
             }
+            let ch = run.channels.iter().find(|c| &c.name == name);
             let (u, f) = unit_of(r, k);
             let meas: Vec<f64> = meas.iter().map(|v| v * f).collect();
             let model: Vec<f64> = model.iter().map(|v| v * f).collect();

@@ -83,9 +83,8 @@ type ScaledChannel = (String, String, Vec<f64>, Vec<f64>);
 /// Write the report's measured and model series to an `.rrd` file: per run
 /// `runs/<id>/measured/<channel>` and `runs/<id>/model/<channel>` in display units
 /// ([`display_unit`]), on the `time` timeline (see [`viewer::overlay`]), with a layout of one
-/// tab per run when `blueprint` is set. As in the HTML report, the deck's three channels are
-/// always drawn and a flap channel only when it carries signal: a fixed flap's encoder noise,
-/// autoscaled, filled a view with what looked like motion.
+/// tab per run when `blueprint` is set; the channels the HTML report draws
+/// ([`crate::compare::RunComparison::draws_channel`]).
 #[cfg(feature = "viewer")]
 pub fn write_rrd(report: &CompareReport, path: &Path, blueprint: bool) -> Result<()> {
     let mut scaled: Vec<Vec<ScaledChannel>> = Vec::new();
@@ -99,7 +98,7 @@ pub fn write_rrd(report: &CompareReport, path: &Path, blueprint: bool) -> Result
                     reason: format!("no measured/model series for channel {name}"),
                 });
             };
-            if k >= 3 && !run.channels.iter().any(|c| &c.name == name && c.has_signal) {
+            if !run.draws_channel(k, name) {
                 continue;
             }
             let unit = report
