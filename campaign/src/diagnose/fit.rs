@@ -387,8 +387,7 @@ fn free_set(layout: &Layout, p: &[f64], gm: &DMatrix<f64>, g: &DVector<f64>) -> 
 /// The decrease of the cost that the undamped Gauss–Newton step on the free set promises:
 /// gᵀ G⁻¹ g (the quadratic model's minimum below the current cost).
 fn gauss_newton_decrease(gm: &DMatrix<f64>, g: &DVector<f64>, free: &[usize]) -> f64 {
-    let d = damped_step(gm, g, free, 0.0);
-    -d.iter().zip(g.iter()).map(|(a, b)| a * b).sum::<f64>()
+    -dot(&damped_step(gm, g, free, 0.0), g.as_slice())
 }
 
 /// Solve (G + λ diag G) δ = −g on the free set (δ = 0 elsewhere).
