@@ -709,7 +709,7 @@ fn compare_run(
                 &yd[k][..n],
                 &ym[k][off..off + n],
                 dt,
-                (k < 3).then_some(flap_inputs.as_slice()),
+                (k < FIRST_FLAP_CHANNEL).then_some(flap_inputs.as_slice()),
                 &opts.thresholds,
             )
         })

@@ -14,7 +14,7 @@ use std::path::Path;
 
 use super::plots::{self, HeatMap, Spread, VgMode};
 use super::{ReportError, Result, display_unit};
-use crate::compare::{CompareReport, RunComparison, channel_label};
+use crate::compare::{CompareReport, FIRST_FLAP_CHANNEL, RunComparison, channel_label};
 
 /// Escape text for HTML content and attribute values.
 pub fn escape(s: &str) -> String {
@@ -498,7 +498,7 @@ fn spectra(h: &mut String, r: &CompareReport) -> Result<()> {
             }
         );
         for (k, c) in run.channels.iter().enumerate() {
-            if k >= 3 && !c.flagged {
+            if k >= FIRST_FLAP_CHANNEL && !c.flagged {
                 continue;
             }
             let idx = channel_index(r, &c.name).unwrap_or(k);
