@@ -16,8 +16,9 @@ use std::time::Duration;
 use campaign::diagnose::{DiagnoseOptions, diagnose};
 use campaign::synth::{NoiseConfig, RunGroup, SynthOptions, SynthSpec, synth};
 use criterion::{Criterion, criterion_group, criterion_main};
-use measurements::{CaseInput, CaseLaw, ControlCase};
+use measurements::ControlCase;
 use plant::release::{Corner, Release};
+use smartbridge::{DelayedLaw, LawInput};
 
 fn imperfect_truth() -> Vec<String> {
     let mut s = plant::IdentifiedStructure {
@@ -56,8 +57,8 @@ fn add_laser_bias_and_drift(manifest: &Path) {
 }
 
 fn campaign(dir: &Path) -> std::path::PathBuf {
-    let law = CaseLaw {
-        input: CaseInput::Pitch,
+    let law = DelayedLaw {
+        input: LawInput::Pitch,
         gain: 1.2,
         delay_s: 0.135,
     };

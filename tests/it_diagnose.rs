@@ -19,11 +19,12 @@ use std::path::{Path, PathBuf};
 
 use campaign::diagnose::{self, DiagnoseOptions, Diagnosis, Verdict};
 use campaign::synth::{NoiseConfig, RunGroup, SynthOptions, SynthSpec, Truth, synth};
-use measurements::{CaseInput, CaseLaw, ControlCase};
+use measurements::ControlCase;
 use plant::release::Release;
+use smartbridge::{DelayedLaw, LawInput};
 
-const LAW: CaseLaw = CaseLaw {
-    input: CaseInput::Pitch,
+const LAW: DelayedLaw = DelayedLaw {
+    input: LawInput::Pitch,
     gain: 1.2,
     delay_s: 0.135,
 };

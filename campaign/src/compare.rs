@@ -410,13 +410,14 @@ use std::path::{Path, PathBuf};
 
 use analysis::sysid::{self, median, rms};
 use anyhow::{Context, Result, anyhow};
-use measurements::campaign::{CaseInput, ControlCase};
+use measurements::campaign::ControlCase;
 use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
 use plant::model::{
     AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, N_DECK_STATES, SectionWinds,
 };
 use rayon::prelude::*;
 use scenarios::schema::Scenario;
+use smartbridge::LawInput;
 
 use crate::synth::channels_of;
 use rig::flutter_analysis::{self, FlutterMethod};
@@ -488,10 +489,11 @@ pub fn progress_bar(len: usize, what: &str, show: bool) -> indicatif::ProgressBa
 
 /// The control case as a short label.
 pub fn case_label(c: &ControlCase) -> String {
-    let law = |edge: &str, l: &measurements::campaign::CaseLaw| {
+    let law = |edge: &str, l: &smartbridge::DelayedLaw| {
         let input = match l.input {
-            CaseInput::Pitch => "pitch",
-            CaseInput::Heave => "heave",
+            LawInput::Pitch => "pitch",
+            LawInput::Heave => "heave",
+            LawInput::LocalHeave => "local-heave",
         };
         format!("{edge} {input} g={} d={}s", l.gain, l.delay_s)
     };

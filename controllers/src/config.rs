@@ -16,33 +16,12 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use smartbridge::LawInput;
+
 use crate::interface::{N_FLAPS, N_SECTIONS, SOFTWARE_LIMIT_DEG};
 
-/// Which deck signal drives an amplitude-gain / phase-shift law (the x(t) of Eq 13.1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub enum ControlInput {
-    /// Deck pitch α from the lasers (Eq 10.1, 13.1 with x = α). Gain unit: rad/rad.
-    Pitch,
-    /// Deck heave h from the lasers, the same for all sections (synchronized law, Eq 13.1
-    /// with x = h). Gain unit: rad/m.
-    Heave,
-    /// Each section's local heave h_j (decentralized law, Eq 13.2). Gain unit: rad/m.
-    LocalHeave,
-}
-
-impl ControlInput {
-    /// The gain unit this input needs.
-    pub fn gain_unit(self) -> &'static str {
-        match self {
-            ControlInput::Pitch => "RadPerRad",
-            ControlInput::Heave | ControlInput::LocalHeave => "RadPerM",
-        }
-    }
-}
-
 /// The sense in which a heave law reads its input (the x(t) of Eq 13.1 / 13.2 for
-/// [`ControlInput::Heave`] and [`ControlInput::LocalHeave`]).
+/// [`LawInput::Heave`] and [`LawInput::LocalHeave`]).
 ///
 /// flutterlab's heave h is positive **down** (docs/conventions.md). `Down` feeds the law h
 /// itself; `Up` feeds it −h, the heave of a board that counts it positive up. The seed's
@@ -257,7 +236,7 @@ pub struct FixedConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AmplitudePhaseConfig {
-    pub input: ControlInput,
+    pub input: LawInput,
     /// Law of the leading flaps; `None` holds them at 0° (case III of ch. 10).
     pub leading: Option<EdgeLaw>,
     /// Law of the trailing flaps; `None` holds them at 0° (case II of ch. 10).
@@ -309,7 +288,7 @@ fn finite(v: f64) -> bool {
 }
 
 impl EdgeLaw {
-    fn check(&self, input: ControlInput) -> Vec<ConfigIssue> {
+    fn check(&self, input: LawInput) -> Vec<ConfigIssue> {
         let mut out = Vec::new();
         if self.gain.unit() != input.gain_unit() {
             out.push(ConfigIssue::new(
@@ -317,9 +296,9 @@ impl EdgeLaw {
                 format!(
                     "{} input needs a gain in {}, found {}",
                     match input {
-                        ControlInput::Pitch => "pitch",
-                        ControlInput::Heave => "heave",
-                        ControlInput::LocalHeave => "local-heave",
+                        LawInput::Pitch => "pitch",
+                        LawInput::Heave => "heave",
+                        LawInput::LocalHeave => "local-heave",
                     },
                     input.gain_unit(),
                     self.gain.unit()
@@ -387,7 +366,7 @@ impl ControllerConfig {
                 if let Err(e) = c.sections.resolve() {
                     out.push(ConfigIssue::new("sections", e));
                 }
-                if c.input == ControlInput::Pitch && c.heave_positive != HeaveSense::Down {
+                if c.input == LawInput::Pitch && c.heave_positive != HeaveSense::Down {
                     out.push(ConfigIssue::new(
                         "heave_positive",
                         "applies to heave inputs (Heave, LocalHeave) only; pitch input needs Down",

@@ -2,7 +2,7 @@
 
 use crate::ControlError;
 use crate::config::{
-    AmplitudePhaseConfig, ControlInput, ControllerConfig, FixedConfig, HeaveSense, TriggerConfig,
+    AmplitudePhaseConfig, ControllerConfig, FixedConfig, HeaveSense, LawInput, TriggerConfig,
 };
 use crate::interface::{
     BoardInputs, ControlEvent, Controller, ControllerState, DelayLineState, Edge, FlapSetpoints,
@@ -140,12 +140,12 @@ struct FlapLaw {
 }
 
 /// α_{x,j}(t_k) = A_{x,j} · x_j(t_{k−n_x}), clamped to ±limit, for each flap (edge x,
-/// section j); x_j is α, h or h_j by [`ControlInput`], the heaves times the law's
+/// section j); x_j is α, h or h_j by [`LawInput`], the heaves times the law's
 /// [`crate::config::HeaveSense`] sign (−1 when read positive up). Flaps without a law are
 /// held at 0.
 #[derive(Clone, Debug)]
 pub struct AmplitudePhase {
-    input: ControlInput,
+    input: LawInput,
     /// Factor on the heave inputs: [`crate::config::HeaveSense::sign`] (1 for pitch input).
     heave_sign: f64,
     flaps: [Option<FlapLaw>; N_FLAPS],
@@ -178,13 +178,11 @@ impl AmplitudePhase {
         }
         let up = cfg.heave_positive == HeaveSense::Up;
         let name = match (cfg.input, up) {
-            (ControlInput::Pitch, _) => "amplitude-phase (pitch input)",
-            (ControlInput::Heave, false) => "amplitude-phase (heave input)",
-            (ControlInput::Heave, true) => "amplitude-phase (heave input, positive up)",
-            (ControlInput::LocalHeave, false) => {
-                "decentralized amplitude-phase (local heave input)"
-            }
-            (ControlInput::LocalHeave, true) => {
+            (LawInput::Pitch, _) => "amplitude-phase (pitch input)",
+            (LawInput::Heave, false) => "amplitude-phase (heave input)",
+            (LawInput::Heave, true) => "amplitude-phase (heave input, positive up)",
+            (LawInput::LocalHeave, false) => "decentralized amplitude-phase (local heave input)",
+            (LawInput::LocalHeave, true) => {
                 "decentralized amplitude-phase (local heave input, positive up)"
             }
         };
@@ -206,12 +204,12 @@ impl AmplitudePhase {
 }
 
 /// The deck signal x(t) that flap `index` follows, with the law's heave sign applied.
-fn law_input(input: ControlInput, heave_sign: f64, inp: &BoardInputs, index: usize) -> f64 {
+fn law_input(input: LawInput, heave_sign: f64, inp: &BoardInputs, index: usize) -> f64 {
     let (_, section) = flap_of_index(index);
     match input {
-        ControlInput::Pitch => inp.alpha_rad,
-        ControlInput::Heave => heave_sign * inp.h_m,
-        ControlInput::LocalHeave => heave_sign * inp.local_heave_m[section],
+        LawInput::Pitch => inp.alpha_rad,
+        LawInput::Heave => heave_sign * inp.h_m,
+        LawInput::LocalHeave => heave_sign * inp.local_heave_m[section],
     }
 }
 

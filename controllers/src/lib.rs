@@ -28,8 +28,8 @@ pub mod plugin;
 pub mod presets;
 
 pub use config::{
-    AmplitudePhaseConfig, ConfigIssue, ControlInput, ControllerConfig, EdgeLaw, FixedConfig, Gain,
-    HeaveSense, Sections, Timing, TriggerConfig, parse_section_notation,
+    AmplitudePhaseConfig, ConfigIssue, ControllerConfig, EdgeLaw, FixedConfig, Gain, HeaveSense,
+    LawInput, Sections, Timing, TriggerConfig, parse_section_notation,
 };
 pub use interface::{
     BoardInputs, ControlEvent, Controller, Edge, FLAP_CHANNELS, FlapSetpoints, N_FLAPS, N_LASERS,

@@ -1,7 +1,7 @@
 //! The seed's control configurations as ready-made [`ControllerConfig`]s.
 
 use crate::config::{
-    AmplitudePhaseConfig, ControlInput, ControllerConfig, EdgeLaw, FixedConfig, Gain, HeaveSense,
+    AmplitudePhaseConfig, ControllerConfig, EdgeLaw, FixedConfig, Gain, HeaveSense, LawInput,
     Sections, Timing, TriggerConfig,
 };
 use crate::interface::SOFTWARE_LIMIT_DEG;
@@ -57,7 +57,7 @@ pub const T14_3_PHASE_OMEGA_RAD_S: f64 = 10.94;
 pub const T14_3_HEAVE_POSITIVE: HeaveSense = HeaveSense::Up;
 
 fn amp(
-    input: ControlInput,
+    input: LawInput,
     heave_positive: HeaveSense,
     leading: Option<EdgeLaw>,
     trailing: Option<EdgeLaw>,
@@ -85,7 +85,7 @@ pub fn ch10_case(edges: Edges) -> ControllerConfig {
         },
     };
     let (l, t) = edges.pick(law, law);
-    amp(ControlInput::Pitch, HeaveSense::Down, l, t, Sections::All)
+    amp(LawInput::Pitch, HeaveSense::Down, l, t, Sections::All)
 }
 
 /// Table 14.2: pitch input, A = 2, φ_l = 65°, φ_t = 222° at 12.95 rad/s, started when any
@@ -102,13 +102,7 @@ pub fn table_14_2(edges: Edges) -> ControllerConfig {
     ControllerConfig::Triggered(TriggerConfig {
         threshold_mm: TRIGGER_MM,
         run_inner_before_trigger: true,
-        inner: Box::new(amp(
-            ControlInput::Pitch,
-            HeaveSense::Down,
-            l,
-            t,
-            Sections::All,
-        )),
+        inner: Box::new(amp(LawInput::Pitch, HeaveSense::Down, l, t, Sections::All)),
     })
 }
 
@@ -121,9 +115,9 @@ pub fn table_14_3(decentralized: bool, sections: Sections) -> ControllerConfig {
         timing: Timing::Delay { delay_s },
     };
     let input = if decentralized {
-        ControlInput::LocalHeave
+        LawInput::LocalHeave
     } else {
-        ControlInput::Heave
+        LawInput::Heave
     };
     amp(
         input,

@@ -12,7 +12,7 @@ fn pitch_law(gain: f64, delay_s: f64, edges: (bool, bool)) -> ControllerConfig {
         timing: Timing::Delay { delay_s },
     };
     ControllerConfig::AmplitudePhase(AmplitudePhaseConfig {
-        input: ControlInput::Pitch,
+        input: LawInput::Pitch,
         leading: edges.0.then_some(law),
         trailing: edges.1.then_some(law),
         sections: Sections::All,

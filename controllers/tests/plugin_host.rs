@@ -9,8 +9,8 @@ use std::sync::OnceLock;
 
 use controllers::plugin::{PluginConfig, PluginError, load_library};
 use controllers::{
-    AmplitudePhaseConfig, BoardInputs, ControlError, ControlInput, Controller, ControllerConfig,
-    EdgeLaw, Gain, Sections, Timing,
+    AmplitudePhaseConfig, BoardInputs, ControlError, Controller, ControllerConfig, EdgeLaw, Gain,
+    LawInput, Sections, Timing,
 };
 use flutterlab_plugin_abi as abi;
 
@@ -126,7 +126,7 @@ fn local_heave_builtin(gl: f64, gt: f64, dl: f64, dt: f64) -> Box<dyn Controller
         timing: Timing::Delay { delay_s: d },
     };
     ControllerConfig::AmplitudePhase(AmplitudePhaseConfig {
-        input: ControlInput::LocalHeave,
+        input: LawInput::LocalHeave,
         leading: Some(law(gl, dl)),
         trailing: Some(law(gt, dt)),
         sections: Sections::All,
@@ -414,7 +414,7 @@ fn c_plugin_matches_the_builtin_pitch_law() {
         timing: Timing::Delay { delay_s: 0.135 },
     };
     let mut r = ControllerConfig::AmplitudePhase(AmplitudePhaseConfig {
-        input: ControlInput::Pitch,
+        input: LawInput::Pitch,
         leading: Some(law),
         trailing: Some(law),
         sections: Sections::All,

@@ -10,17 +10,7 @@
 
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
-
-/// What the flaps follow.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum FlapInput {
-    /// The deck pitch α (the seed's Eq 9.17): α_x = A_x e^{−iφ_x} α.
-    #[default]
-    Pitch,
-    /// The deck heave made non-dimensional by the width: α_x = A_x e^{−iφ_x} h / B
-    /// (h in m, B in m, α_x in rad).
-    Heave,
-}
+pub use smartbridge::LawInput;
 
 /// The phase shift of one flap law.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -35,7 +25,7 @@ pub enum Phase {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlapLaw {
-    /// Amplitude gain A, rad of flap per rad of pitch (or per unit h/B).
+    /// Amplitude gain A: rad of flap per rad of pitch, or per m of heave.
     pub gain: f64,
     /// Phase lag, as a fixed angle or a delay.
     pub phase: Phase,
@@ -66,7 +56,7 @@ impl FlapLaw {
 #[serde(deny_unknown_fields)]
 pub struct ControlLaw {
     #[serde(default)]
-    pub input: FlapInput,
+    pub input: LawInput,
     #[serde(default)]
     pub leading: Option<FlapLaw>,
     #[serde(default)]
@@ -77,7 +67,7 @@ impl ControlLaw {
     /// Pitch input, the same law on the flaps selected by `leading` and `trailing`.
     pub fn pitch(law: FlapLaw, leading: bool, trailing: bool) -> Self {
         Self {
-            input: FlapInput::Pitch,
+            input: LawInput::Pitch,
             leading: leading.then_some(law),
             trailing: trailing.then_some(law),
         }
@@ -89,14 +79,15 @@ impl ControlLaw {
     }
 
     /// Flap participation matrix T (rows α_t, α_l; columns h [m], α [rad]) at the
-    /// oscillation frequency `omega_rad_s`: [α_t, α_l]ᵀ = T [h, α]ᵀ. `width_m` is B.
-    pub fn participation(&self, omega_rad_s: f64, width_m: f64) -> [[Complex64; 2]; 2] {
+    /// oscillation frequency `omega_rad_s`: [α_t, α_l]ᵀ = T [h, α]ᵀ.
+    pub fn participation(&self, omega_rad_s: f64) -> [[Complex64; 2]; 2] {
         let zero = Complex64::new(0.0, 0.0);
         let f = |l: Option<FlapLaw>| l.map_or(zero, |l| l.factor(omega_rad_s));
         let (gt, gl) = (f(self.trailing), f(self.leading));
         match self.input {
-            FlapInput::Pitch => [[zero, gt], [zero, gl]],
-            FlapInput::Heave => [[gt / width_m, zero], [gl / width_m, zero]],
+            LawInput::Pitch => [[zero, gt], [zero, gl]],
+            // A 2-D section has no roll: a local heave is the heave.
+            LawInput::Heave | LawInput::LocalHeave => [[gt, zero], [gl, zero]],
         }
     }
 }

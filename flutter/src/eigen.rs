@@ -28,6 +28,7 @@ use num_complex::Complex64;
 use plant::{AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, SectionWinds};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use smartbridge::{DelayedLaw, LawInput};
 
 /// Errors of the eigenvalue analysis.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -108,39 +109,16 @@ impl Default for ActuatorLag {
     }
 }
 
-/// The deck signal x(t) a law feeds back (Eq 10.1, 13.1, 13.2).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum LawInput {
-    /// Deck pitch α; gain in rad of flap per rad.
-    Pitch,
-    /// Deck heave h (the same for all sections); gain in rad of flap per m.
-    Heave,
-    /// Each section's local heave h_j = h + y_j β (decentralized, Eq 13.2); gain in rad/m.
-    LocalHeave,
-}
-
-/// The law of one edge: α_x(t) = A · x(t − τ).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct EdgeLaw {
-    pub input: LawInput,
-    /// Amplitude gain A: rad/rad for pitch input, rad/m for heave inputs. Signed: a negative
-    /// gain is a 180° phase shift at every frequency (including ω = 0, which no delay gives).
-    pub gain: f64,
-    /// Delay τ, s (phase φ = ω τ, Eq 10.2); 0 for none.
-    pub delay_s: f64,
-}
-
 /// Control law of the flaps: one optional law per edge, applied to every section.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FlapLaw {
     /// Leading (upwind) flaps.
     #[serde(default)]
-    pub leading: Option<EdgeLaw>,
+    pub leading: Option<DelayedLaw>,
     /// Trailing (downwind) flaps.
     #[serde(default)]
-    pub trailing: Option<EdgeLaw>,
+    pub trailing: Option<DelayedLaw>,
     /// Per-section factor on both gains (e.g. the seed's A6000: [1, 0, 0, 0]); `None`: all 1.
     #[serde(default)]
     pub section_factors: Option<Vec<f64>>,
@@ -149,15 +127,12 @@ pub struct FlapLaw {
 impl FlapLaw {
     /// The time-domain law of a frequency-domain [`crate::control::ControlLaw`] whose phases
     /// are delays (a fixed phase at all frequencies has no finite-dimensional realization and
-    /// is refused). Its heave input is h/B: the gain becomes gain / B rad/m.
-    pub fn from_control(
-        law: &crate::control::ControlLaw,
-        width_m: f64,
-    ) -> Result<Self, EigenError> {
-        use crate::control::{FlapInput, Phase};
+    /// is refused).
+    pub fn from_control(law: &crate::control::ControlLaw) -> Result<Self, EigenError> {
+        use crate::control::Phase;
         let edge = |l: Option<crate::control::FlapLaw>,
                     name: &str|
-         -> Result<Option<EdgeLaw>, EigenError> {
+         -> Result<Option<DelayedLaw>, EigenError> {
             let Some(l) = l else { return Ok(None) };
             let delay_s = match l.phase {
                 Phase::DelayS(t) => t,
@@ -169,13 +144,9 @@ impl FlapLaw {
                     ));
                 }
             };
-            let (input, gain) = match law.input {
-                FlapInput::Pitch => (LawInput::Pitch, l.gain),
-                FlapInput::Heave => (LawInput::Heave, l.gain / width_m),
-            };
-            Ok(Some(EdgeLaw {
-                input,
-                gain,
+            Ok(Some(DelayedLaw {
+                input: law.input,
+                gain: l.gain,
                 delay_s,
             }))
         };
@@ -450,7 +421,7 @@ pub const REAL_ROOT_TOL_RAD_S: f64 = 1e-6;
 struct Flap {
     section: usize,
     leading: bool,
-    law: EdgeLaw,
+    law: DelayedLaw,
     gain: f64,
     delay: Siso,
 }

@@ -16,7 +16,7 @@ pub mod theodorsen;
 
 use serde::Serialize;
 
-pub use control::{ControlLaw, FlapInput, FlapLaw, Phase};
+pub use control::{ControlLaw, FlapLaw, LawInput, Phase};
 pub use theodorsen::{Crossing, StructureModel, TheodorsenConfig, TheodorsenMethod};
 
 /// Which method produced a result.

@@ -193,7 +193,7 @@ impl<'a> TheodorsenMethod<'a> {
     fn participation(&self, omega_rad_s: f64) -> [[Complex64; 2]; 2] {
         self.control
             .map_or([[Complex64::new(0.0, 0.0); 2]; 2], |c| {
-                c.participation(omega_rad_s, self.config.width_m)
+                c.participation(omega_rad_s)
             })
     }
 

@@ -5,13 +5,14 @@ use aero_rfa::flat_plate::FlatPlate;
 use aero_rfa::rfa::{RfaFitOptions, RogerRfa, fit_set};
 use flutter::control::{ControlLaw, FlapLaw as FreqLaw, Phase};
 use flutter::eigen::{
-    ActuatorLag, EdgeLaw, EigenAnalysis, EigenConfig, FlapLaw, InstabilityKind, LawInput, Sweep,
-    pade_coefficients, pade_delay,
+    ActuatorLag, EigenAnalysis, EigenConfig, FlapLaw, InstabilityKind, Sweep, pade_coefficients,
+    pade_delay,
 };
 use flutter::theodorsen::{StructureModel, TheodorsenMethod};
 use num_complex::Complex64;
 use plant::structure::IdentifiedStructure;
 use plant::{AeroParams, AeroelasticDeck, DofLocks, smartbridge_sections};
+use smartbridge::{DelayedLaw, LawInput};
 
 /// Jones' poles of Eq 9.4 in the semi-chord reduced frequency, times 2 for K = Bω/U
 /// (`aero_rfa::theodorsen` evaluates C at k = K/2 by default). The RFA test in aero-rfa
@@ -249,7 +250,7 @@ fn delayed_pitch_law_matches_theodorsen() {
         );
         let (ut, wt) = theodorsen_speed(Some(law));
         let cfg = EigenConfig {
-            law: Some(FlapLaw::from_control(&law, 0.74).unwrap()),
+            law: Some(FlapLaw::from_control(&law).unwrap()),
             ..EigenConfig::default()
         };
         let an = EigenAnalysis::new(&d, cfg).unwrap();
@@ -292,7 +293,7 @@ fn strong_in_phase_flap_law_diverges() {
     let mut found = None;
     'search: for trailing in [true, false] {
         for gain in [2.0, 5.0, 10.0, 20.0, 40.0] {
-            let e = EdgeLaw {
+            let e = DelayedLaw {
                 input: LawInput::Pitch,
                 gain,
                 delay_s: 0.0,
@@ -375,7 +376,7 @@ fn config_checks_and_serde() {
         true,
         false,
     );
-    assert!(FlapLaw::from_control(&law, 0.74).is_err());
+    assert!(FlapLaw::from_control(&law).is_err());
 }
 
 /// The V–g sweep solves its speeds in parallel: the result is the same, bit for bit, on one

@@ -5,7 +5,7 @@ mod common;
 use aero_rfa::derivatives::DerivativeSet;
 use aero_rfa::flat_plate::FlatPlate;
 use common::*;
-use flutter::{ControlLaw, FlapInput, FlapLaw, Phase, TheodorsenConfig, TheodorsenMethod};
+use flutter::{ControlLaw, FlapLaw, LawInput, Phase, TheodorsenConfig, TheodorsenMethod};
 use num_complex::Complex64;
 
 #[test]
@@ -152,10 +152,11 @@ fn heave_input_with_the_equivalent_law_gives_the_same_flutter_point() {
     let ratio = m.mode_shape(kf, wf / 10.94, wf);
     let g = law.factor(wf) / ratio;
     let heave = ControlLaw {
-        input: FlapInput::Heave,
+        input: LawInput::Heave,
         leading: None,
         trailing: Some(FlapLaw {
-            gain: g.norm(),
+            // mode_shape is h/(B α): the law's gain is per m of heave
+            gain: g.norm() / m.config.width_m,
             phase: Phase::PhaseDeg(-g.arg().to_degrees()),
         }),
     };

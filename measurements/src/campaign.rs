@@ -10,11 +10,12 @@
 
 use std::path::{Path, PathBuf};
 
-use controllers::{AmplitudePhaseConfig, ControlInput, ControllerConfig, EdgeLaw, Gain, Timing};
+use controllers::{AmplitudePhaseConfig, ControllerConfig, EdgeLaw, Gain, Timing};
 use plant::release::{PreRelease, Release};
 use scenarios::schema::Scenario;
 use scenarios::{FieldIssue, Issues, Override, Validate};
 use serde::{Deserialize, Serialize};
+use smartbridge::DelayedLaw;
 
 use crate::error::{MeasurementError, Result};
 use crate::measurement::{Measurement, ReadOptions};
@@ -129,45 +130,25 @@ pub enum ControlCase {
     /// All flaps fixed at 0° (case I).
     None,
     /// Leading-edge flaps follow the law, trailing at 0° (case II).
-    Leading(CaseLaw),
+    Leading(DelayedLaw),
     /// Trailing-edge flaps follow the law, leading at 0° (case III).
-    Trailing(CaseLaw),
+    Trailing(DelayedLaw),
     /// Both edges follow the same law (case IV).
-    Both(CaseLaw),
-}
-
-/// Which deck signal drives the flaps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub enum CaseInput {
-    /// Deck pitch (gain in rad of flap per rad of pitch).
-    Pitch,
-    /// Deck heave (gain in rad of flap per metre of heave).
-    Heave,
-}
-
-/// The amplitude-gain / time-delay law of Eq 10.1: flap(t) = gain · input(t − delay_s).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CaseLaw {
-    /// The input signal.
-    pub input: CaseInput,
-    /// Amplitude gain A: rad/rad (pitch input) or rad/m (heave input).
-    pub gain: f64,
-    /// Time delay τ, s (≥ 0).
-    pub delay_s: f64,
+    Both(DelayedLaw),
 }
 
 impl ControlCase {
     /// The controller this case sets, `None` for [`ControlCase::Scenario`]. The law is the
     /// amplitude-phase controller the ch. 10 scenarios use (all sections, the default ±30°
-    /// limit); `Leading(CaseLaw { input: Pitch, gain: 1.2, delay_s: 0.135 })` is exactly
+    /// limit); `Leading(DelayedLaw { input: Pitch, gain: 1.2, delay_s: 0.135 })` is exactly
     /// `controllers::presets::ch10_case(Edges::Leading)`.
     pub fn controller(&self) -> Option<ControllerConfig> {
-        let amp = |law: &CaseLaw, leading: bool, trailing: bool| {
-            let (input, gain) = match law.input {
-                CaseInput::Pitch => (ControlInput::Pitch, Gain::RadPerRad(law.gain)),
-                CaseInput::Heave => (ControlInput::Heave, Gain::RadPerM(law.gain)),
+        let amp = |law: &DelayedLaw, leading: bool, trailing: bool| {
+            let input = law.input;
+            let gain = if input.is_heave() {
+                Gain::RadPerM(law.gain)
+            } else {
+                Gain::RadPerRad(law.gain)
             };
             let edge = EdgeLaw {
                 gain,

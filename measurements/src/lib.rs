@@ -15,9 +15,7 @@ pub mod rig_csv;
 
 use std::path::Path;
 
-pub use campaign::{
-    Campaign, CampaignRun, CaseInput, CaseLaw, ControlCase, LoadedCampaign, RunDefaults, StartState,
-};
+pub use campaign::{Campaign, CampaignRun, ControlCase, LoadedCampaign, RunDefaults, StartState};
 pub use error::{MeasurementError, Result};
 pub use measurement::{Gap, Measurement, ReadOptions, Repairs};
 pub use process::{BiasMode, ProcessOptions, Processed, process};

@@ -8,16 +8,15 @@
 
 use aero_rfa::tabulated::DerivativeName;
 use anyhow::{Context, Result, anyhow, bail};
-use controllers::config::{ControlInput, ControllerConfig};
-use flutter::eigen::{
-    ActuatorLag, EdgeLaw, EigenAnalysis, EigenConfig, FlapLaw, LawInput, Sweep, VgResult,
-};
+use controllers::config::ControllerConfig;
+use flutter::eigen::{ActuatorLag, EigenAnalysis, EigenConfig, FlapLaw, Sweep, VgResult};
 use flutter::selberg::{SelbergForm, selberg};
-use flutter::{ControlLaw, FlapInput, Phase, StructureModel, TheodorsenConfig, TheodorsenMethod};
+use flutter::{ControlLaw, Phase, StructureModel, TheodorsenConfig, TheodorsenMethod};
 use plant::FlapInertia;
 use rayon::prelude::*;
 use scenarios::schema::Scenario;
 use serde::Serialize;
+use smartbridge::{DelayedLaw, LawInput};
 
 use crate::build;
 
@@ -136,7 +135,7 @@ pub fn parse_drop(names: &[String]) -> Result<Vec<DerivativeName>> {
 
 /// The control law of the scenario, if any, as (input, leading, trailing, section factors).
 struct Law {
-    input: ControlInput,
+    input: LawInput,
     leading: Option<(f64, f64)>,
     trailing: Option<(f64, f64)>,
     sections: [f64; 4],
@@ -294,26 +293,16 @@ pub fn analyze_with(
                             "the flap law differs between sections; Theodorsen's 2-D method uses the span-weighted mean gain factor {mean_factor:.3}"
                         ));
                     }
-                    let input = match l.input {
-                        ControlInput::Pitch => FlapInput::Pitch,
-                        ControlInput::Heave => FlapInput::Heave,
-                        ControlInput::LocalHeave => {
-                            notes.push(
-                                "local-heave input is treated as heave in the 2-D method (no roll)"
-                                    .into(),
-                            );
-                            FlapInput::Heave
-                        }
-                    };
-                    // Heave gains are rad per m in the controller; the 2-D law takes h/B.
-                    let scale = if input == FlapInput::Heave {
-                        width
-                    } else {
-                        1.0
-                    };
+                    if l.input == LawInput::LocalHeave {
+                        notes.push(
+                            "local-heave input is treated as heave in the 2-D method (no roll)"
+                                .into(),
+                        );
+                    }
+                    let input = l.input;
                     let mk = |e: Option<(f64, f64)>| {
                         e.map(|(g, tau)| flutter::FlapLaw {
-                            gain: g * mean_factor * scale,
+                            gain: g * mean_factor,
                             phase: Phase::DelayS(tau),
                         })
                     };
@@ -510,13 +499,9 @@ pub fn modes_at(s: &Scenario, speed_mps: f64, drop: &[String]) -> Result<Vec<Mod
 /// The eigen configuration of a scenario's law (ideal actuators, Padé delays).
 fn eigen_config(law: &Option<Law>) -> EigenConfig {
     let flap_law = law.as_ref().map(|l| {
-        let input = match l.input {
-            ControlInput::Pitch => LawInput::Pitch,
-            ControlInput::Heave => LawInput::Heave,
-            ControlInput::LocalHeave => LawInput::LocalHeave,
-        };
+        let input = l.input;
         let mk = |e: Option<(f64, f64)>| {
-            e.map(|(gain, delay_s)| EdgeLaw {
+            e.map(|(gain, delay_s)| DelayedLaw {
                 input,
                 gain,
                 delay_s,

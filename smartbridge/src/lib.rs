@@ -1,6 +1,7 @@
 //! smartbridge: the vocabulary of the SmartBridge rig that every crate shares — how many
 //! sections, flaps and lasers it has, which edge a flap is on, where a flap sits in the
-//! eight-element arrays, and what the flaps are called. One definition of each; the crates
+//! eight-element arrays, what the flaps are called, and the amplitude-gain / time-delay
+//! flap law (its input and its parameters). One definition of each; the crates
 //! that need them (controllers, flutter, measurements, recorder, viewer, plant, rig) use
 //! these.
 //!
@@ -74,6 +75,51 @@ pub const FLAP_NAMES: [&str; N_FLAPS] = ["l1", "l2", "l3", "l4", "t1", "t2", "t3
 pub const FLAP_CHANNELS: [&str; N_FLAPS] = [
     "flap_l1", "flap_l2", "flap_l3", "flap_l4", "flap_t1", "flap_t2", "flap_t3", "flap_t4",
 ];
+
+/// Which deck signal drives an amplitude-gain / time-delay flap law: the x(t) of Eq 10.1,
+/// 13.1 and 13.2. Scenario files, campaign manifests and the flutter solvers all spell it
+/// this way (`Pitch`, `Heave`, `LocalHeave`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum LawInput {
+    /// Deck pitch α from the lasers (Eq 10.1, 13.1 with x = α). Gain unit: rad/rad.
+    #[default]
+    Pitch,
+    /// Deck heave h from the lasers, the same for all sections (synchronized law, Eq 13.1
+    /// with x = h). Gain unit: rad/m.
+    Heave,
+    /// Each section's local heave h_j = h + y_j β (decentralized law, Eq 13.2). Gain unit:
+    /// rad/m.
+    LocalHeave,
+}
+
+impl LawInput {
+    /// The scenario schema's name of the gain unit this input needs (`controllers::Gain`).
+    pub fn gain_unit(self) -> &'static str {
+        match self {
+            LawInput::Pitch => "RadPerRad",
+            LawInput::Heave | LawInput::LocalHeave => "RadPerM",
+        }
+    }
+
+    /// True for the two heave inputs.
+    pub fn is_heave(self) -> bool {
+        matches!(self, LawInput::Heave | LawInput::LocalHeave)
+    }
+}
+
+/// The amplitude-gain / time-delay flap law of Eq 10.1: flap(t) = gain · input(t − delay_s),
+/// flap in rad. A campaign case's law, and one edge's law in the eigen solver.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DelayedLaw {
+    /// The input signal.
+    pub input: LawInput,
+    /// Amplitude gain A: rad/rad (pitch input) or rad/m (heave inputs). Signed: a negative
+    /// gain is a 180° phase shift at every frequency (including ω = 0, which no delay gives).
+    pub gain: f64,
+    /// Time delay τ, s (≥ 0; the phase lag at ω is ω τ, Eq 10.2).
+    pub delay_s: f64,
+}
 
 #[cfg(test)]
 mod tests {

@@ -4,8 +4,9 @@ use std::path::{Path, PathBuf};
 
 use controllers::presets::{Edges, ch10_case};
 use measurements::campaign::{self, Campaign, CampaignRun, LoadedCampaign, RunDefaults};
-use measurements::{CaseInput, CaseLaw, ControlCase, ReadOptions};
+use measurements::{ControlCase, ReadOptions};
 use plant::release::{Edge, Release};
+use smartbridge::{DelayedLaw, LawInput};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -64,9 +65,24 @@ fn the_example_campaign_loads_and_its_scenarios_build() {
 }
 
 #[test]
+fn a_local_heave_case_is_the_decentralized_law_in_rad_per_m() {
+    // A manifest's case law takes the same inputs as a scenario's controller (one LawInput).
+    let law: DelayedLaw = ron::from_str("(input: LocalHeave, gain: 6.0, delay_s: 0.03)").unwrap();
+    let Some(controllers::ControllerConfig::AmplitudePhase(c)) =
+        ControlCase::Both(law).controller()
+    else {
+        panic!("not an amplitude-phase law")
+    };
+    assert_eq!(c.input, LawInput::LocalHeave);
+    let edge = c.leading.unwrap();
+    assert_eq!(edge.gain, controllers::Gain::RadPerM(6.0));
+    assert_eq!(c.trailing, Some(edge));
+}
+
+#[test]
 fn the_leading_case_is_the_ch10_preset() {
-    let law = CaseLaw {
-        input: CaseInput::Pitch,
+    let law = DelayedLaw {
+        input: LawInput::Pitch,
         gain: 1.2,
         delay_s: 0.135,
     };
@@ -194,8 +210,8 @@ fn write_then_load_round_trips() {
             data: "v5.csv".into(),
             scenario: PathBuf::new(),
             wind_mps: 5.0,
-            control: ControlCase::Both(CaseLaw {
-                input: CaseInput::Heave,
+            control: ControlCase::Both(DelayedLaw {
+                input: LawInput::Heave,
                 gain: 6.0,
                 delay_s: 0.03,
             }),
