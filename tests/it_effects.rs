@@ -227,7 +227,8 @@ fn aero_stiffness_scale_one_restores_dropped_h4_a4() {
     let (d_red, _) = rig::build::deck(&reduced).unwrap();
     let (d_res, _) = rig::build::deck(&restored).unwrap();
     let (rf, rr, rs) = (&d_full.rfas()[0], &d_red.rfas()[0], &d_res.rfas()[0]);
-    let h_col = |r: &aero_rfa::rfa::RogerRfa| [r.a0[0][0], r.a0[1][0], r.a1[0][0], r.a2[0][0]];
+    let h_col =
+        |r: &aero_rfa::rfa::RogerRfa| [r.a0()[0][0], r.a0()[1][0], r.a1()[0][0], r.a2()[0][0]];
     let diff = h_col(rf)
         .iter()
         .zip(h_col(rr))
@@ -236,7 +237,7 @@ fn aero_stiffness_scale_one_restores_dropped_h4_a4() {
     assert!(diff > 1e-3, "H4/A4 matter: {diff}");
     let mats = |r: &aero_rfa::rfa::RogerRfa| {
         let mut v = Vec::new();
-        for m in [&r.a0, &r.a1, &r.a2].into_iter().chain(r.lags.iter()) {
+        for m in [r.a0(), r.a1(), r.a2()].into_iter().chain(r.lags().iter()) {
             v.extend(m.iter().flatten().copied());
         }
         v

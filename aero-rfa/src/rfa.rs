@@ -25,19 +25,107 @@ use serde::{Deserialize, Serialize};
 pub type Coeff = [[f64; N_MOTION]; 2];
 
 /// A Roger approximation: poles γ_j (dimensionless, in units of K) and coefficient matrices.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Built by [`RogerRfa::new`] (which checks the poles) or by a fit ([`fit_roger`]); read by
+/// its accessors.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RogerRfa {
     /// Lag poles γ_j > 0 in reduced-frequency units (K = Bω/U).
-    pub poles: Vec<f64>,
+    poles: Vec<f64>,
     /// A0 (stiffness), A1 (damping), A2 (apparent mass).
-    pub a0: Coeff,
-    pub a1: Coeff,
-    pub a2: Coeff,
+    a0: Coeff,
+    a1: Coeff,
+    a2: Coeff,
     /// One matrix per pole.
-    pub lags: Vec<Coeff>,
+    lags: Vec<Coeff>,
 }
 
 impl RogerRfa {
+    /// An approximation from its poles and matrices: A0 (stiffness), A1 (damping), A2
+    /// (apparent mass) and one lag matrix per pole. Every pole must be finite and > 0.
+    pub fn new(
+        poles: Vec<f64>,
+        a0: Coeff,
+        a1: Coeff,
+        a2: Coeff,
+        lags: Vec<Coeff>,
+    ) -> Result<Self, RfaError> {
+        if let Some((index, &value)) = poles
+            .iter()
+            .enumerate()
+            .find(|(_, g)| !(g.is_finite() && **g > 0.0))
+        {
+            return Err(RfaError::BadPole { index, value });
+        }
+        if lags.len() != poles.len() {
+            return Err(RfaError::LagCount {
+                lags: lags.len(),
+                poles: poles.len(),
+            });
+        }
+        Ok(Self {
+            poles,
+            a0,
+            a1,
+            a2,
+            lags,
+        })
+    }
+
+    /// The lag poles γ_j (> 0, units of K).
+    pub fn poles(&self) -> &[f64] {
+        &self.poles
+    }
+
+    /// A0, the quasi-static stiffness.
+    pub fn a0(&self) -> &Coeff {
+        &self.a0
+    }
+
+    /// A1, the quasi-static damping.
+    pub fn a1(&self) -> &Coeff {
+        &self.a1
+    }
+
+    /// A2, the apparent mass (the one term that does not vanish with U).
+    pub fn a2(&self) -> &Coeff {
+        &self.a2
+    }
+
+    /// The lag matrices A_{3+j}, one per pole.
+    pub fn lags(&self) -> &[Coeff] {
+        &self.lags
+    }
+
+    /// self += scale · d, element by element. `d` must have the same poles.
+    pub fn add_scaled(&mut self, d: &RogerRfa, scale: f64) -> Result<(), RfaError> {
+        if d.poles != self.poles {
+            return Err(RfaError::PoleMismatch);
+        }
+        let dst = [&mut self.a0, &mut self.a1, &mut self.a2]
+            .into_iter()
+            .chain(self.lags.iter_mut());
+        let src = [&d.a0, &d.a1, &d.a2].into_iter().chain(d.lags.iter());
+        for (m, dm) in dst.zip(src) {
+            for (row, drow) in m.iter_mut().zip(dm) {
+                for (v, dv) in row.iter_mut().zip(drow) {
+                    *v += scale * dv;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Scale the lift row of every matrix by `lift` and the moment row by `moment`.
+    pub fn scale_rows(&mut self, lift: f64, moment: f64) {
+        let mats = [&mut self.a0, &mut self.a1, &mut self.a2]
+            .into_iter()
+            .chain(self.lags.iter_mut());
+        for m in mats {
+            m[0].iter_mut().for_each(|v| *v *= lift);
+            m[1].iter_mut().for_each(|v| *v *= moment);
+        }
+    }
+
     /// The time-domain realization with the fewest lag states the lag matrices allow.
     pub fn realize(&self) -> LagRealization {
         LagRealization::new(self)
@@ -308,6 +396,10 @@ pub enum RfaError {
     BadGrid(String),
     #[error("pole {index} is {value} (poles must be finite and > 0)")]
     BadPole { index: usize, value: f64 },
+    #[error("{lags} lag matrices for {poles} poles (one per pole)")]
+    LagCount { lags: usize, poles: usize },
+    #[error("the two approximations have different poles")]
+    PoleMismatch,
     #[error("{rows} real equations cannot determine {unknowns} coefficients per element")]
     TooFewPoints { rows: usize, unknowns: usize },
     #[error("the least-squares problem could not be solved: {0}")]
@@ -754,6 +846,36 @@ mod tests {
             a2: coeff(2),
             lags: (0..np).map(lag).collect(),
         }
+    }
+
+    /// `add_scaled` adds Q's of the same poles and refuses others; `scale_rows` scales Q's
+    /// lift and moment rows.
+    #[test]
+    fn add_scaled_and_scale_rows_act_on_q() {
+        let (a, b) = (roger(2, 2), roger(2, 1));
+        let mut sum = a.clone();
+        sum.add_scaled(&b, 0.5).unwrap();
+        let mut rows = a.clone();
+        rows.scale_rows(2.0, -3.0);
+        for k in [0.1, 0.7, 3.0] {
+            let (qa, qb, qs, qr) = (
+                a.evaluate(k),
+                b.evaluate(k),
+                sum.evaluate(k),
+                rows.evaluate(k),
+            );
+            for c in 0..N_MOTION {
+                for r in 0..2 {
+                    assert!((qs[r][c] - (qa[r][c] + 0.5 * qb[r][c])).norm() < 1e-12);
+                }
+                assert!((qr[0][c] - 2.0 * qa[0][c]).norm() < 1e-12);
+                assert!((qr[1][c] + 3.0 * qa[1][c]).norm() < 1e-12);
+            }
+        }
+        assert!(matches!(
+            sum.add_scaled(&roger(3, 1), 1.0),
+            Err(RfaError::PoleMismatch)
+        ));
     }
 
     /// The rank is the largest of the lag matrices': rank-one matrices (also with a zero

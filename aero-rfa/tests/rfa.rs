@@ -257,19 +257,19 @@ fn exact_fit(arg: CirculationArgument) {
     assert!(rep.worst_max_rel() < 1e-10, "worst {}", rep.worst_max_rel());
     // −2π p C = −2π p + 2π Σ a_j p²/(p+γ_j) = −2π p + 2π Σ a_j (p − γ_j p/(p+γ_j)).
     let tol = 1e-8;
-    assert!(rfa.a0[0][0].abs() < tol);
+    assert!(rfa.a0()[0][0].abs() < tol);
     assert!(
-        (rfa.a1[0][0] - (-2.0 * PI * (1.0 - 0.165 - 0.335))).abs() < tol,
+        (rfa.a1()[0][0] - (-2.0 * PI * (1.0 - 0.165 - 0.335))).abs() < tol,
         "{}",
-        rfa.a1[0][0]
+        rfa.a1()[0][0]
     );
-    assert!((rfa.a2[0][0] - (-PI / 2.0)).abs() < tol);
+    assert!((rfa.a2()[0][0] - (-PI / 2.0)).abs() < tol);
     for j in 0..2 {
         let want = -2.0 * PI * JONES_AMPS[j] * poles[j];
         assert!(
-            (rfa.lags[j][0][0] - want).abs() < tol,
+            (rfa.lags()[j][0][0] - want).abs() < tol,
             "lag {j}: {} vs {want}",
-            rfa.lags[j][0][0]
+            rfa.lags()[j][0][0]
         );
     }
     // The circulatory moment is the circulatory lift times the arm to the quarter chord
@@ -277,7 +277,7 @@ fn exact_fit(arg: CirculationArgument) {
     let real = rfa.realize();
     assert_eq!((real.rank(), real.n_lag_states()), (1, 2));
     // Q_Lα = −2π C − (π/2) p − (π/2) p C: A0 = −2π.
-    assert!((rfa.a0[0][1] + 2.0 * PI).abs() < tol);
+    assert!((rfa.a0()[0][1] + 2.0 * PI).abs() < tol);
     // The fit also holds outside the fitting range.
     for k in [0.005, 8.0] {
         let q = aero_rfa::derivatives::transfer_matrix(&fp.at(k), k);
@@ -303,7 +303,7 @@ fn rfa_pole_search_recovers_jones_poles() {
         PoleSearch::default(),
     )
     .unwrap();
-    let mut p = rfa.poles.clone();
+    let mut p = rfa.poles().to_vec();
     p.sort_by(f64::total_cmp);
     for (a, b) in p.iter().zip(&jones) {
         assert!((a - b).abs() < 1e-4 * b, "poles {p:?} vs Jones {jones:?}");
@@ -326,10 +326,10 @@ fn rfa_flat_plate_fitted_poles_within_two_percent() {
         let worst = rep.worst_max_rel();
         eprintln!(
             "poles {:?}: worst max {worst:.2e}, worst rms {:.2e}",
-            rfa.poles,
+            rfa.poles(),
             rep.worst_rms_rel()
         );
-        assert!(worst < 0.02, "poles {:?}: worst {worst}", rfa.poles);
+        assert!(worst < 0.02, "poles {:?}: worst {worst}", rfa.poles());
         // Check the report against an independent evaluation on a finer grid inside the range.
         let fine = RfaData::sample(&fp, &RfaFitOptions::for_u_red(2.0, 60.0, 331)).unwrap();
         let rep_fine = aero_rfa::rfa::FitReport::compare(&rfa, &fine);
@@ -401,7 +401,7 @@ fn rfa_realization_reproduces_harmonic_forces() {
         let fd = fp.at(k);
         let w = k * u / b;
         let period = 2.0 * PI / w;
-        let slowest = rfa.poles.iter().cloned().fold(f64::INFINITY, f64::min) * u / b;
+        let slowest = rfa.poles().iter().cloned().fold(f64::INFINITY, f64::min) * u / b;
         let t_settle = 25.0 / slowest; // e^-25 of the slowest lag transient
         let steps_per_period = 400usize;
         let dt = period / steps_per_period as f64;
@@ -479,16 +479,17 @@ fn rfa_realization_reproduces_harmonic_forces() {
 /// lag states equals Re(Q q̂ e^{iωt}).
 #[test]
 fn rfa_evaluate_matches_steady_state_of_loads() {
-    let rfa = RogerRfa {
-        poles: vec![0.2, 1.3],
-        a0: [[1.0, -2.0, 0.5, 0.1], [0.3, 0.2, -0.4, 0.7]],
-        a1: [[-0.5, 0.4, 0.2, -0.1], [0.6, -0.3, 0.1, 0.2]],
-        a2: [[0.1, 0.0, -0.2, 0.3], [-0.2, 0.1, 0.4, -0.1]],
-        lags: vec![
+    let rfa = RogerRfa::new(
+        vec![0.2, 1.3],
+        [[1.0, -2.0, 0.5, 0.1], [0.3, 0.2, -0.4, 0.7]],
+        [[-0.5, 0.4, 0.2, -0.1], [0.6, -0.3, 0.1, 0.2]],
+        [[0.1, 0.0, -0.2, 0.3], [-0.2, 0.1, 0.4, -0.1]],
+        vec![
             [[0.3, -0.1, 0.2, 0.5], [0.1, 0.4, -0.3, 0.2]],
             [[-0.2, 0.6, 0.1, -0.4], [0.5, -0.2, 0.3, 0.1]],
         ],
-    };
+    )
+    .unwrap();
     let (u, b, k) = (12.0, 0.74, 0.8);
     let w = k * u / b;
     let qhat = [
@@ -509,7 +510,7 @@ fn rfa_evaluate_matches_steady_state_of_loads() {
         qq[i] = (qhat[i] * e).re;
         qd[i] = (qhat[i] * e * iw).re;
         qdd[i] = (qhat[i] * e * iw * iw).re;
-        for (j, g) in rfa.poles.iter().enumerate() {
+        for (j, g) in rfa.poles().iter().enumerate() {
             // Steady state of ẋ = q̇ − (U/B)γ x: x̂ = iω q̂ / (iω + (U/B)γ).
             lag[j * 4 + i] = (iw * qhat[i] * e / (iw + u / b * g)).re;
         }

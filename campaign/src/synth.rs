@@ -805,10 +805,10 @@ fn draw_rig(im: &Imperfections, seed: u64, model: &Scenario) -> Result<Option<Ri
         let (rfa, report) = aero
             .rfa()
             .context("imperfections.exact_theodorsen: fitting the RFA")?;
-        drawn.exact_rfa_poles = Some(rfa.poles.clone());
+        drawn.exact_rfa_poles = Some(rfa.poles().to_vec());
         drawn.exact_rfa_worst_max_rel = Some(report.worst_max_rel());
         exact_rfa = Some(aero_rfa::config::RfaConfig {
-            poles: aero_rfa::config::RfaPoles::Given(rfa.poles),
+            poles: aero_rfa::config::RfaPoles::Given(rfa.poles().to_vec()),
             ..aero.rfa
         });
     }

@@ -295,17 +295,7 @@ impl AeroelasticDeck {
                 reason: format!("{} RFAs for {} sections", rfa.len(), sections.len()),
             });
         }
-        for (j, r) in rfa.iter().enumerate() {
-            if r.lags.len() != r.poles.len() {
-                return Err(PlantError::Inconsistent {
-                    field: format!("rfa[{j}].lags"),
-                    reason: format!("{} lag matrices for {} poles", r.lags.len(), r.poles.len()),
-                });
-            }
-            for (p, g) in r.poles.iter().enumerate() {
-                positive(&format!("rfa[{j}].poles[{p}]"), *g)?;
-            }
-        }
+        // Each RogerRfa checked its poles and lag count when it was built (`RogerRfa::new`).
         let lags: Vec<LagRealization> = rfa.iter().map(RogerRfa::realize).collect();
         let mut lag_offsets = Vec::with_capacity(rfa.len());
         let mut n = N_DECK_STATES;
@@ -588,7 +578,7 @@ impl AeroelasticDeck {
                 // apparent-mass term, ½ρB³ A2 q̈ (lift), is independent of U; the others
                 // vanish as U → 0 (the lag states are frozen, and their loads carry q_d). Its
                 // deck columns are on the left-hand side (`Self::lhs`), its flap columns here.
-                let a2 = &self.rfa[j].a2;
+                let a2 = self.rfa[j].a2();
                 let (et, el) = if self.effects.is_some() {
                     (eta[n_sec + j], eta[j])
                 } else {
@@ -739,7 +729,7 @@ impl AeroelasticDeck {
 fn apparent_mass(sec: &Section, rfa: &RogerRfa, aero: &AeroParams) -> Matrix3<f64> {
     let (b, rho, y) = (aero.width_m, aero.air_density_kg_m3, sec.y_m);
     let kl = 0.5 * rho * b * b * sec.span_m;
-    let a2 = &rfa.a2;
+    let a2 = rfa.a2();
     let l_h = kl * a2[0][0];
     let l_a = kl * b * a2[0][1];
     let m_h = kl * b * a2[1][0];

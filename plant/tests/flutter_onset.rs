@@ -40,7 +40,7 @@ fn flat_plate_flutter_speed_matches_table_10_8() {
         PoleSearch::default(),
     )
     .unwrap();
-    eprintln!("poles {:?}, fit {:.1e}", rfa.poles, rep.worst_max_rel());
+    eprintln!("poles {:?}, fit {:.1e}", rfa.poles(), rep.worst_max_rel());
     assert!(
         rep.worst_max_rel() < 1e-3,
         "RFA fit {}",

@@ -5,6 +5,7 @@
 
 mod common;
 
+use aero_rfa::rfa::RogerRfa;
 use nalgebra::{Matrix3, Vector3};
 use plant::model::N_DECK_STATES;
 use plant::{
@@ -116,9 +117,9 @@ fn damping_dissipates_at_the_rate_of_c() {
 #[test]
 fn quasi_steady_loads_match_hand_sum() {
     let s = RigStructure::table_5_1().to_structure().unwrap();
-    let mut rfa = common::test_rfa();
-    rfa.a1 = [[0.0; 4]; 2];
-    rfa.a2 = [[0.0; 4]; 2];
+    let t = common::test_rfa();
+    let z = [[0.0; 4]; 2];
+    let rfa = RogerRfa::new(t.poles().to_vec(), *t.a0(), z, z, t.lags().to_vec()).unwrap();
     let deck = common::deck(s, None, &rfa, DofLocks::default());
     let n4 = deck.n_sections();
     let (u, rho, b) = (9.0, 1.3, 0.74);
@@ -129,7 +130,7 @@ fn quasi_steady_loads_match_hand_sum() {
     let real = rfa.realize();
     let four: Vec<Vec<f64>> = (0..n4)
         .map(|j| {
-            (0..4 * rfa.poles.len())
+            (0..4 * rfa.poles().len())
                 .map(|k| 0.001 * (k as f64 + 1.0) * (j as f64 - 1.3))
                 .collect()
         })
@@ -163,9 +164,9 @@ fn quasi_steady_loads_match_hand_sum() {
         let mut c = [0.0; 2];
         for r in 0..2 {
             for i in 0..4 {
-                c[r] += rfa.a0[r][i] * q[i]
-                    + rfa.lags[0][r][i] * lag[i]
-                    + rfa.lags[1][r][i] * lag[4 + i];
+                c[r] += rfa.a0()[r][i] * q[i]
+                    + rfa.lags()[0][r][i] * lag[i]
+                    + rfa.lags()[1][r][i] * lag[4 + i];
             }
         }
         let qd = 0.5 * rho * uj * uj;
@@ -186,7 +187,7 @@ fn quasi_steady_loads_match_hand_sum() {
     for j in 0..n4 {
         let r = deck.lag_range(j);
         for (k, i) in r.enumerate() {
-            let g = rfa.poles[k / real.rank()];
+            let g = rfa.poles()[k / real.rank()];
             let want = -(wind.speed_m_s[j] / b) * g * x[i];
             assert!((dx[i] - want).abs() < 1e-15, "lag {j}/{k}");
         }
@@ -543,12 +544,13 @@ fn rank_one_and_full_rank_realizations_give_the_same_motion() {
     let (rfa, _) = aero_rfa::AeroConfig::smartbridge_flat_plate()
         .rfa()
         .unwrap();
-    let mut full = rfa.clone();
-    let big = full.lags[0]
+    let mut lags = rfa.lags().to_vec();
+    let big = lags[0]
         .iter()
         .flatten()
         .fold(0.0_f64, |m, v| m.max(v.abs()));
-    full.lags[0][1][0] += 1e-12 * big;
+    lags[0][1][0] += 1e-12 * big;
+    let full = RogerRfa::new(rfa.poles().to_vec(), *rfa.a0(), *rfa.a1(), *rfa.a2(), lags).unwrap();
     assert_eq!((rfa.realize().rank(), full.realize().rank()), (1, 2));
     let s = RigStructure::table_5_1().to_structure().unwrap();
     let one = common::deck(s.clone(), None, &rfa, DofLocks::default());

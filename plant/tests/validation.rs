@@ -3,6 +3,7 @@
 
 mod common;
 
+use aero_rfa::rfa::{RfaError, RogerRfa};
 use plant::model::DeckConfig;
 use plant::{
     AeroParams, AeroelasticDeck, DofLocks, IdentifiedStructure, LaserArray, RigStructure,
@@ -89,17 +90,24 @@ fn section_and_model_errors_name_the_field() {
         build(smartbridge_sections(None), 3).unwrap_err().field(),
         "rfa"
     );
-    let mut bad_rfa = rfa.clone();
-    bad_rfa.poles[1] = -0.2;
-    let e = AeroelasticDeck::new(
-        s,
-        smartbridge_sections(None),
-        vec![bad_rfa; 4],
-        AeroParams::smartbridge(),
-        DofLocks::default(),
+    // A bad pole is refused where the RFA is built, so no deck can hold one.
+    let e = RogerRfa::new(
+        vec![rfa.poles()[0], -0.2],
+        *rfa.a0(),
+        *rfa.a1(),
+        *rfa.a2(),
+        rfa.lags().to_vec(),
     )
     .unwrap_err();
-    assert_eq!(e.field(), "rfa[0].poles[1]");
+    assert!(matches!(e, RfaError::BadPole { index: 1, .. }), "{e}");
+    let e = RogerRfa::new(
+        rfa.poles().to_vec(),
+        *rfa.a0(),
+        *rfa.a1(),
+        *rfa.a2(),
+        vec![],
+    );
+    assert!(matches!(e, Err(RfaError::LagCount { lags: 0, poles: 2 })));
     let mut bad = s;
     bad.mass_kg = 0.0;
     let e = AeroelasticDeck::new(

@@ -21,8 +21,9 @@ pub fn deck(s: &Scenario) -> Result<(AeroelasticDeck, FitReport)> {
     let (mut rfa, report) = s.aero.rfa().context("building the aerodynamics (aero)")?;
     for e in &s.effects {
         if let Effect::AeroStiffness { scale } = e {
-            let d = h4_a4_rfa(&s.aero, &rfa.poles)?;
-            add_scaled(&mut rfa, &d, *scale);
+            let d = h4_a4_rfa(&s.aero, rfa.poles())?;
+            rfa.add_scaled(&d, *scale)
+                .context("effects: aero_stiffness")?;
         }
     }
     let n = s.deck.sections.sections().len();
@@ -39,7 +40,7 @@ pub fn deck(s: &Scenario) -> Result<(AeroelasticDeck, FitReport)> {
                     truck.section
                 )
             })?;
-        scale_rows(&mut rfas[j], truck.lift_scale, truck.moment_scale);
+        rfas[j].scale_rows(truck.lift_scale, truck.moment_scale);
     }
     let external = plugin_effects(s)?;
     let deck = s
@@ -107,31 +108,6 @@ fn h4_a4_rfa(aero: &aero_rfa::AeroConfig, poles: &[f64]) -> Result<RogerRfa> {
     let data = RfaData::sample(&set, &opts).context("effects: aero_stiffness")?;
     let (d, _) = fit_roger(&data, poles, KWeighting::Uniform).context("effects: aero_stiffness")?;
     Ok(d)
-}
-
-/// rfa += scale · d, element by element (same poles).
-fn add_scaled(rfa: &mut RogerRfa, d: &RogerRfa, scale: f64) {
-    let dst = [&mut rfa.a0, &mut rfa.a1, &mut rfa.a2]
-        .into_iter()
-        .chain(rfa.lags.iter_mut());
-    let src = [&d.a0, &d.a1, &d.a2].into_iter().chain(d.lags.iter());
-    for (m, dm) in dst.zip(src) {
-        for (row, drow) in m.iter_mut().zip(dm) {
-            for (v, dv) in row.iter_mut().zip(drow) {
-                *v += scale * dv;
-            }
-        }
-    }
-}
-
-fn scale_rows(rfa: &mut RogerRfa, lift: f64, moment: f64) {
-    let mats = [&mut rfa.a0, &mut rfa.a1, &mut rfa.a2]
-        .into_iter()
-        .chain(rfa.lags.iter_mut());
-    for m in mats {
-        m[0].iter_mut().for_each(|v| *v *= lift);
-        m[1].iter_mut().for_each(|v| *v *= moment);
-    }
 }
 
 /// The initial state: the release's static deflection, or rest.

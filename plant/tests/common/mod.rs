@@ -6,16 +6,17 @@ use plant::{AeroParams, AeroelasticDeck, DeckStructure, DofLocks, FlapInputs, Se
 
 /// An RFA with made-up but non-trivial coefficients and two lag poles (tests only).
 pub fn test_rfa() -> RogerRfa {
-    RogerRfa {
-        poles: vec![0.3, 1.1],
-        a0: [[0.2, -6.0, -1.5, -0.7], [0.05, 1.4, 0.4, 0.15]],
-        a1: [[-6.0, -1.6, -0.9, -0.3], [1.5, -0.4, -0.2, 0.1]],
-        a2: [[-1.2, 0.05, -0.1, -0.04], [0.02, -0.08, 0.01, 0.02]],
-        lags: vec![
+    RogerRfa::new(
+        vec![0.3, 1.1],
+        [[0.2, -6.0, -1.5, -0.7], [0.05, 1.4, 0.4, 0.15]],
+        [[-6.0, -1.6, -0.9, -0.3], [1.5, -0.4, -0.2, 0.1]],
+        [[-1.2, 0.05, -0.1, -0.04], [0.02, -0.08, 0.01, 0.02]],
+        vec![
             [[0.4, -0.6, 0.2, 0.1], [-0.1, 0.2, -0.05, 0.03]],
             [[-0.3, 0.5, -0.1, 0.05], [0.08, -0.1, 0.04, -0.02]],
         ],
-    }
+    )
+    .unwrap()
 }
 
 /// [`test_rfa`] without its apparent-mass term (A2 = 0): in still air a deck with it has no
@@ -23,10 +24,15 @@ pub fn test_rfa() -> RogerRfa {
 /// so the structure's own closed forms (M, C, K alone) hold exactly. The lag states are
 /// still there (frozen in still air).
 pub fn test_rfa_without_apparent_mass() -> RogerRfa {
-    RogerRfa {
-        a2: [[0.0; 4]; 2],
-        ..test_rfa()
-    }
+    let t = test_rfa();
+    RogerRfa::new(
+        t.poles().to_vec(),
+        *t.a0(),
+        *t.a1(),
+        [[0.0; 4]; 2],
+        t.lags().to_vec(),
+    )
+    .unwrap()
 }
 
 /// An RFA with only an apparent-mass term on heave: A2[L][h] = a2_hh.
@@ -34,13 +40,7 @@ pub fn apparent_mass_rfa(a2_hh: f64) -> RogerRfa {
     let z = [[0.0; 4]; 2];
     let mut a2 = z;
     a2[0][0] = a2_hh;
-    RogerRfa {
-        poles: vec![],
-        a0: z,
-        a1: z,
-        a2,
-        lags: vec![],
-    }
+    RogerRfa::new(vec![], z, z, a2, vec![]).unwrap()
 }
 
 /// A SmartBridge deck (four sections) with `rfa` on every section.
