@@ -22,7 +22,7 @@ use scenarios::schema::Scenario;
 use sim_core::engine::{Engine, StopReason};
 use sim_core::schedule::IntegratorConfig;
 use sim_core::system::{Flow, Observer, View};
-use sim_core::wind::WindConfig;
+use tunnel::wind::WindConfig;
 
 use rig::build;
 use rig::{DeckPlant, RigParts};

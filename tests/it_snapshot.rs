@@ -11,7 +11,7 @@ use scenarios::schema::Scenario;
 use sim_core::engine::{Engine, StopReason};
 use sim_core::snapshot::{EngineSnapshot, Snapshot};
 use sim_core::system::{Flow, Observer, View};
-use sim_core::wind::TurbulenceConfig;
+use tunnel::wind::TurbulenceConfig;
 
 use rig::build;
 use rig::run::frame;

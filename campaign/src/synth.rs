@@ -901,9 +901,9 @@ fn imperfect(s: &mut Scenario, im: &Imperfections, p: &Planned, rig: &RigDraw) -
         let t = s
             .wind
             .turbulence
-            .get_or_insert(sim_core::wind::TurbulenceConfig {
+            .get_or_insert(tunnel::wind::TurbulenceConfig {
                 intensity: 0.0,
-                ..sim_core::wind::TurbulenceConfig::tunnel(0)
+                ..tunnel::wind::TurbulenceConfig::tunnel(0)
             });
         t.seed = imp.turbulence_seed;
         t.intensity = t.intensity.hypot(im.turbulence_intensity);

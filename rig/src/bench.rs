@@ -14,7 +14,7 @@ use serde::Serialize;
 use sim_core::IntegratorConfig;
 use sim_core::engine::{Engine, RunSummary, StopReason};
 use sim_core::system::Observer;
-use sim_core::wind::TurbulenceConfig;
+use tunnel::wind::TurbulenceConfig;
 
 use crate::build;
 use crate::parts::{DeckPlant, RigParts};

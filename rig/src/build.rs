@@ -10,9 +10,9 @@ use flap_actuator::{ActuatorBank, Edge, Member};
 use plant::effects::{Effect, ExternalEffect};
 use plant::model::AeroelasticDeck;
 use scenarios::schema::Scenario;
-use sim_core::safety::SafetySwitch;
-use sim_core::wind::WindField;
 use std::sync::Arc;
+use tunnel::safety::SafetySwitch;
+use tunnel::wind::WindField;
 
 use crate::parts::{DeckPlant, RigParts};
 
@@ -167,9 +167,9 @@ pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
 /// multiplied, turbulence intensities added in quadrature (a wind without turbulence gets the
 /// tunnel's spectrum, `TurbulenceConfig::tunnel`, at the effect's intensity).
 pub fn with_effects(
-    mut w: sim_core::wind::WindConfig,
+    mut w: tunnel::wind::WindConfig,
     effects: &[Effect],
-) -> sim_core::wind::WindConfig {
+) -> tunnel::wind::WindConfig {
     for e in effects {
         match e {
             Effect::SpanwiseWind { factors } => {
@@ -178,12 +178,10 @@ pub fn with_effects(
                 }
             }
             Effect::Turbulence { intensity } => {
-                let t = w
-                    .turbulence
-                    .get_or_insert(sim_core::wind::TurbulenceConfig {
-                        intensity: 0.0,
-                        ..sim_core::wind::TurbulenceConfig::tunnel(0)
-                    });
+                let t = w.turbulence.get_or_insert(tunnel::wind::TurbulenceConfig {
+                    intensity: 0.0,
+                    ..tunnel::wind::TurbulenceConfig::tunnel(0)
+                });
                 t.intensity = t.intensity.hypot(*intensity);
             }
             _ => {}
@@ -194,7 +192,7 @@ pub fn with_effects(
 
 /// The wind configuration with the run's seed mixed into the turbulence seed, so that a sweep
 /// over `run.seed` changes every random process.
-fn with_seed(s: &Scenario, mut w: sim_core::wind::WindConfig) -> sim_core::wind::WindConfig {
+fn with_seed(s: &Scenario, mut w: tunnel::wind::WindConfig) -> tunnel::wind::WindConfig {
     if let Some(t) = w.turbulence.as_mut() {
         t.seed = t
             .seed

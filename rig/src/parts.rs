@@ -27,10 +27,10 @@ use plant::effects::{Effect, FirstOrderLag, coulomb_torque_nm};
 use plant::model::{AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, SectionWinds};
 use plant::sensors::{Encoder, LaserArray};
 use serde::{Deserialize, Serialize};
-use sim_core::safety::SafetySwitch;
 use sim_core::snapshot::Snapshot;
 use sim_core::system::{ContinuousSystem, Ctx, DiscreteParts, Flow};
-use sim_core::wind::{SectionSample, WindField, WindSample};
+use tunnel::safety::SafetySwitch;
+use tunnel::wind::{SectionSample, WindField, WindSample};
 
 pub use smartbridge::{N_FLAPS, flap_index};
 

@@ -14,9 +14,9 @@ use plant::effects::Effect;
 use plant::model::DeckConfig;
 use plant::release::{PreRelease, Release};
 use plant::sensors::{Encoder, LaserArray};
-use sim_core::safety::SafetyConfig;
 use sim_core::schedule::EngineConfig;
-use sim_core::wind::WindConfig;
+use tunnel::safety::SafetyConfig;
+use tunnel::wind::WindConfig;
 
 use crate::{Issues, Validate};
 

@@ -61,7 +61,4 @@ pub enum SimError {
          damping, no effect plugin); use Rk4"
     )]
     NotAffine,
-    /// An invalid wind configuration.
-    #[error("wind configuration: {0}")]
-    Wind(String),
 }

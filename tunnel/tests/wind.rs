@@ -2,7 +2,7 @@
 
 use rustfft::FftPlanner;
 use rustfft::num_complex::Complex;
-use sim_core::wind::{
+use tunnel::wind::{
     N_SECTIONS, PitotConfig, RampPoint, SectionWindConfig, SpanwiseCoherence, SwitchOffConfig,
     TruckConfig, TurbulenceConfig, WindConfig, WindField,
 };

@@ -3,12 +3,12 @@
 //! second half, a PI controller at 200 Hz and RK4 substeps.
 
 use serde::{Deserialize, Serialize};
-use sim_core::safety::{SafetyConfig, SafetySwitch};
-use sim_core::wind::{SpanwiseCoherence, TurbulenceConfig, WindConfig, WindField};
 use sim_core::{
     ContinuousSystem, Ctx, DiscreteParts, Engine, EngineConfig, EngineSnapshot, Flow,
     IntegratorConfig, Observer, SimError, Snapshot, StopReason, View,
 };
+use tunnel::safety::{SafetyConfig, SafetySwitch};
+use tunnel::wind::{SpanwiseCoherence, TurbulenceConfig, WindConfig, WindField};
 
 /// An oscillator whose damping the wind makes negative (3e-3 U² − 0.05), with a control force
 /// and a lag state.

@@ -27,7 +27,7 @@ impl Default for SafetyConfig {
     }
 }
 
-/// The record of a trip (the switch's dynamic state, [`crate::Snapshot::State`] of
+/// The record of a trip (the switch's dynamic state, [`sim_core::Snapshot::State`] of
 /// [`SafetySwitch`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Trip {
@@ -46,7 +46,7 @@ pub struct SafetySwitch {
     trip: Option<Trip>,
 }
 
-impl crate::snapshot::Snapshot for SafetySwitch {
+impl sim_core::Snapshot for SafetySwitch {
     type State = Option<Trip>;
     fn snapshot(&self) -> Self::State {
         self.trip

@@ -4,11 +4,11 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use sim_core::wind::{SpanwiseCoherence, TurbulenceConfig, WindConfig, WindField};
 use sim_core::{
     ContinuousSystem, Ctx, DiscreteParts, Engine, EngineConfig, Flow, IntegratorConfig, Observer,
     View,
 };
+use tunnel::wind::{SpanwiseCoherence, TurbulenceConfig, WindConfig, WindField};
 
 struct Counting;
 thread_local! {

@@ -29,7 +29,6 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::error::SimError;
 use crate::modes::Modes;
 
 pub use smartbridge::N_SECTIONS;
@@ -277,7 +276,7 @@ pub struct WindSample {
 }
 
 /// The wind's dynamic state: the switch-off, if it happened (turbulence is a function of the
-/// step alone). [`crate::Snapshot::State`] of [`WindField`].
+/// step alone). [`sim_core::Snapshot::State`] of [`WindField`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SwitchOff {
     step: u64,
@@ -286,7 +285,7 @@ pub struct SwitchOff {
     distance_m: f64,
 }
 
-impl crate::snapshot::Snapshot for WindField {
+impl sim_core::Snapshot for WindField {
     type State = Option<SwitchOff>;
     fn snapshot(&self) -> Self::State {
         self.off
@@ -313,11 +312,16 @@ pub struct WindField {
     pitot: (f64, usize),
 }
 
-fn err(msg: impl Into<String>) -> SimError {
-    SimError::Wind(msg.into())
+/// An invalid wind configuration (the message names the field).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("wind configuration: {0}")]
+pub struct WindError(pub String);
+
+fn err(msg: impl Into<String>) -> WindError {
+    WindError(msg.into())
 }
 
-fn finite_nonneg(what: &str, v: f64) -> Result<(), SimError> {
+fn finite_nonneg(what: &str, v: f64) -> Result<(), WindError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
@@ -327,7 +331,7 @@ fn finite_nonneg(what: &str, v: f64) -> Result<(), SimError> {
 
 impl WindField {
     /// Validate the configuration and build the turbulence modes.
-    pub fn new(cfg: WindConfig) -> Result<Self, SimError> {
+    pub fn new(cfg: WindConfig) -> Result<Self, WindError> {
         let nodes = &cfg.mean_speed;
         if nodes.is_empty() {
             return Err(err("mean_speed needs at least one node"));
