@@ -117,4 +117,13 @@ impl ActuatorConfig {
     pub fn build(&self) -> Result<Box<dyn FlapActuator>, ActuatorError> {
         Member::build(self).map(Member::into_actuator)
     }
+
+    /// Check every parameter (what [`Self::build`] checks, without building).
+    pub fn validate(&self) -> Result<(), ActuatorError> {
+        match self {
+            Self::Full(c) => c.validate(),
+            Self::SecondOrderLag(c) => c.validate(),
+            Self::Ideal => Ok(()),
+        }
+    }
 }

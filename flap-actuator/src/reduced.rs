@@ -50,15 +50,23 @@ pub struct SecondOrderLagActuator {
     cache: Option<(f64, Matrix2<f64>, Vector2<f64>)>,
 }
 
+impl SecondOrderLagConfig {
+    /// Check every parameter.
+    pub fn validate(&self) -> Result<(), ActuatorError> {
+        check_positive("omega_rad_s", self.omega_rad_s)?;
+        check_positive("zeta", self.zeta)?;
+        check_positive("limits.software_limit_deg", self.limits.software_limit_deg)?;
+        if let Some(r) = self.rate_limit_rad_s {
+            check_positive("rate_limit_rad_s", r)?;
+        }
+        Ok(())
+    }
+}
+
 impl SecondOrderLagActuator {
     /// Build, at rest at 0 rad.
     pub fn new(cfg: SecondOrderLagConfig) -> Result<Self, ActuatorError> {
-        check_positive("omega_rad_s", cfg.omega_rad_s)?;
-        check_positive("zeta", cfg.zeta)?;
-        check_positive("limits.software_limit_deg", cfg.limits.software_limit_deg)?;
-        if let Some(r) = cfg.rate_limit_rad_s {
-            check_positive("rate_limit_rad_s", r)?;
-        }
+        cfg.validate()?;
         Ok(SecondOrderLagActuator {
             cfg,
             x: Vector2::zeros(),

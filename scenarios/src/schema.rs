@@ -200,12 +200,49 @@ impl Validate for Scenario {
                 );
             }
         }
+        if let Err(e) = self.wind.validate() {
+            issues.push(format!("wind.{}", e.field), e.message);
+        }
+        for edge in Edge::BOTH {
+            if let Err(e) = self.actuators.for_edge(edge).validate() {
+                let edge = match edge {
+                    Edge::Leading => "leading",
+                    Edge::Trailing => "trailing",
+                };
+                issues.push("actuators", format!("{edge} flaps: {e}"));
+            }
+        }
+        if let Err(e) = self.run.safety.validate() {
+            issues.push("run.safety.threshold_mm", e);
+        }
+        let schedule = sim_core::Schedule::new(&self.run.engine);
+        if let Err(e) = &schedule {
+            issues.push(format!("run.engine.{}", engine_field(e)), e.to_string());
+        }
         if !(self.run.duration_s.is_finite() && self.run.duration_s > 0.0) {
             issues.push(
                 "run.duration_s",
                 format!("must be > 0, found {}", self.run.duration_s),
             );
+        } else if let Ok(sch) = &schedule
+            && let Err(e) = sch.steps_for(self.run.duration_s)
+        {
+            issues.push("run.duration_s", e.to_string());
         }
         issues.finish()
+    }
+}
+
+/// The engine field a schedule error is about (a path inside `run.engine`).
+fn engine_field(e: &sim_core::SimError) -> &'static str {
+    use sim_core::SimError::{NonIntegerRatio, NonPositive};
+    match e {
+        // the base step against the RK4 step: the integrator's dt_s is the one to change
+        NonIntegerRatio {
+            base_what: "integrator.dt_s",
+            ..
+        } => "integrator",
+        NonPositive { what, .. } | NonIntegerRatio { what, .. } => what,
+        _ => "integrator",
     }
 }

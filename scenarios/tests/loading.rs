@@ -530,3 +530,67 @@ fn a_nested_override_of_an_absent_struct_starts_from_its_default() {
         "{e}"
     );
 }
+
+/// Every part of a scenario is checked at load, and a bad value is reported at its line with
+/// its field path: the wind, the actuators, the engine, the safety switch and the duration.
+#[test]
+fn every_part_of_a_scenario_reports_a_located_error() {
+    use scenarios::schema::Scenario;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/smartbridge_ch10.ron");
+    let text = std::fs::read_to_string(path).unwrap();
+    let line_of = |needle: &str| {
+        let t = text.lines().position(|l| l.contains(needle)).unwrap();
+        t + 1
+    };
+    let check = |from: &str, to: &str, field: &str, says: &str| {
+        assert_eq!(text.matches(from).count(), 1, "{from}");
+        let bad = text.replace(from, to);
+        let e = err_text(scenarios::from_str_validated::<Scenario>(
+            &bad,
+            "s.ron",
+            &[],
+        ));
+        let line = line_of(from.lines().next().unwrap());
+        assert!(e.starts_with(&format!("s.ron:{line}:")), "{field}: {e}");
+        assert!(e.contains(&format!("field {field}: ")), "{field}: {e}");
+        assert!(e.contains(says), "{field}: {e}");
+    };
+    check(
+        "speed_mps: 10.0",
+        "speed_mps: -3.0",
+        "wind.mean_speed[0].speed_mps",
+        "must be finite and ≥ 0, got -3",
+    );
+    check(
+        "wind: (mean_speed: [(t_s: 0.0, speed_mps: 10.0)]),",
+        "wind: (mean_speed: [(t_s: 0.0, speed_mps: 10.0), (t_s: 0.0, speed_mps: 12.0)]),",
+        "wind.mean_speed[1].t_s",
+        "times must increase strictly",
+    );
+    check(
+        "actuators: Ideal,",
+        "actuators: All(SecondOrderLag((omega_rad_s: -60.0, zeta: 0.7))),",
+        "actuators",
+        "omega_rad_s",
+    );
+    check(
+        "run: (duration_s: 10.0),",
+        "run: (duration_s: 10.0, safety: (threshold_mm: 0.0)),",
+        "run.safety.threshold_mm",
+        "must be > 0",
+    );
+    check(
+        "run: (duration_s: 10.0),",
+        "run: (duration_s: 10.0, engine: (base_step_s: 0.001, sensor_period_s: 0.0025, \
+         control_period_s: 0.005, actuator_period_s: 0.001, record_period_s: 0.005, \
+         integrator: Rk4(dt_s: 0.001))),",
+        "run.engine.sensor_period_s",
+        "integer multiple",
+    );
+    check(
+        "run: (duration_s: 10.0),",
+        "run: (duration_s: 10.0005),",
+        "run.duration_s",
+        "integer multiple",
+    );
+}

@@ -19,6 +19,17 @@ fn default_threshold_mm() -> f64 {
     40.0
 }
 
+impl SafetyConfig {
+    /// Check the threshold (finite and > 0); the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.threshold_mm.is_finite() && self.threshold_mm > 0.0 {
+            Ok(())
+        } else {
+            Err(format!("must be > 0, found {}", self.threshold_mm))
+        }
+    }
+}
+
 impl Default for SafetyConfig {
     fn default() -> Self {
         Self {

@@ -312,77 +312,119 @@ pub struct WindField {
     pitot: (f64, usize),
 }
 
-/// An invalid wind configuration (the message names the field).
+/// An invalid wind configuration: the field (a path inside [`WindConfig`], e.g.
+/// `mean_speed[1].speed_mps`) and what is wrong with it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("wind configuration: {0}")]
-pub struct WindError(pub String);
+#[error("wind configuration: {field}: {message}")]
+pub struct WindError {
+    /// The field's path inside the wind configuration.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
 
-fn err(msg: impl Into<String>) -> WindError {
-    WindError(msg.into())
+fn err(field: impl Into<String>, message: impl Into<String>) -> WindError {
+    WindError {
+        field: field.into(),
+        message: message.into(),
+    }
 }
 
 fn finite_nonneg(what: &str, v: f64) -> Result<(), WindError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
-        Err(err(format!("{what} must be finite and ≥ 0, got {v}")))
+        Err(err(what, format!("must be finite and ≥ 0, got {v}")))
+    }
+}
+
+impl WindConfig {
+    /// Check every value (what [`WindField::new`] checks before it builds the field).
+    pub fn validate(&self) -> Result<(), WindError> {
+        let cfg = self;
+        let nodes = &cfg.mean_speed;
+        if nodes.is_empty() {
+            return Err(err("mean_speed", "needs at least one node"));
+        }
+        for (i, p) in nodes.iter().enumerate() {
+            if !p.t_s.is_finite() {
+                return Err(err(format!("mean_speed[{i}].t_s"), "is not finite"));
+            }
+            finite_nonneg(&format!("mean_speed[{i}].speed_mps"), p.speed_mps)?;
+            if i > 0 && p.t_s <= nodes[i - 1].t_s {
+                return Err(err(
+                    format!("mean_speed[{i}].t_s"),
+                    format!(
+                        "times must increase strictly: node {i} at {} s after {} s",
+                        p.t_s,
+                        nodes[i - 1].t_s
+                    ),
+                ));
+            }
+        }
+        for (j, s) in cfg.sections.iter().enumerate() {
+            finite_nonneg(&format!("sections[{j}].speed_factor"), s.speed_factor)?;
+            if !s.incidence_rad.is_finite() {
+                return Err(err(format!("sections[{j}].incidence_rad"), "is not finite"));
+            }
+        }
+        if let Some(t) = &cfg.truck {
+            if !(1..=N_SECTIONS).contains(&t.section) {
+                return Err(err(
+                    "truck.section",
+                    format!("must be 1..=4, got {}", t.section),
+                ));
+            }
+            finite_nonneg("truck.speed_factor", t.speed_factor)?;
+            finite_nonneg("truck.lift_scale", t.lift_scale)?;
+            finite_nonneg("truck.moment_scale", t.moment_scale)?;
+            if !t.incidence_offset_rad.is_finite() {
+                return Err(err("truck.incidence_offset_rad", "is not finite"));
+            }
+        }
+        if !(1..=N_SECTIONS).contains(&cfg.pitot.section) {
+            return Err(err(
+                "pitot.section",
+                format!("must be 1..=4, got {}", cfg.pitot.section),
+            ));
+        }
+        finite_nonneg("pitot.speed_factor", cfg.pitot.speed_factor)?;
+        if let Some(tau) = cfg.switch_off.rundown_time_constant_s
+            && !(tau.is_finite() && tau > 0.0)
+        {
+            return Err(err(
+                "switch_off.rundown_time_constant_s",
+                format!("must be > 0, got {tau}"),
+            ));
+        }
+        if let Some(t) = &cfg.turbulence {
+            finite_nonneg("turbulence.intensity", t.intensity)?;
+            if !(t.length_scale_m.is_finite() && t.length_scale_m > 0.0) {
+                return Err(err(
+                    "turbulence.length_scale_m",
+                    format!("must be > 0, got {}", t.length_scale_m),
+                ));
+            }
+            if t.n_modes == 0 {
+                return Err(err("turbulence.n_modes", "must be ≥ 1"));
+            }
+            if !(t.min_kappa_l > 0.0 && t.max_kappa_l > t.min_kappa_l && t.max_kappa_l.is_finite())
+            {
+                return Err(err(
+                    "turbulence.min_kappa_l",
+                    "needs 0 < min_kappa_l < max_kappa_l",
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
 impl WindField {
     /// Validate the configuration and build the turbulence modes.
     pub fn new(cfg: WindConfig) -> Result<Self, WindError> {
+        cfg.validate()?;
         let nodes = &cfg.mean_speed;
-        if nodes.is_empty() {
-            return Err(err("mean_speed needs at least one node"));
-        }
-        for (i, p) in nodes.iter().enumerate() {
-            if !p.t_s.is_finite() {
-                return Err(err(format!("mean_speed[{i}].t_s is not finite")));
-            }
-            finite_nonneg(&format!("mean_speed[{i}].speed_mps"), p.speed_mps)?;
-            if i > 0 && p.t_s <= nodes[i - 1].t_s {
-                return Err(err(format!(
-                    "mean_speed times must increase strictly: node {i} at {} s after {} s",
-                    p.t_s,
-                    nodes[i - 1].t_s
-                )));
-            }
-        }
-        for (j, s) in cfg.sections.iter().enumerate() {
-            finite_nonneg(&format!("sections[{j}].speed_factor"), s.speed_factor)?;
-            if !s.incidence_rad.is_finite() {
-                return Err(err(format!("sections[{j}].incidence_rad is not finite")));
-            }
-        }
-        if let Some(t) = &cfg.truck {
-            if !(1..=N_SECTIONS).contains(&t.section) {
-                return Err(err(format!(
-                    "truck.section must be 1..=4, got {}",
-                    t.section
-                )));
-            }
-            finite_nonneg("truck.speed_factor", t.speed_factor)?;
-            finite_nonneg("truck.lift_scale", t.lift_scale)?;
-            finite_nonneg("truck.moment_scale", t.moment_scale)?;
-            if !t.incidence_offset_rad.is_finite() {
-                return Err(err("truck.incidence_offset_rad is not finite"));
-            }
-        }
-        if !(1..=N_SECTIONS).contains(&cfg.pitot.section) {
-            return Err(err(format!(
-                "pitot.section must be 1..=4, got {}",
-                cfg.pitot.section
-            )));
-        }
-        finite_nonneg("pitot.speed_factor", cfg.pitot.speed_factor)?;
-        if let Some(tau) = cfg.switch_off.rundown_time_constant_s
-            && !(tau.is_finite() && tau > 0.0)
-        {
-            return Err(err(format!(
-                "switch_off.rundown_time_constant_s must be > 0, got {tau}"
-            )));
-        }
         // cumulative distance at the nodes (trapezoid = exact for piecewise linear)
         let mut node_distance_m = Vec::with_capacity(nodes.len());
         let mut d = 0.0;
@@ -394,19 +436,6 @@ impl WindField {
         let streams = match &cfg.turbulence {
             None => Vec::new(),
             Some(t) => {
-                finite_nonneg("turbulence.intensity", t.intensity)?;
-                if !(t.length_scale_m.is_finite() && t.length_scale_m > 0.0) {
-                    return Err(err("turbulence.length_scale_m must be > 0"));
-                }
-                if t.n_modes == 0 {
-                    return Err(err("turbulence.n_modes must be ≥ 1"));
-                }
-                if !(t.min_kappa_l > 0.0
-                    && t.max_kappa_l > t.min_kappa_l
-                    && t.max_kappa_l.is_finite())
-                {
-                    return Err(err("turbulence needs 0 < min_kappa_l < max_kappa_l"));
-                }
                 let n_streams = match t.spanwise {
                     SpanwiseCoherence::Full => 1,
                     SpanwiseCoherence::Independent => N_SECTIONS,
