@@ -39,6 +39,10 @@ fn account(bytes: i64, new_block: bool) {
     });
 }
 
+#[expect(
+    unsafe_code,
+    reason = "a counting global allocator for this test (GlobalAlloc is an unsafe trait)"
+)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
         account(l.size() as i64, true);

@@ -17,6 +17,11 @@
 //! A crash inside the plugin (segfault, abort) takes the process down: plugins run
 //! in-process, without isolation (see docs/plugins.md).
 
+#![expect(
+    unsafe_code,
+    reason = "the host side of the C ABI: calls into the plugin's C functions with raw pointers"
+)]
+
 use std::collections::BTreeMap;
 use std::ffi::c_void;
 use std::path::{Path, PathBuf};

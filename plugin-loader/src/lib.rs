@@ -16,6 +16,11 @@
 //! Panics inside a plugin are caught on the plugin side (`flutterlab_plugin_abi::guard`,
 //! used by every export the macros generate) and arrive here as `FL_PANIC`.
 
+#![expect(
+    unsafe_code,
+    reason = "loading a shared library and resolving its C symbols (libloading) is unsafe by nature"
+)]
+
 use std::collections::HashMap;
 use std::ffi::{CStr, c_char};
 use std::path::{Path, PathBuf};

@@ -7,6 +7,11 @@
 //! recorded as the instance's fault (the effect then contributes nothing) and the rig stops
 //! the run at its next sample; evaluation does not allocate.
 
+#![expect(
+    unsafe_code,
+    reason = "the host side of the effect C ABI: calls into the plugin's C functions with raw pointers"
+)]
+
 use std::ffi::c_void;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};

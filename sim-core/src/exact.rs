@@ -183,6 +183,10 @@ impl Padded {
 /// `out` once per column: 1.5× slower here). With AVX2 present (detected at run time) the same
 /// code is compiled 4 lanes wide (≈ 1.5× faster again); with AVX-512 and at most 64 rows,
 /// [`mat_vec_whole`]. No fused multiply-add in any, so all give the same bits.
+#[expect(
+    unsafe_code,
+    reason = "calls a kernel compiled for a CPU feature detected at run time (SIMD dispatch)"
+)]
 fn mat_vec(g: &Padded, w: &[f64], out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if g.rows <= 64 && std::arch::is_x86_feature_detected!("avx512f") {
@@ -203,6 +207,10 @@ fn mat_vec(g: &Padded, w: &[f64], out: &mut [f64]) {
 /// place, the sum added as the accumulators are stored ([`mat_vec_sums`] reads all of `x`
 /// before anything is written); otherwise `x` is copied to `scratch` first. The bits of
 /// [`mat_vec`] followed by the sum.
+#[expect(
+    unsafe_code,
+    reason = "calls a kernel compiled for a CPU feature detected at run time (SIMD dispatch)"
+)]
 fn affine_step(g: &Padded, x: &mut [f64], c: &[f64], scratch: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if g.rows <= 64 && std::arch::is_x86_feature_detected!("avx512f") {
@@ -219,7 +227,7 @@ fn affine_step(g: &Padded, x: &mut [f64], c: &[f64], scratch: &mut [f64]) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn affine_step_avx512(g: &Padded, x: &mut [f64], c: &[f64]) {
+fn affine_step_avx512(g: &Padded, x: &mut [f64], c: &[f64]) {
     let add = |x: &mut [f64], sums: &[f64]| {
         for ((xi, si), ci) in x.iter_mut().zip(sums).zip(c) {
             *xi = si + ci;
@@ -240,7 +248,7 @@ unsafe fn affine_step_avx512(g: &Padded, x: &mut [f64], c: &[f64]) {
 /// Up to 64 padded rows: the whole column's accumulators fit AVX-512's 32 registers.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn mat_vec_avx512(g: &Padded, w: &[f64], out: &mut [f64]) {
+fn mat_vec_avx512(g: &Padded, w: &[f64], out: &mut [f64]) {
     match g.rows {
         8 => mat_vec_whole::<8>(g, w, out),
         16 => mat_vec_whole::<16>(g, w, out),
@@ -255,7 +263,7 @@ unsafe fn mat_vec_avx512(g: &Padded, w: &[f64], out: &mut [f64]) {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn mat_vec_avx2(g: &Padded, w: &[f64], out: &mut [f64]) {
+fn mat_vec_avx2(g: &Padded, w: &[f64], out: &mut [f64]) {
     mat_vec_kernel(g, w, out);
 }
 

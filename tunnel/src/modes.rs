@@ -72,6 +72,10 @@ impl Modes {
     }
 
     /// ξ(x) at the travelled distance `x_m`.
+    #[expect(
+        unsafe_code,
+        reason = "calls a kernel compiled for a CPU feature detected at run time (SIMD dispatch)"
+    )]
     pub(crate) fn sum(&self, x_m: f64) -> f64 {
         #[cfg(target_arch = "x86_64")]
         {
@@ -89,13 +93,13 @@ impl Modes {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    unsafe fn sum_avx512(&self, x_m: f64) -> f64 {
+    fn sum_avx512(&self, x_m: f64) -> f64 {
         self.sum_lanes(x_m)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn sum_avx2(&self, x_m: f64) -> f64 {
+    fn sum_avx2(&self, x_m: f64) -> f64 {
         self.sum_lanes(x_m)
     }
 

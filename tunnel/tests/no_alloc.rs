@@ -19,6 +19,10 @@ fn allocs() -> usize {
     ALLOCS.with(Cell::get)
 }
 
+#[expect(
+    unsafe_code,
+    reason = "a counting global allocator for this test (GlobalAlloc is an unsafe trait)"
+)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
         let _ = ALLOCS.try_with(|a| a.set(a.get() + 1));

@@ -258,6 +258,10 @@ impl MotorLanes {
 }
 
 /// [`ticks_kernel`] compiled for the widest vectors the CPU has.
+#[expect(
+    unsafe_code,
+    reason = "calls a kernel compiled for a CPU feature detected at run time (SIMD dispatch)"
+)]
 fn run(
     p: &mut MotorLanes,
     s: &mut State,
@@ -283,7 +287,7 @@ fn run(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn ticks_avx512(
+fn ticks_avx512(
     p: &mut MotorLanes,
     s: &mut State,
     setpoints: &L,
@@ -295,7 +299,7 @@ unsafe fn ticks_avx512(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn ticks_avx2(
+fn ticks_avx2(
     p: &mut MotorLanes,
     s: &mut State,
     setpoints: &L,

@@ -21,6 +21,11 @@
 //!
 //! This crate has no dependencies so that it builds in a second and can be copied.
 
+#![expect(
+    unsafe_code,
+    reason = "the plugins' C ABI: raw pointers and C exports across the plugin boundary"
+)]
+
 use std::ffi::{c_char, c_void};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 

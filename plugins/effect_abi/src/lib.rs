@@ -19,6 +19,11 @@
 //! N m nose-up, roll N m side B down); effectiveness factors multiply each flap's angle, rate
 //! and acceleration as the aerodynamics see them (1 = unchanged), order l1..l4, t1..t4.
 
+#![expect(
+    unsafe_code,
+    reason = "the effect plugins' C ABI: raw pointers and C exports across the plugin boundary"
+)]
+
 use std::ffi::{c_char, c_void};
 
 pub use flutterlab_plugin_abi::{
