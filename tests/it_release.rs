@@ -84,9 +84,9 @@ fn still_air_frequency_is_continuous_and_has_the_apparent_mass() {
     );
     eprintln!(
         "V-g heave: {w0:.4} rad/s at {} m/s, {w1:.4} rad/s at {} m/s",
-        vg.rows[0].speed_m_s, vg.rows[1].speed_m_s
+        vg.rows[0].speed_mps, vg.rows[1].speed_mps
     );
-    assert_eq!(vg.rows[0].speed_m_s, 0.0);
+    assert_eq!(vg.rows[0].speed_mps, 0.0);
     assert!(
         (w0 / (closed * std::f64::consts::TAU) - 1.0).abs() < 1e-3,
         "{w0}"

@@ -1302,14 +1302,14 @@ fn mode_comparisons(
     let rows = &vg.rows;
     let j = rows
         .iter()
-        .position(|r| r.speed_m_s >= wind)
+        .position(|r| r.speed_mps >= wind)
         .unwrap_or(rows.len().saturating_sub(1));
     let i = j.saturating_sub(1);
     let (Some(a), Some(b)) = (rows.get(i), rows.get(j)) else {
         return Vec::new();
     };
-    let w = if b.speed_m_s > a.speed_m_s {
-        ((wind - a.speed_m_s) / (b.speed_m_s - a.speed_m_s)).clamp(0.0, 1.0)
+    let w = if b.speed_mps > a.speed_mps {
+        ((wind - a.speed_mps) / (b.speed_mps - a.speed_mps)).clamp(0.0, 1.0)
     } else {
         0.0
     };

@@ -324,7 +324,7 @@ pub enum InstabilityKind {
 pub struct Critical {
     pub kind: InstabilityKind,
     /// Critical wind speed, m/s (bisected to the sweep's tolerance).
-    pub speed_m_s: f64,
+    pub speed_mps: f64,
     /// |Im λ| of the crossing root, rad/s (0 for divergence).
     pub frequency_rad_s: f64,
     /// K = Bω/U at the crossing, –.
@@ -364,7 +364,7 @@ impl ModePoint {
 /// One row of the V–g table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VgRow {
-    pub speed_m_s: f64,
+    pub speed_mps: f64,
     /// One entry per tracked mode (order of [`VgResult::modes`]).
     pub modes: Vec<ModePoint>,
     /// Largest real part of all eigenvalues (structural or not), 1/s.
@@ -387,27 +387,27 @@ pub struct VgResult {
 #[serde(deny_unknown_fields)]
 pub struct Sweep {
     /// Lowest speed, m/s (≥ 0).
-    pub u_min_m_s: f64,
+    pub u_min_mps: f64,
     /// Highest speed, m/s.
-    pub u_max_m_s: f64,
+    pub u_max_mps: f64,
     /// Number of V–g rows (evenly spaced, ≥ 2).
     pub n_points: usize,
     /// Largest speed step of the mode tracking and instability scan, m/s (the rows are
     /// subdivided to it; an instability that appears and vanishes within one step is missed).
-    pub track_step_m_s: f64,
+    pub track_step_mps: f64,
     /// Bisection tolerance on the critical speed, m/s.
-    pub speed_tol_m_s: f64,
+    pub speed_tol_mps: f64,
 }
 
 impl Sweep {
     /// `n_points` rows from `u_min` to `u_max`, tracking step 0.1 m/s, tolerance 1e-5 m/s.
-    pub fn new(u_min_m_s: f64, u_max_m_s: f64, n_points: usize) -> Self {
+    pub fn new(u_min_mps: f64, u_max_mps: f64, n_points: usize) -> Self {
         Self {
-            u_min_m_s,
-            u_max_m_s,
+            u_min_mps,
+            u_max_mps,
             n_points,
-            track_step_m_s: 0.1,
-            speed_tol_m_s: 1e-5,
+            track_step_mps: 0.1,
+            speed_tol_mps: 1e-5,
         }
     }
 }
@@ -740,19 +740,19 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
     where
         M: Sync,
     {
-        if !(sweep.u_min_m_s >= 0.0
-            && sweep.u_max_m_s > sweep.u_min_m_s
-            && sweep.u_max_m_s.is_finite())
+        if !(sweep.u_min_mps >= 0.0
+            && sweep.u_max_mps > sweep.u_min_mps
+            && sweep.u_max_mps.is_finite())
         {
-            return Err(invalid("sweep", "need 0 <= u_min_m_s < u_max_m_s"));
+            return Err(invalid("sweep", "need 0 <= u_min_mps < u_max_mps"));
         }
         if sweep.n_points < 2 {
             return Err(invalid("sweep.n_points", "need >= 2"));
         }
-        if !(sweep.track_step_m_s > 0.0 && sweep.speed_tol_m_s > 0.0) {
+        if !(sweep.track_step_mps > 0.0 && sweep.speed_tol_mps > 0.0) {
             return Err(invalid(
                 "sweep",
-                "track_step_m_s and speed_tol_m_s must be > 0",
+                "track_step_mps and speed_tol_mps must be > 0",
             ));
         }
         let modes = self.structural_modes();
@@ -763,13 +763,13 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
         let mut rows = Vec::new();
         let mut critical: Option<Critical> = None;
         let mut prev_stable = true;
-        let du_row = (sweep.u_max_m_s - sweep.u_min_m_s) / (sweep.n_points - 1) as f64;
-        let u_row_at = |irow: usize| sweep.u_min_m_s + du_row * irow as f64;
+        let du_row = (sweep.u_max_mps - sweep.u_min_mps) / (sweep.n_points - 1) as f64;
+        let u_row_at = |irow: usize| sweep.u_min_mps + du_row * irow as f64;
         let nsub = |irow: usize| {
             if irow == 0 {
                 1
             } else {
-                ((du_row / sweep.track_step_m_s).ceil() as usize).max(1)
+                ((du_row / sweep.track_step_mps).ceil() as usize).max(1)
             }
         };
         // The tracking speeds: sub-step `isub` of row `irow` lies between the rows.
@@ -807,7 +807,7 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
                     let (uc, lam) = if at_start || !prev_stable {
                         (u, self.worst(u).1)
                     } else {
-                        self.bisect(u_from, u, sweep.speed_tol_m_s)
+                        self.bisect(u_from, u, sweep.speed_tol_mps)
                     };
                     let kind = if lam.im.abs() < REAL_ROOT_TOL_RAD_S {
                         InstabilityKind::Divergence
@@ -831,7 +831,7 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
                         .map(|(i, _)| names[i].clone());
                     critical = Some(Critical {
                         kind,
-                        speed_m_s: uc,
+                        speed_mps: uc,
                         frequency_rad_s: freq,
                         reduced_frequency: if uc > 0.0 {
                             b * freq / uc
@@ -845,7 +845,7 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
                 prev_stable = !unstable;
             }
             rows.push(VgRow {
-                speed_m_s: u_row,
+                speed_mps: u_row,
                 modes: tracked.iter().map(|l| ModePoint::from(*l)).collect(),
                 max_real_s: eig.iter().fold(f64::NEG_INFINITY, |m, l| m.max(l.re)),
             });

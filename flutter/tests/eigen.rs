@@ -197,19 +197,19 @@ fn uncontrolled_critical_speed_matches_theodorsen() {
     let (ut, wt) = theodorsen_speed(None);
     eprintln!(
         "eigen {:.4} m/s ω {:.4} ({:?}, mode {:?}); Theodorsen {ut:.4} m/s ω {wt:.4}",
-        c.speed_m_s, c.frequency_rad_s, c.kind, c.mode
+        c.speed_mps, c.frequency_rad_s, c.kind, c.mode
     );
     assert_eq!(c.kind, InstabilityKind::Flutter);
     assert!(!c.unstable_at_start);
     assert!(
-        (c.speed_m_s - ut).abs() < 0.02 * ut,
+        (c.speed_mps - ut).abs() < 0.02 * ut,
         "eigen {} vs Theodorsen {ut}",
-        c.speed_m_s
+        c.speed_mps
     );
     assert!(
-        (c.speed_m_s - ut).abs() < 0.002 * ut,
+        (c.speed_mps - ut).abs() < 0.002 * ut,
         "eigen {} vs Theodorsen {ut} (tight)",
-        c.speed_m_s
+        c.speed_mps
     );
     assert!(
         (c.frequency_rad_s - wt).abs() < 0.01 * wt,
@@ -226,8 +226,8 @@ fn uncontrolled_critical_speed_matches_theodorsen() {
         .iter()
         .position(|m| Some(m) == c.mode.as_ref())
         .expect("mode named");
-    let below = vg.rows.iter().rfind(|r| r.speed_m_s < c.speed_m_s).unwrap();
-    let above = vg.rows.iter().find(|r| r.speed_m_s > c.speed_m_s).unwrap();
+    let below = vg.rows.iter().rfind(|r| r.speed_mps < c.speed_mps).unwrap();
+    let above = vg.rows.iter().find(|r| r.speed_mps > c.speed_mps).unwrap();
     assert!(below.modes[i].damping_ratio > 0.0 && above.modes[i].damping_ratio < 0.0);
     // Serializable.
     let js = serde_json::to_string(&vg).unwrap();
@@ -260,13 +260,13 @@ fn delayed_pitch_law_matches_theodorsen() {
             .expect("instability");
         eprintln!(
             "{name}: eigen {:.4} m/s ω {:.3} {:?}; Theodorsen {ut:.4} m/s ω {wt:.3}",
-            c.speed_m_s, c.frequency_rad_s, c.kind
+            c.speed_mps, c.frequency_rad_s, c.kind
         );
         assert_eq!(c.kind, InstabilityKind::Flutter);
         assert!(
-            (c.speed_m_s - ut).abs() < 0.02 * ut,
+            (c.speed_mps - ut).abs() < 0.02 * ut,
             "{name}: eigen {} vs Theodorsen {ut}",
-            c.speed_m_s
+            c.speed_mps
         );
     }
 }
@@ -313,13 +313,13 @@ fn strong_in_phase_flap_law_diverges() {
             .unwrap();
             let c = an
                 .critical_speed(&Sweep {
-                    track_step_m_s: 0.25,
+                    track_step_mps: 0.25,
                     ..Sweep::new(0.5, 14.0, 28)
                 })
                 .unwrap();
             eprintln!(
                 "trailing {trailing} gain {gain}: {:?}",
-                c.as_ref().map(|c| (c.kind, c.speed_m_s))
+                c.as_ref().map(|c| (c.kind, c.speed_mps))
             );
             if let Some(c) = c
                 && c.kind == InstabilityKind::Divergence
@@ -333,13 +333,13 @@ fn strong_in_phase_flap_law_diverges() {
     let want = divergence_closed_form(gain, trailing);
     eprintln!(
         "divergence: trailing {trailing} gain {gain}: {:.4} m/s, closed form {want:.4}",
-        c.speed_m_s
+        c.speed_mps
     );
     assert_eq!(c.frequency_rad_s, 0.0);
     assert!(
-        (c.speed_m_s - want).abs() < 1e-3 * want,
+        (c.speed_mps - want).abs() < 1e-3 * want,
         "{} vs {want}",
-        c.speed_m_s
+        c.speed_mps
     );
     // And the uncontrolled deck's divergence speed is above its flutter speed (13.3 vs 10.1).
     assert!(divergence_closed_form(0.0, true) > theodorsen_speed(None).0);

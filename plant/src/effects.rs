@@ -611,8 +611,8 @@ impl ActiveEffects {
 
 /// Quadratic cross-flow drag force of one section, N: −½ρ C_h B span |v| v for the local
 /// heave velocity v, m/s.
-pub fn heave_drag_n(rho: f64, c_h: f64, width_m: f64, span_m: f64, v_m_s: f64) -> f64 {
-    -0.5 * rho * c_h * width_m * span_m * v_m_s.abs() * v_m_s
+pub fn heave_drag_n(rho: f64, c_h: f64, width_m: f64, span_m: f64, v_mps: f64) -> f64 {
+    -0.5 * rho * c_h * width_m * span_m * v_mps.abs() * v_mps
 }
 
 /// Quadratic cross-flow drag moment of one section, N m: −½ρ C_α (B⁴/32) span |α̇| α̇ (the

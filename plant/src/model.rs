@@ -186,8 +186,8 @@ impl PartialEq for FlapInputs {
 /// Local mean wind of every section (U = 0: still air, only the apparent mass remains).
 #[derive(Debug, Default)]
 pub struct SectionWinds {
-    /// `speed_m_s[j]`: wind speed at section j, m/s, ≥ 0.
-    pub speed_m_s: Vec<f64>,
+    /// `speed_mps[j]`: wind speed at section j, m/s, ≥ 0.
+    pub speed_mps: Vec<f64>,
     /// `incidence_rad[j]`: mean flow incidence at section j, rad, positive in the sense of
     /// pitch (a nose-up relative wind; the ramp under the deck of ch. 13). It adds to the
     /// section's angle of attack in the quasi-steady (A0) term of its RFA, so its steady load
@@ -199,12 +199,12 @@ pub struct SectionWinds {
 impl Clone for SectionWinds {
     fn clone(&self) -> Self {
         Self {
-            speed_m_s: self.speed_m_s.clone(),
+            speed_mps: self.speed_mps.clone(),
             incidence_rad: self.incidence_rad.clone(),
         }
     }
     fn clone_from(&mut self, source: &Self) {
-        self.speed_m_s.clone_from(&source.speed_m_s);
+        self.speed_mps.clone_from(&source.speed_mps);
         self.incidence_rad.clone_from(&source.incidence_rad);
     }
 }
@@ -212,25 +212,25 @@ impl Clone for SectionWinds {
 impl PartialEq for SectionWinds {
     #[inline]
     fn eq(&self, other: &Self) -> bool {
-        all_equal(&self.speed_m_s, &other.speed_m_s)
+        all_equal(&self.speed_mps, &other.speed_mps)
             && all_equal(&self.incidence_rad, &other.incidence_rad)
     }
 }
 
 impl SectionWinds {
     /// The same wind speed at all `n` sections, no incidence.
-    pub fn uniform(n: usize, speed_m_s: f64) -> Self {
+    pub fn uniform(n: usize, speed_mps: f64) -> Self {
         Self {
-            speed_m_s: vec![speed_m_s; n],
+            speed_mps: vec![speed_mps; n],
             incidence_rad: vec![0.0; n],
         }
     }
 
     /// Given speeds, no incidence.
-    pub fn from_speeds(speed_m_s: Vec<f64>) -> Self {
-        let n = speed_m_s.len();
+    pub fn from_speeds(speed_mps: Vec<f64>) -> Self {
+        let n = speed_mps.len();
         Self {
-            speed_m_s,
+            speed_mps,
             incidence_rad: vec![0.0; n],
         }
     }
@@ -503,7 +503,7 @@ impl AeroelasticDeck {
             "flap inputs per section"
         );
         assert_eq!(
-            wind.speed_m_s.len(),
+            wind.speed_mps.len(),
             self.sections.len(),
             "winds per section"
         );
@@ -544,7 +544,7 @@ impl AeroelasticDeck {
             f[PITCH] -= fa;
             f[ROLL] -= y * fh;
 
-            let u = wind.speed_m_s[j];
+            let u = wind.speed_mps[j];
             let range = self.lag_range(j);
             let lag = &x[range.clone()];
             if u > 0.0 {
@@ -954,7 +954,7 @@ mod tests {
         assert_eq!(w, SectionWinds::uniform(4, 10.0));
         assert_ne!(w, SectionWinds::uniform(3, 10.0));
         let mut v = SectionWinds::uniform(4, 10.0);
-        v.speed_m_s[2] = 10.000000001;
+        v.speed_mps[2] = 10.000000001;
         assert_ne!(v, w);
         let mut v = SectionWinds::uniform(4, 10.0);
         v.incidence_rad = vec![0.0, 0.0, 0.0, 1e-9];

@@ -149,7 +149,7 @@ fn quasi_steady_loads_match_hand_sum() {
     let sm = deck.structural_matrices();
     let mut force = Vector3::zeros();
     for (j, sec) in deck.sections().iter().enumerate() {
-        let uj = wind.speed_m_s[j];
+        let uj = wind.speed_mps[j];
         if uj == 0.0 {
             continue;
         }
@@ -188,7 +188,7 @@ fn quasi_steady_loads_match_hand_sum() {
         let r = deck.lag_range(j);
         for (k, i) in r.enumerate() {
             let g = rfa.poles()[k / real.rank()];
-            let want = -(wind.speed_m_s[j] / b) * g * x[i];
+            let want = -(wind.speed_mps[j] / b) * g * x[i];
             assert!((dx[i] - want).abs() < 1e-15, "lag {j}/{k}");
         }
     }

@@ -31,8 +31,8 @@ for k, name in enumerate(vg["modes"]):
 ax2.axhline(0.0, color="k", lw=0.8)
 for ax in (ax1, ax2):
     if crit is not None:
-        ax.axvline(crit["speed_m_s"], color="C3", ls="--", lw=1.2,
-                   label=f"eigen: {crit['kind'].lower()} at {crit['speed_m_s']:.2f} m/s")
+        ax.axvline(crit["speed_mps"], color="C3", ls="--", lw=1.2,
+                   label=f"eigen: {crit['kind'].lower()} at {crit['speed_mps']:.2f} m/s")
     if th["flutter_speed_mps"] is not None:
         ax.axvline(th["flutter_speed_mps"], color="k", ls=":", lw=1.2,
                    label=f"Theodorsen: flutter at {th['flutter_speed_mps']:.2f} m/s")

@@ -347,7 +347,7 @@ class Scenario:
                             dtype=float)
         omega = grid("omega_rad_s")
         return {
-            "speed_mps": np.array([row["speed_m_s"] for row in rows], dtype=float),
+            "speed_mps": np.array([row["speed_mps"] for row in rows], dtype=float),
             "modes": modes,
             "omega_rad_s": omega,
             "frequency_hz": omega / (2 * np.pi),

@@ -28,12 +28,12 @@ def test_vg_table_is_the_eigen_methods(root):
     eig = sc.flutter("eigen")
     # the eigen method sweeps 0..40 m/s in 41 rows: the same speeds give the same table
     vg = sc.vg(np.linspace(0.0, 40.0, 41))
-    assert np.array_equal(vg["speed_mps"], [r["speed_m_s"] for r in eig["vg"]["rows"]])
+    assert np.array_equal(vg["speed_mps"], [r["speed_mps"] for r in eig["vg"]["rows"]])
     assert vg["modes"] == eig["vg"]["modes"]
     for i, row in enumerate(eig["vg"]["rows"]):
         assert list(vg["damping_ratio"][i]) == [m["damping_ratio"] for m in row["modes"]]
     assert vg["critical"] == eig["vg"]["critical"]
-    assert vg["critical"]["speed_m_s"] == eig["flutter_speed_mps"]
+    assert vg["critical"]["speed_mps"] == eig["flutter_speed_mps"]
     # still air: every mode damped
     assert (vg["damping_ratio"][0] > 0).all()
     assert np.allclose(vg["frequency_hz"], vg["omega_rad_s"] / (2 * np.pi))

@@ -227,8 +227,8 @@ impl EffectPlugin {
             }
         }
         let mut w = abi::FlEffectWind::default();
-        for j in 0..n.min(wind.speed_m_s.len()) {
-            w.speed_mps[j] = wind.speed_m_s[j];
+        for j in 0..n.min(wind.speed_mps.len()) {
+            w.speed_mps[j] = wind.speed_mps[j];
             w.incidence_rad[j] = wind.incidence_rad.get(j).copied().unwrap_or(0.0);
         }
         let mut buf = [0.0; abi::FL_N_FLAPS];

@@ -355,9 +355,9 @@ pub fn analyze_with(
                 .as_ref()
                 .filter(|c| c.kind == flutter::eigen::InstabilityKind::Flutter)
             {
-                report.flutter_speed_mps = Some(c.speed_m_s);
+                report.flutter_speed_mps = Some(c.speed_mps);
                 report.flutter_frequency_rad_s = Some(c.frequency_rad_s);
-                report.reduced_frequency = Some(width * c.frequency_rad_s / c.speed_m_s);
+                report.reduced_frequency = Some(width * c.frequency_rad_s / c.speed_mps);
             }
             if report.flutter_speed_mps.is_none() && div.is_some() {
                 notes.push("the lowest instability is a static divergence; a flutter above it is not searched by the V-g sweep".into());

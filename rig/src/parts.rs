@@ -74,7 +74,7 @@ impl ContinuousSystem for DeckPlant {
     /// The state matrix depends on the section wind speeds only (flap motion and incidence
     /// enter the constant term).
     fn same_state_matrix(&self, a: &DeckInput, b: &DeckInput) -> bool {
-        a.winds.speed_m_s == b.winds.speed_m_s
+        a.winds.speed_mps == b.winds.speed_mps
     }
 }
 
@@ -385,7 +385,7 @@ impl DiscreteParts<DeckPlant> for RigParts {
         let mut changed = false;
         for j in 0..n {
             let ws = &self.wind_sample.per_section[j];
-            changed |= set(&mut self.input.winds.speed_m_s[j], ws.speed_mps);
+            changed |= set(&mut self.input.winds.speed_mps[j], ws.speed_mps);
             changed |= set(&mut self.input.winds.incidence_rad[j], ws.incidence_rad);
         }
         let dt = self.actuator_period_s;
@@ -522,7 +522,7 @@ pub struct RigState {
     /// The deck input held over the next interval: flap motion, section wind speed and
     /// incidence.
     pub input_flaps: Vec<FlapPair<FlapMotion>>,
-    pub input_speed_m_s: Vec<f64>,
+    pub input_speed_mps: Vec<f64>,
     pub input_incidence_rad: Vec<f64>,
     pub reactions: Vec<FlapPair<f64>>,
     pub pending_events: Vec<ControlEvent>,
@@ -587,7 +587,7 @@ impl Snapshot for RigParts {
                 .map(|p| [p.speed_mps, p.incidence_rad, p.lift_scale, p.moment_scale])
                 .collect(),
             input_flaps: self.input.flaps.sections.clone(),
-            input_speed_m_s: self.input.winds.speed_m_s.clone(),
+            input_speed_mps: self.input.winds.speed_mps.clone(),
             input_incidence_rad: self.input.winds.incidence_rad.clone(),
             reactions: self.reactions.clone(),
             pending_events: self.control_events.clone(),
@@ -615,8 +615,8 @@ impl Snapshot for RigParts {
         check_len("input flap sections", s.input_flaps.len(), n)?;
         check_len(
             "input wind speeds",
-            s.input_speed_m_s.len(),
-            self.input.winds.speed_m_s.len(),
+            s.input_speed_mps.len(),
+            self.input.winds.speed_mps.len(),
         )?;
         check_len(
             "input wind incidences",
@@ -683,7 +683,7 @@ impl Snapshot for RigParts {
         };
         self.input_revision += 1;
         self.input.flaps.sections.clone_from(&s.input_flaps);
-        self.input.winds.speed_m_s.clone_from(&s.input_speed_m_s);
+        self.input.winds.speed_mps.clone_from(&s.input_speed_mps);
         self.input
             .winds
             .incidence_rad

@@ -180,9 +180,9 @@ impl Padded {
 /// `out = g w` (the first `out.len()` rows). This product is nearly the whole cost of an
 /// interval: rows in blocks of [`R`] accumulated in registers, even and odd columns in two
 /// sets of accumulators to halve the dependency chains (nalgebra's `gemv` loads and stores
-/// `out` once per column: 1.5× slower here). With AVX2 present (detected at run time) the same
-/// code is compiled 4 lanes wide (≈ 1.5× faster again); with AVX-512 and at most 64 rows,
-/// [`mat_vec_whole`]. No fused multiply-add in any, so all give the same bits.
+/// `out` once per column, which is slower here). With AVX2 present (detected at run time)
+/// the same code is compiled 4 lanes wide; with AVX-512 and at most 64 rows,
+/// [`mat_vec_whole`]. `cargo bench --bench speed` measures the difference. No fused multiply-add in any, so all give the same bits.
 #[expect(
     unsafe_code,
     reason = "calls a kernel compiled for a CPU feature detected at run time (SIMD dispatch)"
@@ -269,7 +269,7 @@ fn mat_vec_avx2(g: &Padded, w: &[f64], out: &mut [f64]) {
 
 /// [`mat_vec_kernel`] for a matrix of exactly `ROWS` padded rows, with the same sums in the
 /// same order: every row's accumulators in registers at once, the columns streamed through
-/// in pairs (with AVX-512, 40 rows: 1.5–2× faster than the blocks of [`R`]).
+/// in pairs (with AVX-512 this beats the blocks of [`R`]).
 #[inline(always)]
 fn mat_vec_whole<const ROWS: usize>(g: &Padded, w: &[f64], out: &mut [f64]) {
     let sums = mat_vec_sums::<ROWS>(g, w);

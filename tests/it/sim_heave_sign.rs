@@ -153,7 +153,7 @@ fn eigen_has_no_spurious_still_air_root_and_agrees_with_theodorsen_and_the_time_
             "{name}: unstable root at 0 m/s ({still} 1/s)"
         );
         assert!(
-            crit.is_none_or(|c| !c.unstable_at_start && c.speed_m_s > 1.0),
+            crit.is_none_or(|c| !c.unstable_at_start && c.speed_mps > 1.0),
             "{name}: {crit:?}"
         );
         // Still-air free decay in the time domain.
@@ -187,10 +187,10 @@ fn eigen_has_no_spurious_still_air_root_and_agrees_with_theodorsen_and_the_time_
         ) && let Some(ut) = t.flutter_speed_mps
             && c.kind == flutter::eigen::InstabilityKind::Flutter
         {
-            let rel = (c.speed_m_s - ut) / ut;
+            let rel = (c.speed_mps - ut) / ut;
             eprintln!(
                 "{name}: eigen flutter {:.3} m/s, Theodorsen {ut:.3} m/s ({:+.2} %)",
-                c.speed_m_s,
+                c.speed_mps,
                 100.0 * rel
             );
             let two_d = !["funnel.ron", "ramp.ron", "truck.ron", "decentralized.ron"]
