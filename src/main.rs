@@ -481,12 +481,12 @@ fn real_main() -> Result<ExitCode> {
             rrd,
             json,
         } => {
-            let outputs = campaign::compare::CliOutputs {
+            let outputs = campaign::report::CliOutputs {
                 report_dir: report,
                 rrd,
                 json,
             };
-            campaign::compare::cli(&campaign, &outputs)?;
+            campaign::report::cli(&campaign, &outputs)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Sweep {

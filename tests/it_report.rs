@@ -1,10 +1,11 @@
 //! The compare report: one self-contained, deterministic HTML file with the documented
 //! sections and inline SVG plots; the Rerun overlay holds measured and model per run.
 
+use campaign::channels::{CHANNEL_UNITS, CHANNELS};
 use campaign::compare::{
-    CHANNEL_UNITS, CHANNELS, ChannelComparison, CompareReport, EquationError, Finding, FitHeatmap,
-    FlutterComparison, LjungBoxResult, Modal, ModeComparison, ModeEstimate, OperatingPoint,
-    ResidualSpectrum, RunComparison, RunSeries, SlidingError, Thresholds, XcorrResult,
+    ChannelComparison, CompareReport, EquationError, Finding, FitHeatmap, FlutterComparison,
+    LjungBoxResult, Modal, ModeComparison, ModeEstimate, OperatingPoint, ResidualSpectrum,
+    RunComparison, RunSeries, SlidingError, Thresholds, XcorrResult,
 };
 use campaign::report;
 

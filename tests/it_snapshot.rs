@@ -8,7 +8,8 @@
 use controllers::{BoardInputs, ControlError, Controller, FlapSetpoints};
 use plant::effects::Effect;
 use scenarios::schema::Scenario;
-use sim_core::engine::{Engine, StopReason};
+use sim_core::StopReason;
+use sim_core::engine::Engine;
 use sim_core::snapshot::{EngineSnapshot, Snapshot};
 use sim_core::system::{Flow, Observer, View};
 use tunnel::wind::TurbulenceConfig;

@@ -1,5 +1,6 @@
 //! flutterlab's integration tests: one test binary, one module per area.
 
+mod it_architecture;
 mod it_compare;
 mod it_diagnose;
 mod it_effects;

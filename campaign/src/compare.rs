@@ -8,30 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The compared channels, in report order: the deck's h (m), α (rad), β (rad) derived from
-/// the lasers (Eq 5.2), and the eight measured flap angles (rad) `flap_l1..flap_t4`.
-pub const CHANNELS: [&str; 11] = [
-    "h", "alpha", "beta", "flap_l1", "flap_l2", "flap_l3", "flap_l4", "flap_t1", "flap_t2",
-    "flap_t3", "flap_t4",
-];
-
-/// Index of the first flap channel in [`CHANNELS`] (h, α, β come first).
-pub const FIRST_FLAP_CHANNEL: usize = 3;
-
-/// The unit of each entry of [`CHANNELS`] as stored in the report.
-pub const CHANNEL_UNITS: [&str; 11] = [
-    "m", "rad", "rad", "rad", "rad", "rad", "rad", "rad", "rad", "rad", "rad",
-];
-
-/// The plain name of a channel for sentences ("heave", "pitch", "roll", "flap l1").
-pub fn channel_label(name: &str) -> String {
-    match name {
-        "h" => "heave".into(),
-        "alpha" => "pitch".into(),
-        "beta" => "roll".into(),
-        other => other.replace('_', " "),
-    }
-}
+use crate::channels::{CHANNEL_UNITS, CHANNELS, FIRST_FLAP_CHANNEL, channel_label};
 
 /// Everything `compare` found.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -406,20 +383,19 @@ pub struct Finding {
 // The comparison.
 // ---------------------------------------------------------------------------------------
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use analysis::sysid::{self, median, rms};
 use anyhow::{Context, Result, anyhow};
 use measurements::campaign::ControlCase;
 use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
-use plant::model::{
-    AeroelasticDeck, FlapInputs, FlapMotion, FlapPair, N_DECK_STATES, SectionWinds,
-};
+use plant::inputs::{FlapInputs, FlapMotion, FlapPair, SectionWinds};
+use plant::model::{AeroelasticDeck, N_DECK_STATES};
 use rayon::prelude::*;
 use scenarios::schema::Scenario;
 use smartbridge::LawInput;
 
-use crate::synth::channels_of;
+use crate::channels::channels_of;
 use rig::flutter_analysis::{self, FlutterMethod};
 
 pub use crate::residual::{NOISE_BAND_MIN_HZ, PEAK_BAND_HZ, PEAK_OVER_FLOOR};
@@ -470,21 +446,6 @@ impl Default for CompareOptions {
             interrupt: None,
         }
     }
-}
-
-/// A progress bar on stderr (hidden when `show` is false or stderr is not a terminal).
-pub fn progress_bar(len: usize, what: &str, show: bool) -> indicatif::ProgressBar {
-    if !show {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(len as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} runs {elapsed}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    bar.set_prefix(what.to_string());
-    bar
 }
 
 /// The control case as a short label.
@@ -549,7 +510,7 @@ pub fn run_case_label(c: &ControlCase, s: &Scenario) -> String {
 pub fn compare(manifest: &Path, opts: &CompareOptions) -> Result<CompareReport> {
     let loaded = LoadedCampaign::load(manifest).map_err(|e| anyhow!("{e}"))?;
     let runs = loaded.runs().to_vec();
-    let bar = progress_bar(runs.len(), "compare", opts.progress);
+    let bar = crate::progress_bar(runs.len(), "compare", opts.progress);
     let replayed: Vec<(RunComparison, Scenario)> = runs
         .par_iter()
         .map(|r| {
@@ -1796,47 +1757,4 @@ impl CompareReport {
         }
         s
     }
-}
-
-/// Where `flutterlab compare` writes.
-#[derive(Debug, Clone, Default)]
-pub struct CliOutputs {
-    /// `--report DIR`: `DIR/report.json` (and the HTML report).
-    pub report_dir: Option<PathBuf>,
-    /// `--rrd FILE`: measured and model traces in Rerun.
-    pub rrd: Option<PathBuf>,
-    /// `--json`: the report's JSON on stdout.
-    pub json: bool,
-}
-
-/// `flutterlab compare <campaign.ron> [--report DIR] [--rrd FILE] [--json]`.
-pub fn cli(manifest: &Path, out: &CliOutputs) -> Result<CompareReport> {
-    let opts = CompareOptions {
-        progress: true,
-        ..Default::default()
-    };
-    let report = compare(manifest, &opts)?;
-    // Repairs of the data (filled gaps, dropped cut-off lines) belong on the console too.
-    for r in report.runs.iter().filter(|r| !r.repairs.is_empty()) {
-        eprintln!("run {} ({}): repaired: {}", r.id, r.data, r.repairs);
-    }
-    if let Some(dir) = &out.report_dir {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        let p = dir.join("report.json");
-        std::fs::write(&p, serde_json::to_string(&report)?)
-            .with_context(|| format!("writing {}", p.display()))?;
-        let html = dir.join("report.html");
-        crate::report::write_html(&report, &html).map_err(|e| anyhow!("{e}"))?;
-        eprintln!("wrote {} and {}", p.display(), html.display());
-    }
-    if let Some(rrd) = &out.rrd {
-        crate::report::write_rrd(&report, rrd, true).map_err(|e| anyhow!("{e}"))?;
-        eprintln!("wrote {}", rrd.display());
-    }
-    if out.json {
-        println!("{}", serde_json::to_string(&report)?);
-    } else {
-        print!("{}", report.to_text());
-    }
-    Ok(report)
 }

@@ -49,7 +49,7 @@ use scenarios::schema::Scenario;
 use scenarios::{FieldIssue, Issues, Override, Validate};
 use serde::{Deserialize, Serialize};
 
-use crate::compare::CHANNELS;
+use crate::channels::channels_of;
 
 /// The override that turns the scenario's own laser quantization off in the truth and in
 /// the replay (synth injects noise and quantization itself).
@@ -360,7 +360,7 @@ pub struct RunTruth {
     /// Seed of the run's noise stream.
     pub seed: u64,
     /// RMS of (noisy − clean) per compared channel after the same processing `compare`
-    /// applies ([`CHANNELS`] order; h in m, angles in rad), before dropouts.
+    /// applies ([`crate::channels::CHANNELS`] order; h in m, angles in rad), before dropouts.
     pub noise_rms: Vec<f64>,
     /// Fields written empty (dropouts).
     pub dropped_fields: usize,
@@ -634,14 +634,6 @@ fn damage(m: &mut Measurement, cfg: &NoiseConfig, rng: &mut ChaCha8Rng) -> (usiz
     (dropped, lost)
 }
 
-/// The compared channels of a processed run, [`CHANNELS`] order.
-pub fn channels_of(p: &measurements::Processed) -> Vec<&[f64]> {
-    let mut v: Vec<&[f64]> = p.q.iter().map(Vec::as_slice).collect();
-    v.extend(p.flaps_rad.iter().map(Vec::as_slice));
-    debug_assert_eq!(v.len(), CHANNELS.len());
-    v
-}
-
 fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len()).max(1);
     (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / n as f64).sqrt()
@@ -713,7 +705,7 @@ pub fn synth(spec: &SynthSpec, spec_path: &Path, opts: &SynthOptions) -> Result<
     measurements::campaign::write(&manifest, &campaign).map_err(|e| anyhow!("{e}"))?;
     let loaded = measurements::LoadedCampaign::load(&manifest).map_err(|e| anyhow!("{e}"))?;
 
-    let bar = crate::compare::progress_bar(planned.len(), "synth", opts.progress);
+    let bar = crate::progress_bar(planned.len(), "synth", opts.progress);
     let runs: Vec<RunTruth> = planned
         .par_iter()
         .map(|p| {

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 pub use smartbridge::LawInput;
 
-use crate::interface::{N_FLAPS, N_SECTIONS, SOFTWARE_LIMIT_DEG};
+use crate::interface::{ConfigIssue, N_FLAPS, N_SECTIONS, SOFTWARE_LIMIT_DEG};
 
 /// The sense in which a heave law reads its input (the x(t) of Eq 13.1 / 13.2 for
 /// [`LawInput::Heave`] and [`LawInput::LocalHeave`]).
@@ -135,31 +135,6 @@ pub enum Sections {
     /// more than one digit are written separated by `-`: `A12-12-0-0` (the ramp runs of
     /// ch. 15.2.2 used 12 on half of the sections).
     Seed(String),
-}
-
-/// What is wrong with a configuration value; `field` is relative to the checked struct,
-/// dot-separated, indices as numbers (e.g. `inner.leading.timing.delay_s`).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ConfigIssue {
-    pub field: String,
-    pub message: String,
-}
-
-impl ConfigIssue {
-    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            field: field.into(),
-            message: message.into(),
-        }
-    }
-    fn prefixed(mut self, prefix: &str) -> Self {
-        self.field = if self.field.is_empty() {
-            prefix.to_string()
-        } else {
-            format!("{prefix}.{}", self.field)
-        };
-        self
-    }
 }
 
 impl std::fmt::Display for ConfigIssue {

@@ -195,3 +195,28 @@ pub trait Controller: Send {
         ))
     }
 }
+
+/// What is wrong with a configuration value; `field` is relative to the checked struct,
+/// dot-separated, indices as numbers (e.g. `inner.leading.timing.delay_s`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ConfigIssue {
+    pub field: String,
+    pub message: String,
+}
+
+impl ConfigIssue {
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+    pub(crate) fn prefixed(mut self, prefix: &str) -> Self {
+        self.field = if self.field.is_empty() {
+            prefix.to_string()
+        } else {
+            format!("{prefix}.{}", self.field)
+        };
+        self
+    }
+}

@@ -28,12 +28,12 @@ pub mod plugin;
 pub mod presets;
 
 pub use config::{
-    AmplitudePhaseConfig, ConfigIssue, ControllerConfig, EdgeLaw, FixedConfig, Gain, HeaveSense,
-    LawInput, Sections, Timing, TriggerConfig, parse_section_notation,
+    AmplitudePhaseConfig, ControllerConfig, EdgeLaw, FixedConfig, Gain, HeaveSense, LawInput,
+    Sections, Timing, TriggerConfig, parse_section_notation,
 };
 pub use interface::{
-    BoardInputs, ControlEvent, Controller, Edge, FLAP_CHANNELS, FlapSetpoints, N_FLAPS, N_LASERS,
-    N_SECTIONS, RIG_TICK_HZ, SOFTWARE_LIMIT_DEG, flap_index, flap_of_index,
+    BoardInputs, ConfigIssue, ControlEvent, Controller, Edge, FLAP_CHANNELS, FlapSetpoints,
+    N_FLAPS, N_LASERS, N_SECTIONS, RIG_TICK_HZ, SOFTWARE_LIMIT_DEG, flap_index, flap_of_index,
 };
 pub use laws::{AmplitudePhase, DelayLine, FixedFlaps, MAX_DELAY_S, Triggered, delay_ticks};
 pub use plugin::{

@@ -33,9 +33,8 @@ use flutterlab_plugin_abi as abi;
 use serde::{Deserialize, Serialize};
 
 use crate::ControlError;
-use crate::config::ConfigIssue;
 use crate::interface::{
-    BoardInputs, Controller, FLAP_CHANNELS, FlapSetpoints, N_FLAPS, SOFTWARE_LIMIT_DEG,
+    BoardInputs, ConfigIssue, Controller, FLAP_CHANNELS, FlapSetpoints, N_FLAPS, SOFTWARE_LIMIT_DEG,
 };
 use plugin_loader::{
     AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor, read_manifest, status_text,

@@ -27,7 +27,7 @@ use std::sync::Arc;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{PlantError, Result};
-use crate::model::{FlapInputs, SectionWinds};
+use crate::inputs::{FlapInputs, SectionWinds};
 use crate::sensors::LaserArray;
 use crate::structure::DeckStructure;
 use crate::{Eccentricity, FlapInertia, Section};

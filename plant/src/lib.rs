@@ -13,6 +13,7 @@
 
 pub mod effects;
 pub mod error;
+pub mod inputs;
 pub mod modal;
 pub mod model;
 pub mod release;
@@ -22,10 +23,10 @@ pub mod structure;
 
 pub use effects::{Effect, ParamSpec};
 pub use error::PlantError;
+pub use inputs::{FlapInputs, FlapMotion, FlapPair, SectionWinds};
 pub use modal::{Eccentricity, FlapInertia, ModalStructure};
 pub use model::{
-    AeroParams, AeroelasticDeck, DeckConfig, DofLocks, FlapInputs, FlapMotion, FlapPair,
-    SectionWinds, SectionsConfig, StructuralMatrices,
+    AeroParams, AeroelasticDeck, DeckConfig, DofLocks, SectionsConfig, StructuralMatrices,
 };
 pub use release::{Corner, Edge, PreRelease, Release};
 pub use section::{FlapGeometry, FlapInertiaLength, Section, smartbridge_sections};

@@ -12,8 +12,8 @@ use anyhow::{Context, Result};
 use scenarios::schema::{ActuatorsConfig, Scenario};
 use serde::Serialize;
 use sim_core::IntegratorConfig;
-use sim_core::engine::{Engine, RunSummary, StopReason};
 use sim_core::system::Observer;
+use sim_core::{Engine, RunSummary, StopReason};
 use tunnel::wind::TurbulenceConfig;
 
 use crate::build;

@@ -19,7 +19,7 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::{Result, bail};
 use flutterlab_effect_abi as abi;
-use plant::model::{FlapInputs, SectionWinds};
+use plant::inputs::{FlapInputs, SectionWinds};
 use plugin_loader::{AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor};
 use plugin_loader::{ParamInfo, PluginError};
 use plugin_loader::{read_manifest, status_text};

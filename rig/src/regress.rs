@@ -448,7 +448,7 @@ pub fn run_case(case: &Case, root: &Path) -> Result<Channels, RegressError> {
         case: case.name.to_string(),
         message: format!("{e:#}"),
     })?;
-    if sim.stop != sim_core::engine::StopReason::Completed {
+    if sim.stop != sim_core::StopReason::Completed {
         return Err(RegressError::Simulation {
             case: case.name.to_string(),
             message: format!("stopped early: {:?}", sim.stop),

@@ -12,8 +12,8 @@ use recorder::{DeckSample, DerivedSample, EventKind, FlapSample, Frame, WindSamp
 use recorder::{Recorder, RecorderOptions, RunInfo};
 use scenarios::schema::Scenario;
 use serde::Serialize;
-use sim_core::engine::{Engine, RunSummary, StopReason};
 use sim_core::system::{Event, Flow, Observer, Phase, View};
+use sim_core::{Engine, RunSummary, StopReason};
 
 use crate::build;
 use crate::parts::{DeckPlant, N_FLAPS, RigParts};

@@ -7,7 +7,8 @@
 use anyhow::{Context, Result};
 use recorder::Frame;
 use scenarios::schema::Scenario;
-use sim_core::engine::{Engine, StopReason};
+use sim_core::StopReason;
+use sim_core::engine::Engine;
 use sim_core::system::{Event, Flow, Observer, View};
 
 use crate::build;

@@ -16,10 +16,9 @@ use diffsol::{
     NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason, Vector,
 };
 
-use crate::engine::Advance;
 use crate::error::SimError;
 use crate::schedule::AdaptiveMethod;
-use crate::system::ContinuousSystem;
+use crate::system::{Advance, ContinuousSystem};
 
 struct Held<I> {
     u: I,

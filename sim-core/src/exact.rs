@@ -18,8 +18,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::engine::Advance;
-use crate::system::ContinuousSystem;
+use crate::system::{Advance, ContinuousSystem};
 
 /// Largest relative misfit of the affine model at the check state before the system is
 /// called not affine (rounding of a 40-state right-hand side stays near 1e-14).

@@ -16,9 +16,12 @@ pub mod schedule;
 pub mod snapshot;
 pub mod system;
 
-pub use engine::{Engine, RunSummary, StopReason};
+pub use engine::Engine;
 pub use error::SimError;
 pub use rk4::Rk4;
 pub use schedule::{AdaptiveMethod, EngineConfig, IntegratorConfig, Schedule};
 pub use snapshot::{EngineSnapshot, Snapshot};
-pub use system::{ContinuousSystem, Ctx, DiscreteParts, Event, Flow, Observer, Phase, View};
+pub use system::{
+    ContinuousSystem, Ctx, DiscreteParts, Event, Flow, Observer, Phase, RunSummary, StopReason,
+    View,
+};

@@ -1,7 +1,5 @@
 //! The traits the engine drives: the continuous system, the discrete parts, the observers.
 
-use crate::engine::RunSummary;
-
 /// What is integrated: `dx/dt = f(t, x, u)` with the input `u` held constant over a step
 /// (zero-order hold from the discrete parts).
 pub trait ContinuousSystem {
@@ -145,4 +143,81 @@ pub trait Observer<P, D> {
     fn on_event(&mut self, _event: &Event) {}
     /// Called once at the end of the run with its summary.
     fn on_finish(&mut self, _summary: &RunSummary) {}
+}
+
+/// Why a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StopReason {
+    /// All requested steps were done.
+    Completed,
+    /// A state became NaN or infinite (numerical blow-up), detected right after the
+    /// integration that produced it.
+    NonFinite {
+        /// Step at which the non-finite state was found.
+        step: u64,
+        /// Its time, s.
+        t_s: f64,
+        /// Index of the first non-finite state (or, when the adaptive solver failed on a
+        /// finite state, of the first non-finite derivative there).
+        index: usize,
+    },
+    /// A hook (discrete part or observer) asked to stop.
+    Requested {
+        /// Step of the request.
+        step: u64,
+        /// Its time, s.
+        t_s: f64,
+        /// Which phase asked.
+        phase: Phase,
+        /// The reason given.
+        reason: String,
+    },
+    /// The interrupt flag (Ctrl-C) was set.
+    Interrupted {
+        /// Step at which it was seen.
+        step: u64,
+        /// Its time, s.
+        t_s: f64,
+    },
+    /// The adaptive solver failed (with a finite state).
+    SolverFailed {
+        /// Step from which the failed interval started.
+        step: u64,
+        /// Its time, s.
+        t_s: f64,
+        /// The solver's message.
+        message: String,
+    },
+}
+
+/// Result of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSummary {
+    /// Why the run ended.
+    pub reason: StopReason,
+    /// Last step reached (the state in `final_state` is at this step).
+    pub steps: u64,
+    /// Time of that step, s.
+    pub t_end_s: f64,
+    /// The continuous state at `steps`.
+    pub final_state: Vec<f64>,
+    /// Integrator steps taken (RK4 steps, or accepted adaptive steps).
+    pub integrator_steps: u64,
+}
+
+/// How the continuous states are advanced between two steps, input held.
+pub(crate) trait Advance<P: ContinuousSystem> {
+    /// Advance `x` from step `k0` to step `k1` (> k0) with input `u` of revision `revision`
+    /// ([`DiscreteParts::input_revision`]).
+    fn advance(
+        &mut self,
+        plant: &P,
+        u: &P::Input,
+        revision: Option<u64>,
+        k0: u64,
+        k1: u64,
+        x: &mut [f64],
+    ) -> Result<(), String>;
+    /// Integrator steps so far.
+    fn integrator_steps(&self) -> u64;
 }

@@ -11,8 +11,7 @@ use rerun::blueprint::{
     Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 
-use crate::paths;
-use crate::stream::TIMELINE_TIME;
+use crate::paths::{self, TIMELINE_TIME};
 
 fn series(name: &str, origin: impl Into<String>) -> ContainerLike {
     TimeSeriesView::new(name)

@@ -41,15 +41,13 @@ pub use geometry::{
     DeckGeometry, FlapGeometry, N_SECTIONS, SectionGeometry, deck_point, deck_rotation,
     flap_rotation,
 };
+pub use paths::{TIMELINE_STEP, TIMELINE_TIME};
 pub use readback::{
     EntitySummary, RrdSummary, read_rrd_f32x3_rows, read_rrd_f32x4_rows, read_rrd_f64_rows,
     read_rrd_summary,
 };
 pub use replay::{ReplayStats, replay_recording};
-pub use stream::{
-    APPLICATION_ID, Sink, TIMELINE_STEP, TIMELINE_TIME, Viewer, ViewerOptions, connect_url,
-    rerun_sdk_version,
-};
+pub use stream::{APPLICATION_ID, Sink, Viewer, ViewerOptions, connect_url, rerun_sdk_version};
 
 /// Re-export of the Rerun SDK this crate is built with.
 pub use rerun;

@@ -40,7 +40,8 @@ use rerun::{EntityPath, EntityPathPart, RecordingStream, RecordingStreamBuilder,
 use rerun::{SeriesLines, TimelineName};
 
 use crate::error::{Result, ViewerError, invalid};
-use crate::stream::{APPLICATION_ID, TIMELINE_STEP};
+use crate::paths::TIMELINE_STEP;
+use crate::stream::APPLICATION_ID;
 
 /// Name of the overlay's duration timeline (the sample's time).
 pub const TIMELINE_OVERLAY: &str = "time";

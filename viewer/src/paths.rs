@@ -21,6 +21,11 @@
 //! Text: [`EVENTS`] (text log of release, control trigger, safety trip, abort, notes) and
 //! [`SCENARIO`] (the scenario file, static).
 
+/// Name of the duration timeline (simulation time, from the step counter).
+pub const TIMELINE_TIME: &str = "sim_time";
+/// Name of the sequence timeline (the engine's integer step counter).
+pub const TIMELINE_STEP: &str = "step";
+
 use recorder::{EventKind, FLAP_NAMES};
 
 /// Root of the 3-D scene.

@@ -10,7 +10,7 @@ use rerun::log::{Chunk, LogMsg};
 use rerun::{ComponentIdentifier, TimelineName};
 
 use crate::error::{Result, ViewerError};
-use crate::stream::TIMELINE_STEP;
+use crate::paths::TIMELINE_STEP;
 
 /// What one entity holds in the recording store.
 #[derive(Debug, Clone, Default, PartialEq)]

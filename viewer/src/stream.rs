@@ -21,12 +21,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, ViewerError, invalid};
 use crate::geometry::{DeckGeometry, N_SECTIONS, deck_rotation, flap_rotation, to_rerun};
-use crate::paths;
+use crate::paths::{self, TIMELINE_STEP, TIMELINE_TIME};
 
-/// Name of the duration timeline (simulation time, from the step counter).
-pub const TIMELINE_TIME: &str = "sim_time";
-/// Name of the sequence timeline (the engine's integer step counter).
-pub const TIMELINE_STEP: &str = "step";
 /// Application id of the recordings.
 pub const APPLICATION_ID: &str = "flutterlab";
 

@@ -41,9 +41,9 @@ use scenarios::schema::{ActuatorsConfig, Scenario};
 use sim_core::IntegratorConfig;
 
 use super::nuisance::{self, Prior};
-use crate::compare::{CHANNELS, FIRST_FLAP_CHANNEL, Thresholds, case_label};
+use crate::channels::{CHANNELS, FIRST_FLAP_CHANNEL, channels_of};
+use crate::compare::{Thresholds, case_label};
 use crate::residual::{ChannelResidual, channel_residual};
-use crate::synth::channels_of;
 
 /// How residuals are formed.
 #[derive(Debug, Clone, PartialEq)]

@@ -17,8 +17,7 @@ use super::evaluate::Evaluator;
 use super::evaluate::Model;
 use super::{Diagnosis, ModelScore};
 #[cfg(feature = "viewer")]
-use crate::compare::CHANNEL_UNITS;
-use crate::compare::CHANNELS;
+use crate::channels::{CHANNEL_UNITS, CHANNELS};
 #[cfg(feature = "viewer")]
 use crate::report::display_unit;
 use crate::report::html::escape;

@@ -54,7 +54,7 @@ use plant::effects::Effect;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::compare::CHANNELS;
+use crate::channels::CHANNELS;
 use evaluate::{EvalOptions, Evaluator, Model, rss};
 use fit::{FittedParam, Layout, LmOptions, LmOutcome};
 
@@ -530,7 +530,7 @@ pub fn locate(ev: &Evaluator, res: &[Vec<f64>]) -> Location {
         for (c, &k) in r.channels.iter().enumerate() {
             let xc = &x[c * r.n..(c + 1) * r.n];
             let sc: f64 = xc.iter().map(|v| v * v).sum();
-            let dof = if k < crate::compare::FIRST_FLAP_CHANNEL {
+            let dof = if k < crate::channels::FIRST_FLAP_CHANNEL {
                 ev.options.drift_degree.map_or(0, |d| d + 1)
             } else {
                 0

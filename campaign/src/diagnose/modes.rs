@@ -11,7 +11,8 @@ use analysis::sysid::{Mode, median};
 use serde::{Deserialize, Serialize};
 
 use super::evaluate::RunData;
-use crate::compare::{CHANNELS, era_channel_modes};
+use crate::channels::CHANNELS;
+use crate::compare::era_channel_modes;
 
 /// One deck mode at one operating point: data against the model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

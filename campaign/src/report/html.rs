@@ -14,7 +14,8 @@ use std::path::Path;
 
 use super::plots::{self, HeatMap, Spread, VgMode};
 use super::{ReportError, Result, display_unit};
-use crate::compare::{CompareReport, FIRST_FLAP_CHANNEL, RunComparison, channel_label};
+use crate::channels::{FIRST_FLAP_CHANNEL, channel_label};
+use crate::compare::{CompareReport, RunComparison};
 
 /// Escape text for HTML content and attribute values.
 pub fn escape(s: &str) -> String {

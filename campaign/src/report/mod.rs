@@ -16,11 +16,11 @@
 pub mod html;
 pub mod plots;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use crate::compare::CompareReport;
+use crate::compare::{CompareOptions, CompareReport, compare};
 
 pub use html::{render_html, write_html};
 
@@ -144,4 +144,48 @@ pub fn write_rrd(_report: &CompareReport, path: &Path, _blueprint: bool) -> Resu
     Err(ReportError::NoViewer {
         path: path.display().to_string(),
     })
+}
+
+/// Where `flutterlab compare` writes.
+#[derive(Debug, Clone, Default)]
+pub struct CliOutputs {
+    /// `--report DIR`: `DIR/report.json` (and the HTML report).
+    pub report_dir: Option<PathBuf>,
+    /// `--rrd FILE`: measured and model traces in Rerun.
+    pub rrd: Option<PathBuf>,
+    /// `--json`: the report's JSON on stdout.
+    pub json: bool,
+}
+
+/// `flutterlab compare <campaign.ron> [--report DIR] [--rrd FILE] [--json]`.
+pub fn cli(manifest: &Path, out: &CliOutputs) -> anyhow::Result<CompareReport> {
+    use anyhow::Context;
+    let opts = CompareOptions {
+        progress: true,
+        ..Default::default()
+    };
+    let report = compare(manifest, &opts)?;
+    // Repairs of the data (filled gaps, dropped cut-off lines) belong on the console too.
+    for r in report.runs.iter().filter(|r| !r.repairs.is_empty()) {
+        eprintln!("run {} ({}): repaired: {}", r.id, r.data, r.repairs);
+    }
+    if let Some(dir) = &out.report_dir {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let p = dir.join("report.json");
+        std::fs::write(&p, serde_json::to_string(&report)?)
+            .with_context(|| format!("writing {}", p.display()))?;
+        let html = dir.join("report.html");
+        write_html(&report, &html)?;
+        eprintln!("wrote {} and {}", p.display(), html.display());
+    }
+    if let Some(rrd) = &out.rrd {
+        write_rrd(&report, rrd, true)?;
+        eprintln!("wrote {}", rrd.display());
+    }
+    if out.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print!("{}", report.to_text());
+    }
+    Ok(report)
 }
