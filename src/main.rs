@@ -353,7 +353,7 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(run::error_exit_code(&e))
+            ExitCode::from(run::error_exit_code(e.as_ref()))
         }
     }
 }
@@ -470,7 +470,9 @@ fn real_main() -> Result<ExitCode> {
                     out,
                     json,
                 },
-        } => rig::plugin_check::cli_check(&library, &param, duration_s, out, json),
+        } => Ok(rig::plugin_check::cli_check(
+            &library, &param, duration_s, out, json,
+        )?),
         Command::Synth { spec, out } => {
             campaign::synth::cli(&spec, out)?;
             Ok(ExitCode::SUCCESS)

@@ -308,7 +308,7 @@ fn example_plugin_reimplementing_drag_wire_stiffness_matches_the_builtin() {
             }],
             ..base.clone()
         };
-        let e = format!("{:#}", rig::build::deck(&bad).unwrap_err());
+        let e = rig::error::chain_text(&rig::build::deck(&bad).unwrap_err());
         assert!(e.contains(needle) && e.contains("effects[0]"), "{e}");
     }
 }

@@ -407,10 +407,13 @@ fn an_output_error_from_the_library_is_a_typed_run_error() {
     };
     let e = run::run(&s, &text, &opts).unwrap_err();
     assert!(
-        matches!(e.downcast_ref::<RunError>(), Some(RunError::Output { .. })),
+        matches!(&e, rig::RigError::Run(RunError::Output { .. })),
         "{e}"
     );
     assert_eq!(run::error_exit_code(&e), 4);
+    // wrapped by a caller's context, the exit code is still found
+    let wrapped = anyhow::Error::new(e).context("a caller");
+    assert_eq!(run::error_exit_code(wrapped.as_ref()), 4);
 }
 
 #[test]

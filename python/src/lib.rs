@@ -46,10 +46,10 @@ pub(crate) fn err(msg: impl Into<String>) -> PyErr {
 /// The Python exception for an error of `rig::run::run`: a refused start or an output
 /// failure is a `RunError` (with `exit_code`, as `flutterlab run`'s), any other error (bad
 /// engine settings, a model that cannot be built) a `ScenarioError`.
-pub(crate) fn run_error(py: Python<'_>, e: &anyhow::Error) -> PyErr {
-    let text = format!("{e:#}");
+pub(crate) fn run_error(py: Python<'_>, e: &rig::RigError) -> PyErr {
+    let text = rig::error::chain_text(e);
     let code = rig::run::error_exit_code(e);
-    let err = if e.downcast_ref::<rig::run::RunError>().is_some() {
+    let err = if rig::run::run_error_in(e).is_some() {
         RunError::new_err(text)
     } else {
         ScenarioError::new_err(text)

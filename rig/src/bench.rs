@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use crate::error::{Context, Result, RigError, bail};
 use scenarios::schema::{ActuatorsConfig, Scenario};
 use serde::Serialize;
 use sim_core::IntegratorConfig;
@@ -44,11 +44,12 @@ impl Prepared {
     pub fn new(s: &Scenario) -> Result<Self> {
         let (deck, _) = build::deck(s)?;
         let x0 = build::initial_state(s, &deck)?;
-        let engine = Engine::new(s.run.engine).map_err(|e| anyhow::anyhow!("run.engine: {e}"))?;
+        let engine =
+            Engine::new(s.run.engine).map_err(|e| RigError::Invalid(format!("run.engine: {e}")))?;
         let n_steps = engine
             .schedule()
             .steps_for(s.run.duration_s)
-            .map_err(|e| anyhow::anyhow!("run.duration_s: {e}"))?;
+            .map_err(|e| RigError::Invalid(format!("run.duration_s: {e}")))?;
         Ok(Self {
             scenario: s.clone(),
             plant: DeckPlant { deck },
@@ -84,12 +85,9 @@ impl Prepared {
             .engine
             .run(&self.plant, parts, &self.x0, self.n_steps, observers)
             .with_context(|| format!("simulating {}", self.scenario.name))?;
-        anyhow::ensure!(
-            summary.reason == StopReason::Completed,
-            "{}: {:?}",
-            self.scenario.name,
-            summary.reason
-        );
+        if summary.reason != StopReason::Completed {
+            bail!("{}: {:?}", self.scenario.name, summary.reason);
+        }
         Ok(summary)
     }
 
@@ -204,11 +202,12 @@ pub fn bench(
 ) -> Result<Vec<BenchCase>> {
     let all = cases();
     for id in only {
-        anyhow::ensure!(
-            all.iter().any(|c| c.id == id),
-            "--case {id}: no such case (the cases: {})",
-            all.map(|c| c.id).join(", ")
-        );
+        if !all.iter().any(|c| c.id == id) {
+            bail!(
+                "--case {id}: no such case (the cases: {})",
+                all.map(|c| c.id).join(", ")
+            );
+        }
     }
     let mut out = Vec::new();
     for case in all

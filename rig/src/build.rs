@@ -4,8 +4,8 @@
 //! the deck ([`plant::effects`]), H4*/A4* in the RFA, spanwise and turbulence in the wind,
 //! lag, delay, friction and laser geometry in the rig parts.
 
+use crate::error::{Context, Result, RigError, bail};
 use aero_rfa::rfa::{FitReport, RogerRfa};
-use anyhow::{Context, Result};
 use flap_actuator::{ActuatorBank, Edge, Member};
 use plant::effects::{Effect, ExternalEffect};
 use plant::model::AeroelasticDeck;
@@ -46,7 +46,7 @@ pub fn deck(s: &Scenario) -> Result<(AeroelasticDeck, FitReport)> {
     let deck = s
         .deck
         .build_with_effects(rfas, &s.effects, external)
-        .map_err(|e| anyhow::anyhow!("deck.{}: {e}", e.field()))?;
+        .map_err(|e| RigError::Invalid(format!("deck.{}: {e}", e.field())))?;
     Ok((deck, report))
 }
 
@@ -57,7 +57,7 @@ fn plugin_effects(s: &Scenario) -> Result<Vec<Arc<dyn ExternalEffect>>> {
         if let Effect::Plugin { library, params } = e {
             let sections = s.deck.sections.sections();
             if sections.len() != flutterlab_effect_abi::FL_N_SECTIONS {
-                anyhow::bail!(
+                bail!(
                     "effects[{i}]: effect plugins need {} sections, the deck has {}",
                     flutterlab_effect_abi::FL_N_SECTIONS,
                     sections.len()
@@ -115,7 +115,7 @@ pub fn initial_state(s: &Scenario, deck: &AeroelasticDeck) -> Result<Vec<f64>> {
     match &s.release {
         Some(r) => r
             .initial_state(deck, &s.sensors.lasers)
-            .map_err(|e| anyhow::anyhow!("release.{}: {e}", e.field())),
+            .map_err(|e| RigError::Invalid(format!("release.{}: {e}", e.field()))),
         None => Ok(deck.zero_state()),
     }
 }
@@ -127,18 +127,19 @@ pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
     let controller = s
         .controller
         .build(tick_s)
-        .map_err(|e| anyhow::anyhow!("controller: {e}"))?;
+        .map_err(|e| RigError::Invalid(format!("controller: {e}")))?;
     let mut actuators = Vec::with_capacity(8);
     for edge in [Edge::Leading, Edge::Trailing] {
         for j in 0..4 {
-            let a = Member::build(&s.actuators.for_edge(edge))
-                .map_err(|e| anyhow::anyhow!("actuators ({edge:?} flap {}): {e}", j + 1))?;
+            let a = Member::build(&s.actuators.for_edge(edge)).map_err(|e| {
+                RigError::Invalid(format!("actuators ({edge:?} flap {}): {e}", j + 1))
+            })?;
             actuators.push(a);
         }
     }
     let actuators = ActuatorBank::new(actuators);
     let wind = WindField::new(with_seed(s, with_effects(s.wind.clone(), &s.effects)))
-        .map_err(|e| anyhow::anyhow!("wind: {e}"))?;
+        .map_err(|e| RigError::Invalid(format!("wind: {e}")))?;
     let parts = RigParts::new(
         &plant.deck,
         s.sensors.lasers,
@@ -158,7 +159,7 @@ pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
         let x0 = initial_state(s, &plant.deck)?;
         parts
             .hold(&x0)
-            .map_err(|e| anyhow::anyhow!("pre_release: Held: {e}"))?;
+            .map_err(|e| RigError::Invalid(format!("pre_release: Held: {e}")))?;
     }
     Ok(parts)
 }

@@ -17,7 +17,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
-use anyhow::{Result, bail};
+use crate::error::{Result, RigError, bail};
 use flutterlab_effect_abi as abi;
 use plant::inputs::{FlapInputs, SectionWinds};
 use plugin_loader::{AbiId, Loaded, MsgBuf, Registry, c_text, check_size, descriptor};
@@ -61,7 +61,7 @@ static REGISTRY: Registry<EffectFns> = Registry::new();
 
 /// Open and check an effect library, or return the one already open at the same path.
 pub fn load_library(path: &Path) -> Result<Arc<EffectLibrary>> {
-    Ok(REGISTRY.load(path, check)?)
+    REGISTRY.load(path, check).map_err(RigError::part)
 }
 
 fn check(lib: &libloading::Library, path: &Path) -> Result<EffectFns, PluginError> {

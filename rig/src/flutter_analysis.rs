@@ -6,8 +6,8 @@
 //! the scenario's derivative set with its dropped derivatives, and the eigenvalue method
 //! linearizes the very deck model the engine integrates.
 
+use crate::error::{Context, Result, RigError, bail};
 use aero_rfa::tabulated::DerivativeName;
-use anyhow::{Context, Result, anyhow, bail};
 use controllers::config::ControllerConfig;
 use flutter::eigen::{ActuatorLag, EigenAnalysis, EigenConfig, FlapLaw, Sweep, VgResult};
 use flutter::selberg::{SelbergForm, selberg};
@@ -127,7 +127,9 @@ pub fn parse_drop(names: &[String]) -> Result<Vec<DerivativeName>> {
                 .into_iter()
                 .find(|d| format!("{d:?}").eq_ignore_ascii_case(t))
                 .ok_or_else(|| {
-                    anyhow!("--drop: `{t}` is not a flutter derivative (H1..H8, A1..A8)")
+                    RigError::Invalid(format!(
+                        "--drop: `{t}` is not a flutter derivative (H1..H8, A1..A8)"
+                    ))
                 })
         })
         .collect()
@@ -167,7 +169,7 @@ fn law_of(c: &ControllerConfig) -> Result<Option<Law>> {
             let resolved = a
                 .sections
                 .resolve()
-                .map_err(|e| anyhow!("controller.sections: {e}"))?;
+                .map_err(|e| RigError::Invalid(format!("controller.sections: {e}")))?;
             // The seed's notation (`A6600`) *replaces* the edges' gain by the section's number
             // (`controllers::Sections::Seed`); the solvers multiply the edge gain by the
             // factor, so the factor is that number over the edge gain (both edges share it).
@@ -242,7 +244,7 @@ pub fn analyze_with(
     let (modal, ecc) = structure.to_modal();
     match method {
         FlutterMethod::Selberg => {
-            let r = selberg(&modal, width, rho, SelbergForm::Seed).map_err(|e| anyhow!("{e}"))?;
+            let r = selberg(&modal, width, rho, SelbergForm::Seed).map_err(RigError::part)?;
             report.flutter_speed_mps = r.flutter_speed_mps;
             report.critical_speed_mps = r.flutter_speed_mps;
             report.first_instability = r.flutter_speed_mps.map(|_| "flutter".into());
@@ -322,7 +324,7 @@ pub fn analyze_with(
             };
             let r = tm
                 .solve()
-                .map_err(|e| anyhow!("Theodorsen's method: {e}"))?;
+                .map_err(|e| RigError::Invalid(format!("Theodorsen's method: {e}")))?;
             report.flutter_speed_mps = r.flutter_speed_mps;
             report.flutter_frequency_rad_s = r.flutter_frequency_rad_s;
             report.reduced_frequency = r.reduced_frequency;
@@ -440,7 +442,7 @@ pub fn vg(s: &Scenario, sweep: &Sweep, drop: &[String]) -> Result<VgResult> {
     let law = law_of(&s.controller)?;
     eigen_analysis(&deck, &law)?
         .vg(sweep)
-        .map_err(|e| anyhow!("eigen analysis: {e}"))
+        .map_err(|e| RigError::Invalid(format!("eigen analysis: {e}")))
 }
 
 /// The structural modes at one wind speed (`flutterlab flutter --method eigen --at U`).
@@ -479,10 +481,10 @@ pub fn modes_at(s: &Scenario, speed_mps: f64, drop: &[String]) -> Result<Vec<Mod
     let (deck, _) = build::deck(s)?;
     let law = law_of(&s.controller)?;
     let ea = EigenAnalysis::new(&deck, eigen_config(&law))
-        .map_err(|e| anyhow!("eigen analysis: {e}"))?;
+        .map_err(|e| RigError::Invalid(format!("eigen analysis: {e}")))?;
     let vg = ea
         .vg(&Sweep::new(0.0, speed_mps, 2))
-        .map_err(|e| anyhow!("eigen analysis: {e}"))?;
+        .map_err(|e| RigError::Invalid(format!("eigen analysis: {e}")))?;
     let last = vg.rows.last().context("the V-g sweep has rows")?;
     Ok(vg
         .modes
@@ -525,7 +527,8 @@ fn eigen_analysis<'a>(
     deck: &'a plant::AeroelasticDeck,
     law: &Option<Law>,
 ) -> Result<EigenAnalysis<'a, plant::AeroelasticDeck>> {
-    EigenAnalysis::new(deck, eigen_config(law)).map_err(|e| anyhow!("eigen analysis: {e}"))
+    EigenAnalysis::new(deck, eigen_config(law))
+        .map_err(|e| RigError::Invalid(format!("eigen analysis: {e}")))
 }
 
 /// The eigen analysis of the deck with the scenario's law: the V–g table up to 40 m/s (or
@@ -539,6 +542,6 @@ fn eigen(
     let top = near.map_or(EIGEN_MAX_SPEED_MPS, |u| (1.5 * u).max(EIGEN_MAX_SPEED_MPS));
     let vg = ea
         .vg(&Sweep::new(0.0, top, 41))
-        .map_err(|e| anyhow!("eigen analysis: {e}"))?;
+        .map_err(|e| RigError::Invalid(format!("eigen analysis: {e}")))?;
     Ok((vg, divergence_speed(&ea, top)))
 }

@@ -6,7 +6,9 @@
 pub mod bench;
 pub mod build;
 pub mod effect_plugin;
+pub mod error;
 pub mod flutter_analysis;
+pub mod outcome;
 pub mod parts;
 pub mod plugin_check;
 pub mod regress;
@@ -14,6 +16,8 @@ pub mod run;
 pub mod simulate;
 pub mod stream;
 
+use error::Result;
+pub use error::RigError;
 pub use parts::*;
 
 use std::path::Path;
@@ -32,12 +36,12 @@ pub struct Rig {
 
 impl Rig {
     /// Loads and validates a scenario file (RON); errors name `file:line:column: field`.
-    pub fn load_scenario(path: impl AsRef<Path>) -> anyhow::Result<Scenario> {
+    pub fn load_scenario(path: impl AsRef<Path>) -> Result<Scenario> {
         Ok(scenarios::load_validated(path, &[])?)
     }
 
     /// The rig of `scenario`, after checking that its deck and parts build.
-    pub fn from_scenario(scenario: &Scenario) -> anyhow::Result<Rig> {
+    pub fn from_scenario(scenario: &Scenario) -> Result<Rig> {
         let (deck, _) = build::deck(scenario)?;
         build::initial_state(scenario, &deck)?;
         build::parts(scenario, &DeckPlant { deck })?;
@@ -52,13 +56,13 @@ impl Rig {
     }
 
     /// Runs the scenario in memory for its `run.duration_s` and returns the frames.
-    pub fn simulate(&self) -> anyhow::Result<simulate::Simulated> {
+    pub fn simulate(&self) -> Result<simulate::Simulated> {
         simulate::simulate(&self.scenario)
     }
 
     /// Runs the scenario with recorders (`opts.out_dir`), as `flutterlab run` does.
-    pub fn run(&self, opts: &run::RunOptions) -> anyhow::Result<run::RunReport> {
-        let text = ron::ser::to_string(&self.scenario)?;
+    pub fn run(&self, opts: &run::RunOptions) -> Result<run::RunReport> {
+        let text = ron::ser::to_string(&self.scenario).map_err(RigError::part)?;
         run::run(&self.scenario, &text, opts)
     }
 
@@ -66,7 +70,7 @@ impl Rig {
     pub fn flutter(
         &self,
         method: flutter_analysis::FlutterMethod,
-    ) -> anyhow::Result<flutter_analysis::FlutterReport> {
+    ) -> Result<flutter_analysis::FlutterReport> {
         flutter_analysis::analyze(&self.scenario, method, &[])
     }
 }

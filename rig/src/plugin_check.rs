@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
+use crate::error::{Context, Result, RigError, bail};
 use controllers::plugin::{Manifest, PluginConfig, load_library};
 use controllers::{ControllerConfig, SOFTWARE_LIMIT_DEG};
 use scenarios::schema::Scenario;
@@ -87,7 +87,7 @@ impl CheckReport {
 pub fn check_scenario(library: &Path, opts: &CheckOptions) -> Result<(Scenario, String)> {
     let mut s: Scenario =
         scenarios::from_str_validated(BUNDLED_SCENARIO, BUNDLED_SCENARIO_NAME, &[])
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            .map_err(RigError::part)?;
     s.name = format!("{}_plugin_check", s.name);
     s.run.duration_s = opts.duration_s;
     s.controller = ControllerConfig::Plugin(PluginConfig {
@@ -124,12 +124,12 @@ pub fn check(library: &Path, opts: &CheckOptions) -> Result<CheckReport> {
             opts.duration_s
         );
     }
-    let lib = load_library(library).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let lib = load_library(library).map_err(RigError::part)?;
     let manifest = lib.manifest().clone();
     let (s, text) = check_scenario(library, opts)?;
     let values = manifest
         .resolve(&opts.params)
-        .map_err(|v| anyhow::anyhow!("{v:?}"))?;
+        .map_err(|v| RigError::Invalid(format!("{v:?}")))?;
     let values = manifest
         .params
         .iter()
@@ -184,7 +184,10 @@ pub fn cli_check(
     };
     let report = check(library, &opts)?;
     if json {
-        println!("{}", serde_json::to_string(&report)?);
+        println!(
+            "{}",
+            serde_json::to_string(&report).map_err(RigError::part)?
+        );
     } else {
         print!("{}", report.to_text());
     }

@@ -5,14 +5,15 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
+use crate::error::{Result, RigError, bail};
+pub use crate::outcome::{RunError, StopKind};
 use analysis::{ClassifyOptions, RunClassification, Verdict, classify_run};
 use analysis::{MetricParams, Metrics, Window, metrics};
-use anyhow::Result;
 use recorder::{DeckSample, DerivedSample, EventKind, FlapSample, Frame, WindSample};
 use recorder::{Recorder, RecorderOptions, RunInfo};
 use scenarios::schema::Scenario;
 use serde::Serialize;
-use sim_core::system::{Event, Flow, Observer, Phase, View};
+use sim_core::system::{Event, Flow, Observer, View};
 use sim_core::{Engine, RunSummary, StopReason};
 
 use crate::build;
@@ -178,101 +179,25 @@ impl RunReport {
 /// excitation, 1e-35 J) and is printed as 0.
 pub const COST_FLOOR_RELATIVE: f64 = 1e-9;
 
-/// Why a run ended, as a class: each has its own exit code of `flutterlab run`
-/// (docs/reliability.md).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum StopKind {
-    /// All steps were done (exit 0).
-    Completed,
-    /// The controller (a plugin: error status, caught panic, non-finite or out-of-range
-    /// set-point), an effect plugin or an actuator failed during the run (exit 1).
-    ComponentFault,
-    /// The scenario could not be started: a plugin's `create` failed or panicked (exit 2,
-    /// like every other refused input).
-    NotStarted,
-    /// The state became non-finite (numerical blow-up) or the adaptive solver failed (exit 3).
-    Numerical,
-    /// The recording could not be written (disk full, I/O error) (exit 4).
-    Output,
-    /// A plugin call did not return within its budget, `step_budget_s` (exit 5).
-    Hang,
-    /// Ctrl-C (exit 130, the shell's 128 + SIGINT).
-    Interrupted,
+/// The exit code of `flutterlab run` for an error from [`run`], however it was wrapped since
+/// (its source chain is searched): a [`RunError`]'s own, otherwise 2 (refused input).
+pub fn error_exit_code(e: &(dyn std::error::Error + 'static)) -> u8 {
+    run_error_in(e).map_or(StopKind::NotStarted.exit_code(), RunError::exit_code)
 }
 
-impl StopKind {
-    /// The exit code of `flutterlab run` for a run that ended this way.
-    pub fn exit_code(self) -> u8 {
-        match self {
-            StopKind::Completed => 0,
-            StopKind::ComponentFault => 1,
-            StopKind::NotStarted => 2,
-            StopKind::Numerical => 3,
-            StopKind::Output => 4,
-            StopKind::Hang => 5,
-            StopKind::Interrupted => 130,
+/// The [`RunError`] in the source chain of `e`, if any.
+pub fn run_error_in<'a>(e: &'a (dyn std::error::Error + 'static)) -> Option<&'a RunError> {
+    let mut cur = Some(e);
+    while let Some(err) = cur {
+        if let Some(r) = err.downcast_ref::<RunError>() {
+            return Some(r);
         }
-    }
-
-    fn of(reason: &StopReason) -> Self {
-        match reason {
-            StopReason::Completed => StopKind::Completed,
-            StopReason::NonFinite { .. } | StopReason::SolverFailed { .. } => StopKind::Numerical,
-            StopReason::Interrupted { .. } => StopKind::Interrupted,
-            StopReason::Requested { phase, reason, .. } => match phase {
-                Phase::Observe => StopKind::Output,
-                _ if reason.contains(controllers::plugin::HUNG) => StopKind::Hang,
-                _ => StopKind::ComponentFault,
-            },
+        if let Some(crate::RigError::Run(r)) = err.downcast_ref::<crate::RigError>() {
+            return Some(r);
         }
+        cur = err.source();
     }
-}
-
-/// A run that could not start or whose recording failed; `flutterlab run` exits with
-/// [`RunError::exit_code`]. Other errors (a bad scenario) are plain `anyhow` errors (exit 2).
-#[derive(Debug, thiserror::Error)]
-pub enum RunError {
-    /// The run could not start (e.g. a plugin's `create` failed); the recording, if one was
-    /// asked for, holds the reason.
-    #[error("{message}{}", recording_note(.recording))]
-    NotStarted {
-        message: String,
-        recording: Option<PathBuf>,
-    },
-    /// The output folder or the recording could not be created or written.
-    #[error("{message}")]
-    Output {
-        message: String,
-        /// The run's own end, if it ran.
-        stop_reason: Option<String>,
-    },
-}
-
-fn recording_note(r: &Option<PathBuf>) -> String {
-    r.as_ref()
-        .map(|p| format!(" (recording {} says why)", p.display()))
-        .unwrap_or_default()
-}
-
-impl RunError {
-    /// Exit code of `flutterlab run`.
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            RunError::NotStarted { message, .. } if message.contains(controllers::plugin::HUNG) => {
-                StopKind::Hang.exit_code()
-            }
-            RunError::NotStarted { .. } => StopKind::NotStarted.exit_code(),
-            RunError::Output { .. } => StopKind::Output.exit_code(),
-        }
-    }
-}
-
-/// The exit code of `flutterlab run` for an error returned by [`run`]: a [`RunError`]'s own,
-/// otherwise 2 (refused input).
-pub fn error_exit_code(e: &anyhow::Error) -> u8 {
-    e.downcast_ref::<RunError>()
-        .map_or(StopKind::NotStarted.exit_code(), RunError::exit_code)
+    None
 }
 
 /// Options of a run.
@@ -581,7 +506,7 @@ pub fn run_custom(
     ) {
         let est = estimated_recording_bytes(s);
         if est > limit as f64 {
-            anyhow::bail!(
+            bail!(
                 "run.duration_s = {} s would write a recording of about {} ({:.0} frames at {} B each), beyond the limit of {}; shorten the run or pass --force",
                 s.run.duration_s,
                 human_bytes(est),
@@ -594,14 +519,15 @@ pub fn run_custom(
     let (deck, fit) = build::deck(s)?;
     let x0 = build::initial_state(s, &deck)?;
     let plant = DeckPlant { deck };
-    let mut engine = Engine::new(s.run.engine).map_err(|e| anyhow::anyhow!("run.engine: {e}"))?;
+    let mut engine =
+        Engine::new(s.run.engine).map_err(|e| RigError::Invalid(format!("run.engine: {e}")))?;
     if let Some(flag) = &opts.interrupt {
         engine = engine.with_interrupt(flag.clone());
     }
     let n_steps = engine
         .schedule()
         .steps_for(s.run.duration_s)
-        .map_err(|e| anyhow::anyhow!("run.duration_s: {e}"))?;
+        .map_err(|e| RigError::Invalid(format!("run.duration_s: {e}")))?;
     let step_s = s.run.engine.base_step_s;
     let step_ns = (step_s * 1e9).round() as u64;
     let recording = recording.or_else(|| {
@@ -659,7 +585,7 @@ pub fn run_custom(
                     }
                     _ => String::new(),
                 };
-                anyhow::bail!("opening the Rerun stream: {e}{note}");
+                bail!("opening the Rerun stream: {e}{note}");
             }
         },
         None => None,
@@ -705,7 +631,7 @@ pub fn run_custom(
             if let Some(r) = obs.recorder.take() {
                 let _ = r.abort(0, format!("engine error: {e}"));
             }
-            return Err(anyhow::anyhow!("engine: {e}"));
+            return Err(RigError::Invalid(format!("engine: {e}")));
         }
     };
     let report = summarize(
@@ -746,7 +672,7 @@ pub fn run_custom(
             (Some(p), Some(w)) => format!("; the recording {} failed too: {w}", p.display()),
             (None, _) => String::new(),
         };
-        anyhow::bail!(
+        bail!(
             "the Rerun stream failed: {e} (run: {}{rec})",
             report.stop_reason
         );
