@@ -17,7 +17,8 @@ use super::evaluate::Evaluator;
 use super::evaluate::Model;
 use super::{Diagnosis, ModelScore};
 #[cfg(feature = "viewer")]
-use crate::channels::{CHANNEL_UNITS, CHANNELS};
+use crate::channels::CHANNEL_UNITS;
+use crate::channels::CHANNELS;
 #[cfg(feature = "viewer")]
 use crate::report::display_unit;
 use crate::report::html::escape;
