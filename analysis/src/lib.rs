@@ -12,6 +12,8 @@
 //!   residual diagnostics (Ljung–Box, cross-correlation, n_eff), equation-error least
 //!   squares, bounded Levenberg–Marquardt, BIC.
 
+#![warn(missing_docs)]
+
 mod classify;
 mod error;
 pub mod filter;

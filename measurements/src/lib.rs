@@ -7,6 +7,8 @@
 //! [`process`]), so model and experiment are compared through one sensor and processing
 //! chain. Format and conventions: `docs/measurements.md`, `docs/conventions.md`.
 
+#![warn(missing_docs)]
+
 pub mod campaign;
 pub mod error;
 pub mod measurement;

@@ -11,6 +11,8 @@
 //! * [`release`]: pull-up release initial conditions (Fig 5.4).
 //! * [`effects`]: the library of switchable physical effects and the effect-plugin hook.
 
+#![warn(missing_docs)]
+
 pub mod effects;
 pub mod error;
 pub mod inputs;

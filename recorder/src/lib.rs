@@ -11,6 +11,8 @@
 //!
 //! The crate takes plain data and depends on no other workspace crate.
 
+#![warn(missing_docs)]
+
 pub mod channels;
 mod csv_export;
 mod error;

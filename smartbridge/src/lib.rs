@@ -12,6 +12,8 @@
 //! assert_eq!(flap_of_index(i), (Edge::Trailing, 2));
 //! ```
 
+#![warn(missing_docs)]
+
 use serde::{Deserialize, Serialize};
 
 /// Number of spanwise sections S1..S4 (numbered from wall side A to side B).

@@ -27,6 +27,8 @@
 //! from the frame's integer step. [`read_rrd_summary`] reads a saved file back;
 //! [`replay_recording`] streams a saved MCAP recording to Rerun.
 
+#![warn(missing_docs)]
+
 pub mod blueprint;
 mod error;
 pub mod geometry;
