@@ -13,10 +13,13 @@ use crate::theodorsen::Approximation;
 /// Errors building the aerodynamics of a scenario.
 #[derive(Debug, thiserror::Error)]
 pub enum AeroConfigError {
+    /// The tabulated derivatives do not build.
     #[error("derivatives: {0}")]
     Tabulated(#[from] TabulatedError),
+    /// The RFA fit failed.
     #[error("rfa: {0}")]
     Rfa(#[from] RfaError),
+    /// The poles are not usable.
     #[error("rfa.poles: {0}")]
     Poles(String),
 }
@@ -30,7 +33,9 @@ pub enum DerivativesConfig {
     Tabulated(TabulatedConfig),
     /// Identified values for some derivatives over flat-plate theory for the rest.
     TabulatedOverFlatPlate {
+        /// The identified derivatives.
         tabulated: TabulatedConfig,
+        /// The theory for the derivatives not identified.
         flat_plate: FlatPlate,
     },
 }
@@ -44,7 +49,10 @@ pub enum RfaPoles {
     /// Given poles γ_j (K units, > 0).
     Given(Vec<f64>),
     /// `n` poles found by a search (started from a log-spread over the fitting range).
-    Fitted { n: usize },
+    Fitted {
+        /// Number of poles.
+        n: usize,
+    },
 }
 
 /// How a derivative set is approximated for the time domain.

@@ -8,12 +8,15 @@ use num_complex::Complex64;
 /// Deck: 1–4 (Eq 9.2). Trailing flap: 5, 6. Leading flap: 7, 8 (Eq 9.6).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FlutterDerivatives {
+    /// H1*..H8* (lift).
     pub h: [f64; 8],
+    /// A1*..A8* (moment).
     pub a: [f64; 8],
 }
 
 /// Anything that gives flutter derivatives as a function of K = Bω/U (full width B).
 pub trait DerivativeSet: Send + Sync {
+    /// The 16 derivatives at reduced frequency `k` (K = Bω/U, –).
     fn at(&self, k: f64) -> FlutterDerivatives;
 }
 

@@ -27,11 +27,17 @@ pub const SMARTBRIDGE_C: f64 = 0.6757;
 /// Theodorsen's constants for a flap hinged at c semi-chords from mid-chord (Eq 9.8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TheodorsenConstants {
+    /// T1 (Eq 9.8), –.
     pub t1: f64,
+    /// T4, –.
     pub t4: f64,
+    /// T7, –.
     pub t7: f64,
+    /// T8, –.
     pub t8: f64,
+    /// T10, –.
     pub t10: f64,
+    /// T11, –.
     pub t11: f64,
 }
 

@@ -11,6 +11,8 @@
 //! Units and signs follow `docs/conventions.md`: lift positive down, moment positive nose-up,
 //! flap angles positive in the sense of positive pitch, K on the full width B.
 
+#![warn(missing_docs)]
+
 pub mod config;
 pub mod derivatives;
 pub mod flat_plate;

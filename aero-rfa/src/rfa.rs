@@ -392,16 +392,37 @@ pub type TransferMatrix = [[Complex64; N_MOTION]; 2];
 /// Errors of the RFA fit.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RfaError {
+    /// The reduced-frequency grid is not usable.
     #[error("invalid K grid: {0}")]
     BadGrid(String),
+    /// A pole is not finite and > 0.
     #[error("pole {index} is {value} (poles must be finite and > 0)")]
-    BadPole { index: usize, value: f64 },
+    BadPole {
+        /// Which pole.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// Not one lag matrix per pole.
     #[error("{lags} lag matrices for {poles} poles (one per pole)")]
-    LagCount { lags: usize, poles: usize },
+    LagCount {
+        /// Lag matrices given.
+        lags: usize,
+        /// Poles given.
+        poles: usize,
+    },
+    /// Two approximations of different poles were added.
     #[error("the two approximations have different poles")]
     PoleMismatch,
+    /// Too few K points for the unknowns.
     #[error("{rows} real equations cannot determine {unknowns} coefficients per element")]
-    TooFewPoints { rows: usize, unknowns: usize },
+    TooFewPoints {
+        /// Real equations per element.
+        rows: usize,
+        /// Unknown coefficients per element.
+        unknowns: usize,
+    },
+    /// The least-squares solve failed.
     #[error("the least-squares problem could not be solved: {0}")]
     Solve(String),
 }
@@ -433,7 +454,10 @@ pub enum KWeighting {
     Uniform,
     /// Weight 1/max(|Q(K)|, floor · peak): relative error, with a floor as a fraction of the
     /// element's peak magnitude to keep near-zero values from dominating.
-    Relative { floor: f64 },
+    Relative {
+        /// The floor, a fraction of the element's peak magnitude.
+        floor: f64,
+    },
 }
 
 /// The reduced-frequency grid and weighting of a fit.
@@ -446,6 +470,7 @@ pub struct RfaFitOptions {
     pub k_max: f64,
     /// Number of K points, logarithmically spaced.
     pub n_k: usize,
+    /// How the K points are weighted.
     #[serde(default)]
     pub weighting: KWeighting,
 }
@@ -486,7 +511,9 @@ impl RfaFitOptions {
 /// Transfer-matrix samples of a derivative set on a K grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RfaData {
+    /// The K grid, –.
     pub k: Vec<f64>,
+    /// Q(iK) at each K.
     pub q: Vec<TransferMatrix>,
 }
 
@@ -526,10 +553,13 @@ pub struct ElementError {
 /// Errors of a Roger fit per element (rows lift, moment; columns h/B, α, α_t, α_l).
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct FitReport {
+    /// The error of each element (rows lift, moment; columns h/B, α, α_t, α_l).
     pub elements: [[ElementError; N_MOTION]; 2],
-    /// Number of K points and their range.
+    /// Number of K points.
     pub n_k: usize,
+    /// Smallest K of the grid, –.
     pub k_min: f64,
+    /// Largest K of the grid, –.
     pub k_max: f64,
 }
 

@@ -23,52 +23,98 @@ use crate::derivatives::{DerivativeSet, FlutterDerivatives};
 /// Errors of building a tabulated derivative set.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum TabulatedError {
+    /// Fewer points than the polynomial has coefficients.
     #[error("{name:?}: {n} points cannot determine a polynomial of order {order}")]
     TooFewPoints {
+        /// The derivative.
         name: DerivativeName,
+        /// Points given.
         n: usize,
+        /// Polynomial order asked for.
         order: usize,
     },
+    /// A point's standard deviation is not finite and > 0.
     #[error("{name:?}: point {index} has sigma {sigma} (must be finite and > 0)")]
     BadSigma {
+        /// The derivative.
         name: DerivativeName,
+        /// Which point.
         index: usize,
+        /// Its sigma.
         sigma: f64,
     },
+    /// A point is not finite or has U_red ≤ 0.
     #[error("{name:?}: point {index} is not finite or has U_red <= 0")]
-    BadPoint { name: DerivativeName, index: usize },
+    BadPoint {
+        /// The derivative.
+        name: DerivativeName,
+        /// Which point.
+        index: usize,
+    },
+    /// A derivative is given twice.
     #[error("{name:?} is given more than once")]
-    Duplicate { name: DerivativeName },
+    Duplicate {
+        /// The derivative.
+        name: DerivativeName,
+    },
+    /// The polynomial's U_red range is empty or not finite.
     #[error("{name:?}: invalid U_red range [{min}, {max}]")]
     BadRange {
+        /// The derivative.
         name: DerivativeName,
+        /// Lower end, –.
         min: f64,
+        /// Upper end, –.
         max: f64,
     },
+    /// The weighted least-squares fit is singular.
     #[error("{name:?}: the weighted least-squares problem is singular")]
-    Singular { name: DerivativeName },
+    Singular {
+        /// The derivative.
+        name: DerivativeName,
+    },
+    /// A polynomial without coefficients.
     #[error("{name:?}: no coefficients given")]
-    NoCoefficients { name: DerivativeName },
+    NoCoefficients {
+        /// The derivative.
+        name: DerivativeName,
+    },
 }
 
 /// The 16 flutter derivatives by name (index 0..8: H1*..H8*, 8..16: A1*..A8*).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum DerivativeName {
+    /// H1*: lift from heave rate.
     H1,
+    /// H2*: lift from pitch rate.
     H2,
+    /// H3*: lift from pitch.
     H3,
+    /// H4*: lift from heave.
     H4,
+    /// H5*: lift from trailing-flap rate.
     H5,
+    /// H6*: lift from trailing flap.
     H6,
+    /// H7*: lift from leading-flap rate.
     H7,
+    /// H8*: lift from leading flap.
     H8,
+    /// A1*: moment from heave rate.
     A1,
+    /// A2*: moment from pitch rate.
     A2,
+    /// A3*: moment from pitch.
     A3,
+    /// A4*: moment from heave.
     A4,
+    /// A5*: moment from trailing-flap rate.
     A5,
+    /// A6*: moment from trailing flap.
     A6,
+    /// A7*: moment from leading-flap rate.
     A7,
+    /// A8*: moment from leading flap.
     A8,
 }
 
@@ -275,10 +321,12 @@ pub fn fit_polynomial(
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IdentifiedSeries {
+    /// The derivative.
     pub name: DerivativeName,
     /// Polynomial order; `None` takes Table 10.6's.
     #[serde(default)]
     pub order: Option<usize>,
+    /// The identified points.
     pub points: Vec<IdentifiedPoint>,
 }
 
@@ -286,18 +334,22 @@ pub struct IdentifiedSeries {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PolynomialSpec {
+    /// The derivative.
     pub name: DerivativeName,
     /// Coefficients in ascending powers of U_red.
     pub coefficients: Vec<f64>,
-    /// Range of U_red the polynomial is valid on, –.
+    /// Lower end of the U_red range the polynomial is valid on, –.
     pub u_red_min: f64,
+    /// Upper end of that range, –.
     pub u_red_max: f64,
 }
 
 /// One derivative of a tabulated set: identified points, or a polynomial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum DerivativeSource {
+    /// Identified points, fitted by a polynomial.
     Points(IdentifiedSeries),
+    /// A polynomial given directly.
     Polynomial(PolynomialSpec),
 }
 
@@ -368,6 +420,7 @@ impl TabulatedConfig {
 pub struct PolynomialSet {
     /// Per derivative in index order H1*..H8*, A1*..A8*.
     pub polynomials: [Option<UredPolynomial>; 16],
+    /// What the set returns outside each polynomial's range.
     pub extrapolation: Extrapolation,
 }
 
@@ -400,7 +453,9 @@ impl DerivativeSet for PolynomialSet {
 /// A polynomial set over a base set: derivatives given in `fitted` come from it, the others
 /// from `base` (e.g. identified deck derivatives with theoretical flap derivatives).
 pub struct Overlay<B: DerivativeSet> {
+    /// The derivatives given.
     pub fitted: PolynomialSet,
+    /// The set for the others.
     pub base: B,
 }
 

@@ -87,8 +87,10 @@ pub enum CirculationArgument {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Circulation {
+    /// Which approximation of C (default Jones').
     #[serde(default)]
     pub approximation: Approximation,
+    /// Where C is evaluated (default k = K/2).
     #[serde(default)]
     pub argument: CirculationArgument,
 }
