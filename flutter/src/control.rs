@@ -55,10 +55,13 @@ impl FlapLaw {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControlLaw {
+    /// What the flaps follow (heave gains in rad/m; a local heave is the heave in 2-D).
     #[serde(default)]
     pub input: LawInput,
+    /// The leading flap's law; `None`: fixed at 0.
     #[serde(default)]
     pub leading: Option<FlapLaw>,
+    /// The trailing flap's law; `None`: fixed at 0.
     #[serde(default)]
     pub trailing: Option<FlapLaw>,
 }

@@ -33,8 +33,14 @@ use smartbridge::{DelayedLaw, LawInput};
 /// Errors of the eigenvalue analysis.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EigenError {
+    /// A configuration value is not usable.
     #[error("invalid {field}: {reason}")]
-    Invalid { field: String, reason: String },
+    Invalid {
+        /// The field.
+        field: String,
+        /// Why.
+        reason: String,
+    },
 }
 
 fn invalid(field: &str, reason: impl Into<String>) -> EigenError {
@@ -44,9 +50,11 @@ fn invalid(field: &str, reason: impl Into<String>) -> EigenError {
     }
 }
 
-/// Index of heave, pitch and roll in the deck's state vector (positions; velocities + 3).
+/// Index of heave in the deck's state vector (positions; velocities + 3).
 pub const HEAVE: usize = 0;
+/// Index of pitch in the deck's state vector.
 pub const PITCH: usize = 1;
+/// Index of roll in the deck's state vector.
 pub const ROLL: usize = 2;
 
 /// What the analysis needs from a time-domain model: the state-vector layout
@@ -194,9 +202,13 @@ impl Default for EigenConfig {
 /// A linear state-space system (A, B, C, D) with scalar input and output.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Siso {
+    /// State matrix A.
     pub a: DMatrix<f64>,
+    /// Input vector B.
     pub b: DVector<f64>,
+    /// Output vector C.
     pub c: DVector<f64>,
+    /// Feed-through D.
     pub d: f64,
 }
 
@@ -322,6 +334,7 @@ pub enum InstabilityKind {
 /// The lowest instability found.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Critical {
+    /// Flutter or divergence.
     pub kind: InstabilityKind,
     /// Critical wind speed, m/s (bisected to the sweep's tolerance).
     pub speed_mps: f64,
@@ -364,6 +377,7 @@ impl ModePoint {
 /// One row of the V–g table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VgRow {
+    /// Mean wind speed, m/s.
     pub speed_mps: f64,
     /// One entry per tracked mode (order of [`VgResult::modes`]).
     pub modes: Vec<ModePoint>,
@@ -377,6 +391,7 @@ pub struct VgResult {
     /// Names of the tracked structural modes ("heave", "pitch", "roll", by the dominant
     /// deck DOF of the still-air eigenvector).
     pub modes: Vec<String>,
+    /// One row per swept speed, ascending.
     pub rows: Vec<VgRow>,
     /// Lowest instability in the swept range, if any.
     pub critical: Option<Critical>,

@@ -9,6 +9,8 @@
 //!
 //! Units and signs follow `docs/conventions.md`.
 
+#![warn(missing_docs)]
+
 pub mod control;
 pub mod eigen;
 pub mod selberg;
@@ -22,13 +24,16 @@ pub use theodorsen::{Crossing, StructureModel, TheodorsenConfig, TheodorsenMetho
 /// Which method produced a result.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Method {
+    /// Theodorsen's method (Eq 9.13–9.21).
     Theodorsen,
+    /// Selberg's formula (Eq 9.22).
     Selberg,
 }
 
 /// A predicted flutter point. `None` fields: no flutter found (in the K range searched).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FlutterResult {
+    /// The method.
     pub method: Method,
     /// U_f, m/s.
     pub flutter_speed_mps: Option<f64>,
@@ -49,13 +54,17 @@ pub struct FlutterResult {
 /// Errors of the flutter solvers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FlutterError {
+    /// A configuration value is not usable.
     #[error("invalid configuration: {0}")]
     InvalidConfig(String),
     #[error(
         "delay phase did not converge in {iterations} iterations (last change {last_change_deg} deg)"
     )]
+    /// The delay laws' phase did not reach a fixed point.
     PhaseNotConverged {
+        /// Iterations made.
         iterations: usize,
+        /// The last change of the phase, degrees.
         last_change_deg: f64,
     },
 }

@@ -31,6 +31,7 @@ use crate::{FlutterError, FlutterResult, Method};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StructureModel {
+    /// The 2-DOF per-unit-span structure (masses, frequencies, damping).
     pub modal: ModalStructure,
     /// Deck eccentricity S = m r_e (Eq 9.1); `None`: symmetric deck.
     #[serde(default)]
@@ -161,9 +162,13 @@ pub struct RootCurves {
 
 /// A flutter problem: structure, aerodynamics and (optional) flap control.
 pub struct TheodorsenMethod<'a> {
+    /// The structure.
     pub structure: StructureModel,
+    /// The flutter derivatives.
     pub derivatives: &'a dyn DerivativeSet,
+    /// The flap control; `None`: flaps fixed.
     pub control: Option<ControlLaw>,
+    /// Width, air density and the K search.
     pub config: TheodorsenConfig,
 }
 
