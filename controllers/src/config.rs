@@ -72,6 +72,7 @@ pub enum Gain {
 }
 
 impl Gain {
+    /// The number, in the unit the variant names.
     pub fn value(self) -> f64 {
         match self {
             Gain::RadPerRad(v) | Gain::RadPerM(v) => v,
@@ -90,10 +91,15 @@ impl Gain {
 #[serde(deny_unknown_fields)]
 pub enum Timing {
     /// A delay τ, s.
-    Delay { delay_s: f64 },
+    Delay {
+        /// τ, s (≥ 0).
+        delay_s: f64,
+    },
     /// A phase φ at a stated design frequency ω; converted to τ = φ / ω.
     Phase {
+        /// φ, degrees (a lag).
         phase_deg: f64,
+        /// ω, rad/s (> 0).
         design_omega_rad_s: f64,
     },
 }
@@ -115,7 +121,9 @@ impl Timing {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EdgeLaw {
+    /// A_x, with its unit (rad/rad for a pitch input, rad/m for a heave input).
     pub gain: Gain,
+    /// τ_x, as a delay or a phase at a design frequency.
     pub timing: Timing,
 }
 
@@ -211,6 +219,7 @@ pub struct FixedConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AmplitudePhaseConfig {
+    /// The deck signal x(t) the law feeds back.
     pub input: LawInput,
     /// Law of the leading flaps; `None` holds them at 0° (case III of ch. 10).
     pub leading: Option<EdgeLaw>,
@@ -243,6 +252,7 @@ pub struct TriggerConfig {
     /// and stepped only from the trigger tick on (delay lines start empty).
     #[serde(default = "default_true")]
     pub run_inner_before_trigger: bool,
+    /// The controller that runs once triggered.
     pub inner: Box<ControllerConfig>,
 }
 
@@ -250,8 +260,11 @@ pub struct TriggerConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub enum ControllerConfig {
+    /// All flaps at fixed angles.
     Fixed(FixedConfig),
+    /// The amplitude-gain / phase-shift law (Eq 10.1, 13.1, 13.2).
     AmplitudePhase(AmplitudePhaseConfig),
+    /// A controller that starts when a laser exceeds a threshold (ch. 14).
     Triggered(TriggerConfig),
     /// A controller loaded from a shared library (see `crate::plugin` and docs/plugins.md);
     /// `check` loads the library and checks its ABI and the parameters.

@@ -91,6 +91,7 @@ impl BoardInputs {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct FlapSetpoints {
+    /// Set-points, rad, l1..l4 then t1..t4.
     pub rad: [f64; N_FLAPS],
 }
 
@@ -143,13 +144,20 @@ pub enum ControllerState {
     Fixed,
     /// [`crate::AmplitudePhase`]: the delay line of each flap (l1..l4, t1..t4), `None` for a
     /// flap held at 0.
-    AmplitudePhase { delays: Vec<Option<DelayLineState>> },
+    AmplitudePhase {
+        /// One per flap.
+        delays: Vec<Option<DelayLineState>>,
+    },
     /// [`crate::Triggered`]: the tick counter, the tick at which it fired, the events not yet
     /// drained, and the inner controller's state.
     Triggered {
+        /// Ticks so far.
         tick: u64,
+        /// The tick at which it fired.
         fired_at: Option<u64>,
+        /// Events not yet drained.
         pending: Vec<ControlEvent>,
+        /// The inner controller's state.
         inner: Box<ControllerState>,
     },
 }
@@ -157,7 +165,9 @@ pub enum ControllerState {
 /// A delay line's ring buffer and its head ([`crate::DelayLine`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DelayLineState {
+    /// The ring buffer, one slot per tick of delay.
     pub buffer: Vec<f64>,
+    /// The slot the next push replaces.
     pub head: usize,
 }
 
@@ -200,11 +210,14 @@ pub trait Controller: Send {
 /// dot-separated, indices as numbers (e.g. `inner.leading.timing.delay_s`).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ConfigIssue {
+    /// The field's path.
     pub field: String,
+    /// What is wrong.
     pub message: String,
 }
 
 impl ConfigIssue {
+    /// An issue of `field`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             field: field.into(),

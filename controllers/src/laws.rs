@@ -40,6 +40,7 @@ pub struct DelayLine {
 }
 
 impl DelayLine {
+    /// A delay of `n_ticks`, all slots 0.
     pub fn new(n_ticks: usize) -> Self {
         Self {
             buf: vec![0.0; n_ticks],
@@ -50,6 +51,7 @@ impl DelayLine {
     pub fn ticks(&self) -> usize {
         self.buf.len()
     }
+    /// Push x_k, return x_{k−n} (0 before n pushes; x_k itself for n = 0).
     pub fn push(&mut self, x: f64) -> f64 {
         if self.buf.is_empty() {
             return x;
@@ -58,6 +60,7 @@ impl DelayLine {
         self.head = (self.head + 1) % self.buf.len();
         out
     }
+    /// Every slot back to 0.
     pub fn clear(&mut self) {
         self.buf.fill(0.0);
         self.head = 0;
@@ -103,6 +106,7 @@ pub struct FixedFlaps {
 }
 
 impl FixedFlaps {
+    /// The flaps at `cfg`'s angles.
     pub fn new(cfg: &FixedConfig) -> Self {
         Self {
             setpoints: FlapSetpoints {
@@ -154,6 +158,7 @@ pub struct AmplitudePhase {
 }
 
 impl AmplitudePhase {
+    /// The law of `cfg` ticking every `tick_s` s (its delays rounded to whole ticks).
     pub fn new(cfg: &AmplitudePhaseConfig, tick_s: f64) -> Result<Self, ControlError> {
         let issues = ControllerConfig::AmplitudePhase(cfg.clone()).check();
         if !issues.is_empty() {
@@ -298,6 +303,7 @@ pub struct Triggered {
 }
 
 impl Triggered {
+    /// The trigger of `cfg` around its inner controller, ticking every `tick_s` s.
     pub fn new(cfg: &TriggerConfig, tick_s: f64) -> Result<Self, ControlError> {
         let issues = ControllerConfig::Triggered(cfg.clone()).check();
         if !issues.is_empty() {

@@ -21,6 +21,8 @@
 //! Signs follow `docs/conventions.md`: flap angles positive in the sense of positive pitch
 //! (nose-up), heave positive down; the law is α_x(t) = A · x(t − τ) with these signs.
 
+#![warn(missing_docs)]
+
 pub mod config;
 pub mod interface;
 pub mod laws;
@@ -43,19 +45,40 @@ pub use plugin::{
 /// Errors of this crate.
 #[derive(Debug, thiserror::Error)]
 pub enum ControlError {
+    /// The configuration has issues (each with its field).
     #[error("invalid controller configuration: {}", join(.0))]
     InvalidConfig(Vec<ConfigIssue>),
+    /// The section selection is not usable.
     #[error("{0}")]
     Sections(String),
+    /// The control tick is not a positive finite time.
     #[error("control tick must be a positive finite time, found {tick_s} s")]
-    BadTick { tick_s: f64 },
+    BadTick {
+        /// The tick, s.
+        tick_s: f64,
+    },
+    /// A delay outside [0, MAX_DELAY_S].
     #[error("delay {delay_s} s outside [0, {max_s}] s")]
-    BadDelay { delay_s: f64, max_s: f64 },
+    BadDelay {
+        /// The delay, s.
+        delay_s: f64,
+        /// The largest delay, s.
+        max_s: f64,
+    },
+    /// A board input is NaN or infinite.
     #[error("board input `{field}` is not finite")]
-    NonFiniteInput { field: &'static str },
+    NonFiniteInput {
+        /// Which input.
+        field: &'static str,
+    },
     /// A failure reported by a controller implementation (e.g. a plugin).
     #[error("controller `{name}` failed: {message}")]
-    Failed { name: String, message: String },
+    Failed {
+        /// The controller's name.
+        name: String,
+        /// What it reported.
+        message: String,
+    },
 }
 
 fn join(issues: &[ConfigIssue]) -> String {

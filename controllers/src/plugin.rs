@@ -99,10 +99,15 @@ fn default_setpoint_limit_deg() -> f64 {
 /// What a plugin says about itself.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Manifest {
+    /// The plugin's name.
     pub name: String,
+    /// Its version.
     pub version: String,
+    /// What it does.
     pub description: String,
+    /// The C ABI version it was built against.
     pub abi_version: u32,
+    /// Its parameters.
     pub params: Vec<ParamInfo>,
 }
 
@@ -189,6 +194,7 @@ impl std::fmt::Debug for ControllerLib {
 }
 
 impl ControllerLib {
+    /// What the plugin says about itself.
     pub fn manifest(&self) -> &Manifest {
         &self.manifest
     }

@@ -9,9 +9,13 @@ use crate::interface::SOFTWARE_LIMIT_DEG;
 /// Which flap edges a preset controls (the others are held at 0°).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Edges {
+    /// No flap (case I).
     None,
+    /// The leading flaps (case II).
     Leading,
+    /// The trailing flaps (case III).
     Trailing,
+    /// Both (case IV).
     Both,
 }
 
@@ -32,9 +36,11 @@ pub const CH10_GAIN: f64 = 1.2;
 /// Ch. 10.1 delay, s.
 pub const CH10_DELAY_S: f64 = 0.135;
 
-/// Table 14.2 (pitch input): A = 2, φ_l = 65°, φ_t = 222°.
+/// Table 14.2 (pitch input): A = 2, rad/rad.
 pub const T14_2_GAIN: f64 = 2.0;
+/// Table 14.2: φ_l = 65°.
 pub const T14_2_PHASE_L_DEG: f64 = 65.0;
+/// Table 14.2: φ_t = 222°.
 pub const T14_2_PHASE_T_DEG: f64 = 222.0;
 /// The frequency at which Table 14.2's phases hold: the seed reports them as "actual
 /// observed values" at flutter; we take the flutter frequency of Table 14.1, rad/s.
@@ -42,9 +48,11 @@ pub const T14_2_DESIGN_OMEGA_RAD_S: f64 = 12.95;
 /// Trigger threshold of ch. 14.1.2, mm.
 pub const TRIGGER_MM: f64 = 40.0;
 
-/// Table 14.3 (heave input): τ_l = 30 ms, τ_t = 295 ms, A = 6 (rad/m, see [`Gain`]).
+/// Table 14.3 (heave input): A = 6 (rad/m, see [`Gain`]).
 pub const T14_3_GAIN_RAD_PER_M: f64 = 6.0;
+/// Table 14.3: τ_l = 30 ms.
 pub const T14_3_DELAY_L_S: f64 = 0.030;
+/// Table 14.3: τ_t = 295 ms.
 pub const T14_3_DELAY_T_S: f64 = 0.295;
 /// The frequency at which Table 14.3 states its phases (the heave frequency), rad/s.
 pub const T14_3_PHASE_OMEGA_RAD_S: f64 = 10.94;
