@@ -92,11 +92,14 @@ pub struct ActuatorBank {
 /// An actuator's error in [`ActuatorBank::advance`], with its index.
 #[derive(Debug)]
 pub struct MemberError {
+    /// The actuator's index in the bank (flap order l1..l4, t1..t4).
     pub index: usize,
+    /// Its error.
     pub error: ActuatorError,
 }
 
 impl ActuatorBank {
+    /// A bank of these actuators, in flap order.
     pub fn new(members: Vec<Member>) -> Self {
         let lanes = match Self::dc_motors(&members) {
             Some(m) => MotorLanes::new(m),
@@ -154,6 +157,7 @@ impl ActuatorBank {
         self.lane_advances
     }
 
+    /// Number of actuators.
     pub fn len(&self) -> usize {
         match &self.members {
             Members::Mixed(m) => m.len(),
@@ -161,6 +165,7 @@ impl ActuatorBank {
         }
     }
 
+    /// True without actuators.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

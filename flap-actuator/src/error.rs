@@ -8,8 +8,11 @@ pub enum ActuatorError {
     /// A configuration value is out of its physical range.
     #[error("invalid actuator parameter `{name}` = {value}: {reason}")]
     InvalidParameter {
+        /// The parameter.
         name: &'static str,
+        /// Its value.
         value: f64,
+        /// The range it must be in.
         reason: &'static str,
     },
     /// The plant step is not an integer multiple of a loop period.
@@ -17,14 +20,19 @@ pub enum ActuatorError {
         "plant step {dt_s} s is not an integer multiple of the {loop_name} period {period_s} s"
     )]
     StepNotMultiple {
+        /// The plant step, s.
         dt_s: f64,
+        /// The loop's period, s.
         period_s: f64,
+        /// Which loop.
         loop_name: &'static str,
     },
     /// A snapshot of another actuator model was given to `restore`.
     #[error("cannot restore a {actuator} actuator from a snapshot of model {snapshot}")]
     SnapshotModel {
+        /// This actuator's model.
         actuator: &'static str,
+        /// The snapshot's model.
         snapshot: &'static str,
     },
     /// Calibration of the reduced model failed.

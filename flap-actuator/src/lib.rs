@@ -10,6 +10,8 @@
 //! The engine calls [`FlapActuator::advance`] once per plant step `dt_s`, which must be an
 //! integer multiple of the actuator's internal loop periods.
 
+#![warn(missing_docs)]
+
 pub mod bank;
 pub mod calibrate;
 pub mod config;

@@ -14,6 +14,8 @@
 //! Messages look like `scenarios/x.ron:12:5: field structure.mass_kg: Expected float`, or
 //! `override `structure.mass_kg=-1` (on scenarios/x.ron): field structure.mass_kg: must be > 0`.
 
+#![warn(missing_docs)]
+
 mod load;
 pub mod overrides;
 pub mod schema;
@@ -37,6 +39,7 @@ pub struct Diagnostic {
     pub col: Option<usize>,
     /// Dot-separated field path (`sections.0.span_m`), when known.
     pub field: Option<String>,
+    /// What is wrong.
     pub message: String,
     /// The override (`path=value`) the located text came from, if any.
     pub override_spec: Option<String>,
@@ -89,9 +92,12 @@ impl fmt::Display for Diagnostic {
 /// Errors of scenario loading.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
+    /// The file cannot be read.
     #[error("{file}: cannot read: {source}")]
     Io {
+        /// The file.
         file: String,
+        /// Why.
         #[source]
         source: std::io::Error,
     },
@@ -128,11 +134,14 @@ fn join_lines(d: &[Diagnostic]) -> String {
 /// the document root (`structure.mass_kg`, `sections.2.span_m`).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct FieldIssue {
+    /// The field's dot-separated path.
     pub field: String,
+    /// What is wrong.
     pub message: String,
 }
 
 impl FieldIssue {
+    /// An issue of `field`.
     pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
         Self {
             field: field.into(),
@@ -178,9 +187,11 @@ impl Validate for controllers::ControllerConfig {
 pub struct Issues(pub Vec<FieldIssue>);
 
 impl Issues {
+    /// No issues yet.
     pub fn new() -> Self {
         Self::default()
     }
+    /// Record an issue of `field`.
     pub fn push(&mut self, field: impl Into<String>, message: impl Into<String>) {
         self.0.push(FieldIssue::new(field, message));
     }
@@ -215,6 +226,7 @@ impl Issues {
                 .extend(issues.into_iter().map(|i| i.prefixed(prefix)));
         }
     }
+    /// `Ok` without issues, else all of them.
     pub fn finish(self) -> Result<(), Vec<FieldIssue>> {
         if self.0.is_empty() {
             Ok(())

@@ -41,6 +41,7 @@ pub struct Override {
 }
 
 impl Override {
+    /// Parse `path=value` (the value in RON).
     pub fn parse(spec: &str) -> Result<Override, ScenarioError> {
         let bad = |why: String| {
             ScenarioError::Override(Box::new(Diagnostic::for_override(spec, None, why)))

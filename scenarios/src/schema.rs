@@ -82,7 +82,9 @@ pub enum ActuatorsConfig {
     SmartBridgeFull,
     /// The full DC-motor model with one configuration per edge.
     Full {
+        /// The leading flaps' motor.
         leading: Box<DcMotorConfig>,
+        /// The trailing flaps' motor.
         trailing: Box<DcMotorConfig>,
     },
     /// The same reduced or full model for every flap.
