@@ -215,7 +215,7 @@ impl Validate for Scenario {
             }
         }
         if let Err(e) = self.run.safety.validate() {
-            issues.push("run.safety.threshold_mm", e);
+            issues.push(format!("run.safety.{}", e.field), e.message);
         }
         let schedule = sim_core::Schedule::new(&self.run.engine);
         if let Err(e) = &schedule {

@@ -8,9 +8,11 @@
 
 #![warn(missing_docs)]
 
+pub mod error;
 mod modes;
 pub mod safety;
 pub mod wind;
 
+pub use error::ConfigError;
 pub use safety::{SafetyConfig, SafetySwitch};
-pub use wind::{WindConfig, WindError, WindField, WindSample};
+pub use wind::{WindConfig, WindField, WindSample};

@@ -4,6 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::ConfigError;
+
 pub use smartbridge::N_LASERS;
 
 /// Threshold configuration.
@@ -20,12 +22,16 @@ fn default_threshold_mm() -> f64 {
 }
 
 impl SafetyConfig {
-    /// Check the threshold (finite and > 0); the message names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Check the threshold (finite and > 0).
+    pub fn validate(&self) -> Result<(), ConfigError> {
         if self.threshold_mm.is_finite() && self.threshold_mm > 0.0 {
             Ok(())
         } else {
-            Err(format!("must be > 0, found {}", self.threshold_mm))
+            Err(ConfigError {
+                part: "safety",
+                field: "threshold_mm".into(),
+                message: format!("must be > 0, found {}", self.threshold_mm),
+            })
         }
     }
 }

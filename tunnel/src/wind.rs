@@ -29,6 +29,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use crate::error::ConfigError;
 use crate::modes::Modes;
 
 pub use smartbridge::N_SECTIONS;
@@ -312,25 +313,15 @@ pub struct WindField {
     pitot: (f64, usize),
 }
 
-/// An invalid wind configuration: the field (a path inside [`WindConfig`], e.g.
-/// `mean_speed[1].speed_mps`) and what is wrong with it.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("wind configuration: {field}: {message}")]
-pub struct WindError {
-    /// The field's path inside the wind configuration.
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-fn err(field: impl Into<String>, message: impl Into<String>) -> WindError {
-    WindError {
+fn err(field: impl Into<String>, message: impl Into<String>) -> ConfigError {
+    ConfigError {
+        part: "wind",
         field: field.into(),
         message: message.into(),
     }
 }
 
-fn finite_nonneg(what: &str, v: f64) -> Result<(), WindError> {
+fn finite_nonneg(what: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {
@@ -340,7 +331,7 @@ fn finite_nonneg(what: &str, v: f64) -> Result<(), WindError> {
 
 impl WindConfig {
     /// Check every value (what [`WindField::new`] checks before it builds the field).
-    pub fn validate(&self) -> Result<(), WindError> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let cfg = self;
         let nodes = &cfg.mean_speed;
         if nodes.is_empty() {
@@ -422,7 +413,7 @@ impl WindConfig {
 
 impl WindField {
     /// Validate the configuration and build the turbulence modes.
-    pub fn new(cfg: WindConfig) -> Result<Self, WindError> {
+    pub fn new(cfg: WindConfig) -> Result<Self, ConfigError> {
         cfg.validate()?;
         let nodes = &cfg.mean_speed;
         // cumulative distance at the nodes (trapezoid = exact for piecewise linear)
