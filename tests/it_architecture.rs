@@ -117,15 +117,25 @@ fn every_crate_depends_only_on_what_architecture_md_allows() {
         );
         row_of.insert(dirs[0].clone(), r);
     }
+    let plugins = root().join("plugins").canonicalize().unwrap();
+    let abi_crates = ["plugins/abi", "plugins/effect_abi"].map(|a| dir_of(a).unwrap());
     let mut bad = Vec::new();
     for (name, dir) in &members {
         let dir = dir.canonicalize().unwrap();
-        let in_table = |d: &Path| row_of.contains_key(d);
-        if dir.starts_with(root().join("plugins").canonicalize().unwrap()) && !in_table(&dir) {
-            continue; // the example plugins: they depend on their ABI crate only (checked below)
-        }
         let Some(row) = row_of.get(&dir) else {
-            bad.push(format!("{name}: no line in ARCHITECTURE.md"));
+            if dir.starts_with(&plugins) {
+                // an example plugin: it uses its ABI crate only
+                for dep in path_dependencies(&dir) {
+                    if !abi_crates.contains(&dep) {
+                        bad.push(format!(
+                            "example plugin {name} depends on {}",
+                            dep.display()
+                        ));
+                    }
+                }
+            } else {
+                bad.push(format!("{name}: no line in ARCHITECTURE.md"));
+            }
             continue;
         };
         for dep in path_dependencies(&dir) {
@@ -146,25 +156,6 @@ fn every_crate_depends_only_on_what_architecture_md_allows() {
                     "{name} (layer {}) depends on {:?} (layer {}), not allowed by \"{}\"",
                     row.layer, drow.names, drow.layer, row.allowed
                 ));
-            }
-        }
-    }
-    // the example plugins use their ABI crate only
-    for (name, dir) in &members {
-        let dir = dir.canonicalize().unwrap();
-        if dir.starts_with(root().join("plugins").canonicalize().unwrap())
-            && !row_of.contains_key(&dir)
-        {
-            for dep in path_dependencies(&dir) {
-                let abi = ["plugins/abi", "plugins/effect_abi"]
-                    .iter()
-                    .any(|a| root().join(a).canonicalize().unwrap() == dep);
-                if !abi {
-                    bad.push(format!(
-                        "example plugin {name} depends on {}",
-                        dep.display()
-                    ));
-                }
             }
         }
     }
