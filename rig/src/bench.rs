@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use crate::error::{Context, Result, RigError, bail};
+use crate::error::{Context, Result, bail};
 use scenarios::schema::{ActuatorsConfig, Scenario};
 use serde::Serialize;
 use sim_core::IntegratorConfig;
@@ -44,12 +44,7 @@ impl Prepared {
     pub fn new(s: &Scenario) -> Result<Self> {
         let (deck, _) = build::deck(s)?;
         let x0 = build::initial_state(s, &deck)?;
-        let engine =
-            Engine::new(s.run.engine).map_err(|e| RigError::Invalid(format!("run.engine: {e}")))?;
-        let n_steps = engine
-            .schedule()
-            .steps_for(s.run.duration_s)
-            .map_err(|e| RigError::Invalid(format!("run.duration_s: {e}")))?;
+        let (engine, n_steps) = build::engine(s)?;
         Ok(Self {
             scenario: s.clone(),
             plant: DeckPlant { deck },

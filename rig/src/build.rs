@@ -10,6 +10,7 @@ use flap_actuator::{ActuatorBank, Edge, Member};
 use plant::effects::{Effect, ExternalEffect};
 use plant::model::AeroelasticDeck;
 use scenarios::schema::Scenario;
+use sim_core::Engine;
 use std::sync::Arc;
 use tunnel::safety::SafetySwitch;
 use tunnel::wind::WindField;
@@ -108,6 +109,17 @@ fn h4_a4_rfa(aero: &aero_rfa::AeroConfig, poles: &[f64]) -> Result<RogerRfa> {
     let data = RfaData::sample(&set, &opts).context("effects: aero_stiffness")?;
     let (d, _) = fit_roger(&data, poles, KWeighting::Uniform).context("effects: aero_stiffness")?;
     Ok(d)
+}
+
+/// The scenario's engine and the number of base steps its run takes.
+pub fn engine(s: &Scenario) -> Result<(Engine, u64)> {
+    let engine =
+        Engine::new(s.run.engine).map_err(|e| RigError::Invalid(format!("run.engine: {e}")))?;
+    let n_steps = engine
+        .schedule()
+        .steps_for(s.run.duration_s)
+        .map_err(|e| RigError::Invalid(format!("run.duration_s: {e}")))?;
+    Ok((engine, n_steps))
 }
 
 /// The initial state: the release's static deflection, or rest.

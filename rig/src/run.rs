@@ -14,7 +14,7 @@ use recorder::{Recorder, RecorderOptions, RunInfo};
 use scenarios::schema::Scenario;
 use serde::Serialize;
 use sim_core::system::{Event, Flow, Observer, View};
-use sim_core::{Engine, RunSummary, StopReason};
+use sim_core::{RunSummary, StopReason};
 
 use crate::build;
 use crate::parts::{DeckPlant, N_FLAPS, RigParts};
@@ -519,15 +519,10 @@ pub fn run_custom(
     let (deck, fit) = build::deck(s)?;
     let x0 = build::initial_state(s, &deck)?;
     let plant = DeckPlant { deck };
-    let mut engine =
-        Engine::new(s.run.engine).map_err(|e| RigError::Invalid(format!("run.engine: {e}")))?;
+    let (mut engine, n_steps) = build::engine(s)?;
     if let Some(flag) = &opts.interrupt {
         engine = engine.with_interrupt(flag.clone());
     }
-    let n_steps = engine
-        .schedule()
-        .steps_for(s.run.duration_s)
-        .map_err(|e| RigError::Invalid(format!("run.duration_s: {e}")))?;
     let step_s = s.run.engine.base_step_s;
     let step_ns = (step_s * 1e9).round() as u64;
     let recording = recording.or_else(|| {

@@ -4,11 +4,10 @@
 //! a recording. The frames are exactly those `flutterlab run` records (same builder, same
 //! engine, same sensor models), so a replay and a recording of one scenario agree bit for bit.
 
-use crate::error::{Context, Result, RigError};
+use crate::error::{Context, Result};
 use recorder::Frame;
 use scenarios::schema::Scenario;
 use sim_core::StopReason;
-use sim_core::engine::Engine;
 use sim_core::system::{Event, Flow, Observer, View};
 
 use crate::build;
@@ -73,12 +72,7 @@ pub fn simulate_with(s: &Scenario, customize: impl FnOnce(&mut RigParts)) -> Res
     let plant = DeckPlant { deck };
     let mut parts = build::parts(s, &plant)?;
     customize(&mut parts);
-    let engine =
-        Engine::new(s.run.engine).map_err(|e| RigError::Invalid(format!("run.engine: {e}")))?;
-    let n_steps = engine
-        .schedule()
-        .steps_for(s.run.duration_s)
-        .map_err(|e| RigError::Invalid(format!("run.duration_s: {e}")))?;
+    let (engine, n_steps) = build::engine(s)?;
     let per_record = (s.run.engine.record_period_s / s.run.engine.base_step_s).round() as u64;
     let mut obs = Collect {
         frames: Vec::with_capacity((n_steps / per_record.max(1) + 2) as usize),
