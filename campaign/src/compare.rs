@@ -393,7 +393,6 @@ use plant::inputs::{FlapInputs, FlapMotion, FlapPair, SectionWinds};
 use plant::model::{AeroelasticDeck, N_DECK_STATES};
 use rayon::prelude::*;
 use scenarios::schema::Scenario;
-use smartbridge::LawInput;
 
 use crate::channels::channels_of;
 use rig::flutter_analysis::{self, FlutterMethod};
@@ -451,12 +450,7 @@ impl Default for CompareOptions {
 /// The control case as a short label.
 pub fn case_label(c: &ControlCase) -> String {
     let law = |edge: &str, l: &smartbridge::DelayedLaw| {
-        let input = match l.input {
-            LawInput::Pitch => "pitch",
-            LawInput::Heave => "heave",
-            LawInput::LocalHeave => "local-heave",
-        };
-        format!("{edge} {input} g={} d={}s", l.gain, l.delay_s)
+        format!("{edge} {} g={} d={}s", l.input.name(), l.gain, l.delay_s)
     };
     match c {
         ControlCase::Scenario => "scenario".into(),

@@ -283,11 +283,7 @@ impl EdgeLaw {
                 "gain",
                 format!(
                     "{} input needs a gain in {}, found {}",
-                    match input {
-                        LawInput::Pitch => "pitch",
-                        LawInput::Heave => "heave",
-                        LawInput::LocalHeave => "local-heave",
-                    },
+                    input.name(),
                     input.gain_unit(),
                     self.gain.unit()
                 ),

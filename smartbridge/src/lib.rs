@@ -103,6 +103,15 @@ impl LawInput {
         }
     }
 
+    /// The input's name in sentences and labels: `pitch`, `heave`, `local-heave`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LawInput::Pitch => "pitch",
+            LawInput::Heave => "heave",
+            LawInput::LocalHeave => "local-heave",
+        }
+    }
+
     /// True for the two heave inputs.
     pub fn is_heave(self) -> bool {
         matches!(self, LawInput::Heave | LawInput::LocalHeave)
