@@ -1039,68 +1039,36 @@ fn equation_errors(
         .collect())
 }
 
-/// Frequency and damping of the dominant mode of `x` by the Hilbert envelope: the series is
-/// band-passed to ±12 % around (the heave and pitch modes of the
-/// SmartBridge are 27 % apart) `f0_hz`; ln |z| is fitted by a line (slope −σ) and the
-/// unwrapped phase by a line (slope ω_d) over the interior (the first and last 1/(band)
-/// seconds are dropped), ζ = σ / √(σ² + ω_d²). Also the local damping in windows of 1 s
-/// against the local envelope amplitude. `None` when the band leaves too few samples.
+/// Frequency and damping of the dominant mode of `x` by the Hilbert envelope
+/// (`sysid::envelope_decay`): the band ±12 % around `f0_hz` (the heave and pitch modes of
+/// the SmartBridge are 27 % apart) with edges of 5 % of `f0_hz`, the first and last
+/// 1/(band) seconds dropped, the whole interior fitted; the amplitude dependence in windows
+/// of about 1 s. Frequencies are damped ones, f_n √(1 − ζ²), as every frequency of this
+/// module. `None` when the band leaves too few samples.
 fn envelope_modal(x: &[f64], dt: f64, f0_hz: f64) -> Option<(Modal, Vec<AmplitudePoint>)> {
     let (lo, hi) = (0.88 * f0_hz, 1.12 * f0_hz);
-    let z = sysid::bandpass_analytic(x, dt, lo, hi, 0.05 * f0_hz).ok()?;
-    let edge = ((1.0 / (hi - lo)) / dt).ceil() as usize;
-    if z.len() < 2 * edge + 32 {
-        return None;
-    }
-    let zi = &z[edge..z.len() - edge];
-    let t: Vec<f64> = (0..zi.len()).map(|k| k as f64 * dt).collect();
-    let ln_a: Vec<f64> = zi.iter().map(|c| c.norm().max(1e-300).ln()).collect();
-    let mut ph = Vec::with_capacity(zi.len());
-    let mut prev = zi[0].arg();
-    let mut acc = prev;
-    for c in zi {
-        let a = c.arg();
-        let mut d = a - prev;
-        while d > std::f64::consts::PI {
-            d -= std::f64::consts::TAU;
-        }
-        while d < -std::f64::consts::PI {
-            d += std::f64::consts::TAU;
-        }
-        acc += d;
-        ph.push(acc);
-        prev = a;
-    }
-    let slope = |y: &[f64], t: &[f64]| -> f64 {
-        let n = y.len() as f64;
-        let (mt, my) = (t.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-        let sxy: f64 = t.iter().zip(y).map(|(a, b)| (a - mt) * (b - my)).sum();
-        let sxx: f64 = t.iter().map(|a| (a - mt).powi(2)).sum();
-        sxy / sxx
+    let opts = sysid::EnvelopeOptions {
+        transition_hz: 0.05 * f0_hz,
+        edge_s: 1.0 / (hi - lo),
+        min_amplitude_fraction: 0.0,
+        window_cycles: f0_hz,
     };
-    let modal = |ln_a: &[f64], ph: &[f64], t: &[f64]| -> Modal {
-        let sigma = -slope(ln_a, t);
-        let wd = slope(ph, t).abs();
-        Modal {
-            freq_hz: wd / std::f64::consts::TAU,
-            damping: sigma / (sigma * sigma + wd * wd).sqrt(),
-        }
+    let d = sysid::envelope_decay(x, dt, (lo, hi), &opts).ok()?;
+    let damped = |f: f64, z: f64| f * (1.0 - z * z).max(0.0).sqrt();
+    let points = d
+        .points
+        .iter()
+        .map(|p| AmplitudePoint {
+            amplitude: p.amplitude,
+            freq_hz: damped(p.freq_hz, p.damping_ratio),
+            damping: p.damping_ratio,
+        })
+        .collect();
+    let modal = Modal {
+        freq_hz: damped(d.freq_hz, d.damping_ratio),
+        damping: d.damping_ratio,
     };
-    let overall = modal(&ln_a, &ph, &t);
-    let w = (1.0 / dt).round() as usize;
-    let mut amp = Vec::new();
-    let mut s = 0;
-    while s + w <= zi.len() {
-        let m = modal(&ln_a[s..s + w], &ph[s..s + w], &t[s..s + w]);
-        let a = zi[s..s + w].iter().map(|c| c.norm()).sum::<f64>() / w as f64;
-        amp.push(AmplitudePoint {
-            amplitude: a,
-            freq_hz: m.freq_hz,
-            damping: m.damping,
-        });
-        s += w / 2;
-    }
-    Some((overall, amp))
+    Some((modal, points))
 }
 
 /// ERA model order for the deck's free decays: 2 states per deck mode, the rest absorbs the
