@@ -7,7 +7,8 @@
 //! - [`spectrum`]: Welch PSD, the white-noise floor, a zero-phase band-pass with the analytic
 //!   (Hilbert) signal.
 //! - [`equation_error`]: per-DOF residuals of M q̈ + C q̇ + K q = f, least-squares K̄, C̄.
-//! - [`lm`]: bounded Levenberg–Marquardt with finite-difference Jacobian and covariance.
+//! - [`lm`]: the bounded Levenberg–Marquardt solver (a prior, a Jacobian callback, Broyden
+//!   updates) and the parameter covariance.
 //! - [`modal`]: ERA on multi-channel free decays; Hilbert-envelope log decrement with
 //!   amplitude-dependent frequency and damping.
 //! - [`robust`]: polynomial drift removal, the cluster-robust sandwich covariance, t quantiles.
@@ -24,7 +25,10 @@ pub mod spectrum;
 
 pub use equation_error::{SecondOrderFit, equation_error_residuals, fit_second_order};
 pub use fit::{bic, delta_bic, fit_percent, median, noise_ceiling_percent, rms};
-pub use lm::{LmOptions, LmResult, Termination, lm};
+pub use lm::{
+    FdStep, FnProblem, LeastSquares, LmOptions, LmResult, Termination, damped_step, fd_step,
+    free_set, levenberg_marquardt, lm, normal_equations,
+};
 pub use modal::{Decay, DecayPoint, EnvelopeOptions, Era, EraOptions, Mode, envelope_decay, era};
 pub use residual::{
     CrossCorrelation, LjungBox, autocorrelation, cross_correlation, default_lags,

@@ -18,9 +18,9 @@ fn rosenbrock_from_the_classic_start() {
     assert_relative_eq!(res.p[1], 1.0, epsilon = 1e-6);
     assert!(res.cost < 1e-12);
     // Jacobian at (1, 1): [[−20, 10], [−1, 0]].
-    assert_relative_eq!(res.jacobian[(0, 0)], -20.0, epsilon = 1e-5);
-    assert_relative_eq!(res.jacobian[(0, 1)], 10.0, epsilon = 1e-5);
-    assert_relative_eq!(res.jacobian[(1, 0)], -1.0, epsilon = 1e-6);
+    assert_relative_eq!(res.jacobian[0][0], -20.0, epsilon = 1e-5);
+    assert_relative_eq!(res.jacobian[1][0], 10.0, epsilon = 1e-5);
+    assert_relative_eq!(res.jacobian[0][1], -1.0, epsilon = 1e-6);
     assert!(res.iterations < 100);
 }
 
@@ -99,14 +99,14 @@ fn exponential_decay_covariance_matches_monte_carlo() {
         assert!(res.converged);
         // σ from 98 dof: ±7 % (1/√196); 30 % is over 4 standard deviations.
         assert!(
-            (res.sigma2.sqrt() / sigma - 1.0).abs() < 0.3,
+            (res.sigma2().sqrt() / sigma - 1.0).abs() < 0.3,
             "seed {seed}: σ {} p {:?}",
-            res.sigma2.sqrt(),
+            res.sigma2().sqrt(),
             res.p
         );
         fits.push([res.p[0], res.p[1]]);
         let se = res.std_errors();
-        reported.push([se[0], se[1], res.correlation[(0, 1)]]);
+        reported.push([se[0], se[1], res.correlation()[(0, 1)]]);
     }
     let nf = fits.len() as f64;
     let mean = |i: usize| fits.iter().map(|f| f[i]).sum::<f64>() / nf;

@@ -22,7 +22,7 @@
 //! and the residual is autocorrelated, with Student's t for G − 1 degrees of freedom; never
 //! narrower than the classical interval inflated by N/n_eff.
 
-use analysis::sysid;
+use analysis::sysid::{self, FdStep, LeastSquares, LmOptions, damped_step, free_set};
 use anyhow::{Result, anyhow};
 use nalgebra::{DMatrix, DVector};
 use plant::effects::{Effect, N_SECTIONS, ParamSpec};
@@ -246,8 +246,12 @@ impl Layout {
     /// perturbed value stays within the bounds.
     pub fn step(&self, j: usize, p: &[f64], fraction: f64) -> f64 {
         let s = &self.specs[j];
-        let h = fraction * (s.upper - s.lower);
-        if p[j] + h <= s.upper { h } else { -h }
+        sysid::fd_step((s.lower, s.upper), p[j], fraction)
+    }
+
+    /// (lower, upper) of every coordinate.
+    pub fn bounds(&self) -> Vec<(f64, f64)> {
+        self.specs.iter().map(|s| (s.lower, s.upper)).collect()
     }
 
     /// Dotted name of coordinate j: `effect.parameter`, `spanwise_wind.gradient`,
@@ -262,32 +266,17 @@ impl Layout {
     }
 }
 
-/// Options of [`levenberg_marquardt`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LmOptions {
-    /// Maximum accepted steps.
-    pub max_iterations: usize,
-    /// Stop when an accepted step along a finite-difference Jacobian lowers the cost by less
-    /// than this fraction, and the undamped Gauss–Newton step from its start promised less
-    /// than this fraction too.
-    pub tolerance: f64,
-    /// Finite-difference step as a fraction of each parameter's bound range.
-    pub fd_step: f64,
-    /// Update the Jacobian between finite-difference evaluations by Broyden's rank-one
-    /// formula (each finite-difference Jacobian is a replay of the campaign per coordinate);
-    /// it is evaluated anew when a step fails and always at the optimum, so the intervals
-    /// and the held-out steps use a finite-difference Jacobian.
-    pub broyden: bool,
-}
-
-impl Default for LmOptions {
-    fn default() -> Self {
-        Self {
-            max_iterations: 10,
-            tolerance: 3e-4,
-            fd_step: 2e-3,
-            broyden: true,
-        }
+/// Options of [`levenberg_marquardt`]: the solver's (`analysis::sysid::LmOptions`), with
+/// diagnose's defaults: 10 accepted steps, tolerance 3e-4, 10 trials, Broyden updates, and
+/// forward differences of 2e-3 of each bound range.
+pub fn lm_options(max_iterations: usize) -> LmOptions {
+    LmOptions {
+        max_iterations,
+        tolerance: 3e-4,
+        max_trials: 10,
+        broyden: true,
+        fd: FdStep::OfRange(2e-3),
+        ..LmOptions::default()
     }
 }
 
@@ -314,8 +303,8 @@ fn flat(r: &[Vec<f64>]) -> Vec<f64> {
     r.iter().flatten().copied().collect()
 }
 
-/// The Jacobian columns of the runs' residual at `p` (`r0` = the residual at `p`), for
-/// the coordinates `which` (every coordinate when `None`; the others get empty columns).
+/// The Jacobian columns of the runs' residual at `p` (`r0` = the residual at `p`), every
+/// coordinate in parallel, by forward differences of `fd_step` of each bound range.
 pub fn jacobian(
     ev: &Evaluator,
     runs: &[usize],
@@ -340,83 +329,65 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Normal equations with the prior: G = JᵀJ + P, g = Jᵀr + P p (P = diag(1/w²) on the
-/// nuisance coordinates).
+/// Normal equations with the nuisance prior: G = JᵀJ + P, g = Jᵀr + P p
+/// (`analysis::sysid::normal_equations` with P = diag(1/w²) on the nuisance coordinates).
 pub fn normal_equations(
     layout: &Layout,
     p: &[f64],
     jac: &[Vec<f64>],
     r: &[f64],
 ) -> (DMatrix<f64>, DVector<f64>) {
-    let k = jac.len();
-    // The upper triangle in parallel (each product in its own order: the bits do not
-    // depend on the thread count), mirrored.
-    let pairs: Vec<(usize, usize)> = (0..k).flat_map(|i| (i..k).map(move |j| (i, j))).collect();
-    let products: Vec<f64> = pairs
-        .par_iter()
-        .map(|&(i, j)| dot(&jac[i], &jac[j]))
-        .collect();
-    let mut g = DMatrix::zeros(k, k);
-    for (&(i, j), v) in pairs.iter().zip(products) {
-        g[(i, j)] = v;
-        g[(j, i)] = v;
-    }
-    let mut b = DVector::from_vec(jac.par_iter().map(|c| dot(c, r)).collect());
-    for j in 0..k {
-        let w = layout.prior_precision(j);
-        g[(j, j)] += w;
-        b[j] += w * p[j];
-    }
-    (g, b)
+    sysid::normal_equations(jac, r, p, |j| layout.prior_precision(j))
 }
 
-/// Parameters that may move: a non-zero sensitivity, and not held at a bound by a gradient
-/// pointing outward (the descent direction is −g).
-fn free_set(layout: &Layout, p: &[f64], gm: &DMatrix<f64>, g: &DVector<f64>) -> Vec<usize> {
-    let gmax = (0..p.len()).map(|j| gm[(j, j)]).fold(0.0, f64::max);
-    (0..p.len())
-        .filter(|&j| {
-            let s = &layout.specs[j];
-            gm[(j, j)] > 1e-12 * gmax.max(f64::MIN_POSITIVE)
-                && !(p[j] <= s.lower && g[j] >= 0.0)
-                && !(p[j] >= s.upper && g[j] <= 0.0)
-        })
-        .collect()
+/// The campaign fit as a least-squares problem: the runs `runs` of `ev` replayed at the
+/// coordinates of `layout`, the residuals flattened over the runs.
+struct CampaignFit<'a> {
+    ev: &'a Evaluator,
+    runs: &'a [usize],
+    layout: &'a Layout,
+    bounds: Vec<(f64, f64)>,
 }
 
-/// The decrease of the cost that the undamped Gauss–Newton step on the free set promises:
-/// gᵀ G⁻¹ g (the quadratic model's minimum below the current cost).
-fn gauss_newton_decrease(gm: &DMatrix<f64>, g: &DVector<f64>, free: &[usize]) -> f64 {
-    -dot(&damped_step(gm, g, free, 0.0), g.as_slice())
-}
-
-/// Solve (G + λ diag G) δ = −g on the free set (δ = 0 elsewhere).
-fn damped_step(gm: &DMatrix<f64>, g: &DVector<f64>, free: &[usize], lambda: f64) -> Vec<f64> {
-    let m = free.len();
-    let mut delta = vec![0.0; g.len()];
-    if m == 0 {
-        return delta;
-    }
-    let a = DMatrix::from_fn(m, m, |i, j| {
-        let v = gm[(free[i], free[j])];
-        if i == j { v * (1.0 + lambda) } else { v }
-    });
-    let b = DVector::from_fn(m, |i, _| -g[free[i]]);
-    let x = a
-        .clone()
-        .cholesky()
-        .map(|c| c.solve(&b))
-        .or_else(|| a.svd(true, true).solve(&b, 1e-12).ok());
-    if let Some(x) = x {
-        for (i, &j) in free.iter().enumerate() {
-            delta[j] = x[i];
+impl<'a> CampaignFit<'a> {
+    fn new(ev: &'a Evaluator, runs: &'a [usize], layout: &'a Layout) -> Self {
+        Self {
+            ev,
+            runs,
+            layout,
+            bounds: layout.bounds(),
         }
     }
-    delta
 }
 
-/// Bounded Levenberg–Marquardt on the runs `runs` of `ev`, the coordinates of `layout`
-/// from `p0` (module documentation).
+impl sysid::LeastSquares for CampaignFit<'_> {
+    type Error = anyhow::Error;
+
+    fn bounds(&self) -> &[(f64, f64)] {
+        &self.bounds
+    }
+
+    fn residual(&mut self, p: &[f64]) -> Result<Vec<f64>> {
+        Ok(flat(&self.ev.residuals(self.runs, &self.layout.model(p)?)?))
+    }
+
+    fn jacobian(&mut self, p: &[f64], r: &[f64], fd: FdStep) -> Result<Vec<Vec<f64>>> {
+        let FdStep::OfRange(fraction) = fd else {
+            return Err(anyhow!(
+                "a campaign fit differences by a fraction of each bound range"
+            ));
+        };
+        jacobian(self.ev, self.runs, self.layout, p, r, fraction)
+    }
+
+    fn prior_precision(&self, j: usize) -> f64 {
+        self.layout.prior_precision(j)
+    }
+}
+
+/// The workspace's bounded Levenberg–Marquardt (`analysis::sysid::levenberg_marquardt`) on
+/// the runs `runs` of `ev`, the coordinates of `layout` from `p0`, the nuisance prior in the
+/// cost (module documentation).
 pub fn levenberg_marquardt(
     ev: &Evaluator,
     runs: &[usize],
@@ -424,138 +395,26 @@ pub fn levenberg_marquardt(
     p0: &[f64],
     opts: &LmOptions,
 ) -> Result<LmOutcome> {
-    let mut p = layout.clamp(p0);
-    let mut res = ev.residuals(runs, &layout.model(&p)?)?;
-    let mut r = flat(&res);
-    let mut data = rss(&res);
-    let mut cost = data + layout.prior_cost(&p);
-    let mut jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
-    // Whether `jac` is a finite-difference Jacobian at `p` (not a Broyden update).
-    let mut exact = true;
-    let mut lambda = 1e-3;
-    let (mut iterations, mut converged) = (0, false);
-    'outer: while iterations < opts.max_iterations {
-        let (gm, g) = normal_equations(layout, &p, &jac, &r);
-        let free = free_set(layout, &p, &gm, &g);
-        if free.is_empty() {
-            if !exact {
-                jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
-                exact = true;
-                continue 'outer;
-            }
-            converged = true;
-            break;
-        }
-        for _ in 0..10 {
-            let d = damped_step(&gm, &g, &free, lambda);
-            let q: Vec<f64> =
-                layout.clamp(&p.iter().zip(&d).map(|(a, b)| a + b).collect::<Vec<_>>());
-            let moved = q
-                .iter()
-                .zip(&p)
-                .zip(&layout.specs)
-                .map(|((a, b), s)| (a - b).abs() / (s.upper - s.lower))
-                .fold(0.0, f64::max);
-            if moved < 1e-7 {
-                if !exact {
-                    jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
-                    exact = true;
-                    continue 'outer;
-                }
-                converged = true;
-                break 'outer;
-            }
-            let rq = ev.residuals(runs, &layout.model(&q)?)?;
-            let dq = rss(&rq);
-            let cq = dq + layout.prior_cost(&q);
-            if cq < cost {
-                let cost0 = cost;
-                let gain = (cost - cq) / cost;
-                // Whether this step was taken along a finite-difference Jacobian.
-                let step_exact = exact;
-                let rnew = flat(&rq);
-                if opts.broyden {
-                    broyden_update(&mut jac, &p, &q, &r, &rnew);
-                    exact = false;
-                } else {
-                    jac = jacobian(ev, runs, layout, &q, &rnew, opts.fd_step)?;
-                }
-                p = q;
-                res = rq;
-                r = rnew;
-                cost = cq;
-                data = dq;
-                iterations += 1;
-                lambda = (lambda / 3.0).max(1e-9);
-                if gain < opts.tolerance {
-                    // A small gain along an updated Jacobian says little: the Broyden
-                    // direction may be poor. Only a step along a finite-difference one
-                    // ends the fit, and only when the Gauss–Newton model at its start
-                    // promised little more: a small gain from a heavily damped step (a
-                    // short gradient step in a long valley) is not a minimum.
-                    if !step_exact {
-                        jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
-                        exact = true;
-                        continue 'outer;
-                    }
-                    if gauss_newton_decrease(&gm, &g, &free) < opts.tolerance * cost0 {
-                        converged = true;
-                        break 'outer;
-                    }
-                }
-                continue 'outer;
-            }
-            lambda *= 4.0;
-        }
-        // No step lowered the cost: a (local) minimum at this resolution, unless the
-        // Jacobian was only an update.
-        if !exact {
-            jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
-            exact = true;
-            lambda = 1e-3;
-            continue;
-        }
-        converged = true;
-        break;
-    }
-    if !exact {
-        jac = jacobian(ev, runs, layout, &p, &r, opts.fd_step)?;
-    }
+    let mut problem = CampaignFit::new(ev, runs, layout);
+    let fit = sysid::levenberg_marquardt(&mut problem, p0, opts)?;
+    let mut rest = fit.residual.as_slice();
+    let residual = runs
+        .iter()
+        .map(|&i| {
+            let (head, tail) = rest.split_at(ev.runs[i].len());
+            rest = tail;
+            head.to_vec()
+        })
+        .collect();
     Ok(LmOutcome {
-        p,
-        residual: res,
-        rss: data,
-        cost,
-        jacobian: jac,
-        iterations,
-        converged,
+        p: fit.p,
+        residual,
+        rss: fit.rss,
+        cost: fit.cost,
+        jacobian: fit.jacobian,
+        iterations: fit.iterations,
+        converged: fit.converged,
     })
-}
-
-/// Broyden's rank-one update of the Jacobian columns `jac` after the step p → q that took
-/// the residual from `r` to `rq`: J += (Δr − J δ) δᵀ / δᵀδ.
-fn broyden_update(jac: &mut [Vec<f64>], p: &[f64], q: &[f64], r: &[f64], rq: &[f64]) {
-    let d: Vec<f64> = q.iter().zip(p).map(|(a, b)| a - b).collect();
-    let dd = dot(&d, &d);
-    if !(dd > 0.0) {
-        return;
-    }
-    let mut u: Vec<f64> = rq.iter().zip(r).map(|(a, b)| a - b).collect();
-    for (col, dj) in jac.iter().zip(&d) {
-        if *dj != 0.0 {
-            for (ui, cj) in u.iter_mut().zip(col) {
-                *ui -= cj * dj;
-            }
-        }
-    }
-    jac.par_iter_mut().zip(&d).for_each(|(col, dj)| {
-        let s = dj / dd;
-        if s != 0.0 {
-            for (c, ui) in col.iter_mut().zip(&u) {
-                *c += ui * s;
-            }
-        }
-    });
 }
 
 /// Start points of a fit from `p0`: `p0` itself and, when some effect coordinates have no
@@ -604,7 +463,7 @@ pub fn multi_start(
         Some(z) => starts(layout, &p0, z),
         None => {
             let r0 = flat(&ev.residuals(runs, &layout.model(&p0)?)?);
-            let jac = jacobian(ev, runs, layout, &p0, &r0, opts.fd_step)?;
+            let jac = CampaignFit::new(ev, runs, layout).jacobian(&p0, &r0, opts.fd)?;
             let norms: Vec<f64> = jac.iter().map(|c| dot(c, c)).collect();
             let max = norms.iter().copied().fold(0.0, f64::max);
             let z: Vec<bool> = norms
@@ -671,7 +530,7 @@ pub fn held_out(ev: &Evaluator, layout: &Layout, fit: &LmOutcome) -> Result<Vec<
             let jt: Vec<Vec<f64>> = fit.jacobian.iter().map(|c| sub(c)).collect();
             let rt = sub(&flat(&fit.residual));
             let (gm, gv) = normal_equations(layout, &fit.p, &jt, &rt);
-            let free = free_set(layout, &fit.p, &gm, &gv);
+            let free = free_set(&layout.bounds(), &fit.p, &gm, &gv);
             let d = damped_step(&gm, &gv, &free, 0.0);
             debug_assert_eq!(d.len(), k);
             // The step is kept, or halved, only while it lowers the other groups' cost: a
@@ -1049,15 +908,6 @@ mod tests {
     /// The quadratic model's promise: for cost c + 2gᵀδ + δᵀGδ (normal equations G = JᵀJ,
     /// g = Jᵀr) the undamped step δ = −G⁻¹g lowers it by gᵀG⁻¹g; a coordinate outside the
     /// free set does not move.
-    #[test]
-    fn the_gauss_newton_promise_is_the_quadratic_models_decrease() {
-        let gm = DMatrix::from_row_slice(2, 2, &[2.0, 0.0, 0.0, 8.0]);
-        let g = DVector::from_vec(vec![2.0, 4.0]);
-        assert!((gauss_newton_decrease(&gm, &g, &[0, 1]) - 4.0).abs() < 1e-12);
-        assert!((gauss_newton_decrease(&gm, &g, &[1]) - 2.0).abs() < 1e-12);
-        assert_eq!(gauss_newton_decrease(&gm, &g, &[]), 0.0);
-    }
-
     fn param(value: f64) -> FittedParam {
         FittedParam {
             name: "x".into(),

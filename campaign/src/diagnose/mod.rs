@@ -55,8 +55,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::channels::CHANNELS;
+use analysis::sysid::LmOptions;
 use evaluate::{EvalOptions, Evaluator, Model, rss};
-use fit::{FittedParam, Layout, LmOptions, LmOutcome};
+use fit::{FittedParam, Layout, LmOutcome};
 
 /// The verdict text when the calibrated baseline reaches the noise ceiling.
 pub const NOTHING_MISSING: &str = "nothing is missing";
@@ -124,11 +125,8 @@ impl Default for DiagnoseOptions {
             candidates: default_candidates(),
             top: 3,
             screening_step: 1e-2,
-            lm: LmOptions::default(),
-            calibration_lm: LmOptions {
-                max_iterations: 40,
-                ..LmOptions::default()
-            },
+            lm: fit::lm_options(10),
+            calibration_lm: fit::lm_options(40),
             eval: EvalOptions::default(),
             noise_tolerance: 0.10,
             delta_bic_threshold: -10.0,
@@ -648,24 +646,7 @@ fn score(
         || (Vec::new(), Vec::new()),
         |st| (st.params, st.correlation),
     );
-    let mut correlated_parameters = Vec::new();
-    for i in 0..parameters.len() {
-        for j in i + 1..parameters.len() {
-            let both_nuisance = parameters[i].nuisance && parameters[j].nuisance;
-            let limit = if both_nuisance {
-                opts.confounding
-            } else {
-                0.9f64.min(opts.confounding)
-            };
-            if correlation[i][j].abs() > limit {
-                correlated_parameters.push((
-                    parameters[i].name.clone(),
-                    parameters[j].name.clone(),
-                    correlation[i][j],
-                ));
-            }
-        }
-    }
+    let correlated_parameters = correlated_pairs(&parameters, &correlation, opts);
     let rss_heldout = rss(heldout);
     let share = |before: f64, after: f64, excess: f64| {
         if excess > 0.0 {
@@ -691,6 +672,96 @@ fn score(
         .collect();
     keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
     keys.dedup();
+    let (runs, white, mut worst) = run_scores(ev, &keys, train, heldout, opts)?;
+    let location = locate(ev, heldout);
+    for s in &location.channels {
+        if s.ratio > worst.1 {
+            worst = (format!("channel {}", s.label), s.ratio);
+        }
+    }
+    let operating_points = operating_scores(ev, &keys, &runs, train, heldout);
+    let modal_max = |f: &dyn Fn(&modes::ModalError) -> f64| {
+        operating_points
+            .iter()
+            .flat_map(|o| o.modes.iter())
+            .map(|m| f(m).abs())
+            .filter(|v| v.is_finite())
+            .reduce(f64::max)
+    };
+    let max_freq_error_pct = modal_max(&|m| m.freq_error_pct);
+    let max_damping_error = modal_max(&|m| m.damping_error);
+    let heldout_ratio = (rss_heldout / n.max(1) as f64).sqrt();
+    let tol = 1.0 + opts.noise_tolerance;
+    let model = layout.model(&train.p)?;
+    Ok(ModelScore {
+        label,
+        effects: model.effects,
+        theta: model.theta,
+        parameters,
+        correlation,
+        correlated_parameters,
+        rss_train: train.rss,
+        rss_heldout,
+        n,
+        n_eff,
+        n_eff_heldout,
+        delta_bic,
+        heldout_stat,
+        explained_share,
+        explained_share_train,
+        effect_test,
+        train_ratio: (train.rss / n.max(1) as f64).sqrt(),
+        heldout_ratio,
+        white_fraction: white.0 as f64 / white.1.max(1) as f64,
+        within_noise: heldout_ratio <= tol && location.worst_ratio() <= tol,
+        worst,
+        location,
+        runs,
+        operating_points,
+        max_freq_error_pct,
+        max_damping_error,
+        iterations: train.iterations,
+    })
+}
+
+/// Parameter pairs correlated beyond `opts.confounding` (two nuisance parameters) or 0.9
+/// (any other pair).
+fn correlated_pairs(
+    parameters: &[FittedParam],
+    correlation: &[Vec<f64>],
+    opts: &DiagnoseOptions,
+) -> Vec<(String, String, f64)> {
+    let mut out = Vec::new();
+    for i in 0..parameters.len() {
+        for j in i + 1..parameters.len() {
+            let both_nuisance = parameters[i].nuisance && parameters[j].nuisance;
+            let limit = if both_nuisance {
+                opts.confounding
+            } else {
+                0.9f64.min(opts.confounding)
+            };
+            if correlation[i][j].abs() > limit {
+                out.push((
+                    parameters[i].name.clone(),
+                    parameters[j].name.clone(),
+                    correlation[i][j],
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// Per run: the train and held-out residual ratios, each channel's RMS, fit % and
+/// whiteness; with the (white, tested) channel counts and the worst run.
+#[allow(clippy::type_complexity)]
+fn run_scores(
+    ev: &Evaluator,
+    keys: &[(String, f64)],
+    train: &LmOutcome,
+    heldout: &[Vec<f64>],
+    opts: &DiagnoseOptions,
+) -> Result<(Vec<RunScore>, (usize, usize), (String, f64))> {
     let mut runs = Vec::new();
     let mut white = (0usize, 0usize);
     let mut worst = (String::new(), 0.0f64);
@@ -735,20 +806,25 @@ fn score(
             channels,
         });
     }
-    let location = locate(ev, heldout);
-    for s in &location.channels {
-        if s.ratio > worst.1 {
-            worst = (format!("channel {}", s.label), s.ratio);
-        }
-    }
+    Ok((runs, white, worst))
+}
+
+/// Per operating point (case and wind speed, in the order of `keys`): the pooled residual
+/// ratios, the mean fit % per channel and the modal errors.
+fn operating_scores(
+    ev: &Evaluator,
+    keys: &[(String, f64)],
+    runs: &[RunScore],
+    train: &LmOutcome,
+    heldout: &[Vec<f64>],
+) -> Vec<OperatingScore> {
     let pairs: Vec<_> = ev
         .runs
         .par_iter()
         .zip(heldout)
         .map(|(r, ho)| modes::run_pairs(r, ho))
         .collect();
-    let operating_points: Vec<OperatingScore> = keys
-        .iter()
+    keys.iter()
         .enumerate()
         .map(|(o, (control, wind))| {
             let members: Vec<usize> = (0..runs.len())
@@ -796,49 +872,7 @@ fn score(
                 modes,
             }
         })
-        .collect();
-    let modal_max = |f: &dyn Fn(&modes::ModalError) -> f64| {
-        operating_points
-            .iter()
-            .flat_map(|o| o.modes.iter())
-            .map(|m| f(m).abs())
-            .filter(|v| v.is_finite())
-            .reduce(f64::max)
-    };
-    let max_freq_error_pct = modal_max(&|m| m.freq_error_pct);
-    let max_damping_error = modal_max(&|m| m.damping_error);
-    let heldout_ratio = (rss_heldout / n.max(1) as f64).sqrt();
-    let tol = 1.0 + opts.noise_tolerance;
-    let model = layout.model(&train.p)?;
-    Ok(ModelScore {
-        label,
-        effects: model.effects,
-        theta: model.theta,
-        parameters,
-        correlation,
-        correlated_parameters,
-        rss_train: train.rss,
-        rss_heldout,
-        n,
-        n_eff,
-        n_eff_heldout,
-        delta_bic,
-        heldout_stat,
-        explained_share,
-        explained_share_train,
-        effect_test,
-        train_ratio: (train.rss / n.max(1) as f64).sqrt(),
-        heldout_ratio,
-        white_fraction: white.0 as f64 / white.1.max(1) as f64,
-        within_noise: heldout_ratio <= tol && location.worst_ratio() <= tol,
-        worst,
-        location,
-        runs,
-        operating_points,
-        max_freq_error_pct,
-        max_damping_error,
-        iterations: train.iterations,
-    })
+        .collect()
 }
 
 /// The current model of the ladder.
@@ -1340,7 +1374,8 @@ pub fn progress_bar() -> ProgressBar {
     pb
 }
 
-/// [`diagnose`] on an already loaded campaign.
+/// [`diagnose`] on an already loaded campaign: calibrate, stop there when the baseline
+/// leaves only noise, else climb the ladder of effects, then give the verdict.
 pub fn diagnose_loaded(
     ev: &Evaluator,
     manifest: &Path,
@@ -1355,43 +1390,9 @@ pub fn diagnose_loaded(
     }
     let sims0 = ev.simulations();
     let (nominal, cal) = calibrate(ev, opts)?;
-    let n_noise = noise_rss(ev);
-    let base_excess = Excess::of(&cal.score, n_noise);
+    let base_excess = Excess::of(&cal.score, noise_rss(ev));
     let (nominal_at_ceiling, worst_run) = ev.nominal_at_ceiling();
-    let worst_run = worst_run.map_or_else(String::new, |(id, ch, r)| {
-        format!("; worst run channel {id} {ch} at {r:.2}×")
-    });
-    let mut reasons = vec![
-        format!(
-            "nominal model, per run and channel as compare tests it: {}{worst_run}",
-            if nominal_at_ceiling {
-                "at the noise ceiling everywhere"
-            } else {
-                "not at the noise ceiling"
-            }
-        ),
-        format!(
-            "nominal baseline: residual {:.2}× the noise (held-out {:.2}×), worst {} at {:.2}×, {} residual samples",
-            nominal.train_ratio, nominal.heldout_ratio, nominal.worst.0, nominal.worst.1, nominal.n
-        ),
-        format!(
-            "calibrated baseline ({} nuisance parameters, laser bias and drift profiled per run): residual {:.2}× the noise (held-out {:.2}×), n_eff {:.0}",
-            ev.priors.len(),
-            cal.score.train_ratio,
-            cal.score.heldout_ratio,
-            cal.score.n_eff
-        ),
-    ];
-    let cal_params: Vec<String> = cal
-        .score
-        .parameters
-        .iter()
-        .filter(|p| p.identifiable)
-        .map(fmt_param)
-        .collect();
-    if !cal_params.is_empty() {
-        reasons.push(format!("calibrated: {}", cal_params.join(", ")));
-    }
+    let mut reasons = baseline_reasons(ev, &nominal, &cal.score, nominal_at_ceiling, worst_run);
     let mut diag = Diagnosis {
         campaign: ev.campaign.campaign.name.clone(),
         manifest: manifest.display().to_string(),
@@ -1425,50 +1426,128 @@ pub fn diagnose_loaded(
         diag.elapsed_s = t0.elapsed().as_secs_f64();
         diag
     };
-    if nominal_at_ceiling {
+    if let Some(text) = baseline_verdict(&diag, &cal.score, opts, &mut reasons) {
+        diag.verdict_text = text;
+        return Ok(finish(diag, reasons));
+    }
+    let accepted = climb_ladder(ev, cal.clone(), base_excess, opts, &mut diag, &mut reasons)?;
+    for c in &diag.confounded {
+        reasons.push(format!(
+            "{} and {} are confounded: their fits change the residual alike (corr {:.2})",
+            c.a, c.b, c.correlation
+        ));
+    }
+    give_verdict(ev, &cal.score, &accepted, &mut diag, &mut reasons);
+    Ok(finish(diag, reasons))
+}
+
+/// The reasons that describe the nominal and the calibrated baseline.
+fn baseline_reasons(
+    ev: &Evaluator,
+    nominal: &ModelScore,
+    cal: &ModelScore,
+    nominal_at_ceiling: bool,
+    worst_run: Option<(String, &'static str, f64)>,
+) -> Vec<String> {
+    let worst_run = worst_run.map_or_else(String::new, |(id, ch, r)| {
+        format!("; worst run channel {id} {ch} at {r:.2}×")
+    });
+    let mut reasons = vec![
+        format!(
+            "nominal model, per run and channel as compare tests it: {}{worst_run}",
+            if nominal_at_ceiling {
+                "at the noise ceiling everywhere"
+            } else {
+                "not at the noise ceiling"
+            }
+        ),
+        format!(
+            "nominal baseline: residual {:.2}× the noise (held-out {:.2}×), worst {} at {:.2}×, {} residual samples",
+            nominal.train_ratio, nominal.heldout_ratio, nominal.worst.0, nominal.worst.1, nominal.n
+        ),
+        format!(
+            "calibrated baseline ({} nuisance parameters, laser bias and drift profiled per run): residual {:.2}× the noise (held-out {:.2}×), n_eff {:.0}",
+            ev.priors.len(),
+            cal.train_ratio,
+            cal.heldout_ratio,
+            cal.n_eff
+        ),
+    ];
+    let cal_params: Vec<String> = cal
+        .parameters
+        .iter()
+        .filter(|p| p.identifiable)
+        .map(fmt_param)
+        .collect();
+    if !cal_params.is_empty() {
+        reasons.push(format!("calibrated: {}", cal_params.join(", ")));
+    }
+    reasons
+}
+
+/// "Nothing is missing" when the nominal model is at the noise ceiling in every run and
+/// channel, or the calibrated baseline within the noise tolerance everywhere; `None` when
+/// the ladder must climb.
+fn baseline_verdict(
+    diag: &Diagnosis,
+    cal: &ModelScore,
+    opts: &DiagnoseOptions,
+    reasons: &mut Vec<String>,
+) -> Option<String> {
+    if diag.nominal_at_ceiling {
         reasons.push(
             "the nominal model leaves only the noise in every channel with signal of every run (compare's test): nothing to calibrate or add".into(),
         );
-        diag.verdict_text = format!(
+        return Some(format!(
             "{NOTHING_MISSING} (the nominal model is at the noise ceiling in every run and channel)"
-        );
-        return Ok(finish(diag, reasons));
-    }
-    if cal.score.within_noise {
-        reasons.push(format!(
-            "the calibrated baseline's held-out residual is within {:.0} % of the noise, pooled ({:.2}×) and in every channel, case and wind speed (worst {:.2}×): no term is added",
-            100.0 * opts.noise_tolerance,
-            cal.score.heldout_ratio,
-            cal.score.location.worst_ratio()
         ));
-        let names: Vec<&str> = diag
-            .calibration
-            .iter()
-            .filter(|c| c.beyond_prior())
-            .map(|c| c.name.as_str())
-            .collect();
-        diag.verdict_text = if names.is_empty() {
-            format!(
-                "{NOTHING_MISSING} (the calibrated model is at {:.2}× the noise)",
-                cal.score.heldout_ratio
-            )
-        } else {
-            format!(
-                "{NOTHING_MISSING} once the calibration moves {} beyond the prior (the calibrated model is at {:.2}× the noise): a missing effect may act like it",
-                names.join(", "),
-                cal.score.heldout_ratio
-            )
-        };
-        return Ok(finish(diag, reasons));
     }
+    if !cal.within_noise {
+        return None;
+    }
+    reasons.push(format!(
+        "the calibrated baseline's held-out residual is within {:.0} % of the noise, pooled ({:.2}×) and in every channel, case and wind speed (worst {:.2}×): no term is added",
+        100.0 * opts.noise_tolerance,
+        cal.heldout_ratio,
+        cal.location.worst_ratio()
+    ));
+    let names: Vec<&str> = diag
+        .calibration
+        .iter()
+        .filter(|c| c.beyond_prior())
+        .map(|c| c.name.as_str())
+        .collect();
+    Some(if names.is_empty() {
+        format!(
+            "{NOTHING_MISSING} (the calibrated model is at {:.2}× the noise)",
+            cal.heldout_ratio
+        )
+    } else {
+        format!(
+            "{NOTHING_MISSING} once the calibration moves {} beyond the prior (the calibrated model is at {:.2}× the noise): a missing effect may act like it",
+            names.join(", "),
+            cal.heldout_ratio
+        )
+    })
+}
 
+/// The ladder (module documentation, steps 3–5): from the calibrated baseline `cur`, add
+/// the best refitted candidate while it is accepted, at most `max_effects`. Returns the
+/// accepted models' scores; fills the screening, refits and confounding of `diag`.
+fn climb_ladder(
+    ev: &Evaluator,
+    mut cur: Current,
+    base_excess: Excess,
+    opts: &DiagnoseOptions,
+    diag: &mut Diagnosis,
+    reasons: &mut Vec<String>,
+) -> Result<Vec<ModelScore>> {
     let present: Vec<&str> = ev.runs[0]
         .scenario
         .effects
         .iter()
         .map(|e| e.name())
         .collect();
-    let mut cur = cal.clone();
     let mut accepted: Vec<ModelScore> = Vec::new();
     for step in 0..opts.max_effects {
         let in_model: Vec<&str> = cur.score.effects.iter().map(|e| e.name()).collect();
@@ -1480,203 +1559,261 @@ pub fn diagnose_loaded(
         if candidates.is_empty() {
             break;
         }
-        stage(
+        let fits = ladder_step(
             ev,
-            &format!(
-                "step {}: screening {} candidates",
-                step + 1,
-                candidates.len()
-            ),
-        );
-        let mut screening: Vec<Screening> = candidates
-            .par_iter()
-            .map(|c| screen(ev, &cur, c, step, opts))
-            .collect::<Result<_>>()?;
-        screening.sort_by(|a, b| b.predicted_drop.total_cmp(&a.predicted_drop));
-        let top: Vec<(Effect, Screening)> = screening
-            .iter()
-            .filter(|s| s.predicted_drop > 0.0)
-            .take(opts.top)
-            .filter_map(|s| {
-                candidates
-                    .iter()
-                    .find(|c| c.name() == s.effect)
-                    .map(|c| ((*c).clone(), s.clone()))
-            })
-            .collect();
-        diag.screening.extend(screening);
-        stage(
-            ev,
-            &format!(
-                "step {}: refitting {}",
-                step + 1,
-                top.iter()
-                    .map(|e| e.0.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        );
-        let mut fits: Vec<Refit> = top
-            .par_iter()
-            .map(|(c, s)| refit(ev, &cur, c, Some(s), base_excess, opts))
-            .collect::<Result<Vec<_>>>()?
-            .into_iter()
-            .flatten()
-            .collect();
-        // Confounding: candidates whose fitted model changes are nearly collinear.
-        let r0 = flat(&cur.fit.residual);
-        let changes: Vec<Vec<f64>> = fits
-            .iter()
-            .map(|f| {
-                flat(&f.current.fit.residual)
-                    .iter()
-                    .zip(&r0)
-                    .map(|(a, b)| a - b)
-                    .collect()
-            })
-            .collect();
-        for i in 0..fits.len() {
-            for j in i + 1..fits.len() {
-                let c = correlation(&changes[i], &changes[j]);
-                let useful = |f: &Refit| f.current.fit.rss < 0.9 * cur.fit.rss;
-                if c.abs() > opts.confounding && useful(&fits[i]) && useful(&fits[j]) {
-                    diag.confounded.push(Confounding {
-                        a: fits[i].name.clone(),
-                        b: fits[j].name.clone(),
-                        correlation: c,
-                    });
-                }
-            }
-        }
-        // Ranked by BIC of the fit to all runs (ΔBIC against the same current model): the
-        // held-out residual tests the best, it does not pick it. Leaving out the top wind
-        // speed, near flutter, makes the held-out residual of a term that grows with U² the
-        // most sensitive of all, so ranking by it put the right effect below a weaker one.
-        fits.sort_by(|a, b| {
-            a.current
-                .score
-                .delta_bic
-                .total_cmp(&b.current.score.delta_bic)
-        });
-        for f in &fits {
-            let r = &f.current.score;
-            let params: Vec<String> = r
-                .parameters
-                .iter()
-                .filter(|p| !p.nuisance)
-                .map(fmt_param)
-                .chain(r.correlated_parameters.iter().filter(|(a, b, _)| !a.starts_with("nuisance.") && !b.starts_with("nuisance.")).map(|(a, b, c)| {
-                    format!("{a} and {b} correlated (corr {c:.3}): the data fix a combination of them")
-                }))
-                .collect();
-            reasons.push(format!(
-                "step {}: {}: held-out {:.2}× the noise (train {:.2}×), held-out statistic {:.0}, ΔBIC {:.0}, explains {:.0} % of the excess; {}",
-                step + 1,
-                r.label,
-                r.heldout_ratio,
-                r.train_ratio,
-                r.heldout_stat,
-                r.delta_bic,
-                100.0 * r.explained_share,
-                params.join(", ")
-            ));
-            reasons.extend(nuisance_confounding(r));
-        }
-        diag.refits
-            .extend(fits.iter().map(|f| f.current.score.clone()));
+            &cur,
+            &candidates,
+            step,
+            base_excess,
+            opts,
+            diag,
+            reasons,
+        )?;
         let Some(best) = fits.into_iter().next() else {
             break;
         };
-        let b = &best.current.score;
-        let significant = b.heldout_stat < -opts.heldout_threshold;
-        let bic_ok = b.delta_bic < opts.delta_bic_threshold;
-        let share = b.explained_share.min(b.explained_share_train);
-        let material = share >= opts.min_share;
-        let alpha = opts.family_alpha / candidates.len() as f64;
-        let present = b.effect_test.as_ref().is_some_and(|t| t.p_value < alpha);
-        let test_text = b.effect_test.as_ref().map_or_else(
-            || "no presence test (the parameters' covariance is singular)".to_string(),
-            |t| {
-                format!(
-                    "{} test of its parameters against absent p = {:.1e}",
-                    t.kind, t.p_value
-                )
-            },
-        );
-        if significant && bic_ok && material && present {
-            reasons.push(format!(
-                "step {}: {} accepted: held-out statistic {:.0} < −{:.0}, ΔBIC {:.0} < {:.0}, {:.0} % of the excess held out and {:.0} % in the fit ≥ {:.0} %, {test_text} < {:.0e} ({} over {} candidates)",
-                step + 1,
-                best.name,
-                b.heldout_stat,
-                opts.heldout_threshold,
-                b.delta_bic,
-                opts.delta_bic_threshold,
-                100.0 * b.explained_share,
-                100.0 * b.explained_share_train,
-                100.0 * opts.min_share,
-                alpha,
-                opts.family_alpha,
-                candidates.len()
-            ));
-            diag.found_effects.push(best.name.clone());
-            accepted.push(b.clone());
-            diag.ladder.push(b.clone());
-            let done = b.within_noise;
-            cur = best.current;
-            if done {
+        match acceptance(&best.current.score, candidates.len(), opts) {
+            Ok(why) => {
+                reasons.push(format!("step {}: {} accepted: {why}", step + 1, best.name));
+                let b = &best.current.score;
+                diag.found_effects.push(best.name.clone());
+                accepted.push(b.clone());
+                diag.ladder.push(b.clone());
+                let done = b.within_noise;
+                cur = best.current;
+                if done {
+                    break;
+                }
+            }
+            Err(why) => {
+                reasons.push(format!(
+                    "step {}: best refit {} not accepted: {}",
+                    step + 1,
+                    best.name,
+                    why.join("; ")
+                ));
                 break;
             }
-        } else {
-            let mut why = Vec::new();
-            if !significant {
-                why.push(format!(
-                    "held-out statistic {:.0} not below −{:.0}",
-                    b.heldout_stat, opts.heldout_threshold
-                ));
-            }
-            if !bic_ok {
-                why.push(format!(
-                    "ΔBIC {:.0} not below {:.0}",
-                    b.delta_bic, opts.delta_bic_threshold
-                ));
-            }
-            if !material {
-                why.push(format!(
-                    "explains {:.0} % of the excess held out and {:.0} % in the fit to all runs, under {:.0} %",
-                    100.0 * b.explained_share,
-                    100.0 * b.explained_share_train,
-                    100.0 * opts.min_share
-                ));
-            }
-            if !present {
-                why.push(format!(
-                    "{test_text}, not below {:.0e} ({} over {} candidates): the data do not tell it from absent",
-                    alpha,
-                    opts.family_alpha,
-                    candidates.len()
-                ));
-            }
-            reasons.push(format!(
-                "step {}: best refit {} not accepted: {}",
-                step + 1,
-                best.name,
-                why.join("; ")
-            ));
-            break;
         }
     }
-    for c in &diag.confounded {
-        reasons.push(format!(
-            "{} and {} are confounded: their fits change the residual alike (corr {:.2})",
-            c.a, c.b, c.correlation
+    Ok(accepted)
+}
+
+/// One step of the ladder: screen `candidates` against `cur`, refit the best `top`, note
+/// the confounded pairs, and return the refits ranked by ΔBIC (best first).
+#[allow(clippy::too_many_arguments)]
+fn ladder_step(
+    ev: &Evaluator,
+    cur: &Current,
+    candidates: &[&Effect],
+    step: usize,
+    base_excess: Excess,
+    opts: &DiagnoseOptions,
+    diag: &mut Diagnosis,
+    reasons: &mut Vec<String>,
+) -> Result<Vec<Refit>> {
+    stage(
+        ev,
+        &format!(
+            "step {}: screening {} candidates",
+            step + 1,
+            candidates.len()
+        ),
+    );
+    let mut screening: Vec<Screening> = candidates
+        .par_iter()
+        .map(|c| screen(ev, cur, c, step, opts))
+        .collect::<Result<_>>()?;
+    screening.sort_by(|a, b| b.predicted_drop.total_cmp(&a.predicted_drop));
+    let top: Vec<(Effect, Screening)> = screening
+        .iter()
+        .filter(|s| s.predicted_drop > 0.0)
+        .take(opts.top)
+        .filter_map(|s| {
+            candidates
+                .iter()
+                .find(|c| c.name() == s.effect)
+                .map(|c| ((*c).clone(), s.clone()))
+        })
+        .collect();
+    diag.screening.extend(screening);
+    stage(
+        ev,
+        &format!(
+            "step {}: refitting {}",
+            step + 1,
+            top.iter()
+                .map(|e| e.0.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    );
+    let mut fits: Vec<Refit> = top
+        .par_iter()
+        .map(|(c, s)| refit(ev, cur, c, Some(s), base_excess, opts))
+        .collect::<Result<Vec<_>>>()?
+        .into_iter()
+        .flatten()
+        .collect();
+    diag.confounded.extend(confounded_refits(cur, &fits, opts));
+    // Ranked by BIC of the fit to all runs (ΔBIC against the same current model): the
+    // held-out residual tests the best, it does not pick it. Leaving out the top wind
+    // speed, near flutter, makes the held-out residual of a term that grows with U² the
+    // most sensitive of all, so ranking by it put the right effect below a weaker one.
+    fits.sort_by(|a, b| {
+        a.current
+            .score
+            .delta_bic
+            .total_cmp(&b.current.score.delta_bic)
+    });
+    for f in &fits {
+        reasons.push(refit_reason(step, &f.current.score));
+        reasons.extend(nuisance_confounding(&f.current.score));
+    }
+    diag.refits
+        .extend(fits.iter().map(|f| f.current.score.clone()));
+    Ok(fits)
+}
+
+/// Pairs of useful refits (each lowers the RSS by 10 %) whose changes of the residual are
+/// nearly collinear (|correlation| above `opts.confounding`).
+fn confounded_refits(cur: &Current, fits: &[Refit], opts: &DiagnoseOptions) -> Vec<Confounding> {
+    let r0 = flat(&cur.fit.residual);
+    let changes: Vec<Vec<f64>> = fits
+        .iter()
+        .map(|f| {
+            flat(&f.current.fit.residual)
+                .iter()
+                .zip(&r0)
+                .map(|(a, b)| a - b)
+                .collect()
+        })
+        .collect();
+    let useful = |f: &Refit| f.current.fit.rss < 0.9 * cur.fit.rss;
+    let mut out = Vec::new();
+    for i in 0..fits.len() {
+        for j in i + 1..fits.len() {
+            let c = correlation(&changes[i], &changes[j]);
+            if c.abs() > opts.confounding && useful(&fits[i]) && useful(&fits[j]) {
+                out.push(Confounding {
+                    a: fits[i].name.clone(),
+                    b: fits[j].name.clone(),
+                    correlation: c,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The reason line of one refit: its residual, statistics and parameters.
+fn refit_reason(step: usize, r: &ModelScore) -> String {
+    let params: Vec<String> = r
+        .parameters
+        .iter()
+        .filter(|p| !p.nuisance)
+        .map(fmt_param)
+        .chain(
+            r.correlated_parameters
+                .iter()
+                .filter(|(a, b, _)| !a.starts_with("nuisance.") && !b.starts_with("nuisance."))
+                .map(|(a, b, c)| {
+                    format!(
+                        "{a} and {b} correlated (corr {c:.3}): the data fix a combination of them"
+                    )
+                }),
+        )
+        .collect();
+    format!(
+        "step {}: {}: held-out {:.2}× the noise (train {:.2}×), held-out statistic {:.0}, ΔBIC {:.0}, explains {:.0} % of the excess; {}",
+        step + 1,
+        r.label,
+        r.heldout_ratio,
+        r.train_ratio,
+        r.heldout_stat,
+        r.delta_bic,
+        100.0 * r.explained_share,
+        params.join(", ")
+    )
+}
+
+/// The acceptance rule (module documentation, step 5) for the best refit `b` among
+/// `n_candidates`: why it is accepted, or every rule it fails.
+fn acceptance(
+    b: &ModelScore,
+    n_candidates: usize,
+    opts: &DiagnoseOptions,
+) -> std::result::Result<String, Vec<String>> {
+    let significant = b.heldout_stat < -opts.heldout_threshold;
+    let bic_ok = b.delta_bic < opts.delta_bic_threshold;
+    let share = b.explained_share.min(b.explained_share_train);
+    let material = share >= opts.min_share;
+    let alpha = opts.family_alpha / n_candidates as f64;
+    let present = b.effect_test.as_ref().is_some_and(|t| t.p_value < alpha);
+    let test_text = b.effect_test.as_ref().map_or_else(
+        || "no presence test (the parameters' covariance is singular)".to_string(),
+        |t| {
+            format!(
+                "{} test of its parameters against absent p = {:.1e}",
+                t.kind, t.p_value
+            )
+        },
+    );
+    if significant && bic_ok && material && present {
+        return Ok(format!(
+            "held-out statistic {:.0} < −{:.0}, ΔBIC {:.0} < {:.0}, {:.0} % of the excess held out and {:.0} % in the fit ≥ {:.0} %, {test_text} < {:.0e} ({} over {} candidates)",
+            b.heldout_stat,
+            opts.heldout_threshold,
+            b.delta_bic,
+            opts.delta_bic_threshold,
+            100.0 * b.explained_share,
+            100.0 * b.explained_share_train,
+            100.0 * opts.min_share,
+            alpha,
+            opts.family_alpha,
+            n_candidates
         ));
     }
-    let last = diag
-        .ladder
-        .last()
-        .cloned()
-        .unwrap_or_else(|| cal.score.clone());
+    let mut why = Vec::new();
+    if !significant {
+        why.push(format!(
+            "held-out statistic {:.0} not below −{:.0}",
+            b.heldout_stat, opts.heldout_threshold
+        ));
+    }
+    if !bic_ok {
+        why.push(format!(
+            "ΔBIC {:.0} not below {:.0}",
+            b.delta_bic, opts.delta_bic_threshold
+        ));
+    }
+    if !material {
+        why.push(format!(
+            "explains {:.0} % of the excess held out and {:.0} % in the fit to all runs, under {:.0} %",
+            100.0 * b.explained_share,
+            100.0 * b.explained_share_train,
+            100.0 * opts.min_share
+        ));
+    }
+    if !present {
+        why.push(format!(
+            "{test_text}, not below {:.0e} ({} over {} candidates): the data do not tell it from absent",
+            alpha, opts.family_alpha, n_candidates
+        ));
+    }
+    Err(why)
+}
+
+/// The verdict after the ladder: "missing: …" for the accepted effects, else
+/// "unexplained", with where the residual lives; the calibration of the final model.
+fn give_verdict(
+    ev: &Evaluator,
+    cal: &ModelScore,
+    accepted: &[ModelScore],
+    diag: &mut Diagnosis,
+    reasons: &mut Vec<String>,
+) {
+    let last = diag.ladder.last().cloned().unwrap_or_else(|| cal.clone());
     diag.calibration = calibration_of(&last, &ev.priors);
     let where_ = last.location.summary();
     if accepted.is_empty() {
@@ -1689,42 +1826,41 @@ pub fn diagnose_loaded(
         diag.verdict = Verdict::Unexplained;
         diag.verdict_text = format!(
             "{UNEXPLAINED}: the residual lives in {where_}; the calibrated model is at {:.2}× the noise and no candidate accounts for it",
-            cal.score.heldout_ratio
+            cal.heldout_ratio
         );
         reasons.push(format!(
             "tried (screened share of the excess): {}",
             tried.join(", ")
         ));
-    } else {
-        let parts: Vec<String> = diag
-            .found_effects
-            .iter()
-            .zip(&accepted)
-            .map(|(n, m)| {
-                format!(
-                    "{n} (explains {:.0} % of the excess)",
-                    100.0 * m.explained_share
-                )
-            })
-            .collect();
-        let mut text = format!(
-            "{MISSING}: {}; the model is now at {:.2}× the noise",
-            parts.join(", "),
-            last.heldout_ratio
-        );
-        if !last.within_noise {
-            text.push_str(&format!("; what remains lives in {where_}"));
-        }
-        let firsts: Vec<String> = accepted.iter().flat_map(nuisance_confounding).collect();
-        if !firsts.is_empty() {
-            text.push_str(" (confounded with the calibration: see the reasons)");
-        }
-        diag.verdict = Verdict::Found {
-            effect: diag.found_effects[0].clone(),
-        };
-        diag.verdict_text = text;
+        return;
     }
-    Ok(finish(diag, reasons))
+    let parts: Vec<String> = diag
+        .found_effects
+        .iter()
+        .zip(accepted)
+        .map(|(n, m)| {
+            format!(
+                "{n} (explains {:.0} % of the excess)",
+                100.0 * m.explained_share
+            )
+        })
+        .collect();
+    let mut text = format!(
+        "{MISSING}: {}; the model is now at {:.2}× the noise",
+        parts.join(", "),
+        last.heldout_ratio
+    );
+    if !last.within_noise {
+        text.push_str(&format!("; what remains lives in {where_}"));
+    }
+    let firsts: Vec<String> = accepted.iter().flat_map(nuisance_confounding).collect();
+    if !firsts.is_empty() {
+        text.push_str(" (confounded with the calibration: see the reasons)");
+    }
+    diag.verdict = Verdict::Found {
+        effect: diag.found_effects[0].clone(),
+    };
+    diag.verdict_text = text;
 }
 
 impl Diagnosis {

@@ -238,8 +238,11 @@ fn levenberg_marquardt(
         |x: &[f64]| DVector::from_iterator(x.len(), x.iter().zip(typical).map(|(v, t)| v * t));
     let lm_opts = analysis::sysid::LmOptions {
         max_iterations: opts.max_iterations,
-        ftol: opts.tolerance,
-        fd_abs_floor: 1.0,
+        tolerance: opts.tolerance,
+        fd: analysis::sysid::FdStep::Central {
+            rel: 6e-6,
+            floor: 1.0,
+        },
         ..Default::default()
     };
     let res = analysis::sysid::lm(
@@ -376,8 +379,11 @@ pub fn fit_modal(
     };
     let lm_opts = analysis::sysid::LmOptions {
         max_iterations: opts.max_iterations,
-        ftol: opts.tolerance,
-        fd_abs_floor: 1e-2,
+        tolerance: opts.tolerance,
+        fd: analysis::sysid::FdStep::Central {
+            rel: 6e-6,
+            floor: 1e-2,
+        },
         ..Default::default()
     };
     let res = analysis::sysid::lm(residual, 2 * n, &theta0, &bounds, &lm_opts)

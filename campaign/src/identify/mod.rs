@@ -762,6 +762,66 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
         "known spring stiffness per unit span: k_h = {:.2} N/m/m, k_α = {:.3} N m/rad/m (Eq 5.1); m, I, r_e follow from it",
         cfg.heave_stiffness_n_per_m_per_m, cfg.pitch_stiffness_n_m_per_rad_per_m
     )];
+    let mut est = estimate_runs(runs, cfg)?;
+    // No-wind runs: the structure per case.
+    let (structures, mech) = still_air_structures(&est, cfg);
+    let Some(&(k_none, _)) = mech.get(&ControlCase::None) else {
+        bail!(
+            "no no-wind run of the uncontrolled deck (case I): the structure cannot be identified"
+        );
+    };
+    let ks = Matrix2::new(
+        cfg.heave_stiffness_n_per_m_per_m,
+        0.0,
+        0.0,
+        cfg.pitch_stiffness_n_m_per_rad_per_m,
+    );
+    let mass = ks * k_none.try_inverse().context("singular K̄_mech")?;
+    let mass = 0.5 * (mass + mass.transpose());
+
+    // Wind runs: aero force matrices per unit span, K of each mode, mode shapes, flap law.
+    let aero = wind_runs(runs, &mut est, &mech, &mass, cfg, &mut notes)?;
+    // Group over repeats.
+    let groups = repeat_groups(&est, &aero);
+    // Eq 10.15 (pass 0), then the mode-coupling correction with the previous pass's fits.
+    let (derivatives, mut fits) = derivative_passes(&mut est, &aero, &groups, cfg, &mut notes);
+    // Flap derivatives (Eq 10.17, 10.18 as the inverse of Eq 9.20).
+    let flap_derivatives = flap_points(&mut est, &groups, &fits);
+    for case in [ControlCase::Trailing, ControlCase::Leading] {
+        for d in 0..4 {
+            let pts: Vec<IdentifiedPoint> = flap_derivatives
+                .iter()
+                .filter(|p| p.case == case)
+                .map(|p| point(p.u_red.mean, p.values[d]))
+                .collect();
+            let Some(name) = flap_derivatives
+                .iter()
+                .find(|p| p.case == case)
+                .map(|p| p.names[d])
+            else {
+                continue;
+            };
+            if let Some(f) = fit_series(name, pts, cfg, &mut notes) {
+                fits.push(f);
+            }
+        }
+    }
+
+    Ok(Identification {
+        runs: est.into_iter().map(|(e, _)| e).collect(),
+        structures,
+        derivatives,
+        flap_derivatives,
+        fits,
+        notes,
+    })
+}
+
+/// The state-matrix fit of every run (module documentation, step 1).
+fn estimate_runs(
+    runs: &[RunSeries],
+    cfg: &IdentifyConfig,
+) -> Result<Vec<(RunEstimate, Processed)>> {
     let mut est: Vec<(RunEstimate, Processed)> = Vec::new();
     for r in runs {
         let p = process(r, cfg)?;
@@ -789,10 +849,20 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             p,
         ));
     }
+    Ok(est)
+}
 
-    // No-wind runs: the structure per case.
+type Mech = BTreeMap<ControlCase, (Matrix2<f64>, Matrix2<f64>)>;
+type Groups = BTreeMap<(ControlCase, i64), Vec<usize>>;
+
+/// The structure of each control case from its no-wind runs: the mean mechanical K̄, C̄ and
+/// the modal estimate.
+fn still_air_structures(
+    est: &[(RunEstimate, Processed)],
+    cfg: &IdentifyConfig,
+) -> (Vec<StructureEstimate>, Mech) {
     let mut structures = Vec::new();
-    let mut mech: BTreeMap<ControlCase, (Matrix2<f64>, Matrix2<f64>)> = BTreeMap::new();
+    let mut mech: Mech = BTreeMap::new();
     for case in [
         ControlCase::None,
         ControlCase::Leading,
@@ -831,21 +901,19 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             },
         });
     }
-    let Some(&(k_none, _)) = mech.get(&ControlCase::None) else {
-        bail!(
-            "no no-wind run of the uncontrolled deck (case I): the structure cannot be identified"
-        );
-    };
-    let ks = Matrix2::new(
-        cfg.heave_stiffness_n_per_m_per_m,
-        0.0,
-        0.0,
-        cfg.pitch_stiffness_n_m_per_rad_per_m,
-    );
-    let mass = ks * k_none.try_inverse().context("singular K̄_mech")?;
-    let mass = 0.5 * (mass + mass.transpose());
+    (structures, mech)
+}
 
-    // Wind runs: aero force matrices per unit span, K of each mode, mode shapes, flap law.
+/// The wind runs' aerodynamic force matrices per unit span, reduced frequencies, mode
+/// shapes and flap law (`None` for a no-wind run).
+fn wind_runs(
+    runs: &[RunSeries],
+    est: &mut [(RunEstimate, Processed)],
+    mech: &Mech,
+    mass: &Matrix2<f64>,
+    cfg: &IdentifyConfig,
+    notes: &mut Vec<String>,
+) -> Result<Vec<Option<WindRun>>> {
     let mut aero: Vec<Option<WindRun>> = vec![None; est.len()];
     for (i, (e, p)) in est.iter_mut().enumerate() {
         if e.wind_mps < cfg.still_air_mps {
@@ -908,8 +976,8 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             force(shapes[1].0, [shapes[1].1, one]),
         ];
         aero[i] = Some(WindRun {
-            fk: mass * (km - e.fit.kbar),
-            fc: mass * (cm - e.fit.cbar),
+            fk: *mass * (km - e.fit.kbar),
+            fc: *mass * (cm - e.fit.cbar),
             u,
             k,
             shapes,
@@ -929,8 +997,11 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             e.flap_law = flap_law(fl, &p.q[1], &p.qd[1], e.fit.modes[1].0);
         }
     }
+    Ok(aero)
+}
 
-    // Group over repeats.
+/// The wind runs grouped over repeats by (case, wind speed).
+fn repeat_groups(est: &[(RunEstimate, Processed)], aero: &[Option<WindRun>]) -> Groups {
     let mut groups: BTreeMap<(ControlCase, i64), Vec<usize>> = BTreeMap::new();
     for (i, w) in aero.iter().enumerate() {
         if w.is_some() {
@@ -940,8 +1011,18 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
                 .push(i);
         }
     }
+    groups
+}
 
-    // Eq 10.15 (pass 0), then the mode-coupling correction with the previous pass's fits.
+/// The deck derivatives per run and per group (Eq 10.15), corrected for mode coupling in
+/// `cfg.mode_correction_passes` passes, and the uncontrolled deck's fitted series.
+fn derivative_passes(
+    est: &mut [(RunEstimate, Processed)],
+    aero: &[Option<WindRun>],
+    groups: &Groups,
+    cfg: &IdentifyConfig,
+    notes: &mut Vec<String>,
+) -> (Vec<DerivativePoint>, Vec<FittedDerivative>) {
     let mut derivatives = Vec::new();
     let mut case_fits: BTreeMap<ControlCase, Vec<FittedDerivative>> = BTreeMap::new();
     for pass in 0..=cfg.mode_correction_passes {
@@ -960,7 +1041,7 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             });
         }
         derivatives.clear();
-        for ((case, _), idx) in &groups {
+        for ((case, _), idx) in groups {
             let get = |f: &dyn Fn(&RunEstimate) -> f64| {
                 Stat::of(&idx.iter().map(|&i| f(&est[i].0)).collect::<Vec<_>>())
             };
@@ -977,7 +1058,7 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
         case_fits.clear();
         for case in cases {
             let n = if last && case == ControlCase::None {
-                &mut notes
+                &mut *notes
             } else {
                 &mut scratch
             };
@@ -995,9 +1076,17 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             cfg.mode_correction_passes
         ));
     }
-    let mut fits = case_fits.remove(&ControlCase::None).unwrap_or_default();
+    let fits = case_fits.remove(&ControlCase::None).unwrap_or_default();
+    (derivatives, fits)
+}
 
-    // Flap derivatives (Eq 10.17, 10.18 as the inverse of Eq 9.20).
+/// The flap derivatives per run (Eq 10.17, 10.18 as the inverse of Eq 9.20), written into
+/// `est`, and per flapped group.
+fn flap_points(
+    est: &mut [(RunEstimate, Processed)],
+    groups: &Groups,
+    fits: &[FittedDerivative],
+) -> Vec<FlapPoint> {
     let deck_fit = |name: DerivativeName, u_red: f64| {
         fits.iter()
             .find(|f| f.name == name)
@@ -1027,7 +1116,7 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
         est[*i].0.flap_derivatives = Some(*v);
     }
     let mut flap_derivatives = Vec::new();
-    for ((case, _), idx) in &groups {
+    for ((case, _), idx) in groups {
         let names = match case {
             ControlCase::Trailing => [
                 DerivativeName::H5,
@@ -1064,34 +1153,7 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             values: std::array::from_fn(|d| get(&|e| e.flap_derivatives.unwrap()[d])),
         });
     }
-    for case in [ControlCase::Trailing, ControlCase::Leading] {
-        for d in 0..4 {
-            let pts: Vec<IdentifiedPoint> = flap_derivatives
-                .iter()
-                .filter(|p| p.case == case)
-                .map(|p| point(p.u_red.mean, p.values[d]))
-                .collect();
-            let Some(name) = flap_derivatives
-                .iter()
-                .find(|p| p.case == case)
-                .map(|p| p.names[d])
-            else {
-                continue;
-            };
-            if let Some(f) = fit_series(name, pts, cfg, &mut notes) {
-                fits.push(f);
-            }
-        }
-    }
-
-    Ok(Identification {
-        runs: est.into_iter().map(|(e, _)| e).collect(),
-        structures,
-        derivatives,
-        flap_derivatives,
-        fits,
-        notes,
-    })
+    flap_derivatives
 }
 
 /// An identified point; σ is floored (one repeat, or identical repeats, give σ = 0).
