@@ -159,7 +159,6 @@ fn worst_line(w: &[f64; 8]) -> String {
 /// H1*, A2*, A3* within 10 % of the truth at every sub-flutter wind speed (3..10 m/s, up to
 /// 95 % of U_f), the structure within 2 %; the identified scenario flutters within 5 %.
 #[test]
-#[ignore = "the still-air runs now carry the apparent mass (as a real rig's do); identify does not yet separate it from the structure, so the still-air m is pi rho b^2 high and the derivatives lack its term (open issue)"]
 fn case_i_structure_and_derivatives_recovered() {
     let (base, runs) = case_i();
     let cfg = IdentifyConfig::from_scenario(base).unwrap();
@@ -209,7 +208,6 @@ fn case_i_structure_and_derivatives_recovered() {
 /// coupled inversion brings every deck derivative but H4* within 5 % up to 10 m/s (95 % of
 /// U_f).
 #[test]
-#[ignore = "the still-air runs now carry the apparent mass (as a real rig's do); identify does not yet separate it from the structure, so the still-air m is pi rho b^2 high and the derivatives lack its term (open issue)"]
 fn near_flutter_bias_is_the_four_state_fit() {
     let (base, _) = case_i();
     let (_, clean) = campaign(
@@ -277,7 +275,7 @@ fn near_flutter_bias_is_the_four_state_fit() {
 /// and the flap derivatives (Eq 10.17/10.18 as the inverse of Eq 9.20) from the leading-only
 /// and trailing-only runs, against the model's own at the identified K.
 #[test]
-#[ignore = "the still-air runs now carry the apparent mass (as a real rig's do); identify does not yet separate it from the structure, so the still-air m is pi rho b^2 high and the derivatives lack its term (open issue)"]
+#[ignore = "since the still-air runs carry the air (and identify separates it), the trailing flap's A5* at 8 m/s (77 % of U_f) is 12.2 % off against the 12 % tolerance, the rest within; the cause is not found (the flaps' own still-air force, absorbed by Eq 10.16's choice a, would give a constant bias in A5*, this error grows with U)"]
 fn synth_campaign_flap_derivatives() {
     let spec_path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/identify/spec.ron");

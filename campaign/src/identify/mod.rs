@@ -206,6 +206,14 @@ pub struct IdentifyConfig {
     pub window_delay_s: f64,
     /// The per-run fit.
     pub fit: FitOptions,
+    /// The air a deck carries along in still air, per unit span: the heave/pitch block of the
+    /// model's apparent mass (kg/m, kg, kg m: [[m_a,hh, m_a,hα], [m_a,αh, m_a,αα]]). The
+    /// still-air runs measure structure plus this air; it is subtracted from their mass matrix
+    /// to give the structure, and its force −M_a q̈ is added back to the identified
+    /// aerodynamic forces so that the derivatives hold the non-circulatory term the model's
+    /// do (flat plate: ΔH4* = π/2). Zero: the seed's reading (still-air mass taken as the
+    /// structure's, derivatives relative to still air).
+    pub apparent_mass: [[f64; 2]; 2],
 }
 
 impl IdentifyConfig {
@@ -243,8 +251,36 @@ impl IdentifyConfig {
             lag_rate_starts_per_s: vec![1.0, 5.0],
             window_delay_s: 0.0,
             fit: FitOptions::default(),
+            apparent_mass: apparent_mass_per_span(s, span)?,
         })
     }
+
+    /// [`Self::apparent_mass`] as a matrix.
+    fn apparent_mass_matrix(&self) -> Matrix2<f64> {
+        let a = self.apparent_mass;
+        Matrix2::new(a[0][0], a[0][1], a[1][0], a[1][1])
+    }
+
+    /// The known spring stiffness per unit span, diag(k_h, k_α).
+    fn spring_stiffness(&self) -> Matrix2<f64> {
+        Matrix2::new(
+            self.heave_stiffness_n_per_m_per_m,
+            0.0,
+            0.0,
+            self.pitch_stiffness_n_m_per_rad_per_m,
+        )
+    }
+}
+
+/// The heave/pitch block of the scenario's apparent mass per unit of `span_m`: the deck's
+/// still-air mass matrix less its structural one (the matrices the time domain solves with,
+/// `plant::AeroelasticDeck::still_air_mass_matrix`).
+fn apparent_mass_per_span(s: &Scenario, span_m: f64) -> Result<[[f64; 2]; 2]> {
+    let (deck, _) = rig::build::deck(s)?;
+    let added = deck.still_air_mass_matrix() - deck.structural_matrices().mass;
+    Ok(std::array::from_fn(|r| {
+        std::array::from_fn(|c| added[(r, c)] / span_m)
+    }))
 }
 
 /// Mean, standard deviation (sample, n − 1) and count of repeated estimates.
@@ -463,16 +499,13 @@ fn mean_matrix(v: &[[f64; 4]]) -> Matrix2<f64> {
 
 /// Structural parameters from one K̄_mech, C̄_mech with the known spring stiffness.
 fn modal_of(kbar: &Matrix2<f64>, cbar: &Matrix2<f64>, cfg: &IdentifyConfig) -> Option<[f64; 7]> {
-    let ks = Matrix2::new(
-        cfg.heave_stiffness_n_per_m_per_m,
-        0.0,
-        0.0,
-        cfg.pitch_stiffness_n_m_per_rad_per_m,
-    );
-    let m = ks * kbar.try_inverse()?;
+    let ks = cfg.spring_stiffness();
+    // Still-air mass (structure and air); the structure's damping C_s = M C̄.
+    let m_air = ks * kbar.try_inverse()?;
+    let cs = m_air * cbar;
+    let m = m_air - cfg.apparent_mass_matrix();
     let (mass, inertia) = (m[(0, 0)], m[(1, 1)]);
     let s = 0.5 * (m[(0, 1)] + m[(1, 0)]);
-    let cs = m * cbar;
     let wh = (ks[(0, 0)] / mass).sqrt();
     let wa = (ks[(1, 1)] / inertia).sqrt();
     Some([
@@ -770,14 +803,15 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
             "no no-wind run of the uncontrolled deck (case I): the structure cannot be identified"
         );
     };
-    let ks = Matrix2::new(
-        cfg.heave_stiffness_n_per_m_per_m,
-        0.0,
-        0.0,
-        cfg.pitch_stiffness_n_m_per_rad_per_m,
-    );
-    let mass = ks * k_none.try_inverse().context("singular K̄_mech")?;
+    // The still-air mass matrix: structure plus the air it carries (`apparent_mass`).
+    let mass = cfg.spring_stiffness() * k_none.try_inverse().context("singular K̄_mech")?;
     let mass = 0.5 * (mass + mass.transpose());
+    if cfg.apparent_mass != [[0.0; 2]; 2] {
+        notes.push(format!(
+            "still-air runs carry the apparent mass (model's, per unit span): m_a = {:.4} kg/m, I_a = {:.3e} kg m; subtracted from the structure, added to the derivatives",
+            cfg.apparent_mass[0][0], cfg.apparent_mass[1][1]
+        ));
+    }
 
     // Wind runs: aero force matrices per unit span, K of each mode, mode shapes, flap law.
     let aero = wind_runs(runs, &mut est, &mech, &mass, cfg, &mut notes)?;
@@ -915,6 +949,7 @@ fn wind_runs(
     notes: &mut Vec<String>,
 ) -> Result<Vec<Option<WindRun>>> {
     let mut aero: Vec<Option<WindRun>> = vec![None; est.len()];
+    let ma = cfg.apparent_mass_matrix();
     for (i, (e, p)) in est.iter_mut().enumerate() {
         if e.wind_mps < cfg.still_air_mps {
             continue;
@@ -966,18 +1001,24 @@ fn wind_runs(
                     .sum()
             };
             let (z0, z1) = (z(0), z(1));
+            // The air's force −M_a s² φ, on top of the forces relative to still air.
+            let s2 = s * s;
             [
-                z0 * mass[(0, 0)] + z1 * mass[(0, 1)],
-                z0 * mass[(1, 0)] + z1 * mass[(1, 1)],
+                z0 * mass[(0, 0)] + z1 * mass[(0, 1)]
+                    - s2 * (ma[(0, 0)] * phi[0] + ma[(0, 1)] * phi[1]),
+                z0 * mass[(1, 0)] + z1 * mass[(1, 1)]
+                    - s2 * (ma[(1, 0)] * phi[0] + ma[(1, 1)] * phi[1]),
             ]
         };
         let g = [
             force(shapes[0].0, [one, shapes[0].1]),
             force(shapes[1].0, [shapes[1].1, one]),
         ];
+        // K_s − M_s K̄ and C_s − M_s C̄ (M_s = M − M_a): with q̈ = −K̄ q − C̄ q̇, the
+        // air's −M_a q̈ is M_a K̄ q + M_a C̄ q̇.
         aero[i] = Some(WindRun {
-            fk: *mass * (km - e.fit.kbar),
-            fc: *mass * (cm - e.fit.cbar),
+            fk: *mass * (km - e.fit.kbar) + ma * e.fit.kbar,
+            fc: *mass * (cm - e.fit.cbar) + ma * e.fit.cbar,
             u,
             k,
             shapes,
