@@ -16,6 +16,7 @@
 //! Panics inside a plugin are caught on the plugin side (`flutterlab_plugin_abi::guard`,
 //! used by every export the macros generate) and arrive here as `FL_PANIC`.
 
+#![warn(missing_docs)]
 #![expect(
     unsafe_code,
     reason = "loading a shared library and resolving its C symbols (libloading) is unsafe by nature"
@@ -33,54 +34,92 @@ use serde::Serialize;
 /// Why a library cannot be used as a plugin.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PluginError {
+    /// The file cannot be found or opened as a shared library.
     #[error("plugin library {path}: cannot open it: {message}")]
-    Open { path: PathBuf, message: String },
+    Open {
+        /// The library's path (canonical once it was found).
+        path: PathBuf,
+        /// The operating system's or the loader's message.
+        message: String,
+    },
+    /// The library does not export the entry symbol of this plugin kind.
     #[error(
         "plugin library {path}: missing symbol `{symbol}` (not a flutterlab plugin of this \
          kind, or built without the export macro / the exported C function): {message}"
     )]
     MissingSymbol {
+        /// The library's canonical path.
         path: PathBuf,
+        /// The entry symbol looked up.
         symbol: &'static str,
+        /// The loader's message.
         message: String,
     },
+    /// The entry function returned a null pointer instead of its descriptor.
     #[error("plugin library {path}: `{symbol}` returned a null descriptor")]
-    NullDescriptor { path: PathBuf, symbol: &'static str },
+    NullDescriptor {
+        /// The library's canonical path.
+        path: PathBuf,
+        /// The entry symbol called.
+        symbol: &'static str,
+    },
+    /// The descriptor's ABI version is not the one this host speaks.
     #[error(
         "plugin library {path}: ABI version mismatch: the plugin was built for ABI version \
          {found}, this flutterlab speaks ABI version {expected}; rebuild the plugin against \
          {crate_name} {expected}"
     )]
     AbiMismatch {
+        /// The library's canonical path.
         path: PathBuf,
+        /// The version in the plugin's descriptor.
         found: u32,
+        /// The version this host speaks.
         expected: u32,
+        /// The ABI crate the plugin builds against.
         crate_name: &'static str,
     },
+    /// A struct's size in the plugin differs from its size in the host.
     #[error(
         "plugin library {path}: size of {what} is {found} bytes in the plugin, {expected} in \
          the host (ABI version {version}): header and host disagree"
     )]
     SizeMismatch {
+        /// The library's canonical path.
         path: PathBuf,
+        /// The struct (e.g. `FlBoardInputs`).
         what: &'static str,
+        /// Its size in the plugin, bytes.
         found: u32,
+        /// Its size in the host, bytes.
         expected: u32,
+        /// The ABI version both declare.
         version: u32,
     },
+    /// The descriptor's contents are unusable (a null or non-UTF-8 string, a bad manifest).
     #[error("plugin library {path}: invalid descriptor: {message}")]
-    BadDescriptor { path: PathBuf, message: String },
+    BadDescriptor {
+        /// The library's canonical path.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
 }
 
 /// One entry of a plugin's parameter manifest.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ParamInfo {
+    /// The parameter's name (the key of a scenario's `params` map).
     pub name: String,
+    /// Its unit as the plugin spells it (e.g. `rad/m`, `s`, `1`).
     pub unit: String,
+    /// What it does, in the plugin's words.
     pub description: String,
+    /// The value used when the scenario does not set it, in `unit`.
     pub default_value: f64,
-    /// Inclusive range.
+    /// Lower end of the inclusive range, in `unit`.
     pub min: f64,
+    /// Upper end of the inclusive range, in `unit`.
     pub max: f64,
 }
 
@@ -181,8 +220,9 @@ impl<T> Registry<T> {
 /// What identifies one plugin ABI: its entry symbol and version.
 #[derive(Debug, Clone, Copy)]
 pub struct AbiId {
-    /// Entry symbol, without and with its NUL.
+    /// Entry symbol, without its NUL.
     pub symbol: &'static str,
+    /// Entry symbol with its NUL (for the symbol lookup).
     pub symbol_nul: &'static [u8],
     /// The version this host speaks.
     pub version: u32,

@@ -21,6 +21,7 @@
 //!
 //! This crate has no dependencies so that it builds in a second and can be copied.
 
+#![warn(missing_docs)]
 #![expect(
     unsafe_code,
     reason = "the plugins' C ABI: raw pointers and C exports across the plugin boundary"
@@ -48,9 +49,11 @@ pub const FL_PANIC: i32 = 2;
 /// Size of the message buffer the host passes, bytes (including the NUL).
 pub const FL_MSG_LEN: usize = 512;
 
-/// Number of sections, flaps and lasers (fixed by the rig).
+/// Number of deck sections, S1..S4 (fixed by the rig).
 pub const FL_N_SECTIONS: usize = 4;
+/// Number of flaps, l1..l4 and t1..t4 (fixed by the rig).
 pub const FL_N_FLAPS: usize = 8;
+/// Number of lasers, L1..L4 (fixed by the rig).
 pub const FL_N_LASERS: usize = 4;
 
 /// What the control board sees at one tick. Units and signs of `docs/conventions.md`;
@@ -82,6 +85,7 @@ pub struct FlBoardInputs {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FlFlapSetpoints {
+    /// The set-points, rad, order l1..l4, t1..t4.
     pub rad: [f64; FL_N_FLAPS],
 }
 
@@ -97,10 +101,12 @@ pub struct FlParamSpec {
     pub unit: *const c_char,
     /// One-line description.
     pub description: *const c_char,
-    /// Value when the scenario does not set it.
+    /// Value when the scenario does not set it, in `unit`.
     pub default_value: f64,
-    /// Inclusive range; the host refuses a value outside it before the run.
+    /// Lower end of the inclusive range, in `unit`; the host refuses a value outside the
+    /// range before the run.
     pub min: f64,
+    /// Upper end of the inclusive range, in `unit`.
     pub max: f64,
 }
 
@@ -137,19 +143,27 @@ pub struct FlPluginDescriptor {
     pub abi_version: u32,
     /// `sizeof(FlPluginDescriptor)` as the plugin was compiled.
     pub struct_size: u32,
-    /// `sizeof(FlBoardInputs)` and `sizeof(FlFlapSetpoints)` as the plugin was compiled.
+    /// `sizeof(FlBoardInputs)` as the plugin was compiled.
     pub board_inputs_size: u32,
+    /// `sizeof(FlFlapSetpoints)` as the plugin was compiled.
     pub setpoints_size: u32,
-    /// Plugin name, version and a one-line description (static NUL-terminated UTF-8).
+    /// Plugin name (static NUL-terminated UTF-8).
     pub name: *const c_char,
+    /// Plugin version (static NUL-terminated UTF-8).
     pub version: *const c_char,
+    /// One-line description (static NUL-terminated UTF-8).
     pub description: *const c_char,
-    /// The parameter manifest: `n_params` entries at `params` (may be null if 0).
+    /// Number of entries of the parameter manifest at `params`.
     pub n_params: u32,
+    /// The parameter manifest: `n_params` entries (may be null if `n_params` is 0).
     pub params: *const FlParamSpec,
+    /// Makes an instance ([`FlCreateFn`]).
     pub create: Option<FlCreateFn>,
+    /// Advances an instance by one control tick ([`FlStepFn`]).
     pub step: Option<FlStepFn>,
+    /// Returns an instance to its state right after `create` ([`FlResetFn`]).
     pub reset: Option<FlResetFn>,
+    /// Frees an instance ([`FlDestroyFn`]).
     pub destroy: Option<FlDestroyFn>,
 }
 
@@ -217,11 +231,17 @@ pub unsafe fn guard(msg: *mut c_char, len: usize, f: impl FnOnce() -> Result<(),
 /// A parameter of a Rust plugin's manifest (`&'static CStr` keeps the strings C-compatible).
 #[derive(Clone, Copy, Debug)]
 pub struct ParamDef {
+    /// Name used in scenario files (as [`FlParamSpec::name`]).
     pub name: &'static std::ffi::CStr,
+    /// Unit (`rad/m`, `s`, `1`, ...).
     pub unit: &'static std::ffi::CStr,
+    /// One-line description.
     pub description: &'static std::ffi::CStr,
+    /// Value when the scenario does not set it, in `unit`.
     pub default_value: f64,
+    /// Lower end of the inclusive range, in `unit`.
     pub min: f64,
+    /// Upper end of the inclusive range, in `unit`.
     pub max: f64,
 }
 

@@ -9,6 +9,8 @@
 //! and a delay (s); per section an on/off switch (the seed's `A6000` notation with one gain
 //! for both edges maps to `enable_s1..4`); the clamp.
 
+#![warn(missing_docs)]
+
 use flutterlab_plugin_abi::{
     FL_N_FLAPS, FL_N_SECTIONS, FlBoardInputs, FlFlapSetpoints, ParamDef, Plugin, export_plugin,
 };

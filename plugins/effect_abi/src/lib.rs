@@ -19,6 +19,7 @@
 //! N m nose-up, roll N m side B down); effectiveness factors multiply each flap's angle, rate
 //! and acceleration as the aerodynamics see them (1 = unchanged), order l1..l4, t1..t4.
 
+#![warn(missing_docs)]
 #![expect(
     unsafe_code,
     reason = "the effect plugins' C ABI: raw pointers and C exports across the plugin boundary"
@@ -119,21 +120,33 @@ pub struct FlEffectDescriptor {
     pub abi_version: u32,
     /// `sizeof(FlEffectDescriptor)`; second field of every version.
     pub struct_size: u32,
-    /// Sizes of the data structs, checked by the host.
+    /// `sizeof(FlEffectState)` as the plugin was compiled, checked by the host.
     pub state_size: u32,
+    /// `sizeof(FlEffectFlaps)` as the plugin was compiled, checked by the host.
     pub flaps_size: u32,
+    /// `sizeof(FlEffectWind)` as the plugin was compiled, checked by the host.
     pub wind_size: u32,
+    /// `sizeof(FlEffectGeometry)` as the plugin was compiled, checked by the host.
     pub geometry_size: u32,
-    /// NUL-terminated static strings.
+    /// Plugin name (NUL-terminated static string).
     pub name: *const c_char,
+    /// Plugin version (NUL-terminated static string).
     pub version: *const c_char,
+    /// One-line description (NUL-terminated static string).
     pub description: *const c_char,
-    /// Parameter manifest (same entries as controller plugins).
+    /// Number of entries of the parameter manifest at `params`.
     pub n_params: u32,
+    /// Parameter manifest (same entries as controller plugins; may be null if `n_params` is 0).
     pub params: *const FlParamSpec,
+    /// Makes an instance for one model ([`FlEffectCreateFn`]).
     pub create: Option<FlEffectCreateFn>,
+    /// Writes the generalized forces (heave N, pitch N m, roll N m) at a state
+    /// ([`FlEffectEvalFn`], 3 outputs).
     pub generalized_forces: Option<FlEffectEvalFn>,
+    /// Writes the eight flaps' effectiveness factors, 1 = unchanged, order l1..l4, t1..t4
+    /// ([`FlEffectEvalFn`], 8 outputs).
     pub flap_effectiveness: Option<FlEffectEvalFn>,
+    /// Frees an instance ([`FlEffectDestroyFn`]).
     pub destroy: Option<FlEffectDestroyFn>,
 }
 

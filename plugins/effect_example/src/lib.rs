@@ -9,6 +9,8 @@
 //! `target/debug/libflutterlab_effect_example.so`; use it in a scenario as
 //! `effects: [Plugin(library: "target/debug/libflutterlab_effect_example.so", params: [300.0, 0.0])]`.
 
+#![warn(missing_docs)]
+
 use flutterlab_effect_abi::{
     EffectPlugin, FL_N_FLAPS, FL_N_SECTIONS, FlEffectFlaps, FlEffectGeometry, FlEffectState,
     FlEffectWind, ParamDef, export_effect,

@@ -5,8 +5,11 @@
 //! 6 hangs in `step` (sleeps `hang_s`), 7 hangs in `create` (sleeps `hang_s`).
 //! Not an example to copy: see `plugins/template`.
 
+#![warn(missing_docs)]
+
 use flutterlab_plugin_abi::{FlBoardInputs, FlFlapSetpoints, ParamDef, Plugin, export_plugin};
 
+/// The manifest: the host passes the values to `create` in this order.
 pub const PARAMS: [ParamDef; 4] = [
     ParamDef {
         name: c"fault",
@@ -43,6 +46,7 @@ pub const PARAMS: [ParamDef; 4] = [
     },
 ];
 
+/// One instance: the fault to inject, its time and the flap angle held until then.
 pub struct Faulty {
     fault: u32,
     fault_time_s: f64,

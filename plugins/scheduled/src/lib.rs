@@ -10,12 +10,15 @@
 //! * each edge: α_x(t_k) = A(U_f[k]) · α(t_k − n_x · tick), n_x = round(τ_x / tick), with
 //!   `leading_on` / `trailing_on` switches, clamped to ±`limit_deg`.
 
+#![warn(missing_docs)]
+
 use flutterlab_plugin_abi::{
     FL_N_FLAPS, FL_N_SECTIONS, FlBoardInputs, FlFlapSetpoints, ParamDef, Plugin, export_plugin,
 };
 
 const MAX_DELAY_S: f64 = 10.0;
 
+/// The manifest: the host passes the values to `create` in this order.
 pub const PARAMS: [ParamDef; 10] = [
     ParamDef {
         name: c"gain_low_rad_per_rad",

@@ -14,6 +14,8 @@
 //! Build: `cargo build -p flutterlab-plugin-template` → `target/debug/libflutterlab_plugin_template.so`.
 //! Check: `flutterlab plugin check target/debug/libflutterlab_plugin_template.so`.
 
+#![warn(missing_docs)]
+
 use flutterlab_plugin_abi::{
     FL_N_FLAPS, FL_N_SECTIONS, FlBoardInputs, FlFlapSetpoints, ParamDef, Plugin, export_plugin,
 };
