@@ -22,7 +22,9 @@ use crate::parts::{DeckPlant, RigParts};
 /// One benchmark case.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchCase {
+    /// The case's description (integrator, actuator rate).
     pub name: String,
+    /// Simulated time of one repeat, s.
     pub simulated_s: f64,
     /// Median wall time of the repeats, s.
     pub wall_s: f64,

@@ -26,9 +26,11 @@ use plugin_loader::{read_manifest, status_text};
 
 /// What the checks of an effect library produce: its manifest and functions.
 pub struct EffectFns {
-    /// Plugin name, version and description.
+    /// Plugin name.
     pub name: String,
+    /// Plugin version.
     pub version: String,
+    /// The plugin's one-line description.
     pub description: String,
     /// Parameter manifest, in `create` order.
     pub params: Vec<ParamInfo>,

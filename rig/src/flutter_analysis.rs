@@ -24,15 +24,20 @@ use crate::build;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FlutterMethod {
+    /// Theodorsen's method with flutter derivatives and the flap laws (Eq 9.13–9.21).
     Theodorsen,
+    /// Eigenvalues of the linearized time-domain deck against wind speed (V–g).
     Eigen,
+    /// Selberg's empirical formula (Eq 9.22).
     Selberg,
 }
 
 /// What `flutterlab flutter` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct FlutterReport {
+    /// The scenario's name.
     pub scenario: String,
+    /// The solver used.
     pub method: FlutterMethod,
     /// Lowest speed of an oscillatory instability, m/s (null: none found).
     pub flutter_speed_mps: Option<f64>,
@@ -47,8 +52,9 @@ pub struct FlutterReport {
     pub first_instability: Option<String>,
     /// Its speed, m/s.
     pub critical_speed_mps: Option<f64>,
-    /// Phase lags of the flap laws at the flutter frequency (delay laws), degrees.
+    /// Phase lag of the leading flaps' law at the flutter frequency (delay laws), degrees.
     pub phase_leading_deg: Option<f64>,
+    /// Phase lag of the trailing flaps' law at the flutter frequency (delay laws), degrees.
     pub phase_trailing_deg: Option<f64>,
     /// Derivatives set to zero.
     pub dropped: Vec<DerivativeName>,
@@ -448,7 +454,9 @@ pub fn vg(s: &Scenario, sweep: &Sweep, drop: &[String]) -> Result<VgResult> {
 /// The structural modes at one wind speed (`flutterlab flutter --method eigen --at U`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModesAtSpeed {
+    /// The wind speed, m/s.
     pub speed_mps: f64,
+    /// The structural modes at that speed.
     pub modes: Vec<ModeAt>,
 }
 

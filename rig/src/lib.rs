@@ -3,6 +3,8 @@
 //! the fixed-step engine with recorders and observers ([`run`], [`simulate`]), and translates a
 //! scenario for the frequency-domain flutter solvers ([`flutter_analysis`]).
 
+#![warn(missing_docs)]
+
 pub mod bench;
 pub mod build;
 pub mod effect_plugin;

@@ -66,12 +66,15 @@ pub enum RunError {
     /// asked for, holds the reason.
     #[error("{message}{}", recording_note(.recording))]
     NotStarted {
+        /// Why it could not start.
         message: String,
+        /// The recording that holds the reason, if one was asked for.
         recording: Option<PathBuf>,
     },
     /// The output folder or the recording could not be created or written.
     #[error("{message}")]
     Output {
+        /// What could not be created or written, and why.
         message: String,
         /// The run's own end, if it ran.
         stop_reason: Option<String>,

@@ -37,13 +37,16 @@ pub use smartbridge::{N_FLAPS, flap_index};
 
 /// The continuous system: the deck with its lag states.
 pub struct DeckPlant {
+    /// The 3-DOF deck with its aerodynamic lag states.
     pub deck: AeroelasticDeck,
 }
 
 /// What the discrete parts hold over an integration interval.
 #[derive(Debug, PartialEq)]
 pub struct DeckInput {
+    /// Every flap's angle, rate and acceleration, per section.
     pub flaps: FlapInputs,
+    /// Every section's wind speed and incidence.
     pub winds: SectionWinds,
 }
 
@@ -81,12 +84,17 @@ impl ContinuousSystem for DeckPlant {
 
 /// The sensors, the control board, the actuators and the wind.
 pub struct RigParts {
+    /// The four lasers L1..L4 as the board reads them (mounting, noise, quantization).
     pub lasers: LaserArray,
+    /// The flap encoders the board reads.
     pub encoder: Encoder,
+    /// The control law, stepped at every control tick.
     pub controller: Box<dyn Controller>,
     /// One per flap, l1..l4, t1..t4.
     pub actuators: ActuatorBank,
+    /// The tunnel's wind field.
     pub wind: WindField,
+    /// The laser safety switch that stops the fan.
     pub safety: SafetySwitch,
     /// Spanwise position of each section, m.
     section_y_m: Vec<f64>,
@@ -125,6 +133,10 @@ pub struct RigParts {
 }
 
 impl RigParts {
+    /// The parts of a rig around `deck` at step 0: zero set-points, board inputs and laser
+    /// readings, the actuators' own flap states, the deck input at zero flap motion and zero
+    /// wind, no effects ([`Self::with_effects`]); the actuators run every
+    /// `actuator_period_s` seconds.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         deck: &AeroelasticDeck,
@@ -508,27 +520,43 @@ pub struct RigState {
     pub controller_name: String,
     /// One per flap, l1..l4, t1..t4.
     pub actuators: Vec<ActuatorSnapshot>,
+    /// The wind field's state (its switch-off).
     pub wind: <WindField as Snapshot>::State,
+    /// The safety switch's state (its trip).
     pub safety: <SafetySwitch as Snapshot>::State,
+    /// What the board saw at the last sensor tick.
     pub board: BoardInputs,
+    /// Laser readings at the last sensor tick, m (quantized).
     pub lasers_m: [f64; 4],
+    /// Set-points of the last control tick.
     pub setpoints: FlapSetpoints,
+    /// Actuator states at the end of the last actuation, l1..l4, t1..t4.
     pub flap_states: [FlapState; N_FLAPS],
-    /// The last wind sample: mean speed, pitot, switched off, and per section (speed,
-    /// incidence, lift scale, moment scale).
+    /// The last wind sample's mean speed, m/s.
     pub wind_mean_mps: f64,
+    /// The last wind sample's pitot reading, m/s.
     pub wind_pitot_mps: f64,
+    /// Whether the wind was switched off at the last sample.
     pub wind_switched_off: bool,
+    /// The last wind sample per section: speed (m/s), incidence (rad), lift scale and moment
+    /// scale (1).
     pub wind_sections: Vec<[f64; 4]>,
-    /// The deck input held over the next interval: flap motion, section wind speed and
-    /// incidence.
+    /// The deck input held over the next interval: every section's flap motion.
     pub input_flaps: Vec<FlapPair<FlapMotion>>,
+    /// The deck input held over the next interval: every section's wind speed, m/s.
     pub input_speed_mps: Vec<f64>,
+    /// The deck input held over the next interval: every section's incidence, rad.
     pub input_incidence_rad: Vec<f64>,
+    /// Hinge moment the deck's motion exerted on every section's flaps at the last actuation,
+    /// N m, positive in the flap's positive sense.
     pub reactions: Vec<FlapPair<f64>>,
+    /// Control events raised and not yet handed to the observers.
     pub pending_events: Vec<ControlEvent>,
+    /// Step at which the control law was triggered, if it was.
     pub trigger_step: Option<u64>,
+    /// The control-delay ring of set-points.
     pub delay_ring: Vec<FlapSetpoints>,
+    /// The ring's current slot.
     pub delay_pos: usize,
     /// Output and rate of each flap's actuation lag, when there is one.
     pub lag: Option<Vec<[f64; 2]>>,

@@ -49,10 +49,13 @@ impl Default for CheckOptions {
 /// What `plugin check` found.
 #[derive(Clone, Debug, Serialize)]
 pub struct CheckReport {
+    /// The library checked, as given.
     pub library: PathBuf,
+    /// Its descriptor: name, version, description and parameter manifest.
     pub manifest: Manifest,
     /// The parameter values used, in manifest order.
     pub values: Vec<(String, f64)>,
+    /// The report of the check run.
     pub run: RunReport,
 }
 
@@ -62,6 +65,8 @@ impl CheckReport {
         self.run.completed
     }
 
+    /// The report as `flutterlab plugin check` prints it: library, manifest, values, the
+    /// run's report and the verdict.
     pub fn to_text(&self) -> String {
         let mut s = format!("library {}\n", self.library.display());
         s += &self.manifest.to_text();

@@ -92,29 +92,58 @@ pub const CASES: [Case; 6] = [
 /// What went wrong in the suite (not a failed comparison: that is a [`CaseResult`]).
 #[derive(Debug, Error)]
 pub enum RegressError {
+    /// `--only` names a case the suite does not have.
     #[error("no case named `{name}` (cases: {known})")]
-    UnknownCase { name: String, known: String },
+    UnknownCase {
+        /// The name asked for.
+        name: String,
+        /// The suite's case names, comma-separated.
+        known: String,
+    },
+    /// A case's scenario does not read, parse or validate.
     #[error("{case}: scenario {path}: {message}")]
     Scenario {
+        /// The case.
         case: String,
+        /// Its scenario file.
         path: PathBuf,
+        /// What is wrong.
         message: String,
     },
+    /// A case's run could not be made or did not complete.
     #[error("{case}: simulation: {message}")]
-    Simulation { case: String, message: String },
+    Simulation {
+        /// The case.
+        case: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// A case has no stored baseline to compare with.
     #[error(
         "{path}: no baseline; run `flutterlab regress --rebaseline --only {case}` to create it"
     )]
-    MissingBaseline { case: String, path: PathBuf },
+    MissingBaseline {
+        /// The case.
+        case: String,
+        /// Where its baseline should be.
+        path: PathBuf,
+    },
+    /// A baseline file does not parse.
     #[error("{path}:{line}: {message}")]
     Baseline {
+        /// The baseline file.
         path: PathBuf,
+        /// The line, from 1.
         line: u64,
+        /// What is wrong.
         message: String,
     },
+    /// A baseline file cannot be read or written.
     #[error("{path}: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The operating system's error.
         source: std::io::Error,
     },
 }
@@ -122,7 +151,9 @@ pub enum RegressError {
 /// A table of channels: names and one row of values per kept frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Channels {
+    /// Channel names with their units (`t_s`, `h_m`, `L1_mm`, …), the CSV header.
     pub names: Vec<String>,
+    /// One row per kept frame, one value per channel, in `names` order.
     pub rows: Vec<Vec<f64>>,
 }
 
@@ -227,15 +258,18 @@ impl Channels {
 /// One channel's comparison.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChannelResult {
+    /// The channel's name.
     pub name: String,
     /// max|new − base| / normalization (module docs).
     pub error: f64,
+    /// Whether `error` is at most the tolerance.
     pub pass: bool,
 }
 
 /// One case's comparison against its baseline.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CaseResult {
+    /// The case's name.
     pub case: String,
     /// Per channel, in baseline order.
     pub channels: Vec<ChannelResult>,
@@ -244,6 +278,8 @@ pub struct CaseResult {
 }
 
 impl CaseResult {
+    /// Whether the case passes: no structural mismatch and every channel within the
+    /// tolerance.
     pub fn pass(&self) -> bool {
         self.problems.is_empty() && self.channels.iter().all(|c| c.pass)
     }
@@ -349,7 +385,9 @@ pub enum Outcome {
 /// The suite's result, in case order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Report {
+    /// Each case's name and what happened to it.
     pub cases: Vec<(String, Outcome)>,
+    /// The tolerance the channels were compared with (range-normalized, 1).
     pub tolerance: f64,
 }
 

@@ -23,7 +23,9 @@ pub use crate::stream::{ViewerSink, ViewerStream};
 /// The summary of a run, printed by `flutterlab run` and stored in the recording.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunReport {
+    /// The scenario's name.
     pub scenario: String,
+    /// The MCAP recording written, if one was asked for.
     pub recording: Option<PathBuf>,
     /// Why the run ended (`completed`, or the reason it stopped early).
     pub stop_reason: String,
@@ -32,13 +34,19 @@ pub struct RunReport {
     pub outcome: String,
     /// The class of that reason (decides the exit code of `flutterlab run`).
     pub stop_kind: StopKind,
+    /// Whether the run did every requested step.
     pub completed: bool,
+    /// Simulated time up to the end of the run, s.
     pub simulated_s: f64,
-    /// Largest |h|, mm; |α|, |β|, deg; largest |laser|, mm; largest |flap angle|, deg.
+    /// Largest |heave| h, mm.
     pub peak_h_mm: f64,
+    /// Largest |pitch| α, deg.
     pub peak_alpha_deg: f64,
+    /// Largest |roll| β, deg.
     pub peak_beta_deg: f64,
+    /// Largest |laser reading|, mm.
     pub peak_laser_mm: f64,
+    /// Largest |flap angle|, deg.
     pub peak_flap_deg: f64,
     /// decaying | neutral | fluttering | diverging | undetermined (from the recorded deck
     /// motion up to the stop or the safety trip).
