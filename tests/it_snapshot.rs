@@ -185,7 +185,7 @@ fn opaque_controller_snapshot_is_refused() {
         .engine
         .run(&b.plant, &mut b.parts, &b.x0, 100, &mut [])
         .unwrap();
-    let err = b.parts.try_snapshot().unwrap_err();
+    let err = b.parts.try_snapshot().unwrap_err().to_string();
     assert!(
         err.contains("opaque_test") && err.contains("opaque"),
         "{err}"
@@ -196,6 +196,7 @@ fn opaque_controller_snapshot_is_refused() {
     let Err(sim_core::SimError::Snapshot(m)) = r else {
         panic!("{r:?}")
     };
+    let m = m.to_string();
     assert!(m.contains("opaque_test"), "{m}");
     // Restoring a built-in controller's state into another kind of controller is refused.
     let t = build_all(&scenario("table14_2_both.ron"));
@@ -203,6 +204,6 @@ fn opaque_controller_snapshot_is_refused() {
     let ch10 = build_all(&s).parts.snapshot();
     wrong.controller = ch10.controller;
     let mut d = build_all(&scenario("table14_2_both.ron"));
-    let e = d.parts.restore(&wrong).unwrap_err();
+    let e = d.parts.restore(&wrong).unwrap_err().to_string();
     assert!(e.contains("controller") && e.contains("fixed"), "{e}");
 }

@@ -18,6 +18,7 @@ use serde::{Deserialize, Serialize};
 
 pub use smartbridge::LawInput;
 
+use crate::SectionNotationError;
 use crate::interface::{ConfigIssue, N_FLAPS, N_SECTIONS, SOFTWARE_LIMIT_DEG};
 
 /// The sense in which a heave law reads its input (the x(t) of Eq 13.1 / 13.2 for
@@ -152,23 +153,23 @@ impl std::fmt::Display for ConfigIssue {
 }
 
 /// Decode the seed's section notation (`A6000`, `A12-12-0-0`) into the gains of S1..S4.
-pub fn parse_section_notation(s: &str) -> Result<[f64; N_SECTIONS], String> {
-    let err = |why: &str| {
-        format!(
-            "section notation `{s}`: {why} (expected `A` and four section gains, e.g. `A6000` \
-             or `A12-12-0-0`)"
-        )
-    };
+pub fn parse_section_notation(s: &str) -> Result<[f64; N_SECTIONS], SectionNotationError> {
+    let notation = || s.to_string();
     let body = s
         .strip_prefix('A')
-        .ok_or_else(|| err("must start with `A`"))?;
+        .ok_or_else(|| SectionNotationError::NoPrefix {
+            notation: notation(),
+        })?;
     let parts: Vec<String> = if body.contains('-') {
         body.split('-').map(str::to_string).collect()
     } else {
         body.chars().map(String::from).collect()
     };
     if parts.len() != N_SECTIONS {
-        return Err(err(&format!("found {} gains", parts.len())));
+        return Err(SectionNotationError::GainCount {
+            notation: notation(),
+            found: parts.len(),
+        });
     }
     let mut gains = [0.0; N_SECTIONS];
     for (g, p) in gains.iter_mut().zip(&parts) {
@@ -176,7 +177,10 @@ pub fn parse_section_notation(s: &str) -> Result<[f64; N_SECTIONS], String> {
             .parse::<f64>()
             .ok()
             .filter(|v| v.is_finite() && *v >= 0.0)
-            .ok_or_else(|| err(&format!("`{p}` is not a non-negative number")))?;
+            .ok_or_else(|| SectionNotationError::BadGain {
+                notation: notation(),
+                gain: p.clone(),
+            })?;
     }
     Ok(gains)
 }
@@ -184,7 +188,7 @@ pub fn parse_section_notation(s: &str) -> Result<[f64; N_SECTIONS], String> {
 impl Sections {
     /// Per section: `None` if the section's flaps are held at 0°, `Some(None)` if they use
     /// the edge gain, `Some(Some(a))` if the gain is replaced by `a`.
-    pub fn resolve(&self) -> Result<[Option<Option<f64>>; N_SECTIONS], String> {
+    pub fn resolve(&self) -> Result<[Option<Option<f64>>; N_SECTIONS], SectionNotationError> {
         Ok(match self {
             Sections::All => [Some(None); N_SECTIONS],
             Sections::Active(on) => on.map(|o| o.then_some(None)),
@@ -348,7 +352,7 @@ impl ControllerConfig {
                     }
                 }
                 if let Err(e) = c.sections.resolve() {
-                    out.push(ConfigIssue::new("sections", e));
+                    out.push(ConfigIssue::new("sections", e.to_string()));
                 }
                 if c.input == LawInput::Pitch && c.heave_positive != HeaveSense::Down {
                     out.push(ConfigIssue::new(

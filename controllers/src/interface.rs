@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ControlError;
+use crate::{ControlError, StateError};
 
 pub use smartbridge::{
     Edge, FLAP_CHANNELS, N_FLAPS, N_LASERS, N_SECTIONS, flap_index, flap_of_index,
@@ -198,11 +198,10 @@ pub trait Controller: Send {
     }
     /// Back into `state`, taken from a controller built from the same configuration. The
     /// error says what does not fit. Default: refused (opaque state).
-    fn restore_state(&mut self, _state: &ControllerState) -> Result<(), String> {
-        Err(format!(
-            "controller `{}` does not support saving and restoring its state",
-            self.name()
-        ))
+    fn restore_state(&mut self, _state: &ControllerState) -> Result<(), StateError> {
+        Err(StateError::Unsupported {
+            name: self.name().to_string(),
+        })
     }
 }
 

@@ -1,6 +1,5 @@
 //! The built-in controllers: fixed flaps, the amplitude-gain / delay law, and the trigger.
 
-use crate::ControlError;
 use crate::config::{
     AmplitudePhaseConfig, ControllerConfig, FixedConfig, HeaveSense, LawInput, TriggerConfig,
 };
@@ -8,6 +7,7 @@ use crate::interface::{
     BoardInputs, ControlEvent, Controller, ControllerState, DelayLineState, Edge, FlapSetpoints,
     N_FLAPS, flap_of_index,
 };
+use crate::{ControlError, StateError};
 
 /// The longest delay a law may ask for, s (a guard against unit mistakes such as ms in a
 /// `delay_s` field).
@@ -78,20 +78,18 @@ impl DelayLine {
         }
     }
     /// Back into `s`, taken from a line of the same delay.
-    pub fn restore(&mut self, s: &DelayLineState) -> Result<(), String> {
+    pub fn restore(&mut self, s: &DelayLineState) -> Result<(), StateError> {
         if s.buffer.len() != self.buf.len() {
-            return Err(format!(
-                "delay line of {} ticks, the saved one has {}",
-                self.buf.len(),
-                s.buffer.len()
-            ));
+            return Err(StateError::DelayLength {
+                ticks: self.buf.len(),
+                saved: s.buffer.len(),
+            });
         }
         if s.head >= self.buf.len().max(1) {
-            return Err(format!(
-                "delay line head {} outside its {} ticks",
-                s.head,
-                self.buf.len()
-            ));
+            return Err(StateError::DelayHead {
+                head: s.head,
+                ticks: self.buf.len(),
+            });
         }
         self.buf.copy_from_slice(&s.buffer);
         self.head = s.head;
@@ -128,7 +126,7 @@ impl Controller for FixedFlaps {
     fn snapshot_state(&self) -> Option<ControllerState> {
         Some(ControllerState::Fixed)
     }
-    fn restore_state(&mut self, state: &ControllerState) -> Result<(), String> {
+    fn restore_state(&mut self, state: &ControllerState) -> Result<(), StateError> {
         match state {
             ControllerState::Fixed => Ok(()),
             other => Err(mismatch("fixed", other)),
@@ -257,34 +255,26 @@ impl Controller for AmplitudePhase {
             .collect();
         Some(ControllerState::AmplitudePhase { delays })
     }
-    fn restore_state(&mut self, state: &ControllerState) -> Result<(), String> {
+    fn restore_state(&mut self, state: &ControllerState) -> Result<(), StateError> {
         let ControllerState::AmplitudePhase { delays } = state else {
             return Err(mismatch("amplitude-phase", state));
         };
         if delays.len() != N_FLAPS {
-            return Err(format!(
-                "amplitude-phase: {} saved delay lines, expected {N_FLAPS}",
-                delays.len()
-            ));
+            return Err(StateError::DelayLines {
+                saved: delays.len(),
+                expected: N_FLAPS,
+            });
         }
         for (i, (slot, saved)) in self.flaps.iter_mut().zip(delays).enumerate() {
             let flap = crate::FLAP_CHANNELS[i];
             match (slot, saved) {
-                (Some(f), Some(d)) => f
-                    .delay
-                    .restore(d)
-                    .map_err(|e| format!("amplitude-phase {flap}: {e}"))?,
+                (Some(f), Some(d)) => f.delay.restore(d).map_err(|e| StateError::Flap {
+                    flap,
+                    cause: Box::new(e),
+                })?,
                 (None, None) => {}
-                (Some(_), None) => {
-                    return Err(format!(
-                        "amplitude-phase {flap}: controlled here, held at 0 in the saved state"
-                    ));
-                }
-                (None, Some(_)) => {
-                    return Err(format!(
-                        "amplitude-phase {flap}: held at 0 here, controlled in the saved state"
-                    ));
-                }
+                (Some(_), None) => return Err(StateError::ControlledHere { flap }),
+                (None, Some(_)) => return Err(StateError::HeldHere { flap }),
             }
         }
         Ok(())
@@ -394,7 +384,7 @@ impl Controller for Triggered {
             inner: Box::new(self.inner.snapshot_state()?),
         })
     }
-    fn restore_state(&mut self, state: &ControllerState) -> Result<(), String> {
+    fn restore_state(&mut self, state: &ControllerState) -> Result<(), StateError> {
         let ControllerState::Triggered {
             tick,
             fired_at,
@@ -404,15 +394,17 @@ impl Controller for Triggered {
         else {
             return Err(mismatch("triggered", state));
         };
-        if fired_at.is_some_and(|f| f >= *tick) {
-            return Err(format!(
-                "triggered: fired at tick {} but only {tick} ticks taken",
-                fired_at.unwrap_or_default()
-            ));
+        if let Some(f) = *fired_at
+            && f >= *tick
+        {
+            return Err(StateError::FiredLater {
+                fired_at: f,
+                tick: *tick,
+            });
         }
         self.inner
             .restore_state(inner)
-            .map_err(|e| format!("triggered, inner controller: {e}"))?;
+            .map_err(|e| StateError::Inner(Box::new(e)))?;
         self.tick = *tick;
         self.fired_at = *fired_at;
         self.events = pending.clone();
@@ -421,13 +413,13 @@ impl Controller for Triggered {
 }
 
 /// The error for a saved state of another kind of controller than `kind`.
-fn mismatch(kind: &str, saved: &ControllerState) -> String {
+fn mismatch(kind: &'static str, saved: &ControllerState) -> StateError {
     let saved = match saved {
         ControllerState::Fixed => "fixed",
         ControllerState::AmplitudePhase { .. } => "amplitude-phase",
         ControllerState::Triggered { .. } => "triggered",
     };
-    format!("a {kind} controller cannot take the state of a {saved} controller")
+    StateError::OtherKind { kind, saved }
 }
 
 fn check_inputs(inp: &BoardInputs) -> Result<(), ControlError> {

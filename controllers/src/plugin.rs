@@ -589,9 +589,9 @@ impl PluginController {
         }
     }
 
-    /// Make a call where the instance lives; `Err` is the fault text (a hang or a lost
-    /// thread), `what` names the call in it.
-    fn invoke(&mut self, c: Call, what: &str) -> Result<Reply, String> {
+    /// Make a call where the instance lives; `Err` is the fault (a hang or a lost thread),
+    /// `what` names the call in it.
+    fn invoke(&mut self, c: Call, what: &str) -> Result<Reply, CallFault> {
         match &mut self.exec {
             // SAFETY: our live instance, used through `&mut self` only.
             Exec::Direct { inst, msg } => Ok(unsafe { call(&self.lib, inst.0, msg, &c) }),
@@ -603,28 +603,48 @@ impl PluginController {
                 ..
             } => {
                 let Some(tx) = calls.as_ref() else {
-                    return Err("the plugin's thread is gone".into());
+                    return Err(CallFault::ThreadGone);
                 };
                 if tx.send(c).is_err() {
-                    return Err("the plugin's thread ended".into());
+                    return Err(CallFault::ThreadEnded);
                 }
                 match replies.recv_timeout(*budget) {
                     Ok(r) => Ok(r),
                     Err(mpsc::RecvTimeoutError::Timeout) => {
                         *hung = true;
-                        Err(format!(
-                            "{what} did not return within the budget of {} s (step_budget_s): \
-                             {HUNG}; its thread is left behind",
-                            budget.as_secs_f64()
-                        ))
+                        Err(CallFault::Hung {
+                            what: what.to_string(),
+                            budget_s: budget.as_secs_f64(),
+                        })
                     }
-                    Err(mpsc::RecvTimeoutError::Disconnected) => {
-                        Err("the plugin's thread ended".into())
-                    }
+                    Err(mpsc::RecvTimeoutError::Disconnected) => Err(CallFault::ThreadEnded),
                 }
             }
         }
     }
+}
+
+/// Why a call could not be made where the instance lives (the text becomes the plugin's
+/// fault).
+#[derive(Debug, thiserror::Error)]
+enum CallFault {
+    /// The host has hung up on the worker thread.
+    #[error("the plugin's thread is gone")]
+    ThreadGone,
+    /// The worker thread ended before it replied.
+    #[error("the plugin's thread ended")]
+    ThreadEnded,
+    /// The call did not return within the budget.
+    #[error(
+        "{what} did not return within the budget of {budget_s} s (step_budget_s): {HUNG}; its \
+         thread is left behind"
+    )]
+    Hung {
+        /// The call (e.g. `step at t = 0.5000 s`).
+        what: String,
+        /// The budget, s.
+        budget_s: f64,
+    },
 }
 
 fn to_abi(i: &BoardInputs) -> abi::FlBoardInputs {
@@ -655,7 +675,7 @@ impl Controller for PluginController {
         let what = format!("step at t = {:.4} s", inp.t_s);
         let r = match self.invoke(Call::Step(Box::new(to_abi(inp))), &what) {
             Ok(r) => r,
-            Err(e) => return Err(self.fail(e)),
+            Err(e) => return Err(self.fail(e.to_string())),
         };
         if r.status != abi::FL_OK {
             return Err(self.fail(format!(
@@ -703,7 +723,7 @@ impl Controller for PluginController {
                     r.message
                 ));
             }
-            Err(e) => self.fault = Some(e),
+            Err(e) => self.fault = Some(e.to_string()),
         }
     }
 
@@ -716,12 +736,13 @@ impl Controller for PluginController {
         None
     }
 
-    fn restore_state(&mut self, _state: &crate::interface::ControllerState) -> Result<(), String> {
-        Err(format!(
-            "plugin controller `{}`: its state is opaque (the plugin ABI cannot save or \
-             restore it)",
-            self.name
-        ))
+    fn restore_state(
+        &mut self,
+        _state: &crate::interface::ControllerState,
+    ) -> Result<(), crate::StateError> {
+        Err(crate::StateError::OpaquePlugin {
+            name: self.name.clone(),
+        })
     }
 }
 

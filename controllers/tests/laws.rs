@@ -213,7 +213,7 @@ fn section_notation_switches_the_right_flaps() {
     );
     for bad in ["6000", "A600", "A60000", "A6x00", "A1-2-3", "A-1-0-0-0"] {
         let e = parse_section_notation(bad).unwrap_err();
-        assert!(e.contains(bad), "{e}");
+        assert!(e.to_string().contains(bad), "{e}");
     }
 
     let steady = |sections: Sections| {

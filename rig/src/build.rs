@@ -169,9 +169,7 @@ pub fn parts(s: &Scenario, plant: &DeckPlant) -> Result<RigParts> {
     };
     if s.pre_release == plant::PreRelease::Held {
         let x0 = initial_state(s, &plant.deck)?;
-        parts
-            .hold(&x0)
-            .map_err(|e| RigError::Invalid(format!("pre_release: Held: {e}")))?;
+        parts.hold(&x0).context("pre_release: Held")?;
     }
     Ok(parts)
 }

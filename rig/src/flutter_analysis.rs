@@ -172,10 +172,7 @@ fn law_of(c: &ControllerConfig) -> Result<Option<Law>> {
             let edge = |e: &Option<controllers::config::EdgeLaw>| {
                 e.map(|e| (sign * e.gain.value(), e.timing.delay_s()))
             };
-            let resolved = a
-                .sections
-                .resolve()
-                .map_err(|e| RigError::Invalid(format!("controller.sections: {e}")))?;
+            let resolved = a.sections.resolve().context("controller.sections")?;
             // The seed's notation (`A6600`) *replaces* the edges' gain by the section's number
             // (`controllers::Sections::Seed`); the solvers multiply the edge gain by the
             // factor, so the factor is that number over the edge gain (both edges share it).

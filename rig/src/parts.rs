@@ -28,10 +28,13 @@ use plant::inputs::{FlapInputs, FlapMotion, FlapPair, SectionWinds};
 use plant::model::AeroelasticDeck;
 use plant::sensors::{Encoder, LaserArray};
 use serde::{Deserialize, Serialize};
+use sim_core::RestoreError;
 use sim_core::snapshot::Snapshot;
 use sim_core::system::{ContinuousSystem, Ctx, DiscreteParts, Flow};
 use tunnel::safety::SafetySwitch;
 use tunnel::wind::{SectionSample, WindField, WindSample};
+
+use crate::error::{Context, Result, RigError};
 
 pub use smartbridge::{N_FLAPS, flap_index};
 
@@ -278,13 +281,13 @@ impl RigParts {
     /// actuation lag starts caught up (y = angle, ẏ = 0); the deck sees the flaps at rest
     /// there. The RFA lag states of a static deck are at equilibrium at zero, as every
     /// release starts them. Call it once, after building, before the run.
-    pub fn hold(&mut self, x0: &[f64]) -> Result<(), String> {
+    pub fn hold(&mut self, x0: &[f64]) -> Result<()> {
         self.wind.sample_into(0, 0.0, &mut self.wind_sample);
         self.read_board(0.0, x0);
         let sp = self
             .controller
             .hold(&self.board)
-            .map_err(|e| format!("controller {} (held): {e}", self.controller.name()))?;
+            .with_context(|| format!("controller {} (held)", self.controller.name()))?;
         self.controller.drain_events(&mut self.control_events);
         self.control_events.clear();
         self.setpoints = sp;
@@ -311,7 +314,10 @@ impl RigParts {
             }
             self.actuators
                 .advance(dt, &sp.rad, &self.envs, &mut self.flap_states)
-                .map_err(|e| format!("actuator {} (held): {}", flap_name(e.index), e.error))?;
+                .map_err(|e| RigError::Context {
+                    what: format!("actuator {} (held)", flap_name(e.index)),
+                    source: Box::new(e.error),
+                })?;
         }
         for j in 0..n {
             for edge in [Edge::Leading, Edge::Trailing] {
@@ -565,11 +571,11 @@ pub struct RigState {
 impl RigParts {
     /// [`Snapshot::snapshot`], refused with a message when the controller's state is opaque
     /// (a plugin controller).
-    pub fn try_snapshot(&self) -> Result<RigState, String> {
+    pub fn try_snapshot(&self) -> Result<RigState> {
         let s = self.snapshot();
         match s.controller {
             Some(_) => Ok(s),
-            None => Err(opaque(&s.controller_name)),
+            None => Err(RigError::Invalid(opaque(&s.controller_name))),
         }
     }
 }
@@ -582,13 +588,13 @@ fn opaque(name: &str) -> String {
 }
 
 /// `what` must have `expected` entries in a saved state.
-fn check_len(what: &str, got: usize, expected: usize) -> Result<(), String> {
+fn check_len(what: &str, got: usize, expected: usize) -> Result<(), RestoreError> {
     if got == expected {
         Ok(())
     } else {
-        Err(format!(
+        Err(RestoreError::Mismatch(format!(
             "{what}: {got} saved, the rig has {expected} (a rig built from another scenario?)"
-        ))
+        )))
     }
 }
 
@@ -630,9 +636,9 @@ impl Snapshot for RigParts {
         }
     }
 
-    fn restore(&mut self, s: &RigState) -> Result<(), String> {
+    fn restore(&mut self, s: &RigState) -> Result<(), RestoreError> {
         let Some(ctl) = &s.controller else {
-            return Err(opaque(&s.controller_name));
+            return Err(RestoreError::Mismatch(opaque(&s.controller_name)));
         };
         let n = self.section_y_m.len();
         check_len("actuators", s.actuators.len(), self.actuators.len())?;
@@ -659,11 +665,11 @@ impl Snapshot for RigParts {
             self.delay_ring.len(),
         )?;
         if s.delay_pos >= self.delay_ring.len() {
-            return Err(format!(
+            return Err(RestoreError::Mismatch(format!(
                 "control delay ring position {} outside its {} entries",
                 s.delay_pos,
                 self.delay_ring.len()
-            ));
+            )));
         }
         match (&mut self.lag, &s.lag) {
             (Some(lags), Some(saved)) => {
@@ -674,24 +680,32 @@ impl Snapshot for RigParts {
                 }
             }
             (None, None) => {}
-            (Some(_), None) => return Err("actuation lag: the saved state has none".into()),
-            (None, Some(_)) => return Err("actuation lag: the rig has none".into()),
+            (Some(_), None) => {
+                return Err(RestoreError::Mismatch(
+                    "actuation lag: the saved state has none".into(),
+                ));
+            }
+            (None, Some(_)) => {
+                return Err(RestoreError::Mismatch(
+                    "actuation lag: the rig has none".into(),
+                ));
+            }
         }
         self.controller
             .restore_state(ctl)
-            .map_err(|e| format!("controller: {e}"))?;
+            .map_err(|e| RestoreError::part("controller", e))?;
         for (i, saved) in s.actuators.iter().enumerate() {
             self.actuators
                 .get_mut(i)
                 .restore(saved)
-                .map_err(|e| format!("actuator {}: {e}", flap_name(i)))?;
+                .map_err(|e| RestoreError::part(format!("actuator {}", flap_name(i)), e))?;
         }
         self.wind
             .restore(&s.wind)
-            .map_err(|e| format!("wind: {e}"))?;
+            .map_err(|e| RestoreError::part("wind", e))?;
         self.safety
             .restore(&s.safety)
-            .map_err(|e| format!("safety switch: {e}"))?;
+            .map_err(|e| RestoreError::part("safety switch", e))?;
         self.board = s.board;
         self.lasers_m = s.lasers_m;
         self.setpoints = s.setpoints;

@@ -18,7 +18,7 @@ use sim_core::{RunSummary, StopReason};
 
 use crate::build;
 use crate::parts::{DeckPlant, N_FLAPS, RigParts};
-pub use crate::stream::{ViewerSink, ViewerStream};
+pub use crate::stream::{ViewerError, ViewerSink, ViewerStream};
 
 /// The summary of a run, printed by `flutterlab run` and stored in the recording.
 #[derive(Debug, Clone, Serialize)]
@@ -755,7 +755,7 @@ fn open_viewer(
     s: &Scenario,
     parts: &RigParts,
     scale: Option<f64>,
-) -> Result<ViewerStream, String> {
+) -> Result<ViewerStream, ViewerError> {
     viewer::Viewer::open(
         sink,
         info,
@@ -765,7 +765,6 @@ fn open_viewer(
             ..viewer::ViewerOptions::default()
         },
     )
-    .map_err(|e| e.to_string())
 }
 
 /// Without the `viewer` feature there is no sink to open.
@@ -776,7 +775,7 @@ fn open_viewer(
     _s: &Scenario,
     _parts: &RigParts,
     _scale: Option<f64>,
-) -> Result<ViewerStream, String> {
+) -> Result<ViewerStream, ViewerError> {
     match *sink {}
 }
 

@@ -16,7 +16,7 @@ use diffsol::{
     NalgebraLU, NalgebraMat, OdeBuilder, OdeEquations, OdeSolverMethod, OdeSolverStopReason, Vector,
 };
 
-use crate::error::SimError;
+use crate::error::{SimError, StepError};
 use crate::schedule::AdaptiveMethod;
 use crate::system::{Advance, ContinuousSystem};
 
@@ -88,13 +88,14 @@ where
         .rhs_implicit(rhs, jac)
         .init(move |_p, _t, y: &mut [f64]| y.copy_from_slice(&x_init), n)
         .build()
-        .map_err(|e| SimError::SolverSetup(e.to_string()))?;
+        .map_err(SimError::SolverSetup)?;
     problem.ode_options.max_number_timesteps = max_steps;
-    let setup = |e: diffsol::DiffsolError| SimError::SolverSetup(e.to_string());
     let dy_scratch = vec![0.0; n];
     Ok(match method {
         AdaptiveMethod::Bdf => {
-            let solver = problem.bdf::<NalgebraLU<f64>>().map_err(setup)?;
+            let solver = problem
+                .bdf::<NalgebraLU<f64>>()
+                .map_err(SimError::SolverSetup)?;
             body(&mut Stepper {
                 solver,
                 plant,
@@ -105,7 +106,9 @@ where
             })
         }
         AdaptiveMethod::Esdirk34 => {
-            let solver = problem.esdirk34::<NalgebraLU<f64>>().map_err(setup)?;
+            let solver = problem
+                .esdirk34::<NalgebraLU<f64>>()
+                .map_err(SimError::SolverSetup)?;
             body(&mut Stepper {
                 solver,
                 plant,
@@ -116,7 +119,9 @@ where
             })
         }
         AdaptiveMethod::TrBdf2 => {
-            let solver = problem.tr_bdf2::<NalgebraLU<f64>>().map_err(setup)?;
+            let solver = problem
+                .tr_bdf2::<NalgebraLU<f64>>()
+                .map_err(SimError::SolverSetup)?;
             body(&mut Stepper {
                 solver,
                 plant,
@@ -154,7 +159,7 @@ where
         _k0: u64,
         k1: u64,
         x: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), StepError> {
         let changed = self.held.borrow().u != *u;
         if changed {
             self.held.borrow_mut().u.clone_from(u);
@@ -169,12 +174,12 @@ where
             }
         }
         let t1 = k1 as f64 * self.dt_s;
-        let mut result = self.solver.set_stop_time(t1).map_err(|e| e.to_string());
+        let mut result = self.solver.set_stop_time(t1).map_err(StepError::from);
         while result.is_ok() {
             match self.solver.step() {
                 Ok(OdeSolverStopReason::TstopReached) => break,
                 Ok(_) => {}
-                Err(e) => result = Err(e.to_string()),
+                Err(e) => result = Err(e.into()),
             }
         }
         let y = self.solver.state().y;

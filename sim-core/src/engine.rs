@@ -16,7 +16,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::adaptive;
-use crate::error::SimError;
+use crate::error::{SimError, SnapshotError, StepError};
 use crate::exact::LinearExact;
 use crate::rk4::Rk4;
 use crate::schedule::{EngineConfig, IntegratorConfig, OBSERVE, Schedule};
@@ -42,7 +42,7 @@ impl<P: ContinuousSystem> Advance<P> for Rk4Stepper {
         k0: u64,
         k1: u64,
         x: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), StepError> {
         for j in (k0 * self.substeps)..(k1 * self.substeps) {
             // time from the integer substep counter, never accumulated
             self.rk4.step(plant, j as f64 * self.h_s, self.h_s, u, x);
@@ -200,22 +200,17 @@ impl Engine {
             });
         }
         if snap.step > n_steps {
-            return Err(SimError::Snapshot(format!(
-                "snapshot at step {} is past the end step {n_steps}",
-                snap.step
-            )));
+            return Err(SimError::Snapshot(SnapshotError::PastEnd {
+                step: snap.step,
+                end_step: n_steps,
+            }));
         }
         let IntegratorConfig::Rk4 { dt_s } = self.cfg.integrator else {
-            return Err(SimError::Snapshot(
-                "resuming needs the RK4 integrator (the adaptive solver's history is not part \
-                 of a snapshot, and the exact integrator would re-probe its state matrix at \
-                 another input, which is not bit-identical)"
-                    .into(),
-            ));
+            return Err(SimError::Snapshot(SnapshotError::NeedsRk4));
         };
         parts
             .restore(&snap.parts)
-            .map_err(|e| SimError::Snapshot(format!("parts: {e}")))?;
+            .map_err(|e| SimError::Snapshot(SnapshotError::Parts(e)))?;
         let mut stepper = self.rk4_stepper(n, dt_s, snap.integrator_steps)?;
         Ok(self.run_loop(
             &mut stepper,
@@ -333,7 +328,7 @@ impl Engine {
                 let k1 = dues.next_event(n_steps);
                 let result =
                     stepper.advance(plant, parts.input(), parts.input_revision(), k, k1, &mut x);
-                if let Err(message) = result {
+                if let Err(e) = result {
                     // A blow-up seen by the adaptive solver: its last accepted state may still
                     // be finite while the derivative there is not.
                     let index = first_non_finite(&x).or_else(|| {
@@ -352,7 +347,7 @@ impl Engine {
                     break 'run StopReason::SolverFailed {
                         step: k,
                         t_s,
-                        message,
+                        message: e.to_string(),
                     };
                 }
                 k = k1;

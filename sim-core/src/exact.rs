@@ -18,6 +18,7 @@
 
 use nalgebra::DMatrix;
 
+use crate::error::StepError;
 use crate::system::{Advance, ContinuousSystem};
 
 /// Largest relative misfit of the affine model at the check state before the system is
@@ -95,7 +96,7 @@ impl<I: Clone> LinearExact<I> {
         plant: &P,
         t_s: f64,
         u: &I,
-    ) -> Result<(), String> {
+    ) -> Result<(), StepError> {
         let n = self.e.len();
         self.forcing(plant, t_s, u);
         for j in 0..n {
@@ -119,14 +120,14 @@ impl<I: Clone> LinearExact<I> {
                 scale += (self.a[(i, j)] * self.e[j]).abs();
             }
             if !pred.is_finite() || !self.f[i].is_finite() {
-                return Err(format!("non-finite state matrix (row {i})"));
+                return Err(StepError::NonFiniteMatrix { row: i });
             }
             if (self.f[i] - pred).abs() > AFFINE_TOL * scale.max(f64::MIN_POSITIVE) {
-                return Err(format!(
-                    "the system is not affine in its state (derivative {i}: {} against the \
-                     affine model's {pred}); the exact integrator needs a linear model, use RK4",
-                    self.f[i]
-                ));
+                return Err(StepError::NotAffine {
+                    index: i,
+                    derivative: self.f[i],
+                    affine: pred,
+                });
             }
         }
         keep(&mut self.probed_at, u);
@@ -139,13 +140,13 @@ impl<I: Clone> LinearExact<I> {
 
     /// Index in `maps` of `Φ`, `Ψ` for an interval of `steps` base steps (computed once per
     /// probed `A`, [`crate::expm`]).
-    fn map_index(&mut self, steps: u64) -> Result<usize, String> {
+    fn map_index(&mut self, steps: u64) -> Result<usize, StepError> {
         if let Some(i) = self.maps.iter().position(|m| m.steps == steps) {
             return Ok(i);
         }
         let h = steps as f64 * self.base_dt_s;
-        let (phi, psi) = crate::expm::phi_psi(&self.a, h)
-            .ok_or_else(|| format!("the exponential of the state matrix over {h} s failed"))?;
+        let (phi, psi) =
+            crate::expm::phi_psi(&self.a, h).ok_or(StepError::Exponential { h_s: h })?;
         self.maps.push(Map {
             steps,
             phi: Padded::new(&phi),
@@ -342,7 +343,7 @@ where
         k0: u64,
         k1: u64,
         x: &mut [f64],
-    ) -> Result<(), String> {
+    ) -> Result<(), StepError> {
         let steps = k1 - k0;
         let t_s = k0 as f64 * self.base_dt_s;
         let same_input = match (revision, self.forced_revision) {

@@ -17,7 +17,7 @@ pub mod snapshot;
 pub mod system;
 
 pub use engine::Engine;
-pub use error::SimError;
+pub use error::{RestoreError, SimError, SnapshotError};
 pub use rk4::Rk4;
 pub use schedule::{AdaptiveMethod, EngineConfig, IntegratorConfig, Schedule};
 pub use snapshot::{EngineSnapshot, Snapshot};

@@ -10,9 +10,11 @@
 //! from a snapshot takes exactly the same floating-point operations as the uninterrupted run.
 //! The adaptive (diffsol) solver keeps a history (order, step size, Nordsieck array) that is
 //! not part of the snapshot: resuming is supported for RK4 only
-//! ([`crate::SimError::Snapshot`] otherwise).
+//! ([`crate::SnapshotError::NeedsRk4`] otherwise).
 
 use serde::{Deserialize, Serialize, de::DeserializeOwned};
+
+use crate::error::RestoreError;
 
 /// Discrete parts (or any component) whose dynamic state can be saved and restored.
 pub trait Snapshot {
@@ -22,7 +24,7 @@ pub trait Snapshot {
     fn snapshot(&self) -> Self::State;
     /// Put the component back into `state` (taken from a component built from the same
     /// configuration). The error says which part of the state does not fit.
-    fn restore(&mut self, state: &Self::State) -> Result<(), String>;
+    fn restore(&mut self, state: &Self::State) -> Result<(), RestoreError>;
 }
 
 /// The complete dynamic state of a run at `step`: continue it with

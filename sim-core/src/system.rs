@@ -1,5 +1,7 @@
 //! The traits the engine drives: the continuous system, the discrete parts, the observers.
 
+use crate::error::StepError;
+
 /// What is integrated: `dx/dt = f(t, x, u)` with the input `u` held constant over a step
 /// (zero-order hold from the discrete parts).
 pub trait ContinuousSystem {
@@ -217,7 +219,7 @@ pub(crate) trait Advance<P: ContinuousSystem> {
         k0: u64,
         k1: u64,
         x: &mut [f64],
-    ) -> Result<(), String>;
+    ) -> Result<(), StepError>;
     /// Integrator steps so far.
     fn integrator_steps(&self) -> u64;
 }

@@ -613,12 +613,16 @@ fn configuration_errors() {
         10,
         &mut [],
     );
-    assert_eq!(
-        err.unwrap_err(),
-        SimError::StateLength {
-            expected: 1,
-            got: 2
-        }
+    let err = err.unwrap_err();
+    assert!(
+        matches!(
+            err,
+            SimError::StateLength {
+                expected: 1,
+                got: 2
+            }
+        ),
+        "{err:?}"
     );
 }
 

@@ -187,7 +187,7 @@ fn a_system_that_is_not_affine_is_refused() {
     let err = engine(IntegratorConfig::LinearExact)
         .run(&NotDeclared, &mut NoParts, &[1.0], 10, &mut [])
         .unwrap_err();
-    assert_eq!(err, SimError::NotAffine);
+    assert!(matches!(err, SimError::NotAffine), "{err:?}");
     assert!(err.to_string().contains("Rk4"), "{err}");
 
     // declared affine but quadratic in the rate: the probe's check stops the run

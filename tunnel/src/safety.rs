@@ -68,7 +68,7 @@ impl sim_core::Snapshot for SafetySwitch {
     fn snapshot(&self) -> Self::State {
         self.trip
     }
-    fn restore(&mut self, state: &Self::State) -> Result<(), String> {
+    fn restore(&mut self, state: &Self::State) -> Result<(), sim_core::RestoreError> {
         self.trip = *state;
         Ok(())
     }

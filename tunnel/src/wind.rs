@@ -291,7 +291,7 @@ impl sim_core::Snapshot for WindField {
     fn snapshot(&self) -> Self::State {
         self.off
     }
-    fn restore(&mut self, state: &Self::State) -> Result<(), String> {
+    fn restore(&mut self, state: &Self::State) -> Result<(), sim_core::RestoreError> {
         self.off = *state;
         Ok(())
     }

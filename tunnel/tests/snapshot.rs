@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use sim_core::{
     ContinuousSystem, Ctx, DiscreteParts, Engine, EngineConfig, EngineSnapshot, Flow,
-    IntegratorConfig, Observer, SimError, Snapshot, StopReason, View,
+    IntegratorConfig, Observer, RestoreError, SimError, Snapshot, StopReason, View,
 };
 use tunnel::safety::{SafetyConfig, SafetySwitch};
 use tunnel::wind::{SpanwiseCoherence, TurbulenceConfig, WindConfig, WindField};
@@ -57,7 +57,7 @@ impl Snapshot for Parts {
             u: self.u,
         }
     }
-    fn restore(&mut self, s: &PartsState) -> Result<(), String> {
+    fn restore(&mut self, s: &PartsState) -> Result<(), RestoreError> {
         self.wind.restore(&s.wind)?;
         self.safety.restore(&s.safety)?;
         self.measured = s.measured;
@@ -204,5 +204,5 @@ fn resume_rejects_adaptive_and_bad_snapshots() {
     let Err(SimError::Snapshot(m)) = r else {
         panic!("{r:?}")
     };
-    assert!(m.contains("RK4"), "{m}");
+    assert!(m.to_string().contains("RK4"), "{m}");
 }
