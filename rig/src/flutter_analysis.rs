@@ -24,15 +24,20 @@ use crate::build;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FlutterMethod {
+    /// Theodorsen's method with flutter derivatives and the flap laws (Eq 9.13–9.21).
     Theodorsen,
+    /// Eigenvalues of the linearized time-domain deck against wind speed (V–g).
     Eigen,
+    /// Selberg's empirical formula (Eq 9.22).
     Selberg,
 }
 
 /// What `flutterlab flutter` prints.
 #[derive(Debug, Clone, Serialize)]
 pub struct FlutterReport {
+    /// The scenario's name.
     pub scenario: String,
+    /// The solver used.
     pub method: FlutterMethod,
     /// Lowest speed of an oscillatory instability, m/s (null: none found).
     pub flutter_speed_mps: Option<f64>,
@@ -47,8 +52,9 @@ pub struct FlutterReport {
     pub first_instability: Option<String>,
     /// Its speed, m/s.
     pub critical_speed_mps: Option<f64>,
-    /// Phase lags of the flap laws at the flutter frequency (delay laws), degrees.
+    /// Phase lag of the leading flaps' law at the flutter frequency (delay laws), degrees.
     pub phase_leading_deg: Option<f64>,
+    /// Phase lag of the trailing flaps' law at the flutter frequency (delay laws), degrees.
     pub phase_trailing_deg: Option<f64>,
     /// Derivatives set to zero.
     pub dropped: Vec<DerivativeName>,
@@ -166,10 +172,7 @@ fn law_of(c: &ControllerConfig) -> Result<Option<Law>> {
             let edge = |e: &Option<controllers::config::EdgeLaw>| {
                 e.map(|e| (sign * e.gain.value(), e.timing.delay_s()))
             };
-            let resolved = a
-                .sections
-                .resolve()
-                .map_err(|e| RigError::Invalid(format!("controller.sections: {e}")))?;
+            let resolved = a.sections.resolve().context("controller.sections")?;
             // The seed's notation (`A6600`) *replaces* the edges' gain by the section's number
             // (`controllers::Sections::Seed`); the solvers multiply the edge gain by the
             // factor, so the factor is that number over the edge gain (both edges share it).
@@ -448,7 +451,9 @@ pub fn vg(s: &Scenario, sweep: &Sweep, drop: &[String]) -> Result<VgResult> {
 /// The structural modes at one wind speed (`flutterlab flutter --method eigen --at U`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ModesAtSpeed {
+    /// The wind speed, m/s.
     pub speed_mps: f64,
+    /// The structural modes at that speed.
     pub modes: Vec<ModeAt>,
 }
 

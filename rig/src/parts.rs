@@ -28,22 +28,28 @@ use plant::inputs::{FlapInputs, FlapMotion, FlapPair, SectionWinds};
 use plant::model::AeroelasticDeck;
 use plant::sensors::{Encoder, LaserArray};
 use serde::{Deserialize, Serialize};
+use sim_core::RestoreError;
 use sim_core::snapshot::Snapshot;
 use sim_core::system::{ContinuousSystem, Ctx, DiscreteParts, Flow};
 use tunnel::safety::SafetySwitch;
 use tunnel::wind::{SectionSample, WindField, WindSample};
 
+use crate::error::{Context, Result, RigError};
+
 pub use smartbridge::{N_FLAPS, flap_index};
 
 /// The continuous system: the deck with its lag states.
 pub struct DeckPlant {
+    /// The 3-DOF deck with its aerodynamic lag states.
     pub deck: AeroelasticDeck,
 }
 
 /// What the discrete parts hold over an integration interval.
 #[derive(Debug, PartialEq)]
 pub struct DeckInput {
+    /// Every flap's angle, rate and acceleration, per section.
     pub flaps: FlapInputs,
+    /// Every section's wind speed and incidence.
     pub winds: SectionWinds,
 }
 
@@ -81,12 +87,17 @@ impl ContinuousSystem for DeckPlant {
 
 /// The sensors, the control board, the actuators and the wind.
 pub struct RigParts {
+    /// The four lasers L1..L4 as the board reads them (mounting, noise, quantization).
     pub lasers: LaserArray,
+    /// The flap encoders the board reads.
     pub encoder: Encoder,
+    /// The control law, stepped at every control tick.
     pub controller: Box<dyn Controller>,
     /// One per flap, l1..l4, t1..t4.
     pub actuators: ActuatorBank,
+    /// The tunnel's wind field.
     pub wind: WindField,
+    /// The laser safety switch that stops the fan.
     pub safety: SafetySwitch,
     /// Spanwise position of each section, m.
     section_y_m: Vec<f64>,
@@ -125,6 +136,10 @@ pub struct RigParts {
 }
 
 impl RigParts {
+    /// The parts of a rig around `deck` at step 0: zero set-points, board inputs and laser
+    /// readings, the actuators' own flap states, the deck input at zero flap motion and zero
+    /// wind, no effects ([`Self::with_effects`]); the actuators run every
+    /// `actuator_period_s` seconds.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         deck: &AeroelasticDeck,
@@ -266,13 +281,13 @@ impl RigParts {
     /// actuation lag starts caught up (y = angle, ẏ = 0); the deck sees the flaps at rest
     /// there. The RFA lag states of a static deck are at equilibrium at zero, as every
     /// release starts them. Call it once, after building, before the run.
-    pub fn hold(&mut self, x0: &[f64]) -> Result<(), String> {
+    pub fn hold(&mut self, x0: &[f64]) -> Result<()> {
         self.wind.sample_into(0, 0.0, &mut self.wind_sample);
         self.read_board(0.0, x0);
         let sp = self
             .controller
             .hold(&self.board)
-            .map_err(|e| format!("controller {} (held): {e}", self.controller.name()))?;
+            .with_context(|| format!("controller {} (held)", self.controller.name()))?;
         self.controller.drain_events(&mut self.control_events);
         self.control_events.clear();
         self.setpoints = sp;
@@ -299,7 +314,10 @@ impl RigParts {
             }
             self.actuators
                 .advance(dt, &sp.rad, &self.envs, &mut self.flap_states)
-                .map_err(|e| format!("actuator {} (held): {}", flap_name(e.index), e.error))?;
+                .map_err(|e| RigError::Context {
+                    what: format!("actuator {} (held)", flap_name(e.index)),
+                    source: Box::new(e.error),
+                })?;
         }
         for j in 0..n {
             for edge in [Edge::Leading, Edge::Trailing] {
@@ -508,27 +526,43 @@ pub struct RigState {
     pub controller_name: String,
     /// One per flap, l1..l4, t1..t4.
     pub actuators: Vec<ActuatorSnapshot>,
+    /// The wind field's state (its switch-off).
     pub wind: <WindField as Snapshot>::State,
+    /// The safety switch's state (its trip).
     pub safety: <SafetySwitch as Snapshot>::State,
+    /// What the board saw at the last sensor tick.
     pub board: BoardInputs,
+    /// Laser readings at the last sensor tick, m (quantized).
     pub lasers_m: [f64; 4],
+    /// Set-points of the last control tick.
     pub setpoints: FlapSetpoints,
+    /// Actuator states at the end of the last actuation, l1..l4, t1..t4.
     pub flap_states: [FlapState; N_FLAPS],
-    /// The last wind sample: mean speed, pitot, switched off, and per section (speed,
-    /// incidence, lift scale, moment scale).
+    /// The last wind sample's mean speed, m/s.
     pub wind_mean_mps: f64,
+    /// The last wind sample's pitot reading, m/s.
     pub wind_pitot_mps: f64,
+    /// Whether the wind was switched off at the last sample.
     pub wind_switched_off: bool,
+    /// The last wind sample per section: speed (m/s), incidence (rad), lift scale and moment
+    /// scale (1).
     pub wind_sections: Vec<[f64; 4]>,
-    /// The deck input held over the next interval: flap motion, section wind speed and
-    /// incidence.
+    /// The deck input held over the next interval: every section's flap motion.
     pub input_flaps: Vec<FlapPair<FlapMotion>>,
+    /// The deck input held over the next interval: every section's wind speed, m/s.
     pub input_speed_mps: Vec<f64>,
+    /// The deck input held over the next interval: every section's incidence, rad.
     pub input_incidence_rad: Vec<f64>,
+    /// Hinge moment the deck's motion exerted on every section's flaps at the last actuation,
+    /// N m, positive in the flap's positive sense.
     pub reactions: Vec<FlapPair<f64>>,
+    /// Control events raised and not yet handed to the observers.
     pub pending_events: Vec<ControlEvent>,
+    /// Step at which the control law was triggered, if it was.
     pub trigger_step: Option<u64>,
+    /// The control-delay ring of set-points.
     pub delay_ring: Vec<FlapSetpoints>,
+    /// The ring's current slot.
     pub delay_pos: usize,
     /// Output and rate of each flap's actuation lag, when there is one.
     pub lag: Option<Vec<[f64; 2]>>,
@@ -537,11 +571,11 @@ pub struct RigState {
 impl RigParts {
     /// [`Snapshot::snapshot`], refused with a message when the controller's state is opaque
     /// (a plugin controller).
-    pub fn try_snapshot(&self) -> Result<RigState, String> {
+    pub fn try_snapshot(&self) -> Result<RigState> {
         let s = self.snapshot();
         match s.controller {
             Some(_) => Ok(s),
-            None => Err(opaque(&s.controller_name)),
+            None => Err(RigError::Invalid(opaque(&s.controller_name))),
         }
     }
 }
@@ -554,13 +588,13 @@ fn opaque(name: &str) -> String {
 }
 
 /// `what` must have `expected` entries in a saved state.
-fn check_len(what: &str, got: usize, expected: usize) -> Result<(), String> {
+fn check_len(what: &str, got: usize, expected: usize) -> Result<(), RestoreError> {
     if got == expected {
         Ok(())
     } else {
-        Err(format!(
+        Err(RestoreError::Mismatch(format!(
             "{what}: {got} saved, the rig has {expected} (a rig built from another scenario?)"
-        ))
+        )))
     }
 }
 
@@ -602,9 +636,9 @@ impl Snapshot for RigParts {
         }
     }
 
-    fn restore(&mut self, s: &RigState) -> Result<(), String> {
+    fn restore(&mut self, s: &RigState) -> Result<(), RestoreError> {
         let Some(ctl) = &s.controller else {
-            return Err(opaque(&s.controller_name));
+            return Err(RestoreError::Mismatch(opaque(&s.controller_name)));
         };
         let n = self.section_y_m.len();
         check_len("actuators", s.actuators.len(), self.actuators.len())?;
@@ -631,11 +665,11 @@ impl Snapshot for RigParts {
             self.delay_ring.len(),
         )?;
         if s.delay_pos >= self.delay_ring.len() {
-            return Err(format!(
+            return Err(RestoreError::Mismatch(format!(
                 "control delay ring position {} outside its {} entries",
                 s.delay_pos,
                 self.delay_ring.len()
-            ));
+            )));
         }
         match (&mut self.lag, &s.lag) {
             (Some(lags), Some(saved)) => {
@@ -646,24 +680,32 @@ impl Snapshot for RigParts {
                 }
             }
             (None, None) => {}
-            (Some(_), None) => return Err("actuation lag: the saved state has none".into()),
-            (None, Some(_)) => return Err("actuation lag: the rig has none".into()),
+            (Some(_), None) => {
+                return Err(RestoreError::Mismatch(
+                    "actuation lag: the saved state has none".into(),
+                ));
+            }
+            (None, Some(_)) => {
+                return Err(RestoreError::Mismatch(
+                    "actuation lag: the rig has none".into(),
+                ));
+            }
         }
         self.controller
             .restore_state(ctl)
-            .map_err(|e| format!("controller: {e}"))?;
+            .map_err(|e| RestoreError::part("controller", e))?;
         for (i, saved) in s.actuators.iter().enumerate() {
             self.actuators
                 .get_mut(i)
                 .restore(saved)
-                .map_err(|e| format!("actuator {}: {e}", flap_name(i)))?;
+                .map_err(|e| RestoreError::part(format!("actuator {}", flap_name(i)), e))?;
         }
         self.wind
             .restore(&s.wind)
-            .map_err(|e| format!("wind: {e}"))?;
+            .map_err(|e| RestoreError::part("wind", e))?;
         self.safety
             .restore(&s.safety)
-            .map_err(|e| format!("safety switch: {e}"))?;
+            .map_err(|e| RestoreError::part("safety switch", e))?;
         self.board = s.board;
         self.lasers_m = s.lasers_m;
         self.setpoints = s.setpoints;
