@@ -16,6 +16,8 @@
 //!
 //! [`IntegratorConfig::LinearExact`]: crate::IntegratorConfig::LinearExact
 
+use multiversion::multiversion;
+use multiversion::target::match_target;
 use nalgebra::DMatrix;
 
 use crate::error::StepError;
@@ -181,24 +183,18 @@ impl Padded {
 /// interval: rows in blocks of [`R`] accumulated in registers, even and odd columns in two
 /// sets of accumulators to halve the dependency chains (nalgebra's `gemv` loads and stores
 /// `out` once per column, which is slower here). With AVX2 present (detected at run time)
-/// the same code is compiled 4 lanes wide; with AVX-512 and at most 64 rows,
-/// [`mat_vec_whole`]. `cargo bench --bench speed` measures the difference. No fused multiply-add in any, so all give the same bits.
-#[expect(
-    unsafe_code,
-    reason = "calls a kernel compiled for a CPU feature detected at run time (SIMD dispatch)"
-)]
+/// the same code is compiled 4 lanes wide; with AVX-512 (`multiversion`'s AVX-512 target:
+/// the Ice Lake set of AVX-512 extensions) and at most 64 rows, [`mat_vec_whole`].
+/// `cargo bench --bench speed` measures the difference. No fused multiply-add in any, so all
+/// give the same bits.
+// Dispatch by `multiversion`: its clones are `#[target_feature]` copies of this one body.
+#[multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
 fn mat_vec(g: &Padded, w: &[f64], out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if g.rows <= 64 && std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU has AVX-512F (checked just above).
-        unsafe { mat_vec_avx512(g, w, out) };
-        return;
-    }
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has AVX2 (checked just above).
-        unsafe { mat_vec_avx2(g, w, out) };
-        return;
+    match_target! {
+        "x86_64+avx512f" => if g.rows <= 64 {
+            return mat_vec_rows(g, w, out);
+        },
+        _ => {},
     }
     mat_vec_kernel(g, w, out);
 }
@@ -207,16 +203,13 @@ fn mat_vec(g: &Padded, w: &[f64], out: &mut [f64]) {
 /// place, the sum added as the accumulators are stored ([`mat_vec_sums`] reads all of `x`
 /// before anything is written); otherwise `x` is copied to `scratch` first. The bits of
 /// [`mat_vec`] followed by the sum.
-#[expect(
-    unsafe_code,
-    reason = "calls a kernel compiled for a CPU feature detected at run time (SIMD dispatch)"
-)]
+#[multiversion(targets("x86_64+avx512f"))]
 fn affine_step(g: &Padded, x: &mut [f64], c: &[f64], scratch: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if g.rows <= 64 && std::arch::is_x86_feature_detected!("avx512f") {
-        // SAFETY: the CPU has AVX-512F (checked just above).
-        unsafe { affine_step_avx512(g, x, c) };
-        return;
+    match_target! {
+        "x86_64+avx512f" => if g.rows <= 64 {
+            return affine_step_rows(g, x, c);
+        },
+        _ => {},
     }
     scratch.copy_from_slice(x);
     mat_vec(g, scratch, x);
@@ -225,9 +218,9 @@ fn affine_step(g: &Padded, x: &mut [f64], c: &[f64], scratch: &mut [f64]) {
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn affine_step_avx512(g: &Padded, x: &mut [f64], c: &[f64]) {
+/// `x = g x + c` by [`mat_vec_sums`] for `g`'s row count (at most 64).
+#[inline(always)]
+fn affine_step_rows(g: &Padded, x: &mut [f64], c: &[f64]) {
     let add = |x: &mut [f64], sums: &[f64]| {
         for ((xi, si), ci) in x.iter_mut().zip(sums).zip(c) {
             *xi = si + ci;
@@ -245,10 +238,10 @@ fn affine_step_avx512(g: &Padded, x: &mut [f64], c: &[f64]) {
     }
 }
 
-/// Up to 64 padded rows: the whole column's accumulators fit AVX-512's 32 registers.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn mat_vec_avx512(g: &Padded, w: &[f64], out: &mut [f64]) {
+/// [`mat_vec_whole`] for `g`'s row count (at most 64: the whole column's accumulators fit
+/// AVX-512's 32 registers).
+#[inline(always)]
+fn mat_vec_rows(g: &Padded, w: &[f64], out: &mut [f64]) {
     match g.rows {
         8 => mat_vec_whole::<8>(g, w, out),
         16 => mat_vec_whole::<16>(g, w, out),
@@ -259,12 +252,6 @@ fn mat_vec_avx512(g: &Padded, w: &[f64], out: &mut [f64]) {
         56 => mat_vec_whole::<56>(g, w, out),
         _ => mat_vec_whole::<64>(g, w, out),
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn mat_vec_avx2(g: &Padded, w: &[f64], out: &mut [f64]) {
-    mat_vec_kernel(g, w, out);
 }
 
 /// [`mat_vec_kernel`] for a matrix of exactly `ROWS` padded rows, with the same sums in the

@@ -8,6 +8,8 @@
 //! run lane by lane whether the compiler uses AVX-512, AVX2 or the baseline's two lanes (Rust
 //! does not fuse a multiplication and an addition).
 
+use multiversion::multiversion;
+
 /// Partial sums of [`Modes::sum`].
 const LANES: usize = 8;
 
@@ -72,35 +74,8 @@ impl Modes {
     }
 
     /// ξ(x) at the travelled distance `x_m`.
-    #[expect(
-        unsafe_code,
-        reason = "calls a kernel compiled for a CPU feature detected at run time (SIMD dispatch)"
-    )]
     pub(crate) fn sum(&self, x_m: f64) -> f64 {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has AVX-512F (checked just above).
-                return unsafe { self.sum_avx512(x_m) };
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2 (checked just above).
-                return unsafe { self.sum_avx2(x_m) };
-            }
-        }
-        self.sum_lanes(x_m)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn sum_avx512(&self, x_m: f64) -> f64 {
-        self.sum_lanes(x_m)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn sum_avx2(&self, x_m: f64) -> f64 {
-        self.sum_lanes(x_m)
+        lane_sum(self, x_m)
     }
 
     /// The sum in [`LANES`] partial sums, combined in a fixed order.
@@ -119,6 +94,14 @@ impl Modes {
         }
         ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
     }
+}
+
+/// [`Modes::sum_lanes`] compiled for the widest vectors the CPU has (AVX-512, AVX2 or the
+/// baseline, chosen at run time).
+// Dispatch by `multiversion`: its clones are `#[target_feature]` copies of this one body.
+#[multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
+fn lane_sum(modes: &Modes, x_m: f64) -> f64 {
+    modes.sum_lanes(x_m)
 }
 
 #[cfg(test)]

@@ -12,6 +12,8 @@
 //! the reference angle) takes that motor's torque from [`HeldTorque::at`]. Anything else is
 //! left to the scalar ticks.
 
+use multiversion::multiversion;
+
 use super::DcMotorActuator;
 use super::position::{PositionConstants, PositionState, ProfileState};
 use super::tick::TickConstants;
@@ -257,49 +259,11 @@ impl MotorLanes {
     }
 }
 
-/// [`ticks_kernel`] compiled for the widest vectors the CPU has.
-#[expect(
-    unsafe_code,
-    reason = "calls a kernel compiled for a CPU feature detected at run time (SIMD dispatch)"
-)]
+/// [`ticks_kernel`] compiled for the widest vectors the CPU has (AVX-512, AVX2 or the
+/// baseline, chosen at run time).
+// Dispatch by `multiversion`: its clones are `#[target_feature]` copies of this one body.
+#[multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
 fn run(
-    p: &mut MotorLanes,
-    s: &mut State,
-    setpoints: &L,
-    periods: u64,
-    fallback: &mut dyn FnMut(usize, f64) -> f64,
-) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F (checked just above).
-            unsafe { ticks_avx512(p, s, setpoints, periods, fallback) };
-            return;
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { ticks_avx2(p, s, setpoints, periods, fallback) };
-            return;
-        }
-    }
-    ticks_kernel(p, s, setpoints, periods, fallback);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn ticks_avx512(
-    p: &mut MotorLanes,
-    s: &mut State,
-    setpoints: &L,
-    periods: u64,
-    fallback: &mut dyn FnMut(usize, f64) -> f64,
-) {
-    ticks_kernel(p, s, setpoints, periods, fallback);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn ticks_avx2(
     p: &mut MotorLanes,
     s: &mut State,
     setpoints: &L,
