@@ -151,7 +151,7 @@ fn table14_2_trigger_delay_lines_dc_motors_control_delay_and_lag() {
             .flatten()
             .any(|d| d.buffer.iter().any(|v| *v != 0.0))
     );
-    assert_eq!(end.delay_ring.len(), 3);
+    assert_eq!(end.control_delay.buffer.len(), 2);
     assert!(end.lag.is_some());
     assert!(end.trigger_step.is_some());
 }

@@ -164,9 +164,9 @@ pub enum ControllerState {
 
 /// A delay line's ring buffer and its head ([`crate::DelayLine`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DelayLineState {
+pub struct DelayLineState<T = f64> {
     /// The ring buffer, one slot per tick of delay.
-    pub buffer: Vec<f64>,
+    pub buffer: Vec<T>,
     /// The slot the next push replaces.
     pub head: usize,
 }

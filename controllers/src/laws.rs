@@ -32,18 +32,20 @@ pub fn delay_ticks(delay_s: f64, tick_s: f64) -> Result<usize, ControlError> {
 }
 
 /// A delay of `n` ticks as a ring buffer: `push(x_k)` returns x_{k−n}. Before n samples
-/// have been pushed it returns 0 (the input is taken as 0 before the controller starts).
+/// have been pushed it returns `T::default()` (0: the input is taken as 0 before the
+/// controller starts). The built-in laws keep one per flap (`f64`); the rig's control delay
+/// is one of [`crate::FlapSetpoints`].
 #[derive(Clone, Debug)]
-pub struct DelayLine {
-    buf: Vec<f64>,
+pub struct DelayLine<T = f64> {
+    buf: Vec<T>,
     head: usize,
 }
 
-impl DelayLine {
-    /// A delay of `n_ticks`, all slots 0.
+impl<T: Copy + Default> DelayLine<T> {
+    /// A delay of `n_ticks`, all slots `T::default()`.
     pub fn new(n_ticks: usize) -> Self {
         Self {
-            buf: vec![0.0; n_ticks],
+            buf: vec![T::default(); n_ticks],
             head: 0,
         }
     }
@@ -51,8 +53,8 @@ impl DelayLine {
     pub fn ticks(&self) -> usize {
         self.buf.len()
     }
-    /// Push x_k, return x_{k−n} (0 before n pushes; x_k itself for n = 0).
-    pub fn push(&mut self, x: f64) -> f64 {
+    /// Push x_k, return x_{k−n} (`T::default()` before n pushes; x_k itself for n = 0).
+    pub fn push(&mut self, x: T) -> T {
         if self.buf.is_empty() {
             return x;
         }
@@ -60,25 +62,29 @@ impl DelayLine {
         self.head = (self.head + 1) % self.buf.len();
         out
     }
-    /// Every slot back to 0.
+    /// What the next push returns: x_{k−n+1} once x_k has been pushed; `None` for a delay of
+    /// 0 ticks.
+    pub fn peek(&self) -> Option<T> {
+        self.buf.get(self.head).copied()
+    }
+    /// Every slot back to `T::default()`.
     pub fn clear(&mut self) {
-        self.buf.fill(0.0);
-        self.head = 0;
+        self.fill(T::default());
     }
     /// Every slot at `x`: the line after `x` has been pushed for at least its delay.
-    pub fn fill(&mut self, x: f64) {
+    pub fn fill(&mut self, x: T) {
         self.buf.fill(x);
         self.head = 0;
     }
     /// Its buffer and head.
-    pub fn state(&self) -> DelayLineState {
+    pub fn state(&self) -> DelayLineState<T> {
         DelayLineState {
             buffer: self.buf.clone(),
             head: self.head,
         }
     }
     /// Back into `s`, taken from a line of the same delay.
-    pub fn restore(&mut self, s: &DelayLineState) -> Result<(), StateError> {
+    pub fn restore(&mut self, s: &DelayLineState<T>) -> Result<(), StateError> {
         if s.buffer.len() != self.buf.len() {
             return Err(StateError::DelayLength {
                 ticks: self.buf.len(),

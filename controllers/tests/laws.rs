@@ -58,6 +58,26 @@ fn delay_line_returns_input_n_ticks_late_and_zero_before() {
     assert_eq!(d.push(9.0), 0.0);
     let mut d0 = DelayLine::new(0);
     assert_eq!(d0.push(4.5), 4.5);
+    assert_eq!(d0.peek(), None);
+}
+
+#[test]
+fn delay_line_peek_is_the_next_output_and_a_line_of_set_points_delays_them_all() {
+    let mut d = DelayLine::new(2);
+    for k in 1..=5 {
+        d.push(k as f64);
+        let next = d.peek();
+        assert_eq!(next, Some((k - 1) as f64), "after x_{k}");
+        assert_eq!(next, Some(d.clone().push(0.0)));
+    }
+    let sp = |v: f64| FlapSetpoints { rad: [v; N_FLAPS] };
+    let mut lines = DelayLine::new(1);
+    assert_eq!(lines.push(sp(1.0)), FlapSetpoints::ZERO);
+    assert_eq!(lines.push(sp(2.0)), sp(1.0));
+    let saved = lines.state();
+    lines.fill(sp(7.0));
+    lines.restore(&saved).unwrap();
+    assert_eq!(lines.push(sp(3.0)), sp(2.0));
 }
 
 #[test]

@@ -101,7 +101,7 @@ pub enum PreRelease {
     Off,
     /// The board's law ran while the deck was held: at the release the flaps sit at rest where
     /// the law puts them for the held deck (A·u(0)), every delay line holds u(0), the control
-    /// delay ring holds those set-points, an actuation lag has caught up, and the RFA lag
+    /// delay line holds those set-points, an actuation lag has caught up, and the RFA lag
     /// states are at their equilibrium for the static deck (zero).
     Held,
 }

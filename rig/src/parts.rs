@@ -20,8 +20,8 @@
 //! sees each flap through a first-order lag of the actuator output (advanced exactly for an
 //! output moving linearly over the actuator period), while the encoders read the actuator.
 
-use controllers::interface::ControllerState;
-use controllers::{BoardInputs, ControlEvent, Controller, FlapSetpoints};
+use controllers::interface::{ControllerState, DelayLineState};
+use controllers::{BoardInputs, ControlEvent, Controller, DelayLine, FlapSetpoints};
 use flap_actuator::{ActuatorBank, ActuatorSnapshot, Edge, FlapEnvironment, FlapState};
 use plant::effects::{Effect, FirstOrderLag, coulomb_torque_nm};
 use plant::inputs::{FlapInputs, FlapMotion, FlapPair, SectionWinds};
@@ -123,12 +123,8 @@ pub struct RigParts {
     pub trigger_step: Option<u64>,
     /// Where the lasers really are (differs from `lasers` with a laser geometry effect).
     pub true_lasers: LaserArray,
-    /// Set-points of the last `n + 1` control ticks (control delay n; one more with a
-    /// control timing shift), a ring.
-    delay_ring: Vec<FlapSetpoints>,
-    delay_pos: usize,
-    /// [`Effect::ControlTiming`]'s shift, control ticks (0: none).
-    timing_shift: f64,
+    /// The set-points' control delay and timing shift.
+    control_delay: ControlDelay,
     /// Coulomb hinge friction torque, N m.
     hinge_friction_nm: f64,
     /// Actuation lag of every flap (l1..l4, t1..t4), when τ > 0.
@@ -177,9 +173,7 @@ impl RigParts {
             control_events: Vec::new(),
             trigger_step: None,
             true_lasers: lasers,
-            delay_ring: vec![FlapSetpoints::ZERO],
-            delay_pos: 0,
-            timing_shift: 0.0,
+            control_delay: ControlDelay::new(0, 0.0, FlapSetpoints::ZERO),
             hinge_friction_nm: 0.0,
             lag: None,
         }
@@ -201,12 +195,7 @@ impl RigParts {
                 _ => {}
             }
         }
-        // A sub-tick shift interpolates between the delayed set-point and the one before:
-        // one more slot.
-        self.timing_shift = shift;
-        let slots = delay + 1 + usize::from(shift != 0.0);
-        self.delay_ring = vec![self.setpoints; slots];
-        self.delay_pos = 0;
+        self.control_delay = ControlDelay::new(delay, shift, self.setpoints);
         if tau > 0.0 {
             self.lag = Some(std::array::from_fn(|i| {
                 FirstOrderLag::new(tau, self.flap_states[i].angle_rad)
@@ -220,24 +209,6 @@ impl RigParts {
     pub fn read_lasers(&self, q: [f64; 3]) -> ([f64; 4], [f64; 3]) {
         let l = self.true_lasers.measure(q);
         (l, self.lasers.derive(&l))
-    }
-
-    /// The controller's set-points delayed by the control delay and shifted by the control
-    /// timing (exact identity without either).
-    fn delayed(&mut self, sp: FlapSetpoints) -> FlapSetpoints {
-        let n = self.delay_ring.len();
-        self.delay_ring[self.delay_pos] = sp;
-        self.delay_pos = (self.delay_pos + 1) % n;
-        let oldest = self.delay_ring[self.delay_pos];
-        if self.timing_shift == 0.0 {
-            return oldest;
-        }
-        // u_k − s·(u_k − u_{k−1}), u_k the delayed set-point, u_{k−1} the one before it
-        let next = self.delay_ring[(self.delay_pos + 1) % n];
-        let s = self.timing_shift;
-        FlapSetpoints {
-            rad: std::array::from_fn(|i| next.rad[i] - s * (next.rad[i] - oldest.rad[i])),
-        }
     }
 }
 
@@ -275,7 +246,7 @@ impl RigParts {
     /// still at `x0` (the release's deflection), so the run starts from that equilibrium.
     /// The board reads the held deck and the wind at t = 0; the controller takes its held
     /// state (`Controller::hold`: delay lines full of u(0)) and set-points A·u(0); the
-    /// control-delay ring holds them; every actuator follows them for [`HOLD_S`] (the deck
+    /// control delay line holds them; every actuator follows them for [`HOLD_S`] (the deck
     /// held: no reaction but hinge friction), so it rests where it settles (an ideal actuator
     /// exactly at the set-point, a DC motor where its loop holds it against the wind); an
     /// actuation lag starts caught up (y = angle, ẏ = 0); the deck sees the flaps at rest
@@ -291,8 +262,7 @@ impl RigParts {
         self.controller.drain_events(&mut self.control_events);
         self.control_events.clear();
         self.setpoints = sp;
-        self.delay_ring.fill(sp);
-        self.delay_pos = 0;
+        self.control_delay.line.fill(sp);
         let dt = self.actuator_period_s;
         let n = self.section_y_m.len();
         let steps = ((HOLD_S / dt).ceil() as usize).max(3);
@@ -384,7 +354,7 @@ impl DiscreteParts<DeckPlant> for RigParts {
 
     fn control(&mut self, ctx: &mut Ctx<'_>) -> Flow {
         match self.controller.step(&self.board) {
-            Ok(sp) => self.setpoints = self.delayed(sp),
+            Ok(sp) => self.setpoints = self.control_delay.apply(sp),
             Err(e) => return Flow::Stop(format!("controller {}: {e}", self.controller.name())),
         }
         self.controller.drain_events(&mut self.control_events);
@@ -560,10 +530,8 @@ pub struct RigState {
     pub pending_events: Vec<ControlEvent>,
     /// Step at which the control law was triggered, if it was.
     pub trigger_step: Option<u64>,
-    /// The control-delay ring of set-points.
-    pub delay_ring: Vec<FlapSetpoints>,
-    /// The ring's current slot.
-    pub delay_pos: usize,
+    /// The set-points' control delay line.
+    pub control_delay: DelayLineState<FlapSetpoints>,
     /// Output and rate of each flap's actuation lag, when there is one.
     pub lag: Option<Vec<[f64; 2]>>,
 }
@@ -627,8 +595,7 @@ impl Snapshot for RigParts {
             reactions: self.reactions.clone(),
             pending_events: self.control_events.clone(),
             trigger_step: self.trigger_step,
-            delay_ring: self.delay_ring.clone(),
-            delay_pos: self.delay_pos,
+            control_delay: self.control_delay.line.state(),
             lag: self
                 .lag
                 .as_ref()
@@ -659,18 +626,10 @@ impl Snapshot for RigParts {
             self.input.winds.incidence_rad.len(),
         )?;
         check_len("flap reactions", s.reactions.len(), n)?;
-        check_len(
-            "control delay ring",
-            s.delay_ring.len(),
-            self.delay_ring.len(),
-        )?;
-        if s.delay_pos >= self.delay_ring.len() {
-            return Err(RestoreError::Mismatch(format!(
-                "control delay ring position {} outside its {} entries",
-                s.delay_pos,
-                self.delay_ring.len()
-            )));
-        }
+        self.control_delay
+            .line
+            .restore(&s.control_delay)
+            .map_err(|e| RestoreError::part("control delay", e))?;
         match (&mut self.lag, &s.lag) {
             (Some(lags), Some(saved)) => {
                 check_len("actuation lags", saved.len(), N_FLAPS)?;
@@ -734,13 +693,113 @@ impl Snapshot for RigParts {
         self.reactions.clone_from(&s.reactions);
         self.control_events.clone_from(&s.pending_events);
         self.trigger_step = s.trigger_step;
-        self.delay_ring.clone_from(&s.delay_ring);
-        self.delay_pos = s.delay_pos;
         Ok(())
+    }
+}
+
+/// The set-points' control delay ([`Effect::ControlDelay`], n control ticks) and sub-tick
+/// timing shift ([`Effect::ControlTiming`], s control ticks).
+#[derive(Clone, Debug)]
+struct ControlDelay {
+    /// n ticks, one more with a shift: it then also holds the set-point before the delayed
+    /// one, to interpolate.
+    line: DelayLine<FlapSetpoints>,
+    /// The shift, control ticks (0: none).
+    shift: f64,
+}
+
+impl ControlDelay {
+    /// A delay of `ticks` control ticks and a shift of `shift` control ticks, every slot at
+    /// `held`.
+    fn new(ticks: usize, shift: f64, held: FlapSetpoints) -> Self {
+        let mut line = DelayLine::new(ticks + usize::from(shift != 0.0));
+        line.fill(held);
+        Self { line, shift }
+    }
+
+    /// The controller's set-points `sp` delayed by the control delay and shifted by the
+    /// control timing (exact identity without either).
+    fn apply(&mut self, sp: FlapSetpoints) -> FlapSetpoints {
+        let oldest = self.line.push(sp);
+        if self.shift == 0.0 {
+            return oldest;
+        }
+        // With a shift the line is one tick longer than the delay: the delayed set-point is
+        // the one it returns next.
+        let Some(next) = self.line.peek() else {
+            return oldest;
+        };
+        // u_k − s·(u_k − u_{k−1}), u_k the delayed set-point, u_{k−1} the one before it
+        let s = self.shift;
+        FlapSetpoints {
+            rad: std::array::from_fn(|i| next.rad[i] - s * (next.rad[i] - oldest.rad[i])),
+        }
     }
 }
 
 /// Name of flap `i` (l1..l4, t1..t4).
 pub fn flap_name(i: usize) -> &'static str {
     recorder::FLAP_NAMES[i]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The control delay as a ring of n + 1 set-points (n + 2 with a shift): write, advance,
+    /// read the oldest; with a shift interpolate towards the slot after it.
+    struct Ring {
+        slots: Vec<FlapSetpoints>,
+        pos: usize,
+        shift: f64,
+    }
+
+    impl Ring {
+        fn new(ticks: usize, shift: f64, held: FlapSetpoints) -> Self {
+            Ring {
+                slots: vec![held; ticks + 1 + usize::from(shift != 0.0)],
+                pos: 0,
+                shift,
+            }
+        }
+
+        fn apply(&mut self, sp: FlapSetpoints) -> FlapSetpoints {
+            let n = self.slots.len();
+            self.slots[self.pos] = sp;
+            self.pos = (self.pos + 1) % n;
+            let oldest = self.slots[self.pos];
+            if self.shift == 0.0 {
+                return oldest;
+            }
+            let next = self.slots[(self.pos + 1) % n];
+            let s = self.shift;
+            FlapSetpoints {
+                rad: std::array::from_fn(|i| next.rad[i] - s * (next.rad[i] - oldest.rad[i])),
+            }
+        }
+    }
+
+    #[test]
+    fn control_delay_gives_the_ring_s_set_points_bit_for_bit() {
+        let held = FlapSetpoints {
+            rad: std::array::from_fn(|i| 0.01 * (i as f64 + 1.0)),
+        };
+        for ticks in 0..=3 {
+            for shift in [0.0, 0.3] {
+                let mut line = ControlDelay::new(ticks, shift, held);
+                let mut ring = Ring::new(ticks, shift, held);
+                for k in 0..20 {
+                    let sp = FlapSetpoints {
+                        rad: std::array::from_fn(|i| ((k * 7 + i * 3) as f64 * 0.37).sin()),
+                    };
+                    let (got, want) = (line.apply(sp), ring.apply(sp));
+                    assert_eq!(
+                        got.rad.map(f64::to_bits),
+                        want.rad.map(f64::to_bits),
+                        "delay {ticks}, shift {shift}, tick {k}"
+                    );
+                }
+            }
+        }
+    }
 }

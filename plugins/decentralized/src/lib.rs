@@ -19,6 +19,7 @@ use flutterlab_plugin_abi::{
 pub const MAX_DELAY_S: f64 = 10.0;
 
 /// A delay of n ticks (x_{k−n}, 0 before n samples).
+// Own copy of `controllers::DelayLine`: an example plugin is built against the C ABI crate only.
 #[derive(Clone, Debug)]
 struct Delay {
     buf: Vec<f64>,

@@ -102,6 +102,8 @@ pub const PARAMS: [ParamDef; 10] = [
     },
 ];
 
+/// A delay of n ticks (x_{k−n}, 0 before n samples).
+// Own copy of `controllers::DelayLine`: an example plugin is built against the C ABI crate only.
 #[derive(Clone, Debug)]
 struct Delay {
     buf: Vec<f64>,
