@@ -1,8 +1,9 @@
 //! campaign: the model-versus-measurement workflows on top of [`rig`], `measurements` and
 //! `analysis`: replay and compare ([`compare`]), synthetic campaigns ([`synth`]), reports
 //! ([`report`]), the seed's identification ([`identify`]), the missing-effect search
-//! ([`diagnose`]) and parameter sweeps ([`sweep`]); [`residual`] is the one definition of a
-//! channel's residual, noise and noise ceiling they share.
+//! ([`diagnose`]) and parameter sweeps ([`sweep`]), drawn by one plotting stack ([`plot`]);
+//! [`residual`] is the one definition of a channel's residual, noise and noise ceiling they
+//! share.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -11,6 +12,7 @@ pub mod channels;
 pub mod compare;
 pub mod diagnose;
 pub mod identify;
+pub mod plot;
 pub mod report;
 pub mod residual;
 pub mod sweep;
