@@ -19,10 +19,11 @@ use super::{Diagnosis, ModelScore};
 #[cfg(feature = "viewer")]
 use crate::channels::CHANNEL_UNITS;
 use crate::channels::CHANNELS;
+use crate::plot::{self, BarChart};
 #[cfg(feature = "viewer")]
 use crate::report::display_unit;
 use crate::report::html::escape;
-use crate::report::plots::{self, BarChart, HeatMap};
+use crate::report::plots::{FitMap, fit_map};
 
 const CSS: &str = "body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em;color:#222}\
 h1{font-size:1.5em}h2{font-size:1.2em;border-bottom:1px solid #ccc;margin-top:1.6em}\
@@ -137,8 +138,8 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
         reference: Some(("−10".into(), -10.0)),
     };
     h.push_str("<section id=\"ladder\"><h2>Ladder</h2>\n");
-    h.push_str(&plots::bar_chart(&ratio).map_err(|e| anyhow!("{e}"))?);
-    h.push_str(&plots::bar_chart(&bic).map_err(|e| anyhow!("{e}"))?);
+    h.push_str(&plot::inline(&plot::bar_chart(&ratio)?));
+    h.push_str(&plot::inline(&plot::bar_chart(&bic)?));
     h.push_str("<table><tr><th class=\"l\">model</th><th>train</th><th>held out</th><th>ΔBIC</th><th>held-out stat</th><th>n_eff</th><th>white %</th><th>max |Δf| %</th><th>max |Δζ|</th><th class=\"l\">worst</th><th class=\"l\">parameters (95 %)</th></tr>\n");
     for m in &d.ladder {
         let params: Vec<String> = m
@@ -149,8 +150,8 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                 format!(
                     "{} = {} ± {}{}{}",
                     p.name,
-                    plots::fmt_num(p.value),
-                    plots::fmt_num(p.ci95),
+                    plot::fmt_num(p.value),
+                    plot::fmt_num(p.ci95),
                     p.unit_suffix(),
                     if p.identifiable {
                         ""
@@ -198,7 +199,7 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
 
     h.push_str("<section id=\"operating-points\"><h2>Held-out fit per operating point</h2>\n");
     for m in &d.ladder {
-        h.push_str(&heat(m)?);
+        h.push_str(&plot::inline(&heat(m)?));
         let _ = writeln!(
             h,
             "<table><tr><th class=\"l\">{}</th><th>train ×noise</th><th>held out ×noise</th></tr>",
@@ -270,7 +271,7 @@ fn heat(m: &ModelScore) -> Result<String> {
             .collect();
         (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
     };
-    let hm = HeatMap {
+    let hm = FitMap {
         title: format!("{}: held-out fit % / ceiling %", m.label),
         rows: rows.clone(),
         cols: cols.clone(),
@@ -292,7 +293,7 @@ fn heat(m: &ModelScore) -> Result<String> {
             .collect(),
         flagged: Vec::new(),
     };
-    plots::heat_map(&hm).map_err(|e| anyhow!("{e}"))
+    Ok(fit_map(&hm)?)
 }
 
 /// Writes `dir/diagnosis.json` and `dir/ladder.html`.

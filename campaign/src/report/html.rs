@@ -12,10 +12,11 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::plots::{self, HeatMap, Spread, VgMode};
+use super::plots::{self, FitMap, VgMode};
 use super::{ReportError, Result, display_unit};
 use crate::channels::{FIRST_FLAP_CHANNEL, channel_label};
 use crate::compare::{CompareReport, RunComparison};
+use crate::plot::{self, Spread, fmt_num};
 
 /// Escape text for HTML content and attribute values.
 pub fn escape(s: &str) -> String {
@@ -52,7 +53,7 @@ fn num(v: Option<f64>, d: usize) -> String {
 
 /// A fixed-decimal number in display units.
 fn sig(v: f64) -> String {
-    plots::fmt_num(v)
+    fmt_num(v)
 }
 
 /// Index of a channel name in the report's channel list.
@@ -189,7 +190,7 @@ fn heatmap(h: &mut String, r: &CompareReport) -> Result<()> {
          channel carries no signal there.</p>\n",
     );
     let m = &r.heatmap;
-    let svg = plots::heat_map(&HeatMap {
+    let svg = plots::fit_map(&FitMap {
         title: "fit % of the model replay (of the noise ceiling)".into(),
         rows: m.channels.iter().map(|c| channel_label(c)).collect(),
         cols: m.operating_points.clone(),
@@ -197,7 +198,11 @@ fn heatmap(h: &mut String, r: &CompareReport) -> Result<()> {
         ceiling_pct: m.ceiling_pct.clone(),
         flagged: m.flagged.clone(),
     })?;
-    let _ = writeln!(h, "<div class=\"plots\">{svg}</div>\n</section>");
+    let _ = writeln!(
+        h,
+        "<div class=\"plots\">{}</div>\n</section>",
+        plot::inline(&svg)
+    );
     Ok(())
 }
 
@@ -319,7 +324,7 @@ fn vg(h: &mut String, r: &CompareReport) -> Result<()> {
         }
         any = true;
         let svg = plots::vg_plot(&format!("control case {c}"), &modes)?;
-        let _ = writeln!(h, "<div class=\"plots\">{svg}</div>");
+        let _ = writeln!(h, "<div class=\"plots\">{}</div>", plot::inline(&svg));
     }
     if !any {
         h.push_str("<p class=\"note\">No modal estimates or model eigenvalues to plot.</p>\n");
@@ -430,7 +435,7 @@ fn runs(h: &mut String, r: &CompareReport) -> Result<()> {
                 &s.t_s,
                 &[("measured", &meas), ("model", &model)],
             )?;
-            h.push_str(&svg);
+            h.push_str(&plot::inline(&svg));
             if let Some(c) = ch {
                 let resid: Vec<f64> = meas.iter().zip(&model).map(|(a, b)| a - b).collect();
                 let sl: Vec<f64> = c.sliding_error.rms.iter().map(|v| v * f).collect();
@@ -450,7 +455,7 @@ fn runs(h: &mut String, r: &CompareReport) -> Result<()> {
                     (&st, &sl, c.sliding_error.window_s),
                     c.noise_rms * f,
                 )?;
-                h.push_str(&svg);
+                h.push_str(&plot::inline(&svg));
             }
         }
         h.push_str("</div>\n");
@@ -513,7 +518,7 @@ fn spectra(h: &mut String, r: &CompareReport) -> Result<()> {
                 &psd,
                 c.spectrum.noise_floor * f2,
             )?;
-            h.push_str(&svg);
+            h.push_str(&plot::inline(&svg));
         }
         h.push_str("</div>\n</details>\n");
     }

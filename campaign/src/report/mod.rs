@@ -2,8 +2,8 @@
 //! ([`write_html`]), and measured against model traces side by side in Rerun
 //! ([`write_rrd`]). The JSON for machines is the [`CompareReport`] itself (serde).
 //!
-//! - [`plots`]: plot helpers on plain data (time overlays, V–g, residual spectra, the fit heat
-//!   map, bars and lines for model ladders), each returning an `<svg>` element.
+//! - [`plots`]: the report's plots on plain data (time overlays, residuals, V–g, residual
+//!   spectra, the fit map), each an `<svg>` element drawn by [`crate::plot`].
 //! - [`html`]: the page: findings with their evidence first, then the heat map, the flutter
 //!   table, V–g plots, per-run overlays (collapsible), residual spectra, whiteness and
 //!   cross-correlation, equation-error residuals and modal estimates. Text is escaped; the
@@ -28,13 +28,8 @@ pub use html::{render_html, write_html};
 #[derive(Debug, Error)]
 pub enum ReportError {
     /// A plot could not be drawn.
-    #[error("plot {plot:?}: {reason}")]
-    Plot {
-        /// The plot's title.
-        plot: String,
-        /// What failed.
-        reason: String,
-    },
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
     /// Input data do not fit together (e.g. a series shorter than its times); names the field.
     #[error("invalid {field}: {reason}")]
     Invalid {
