@@ -1,4 +1,4 @@
-//! Plots of a sweep table (SVG, `plotters`): curves against one column, one line per value of
+//! Plots of a sweep table (SVG, [`crate::plot`]): curves against one column, one line per value of
 //! a series column, and heat maps over two numeric columns.
 //!
 //! Rows whose `status` is not `ok` are left out. Several rows at one (series, x) — seeds —
@@ -8,10 +8,13 @@
 use std::path::Path;
 
 use anyhow::{Result, anyhow, bail};
-use plotters::prelude::*;
 use serde::Deserialize;
 
 use super::Table;
+use crate::plot::{
+    Axis, Cell, ColourBar, Fill, HeatMap, Line, Markers, Missing, Spread, VIRIDIS, XyPlot, fmt_num,
+    heat_map as draw_heat_map, palette, panels,
+};
 
 /// A plot of a sweep table.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -64,15 +67,6 @@ impl PlotSpec {
         }
     }
 }
-
-const COLORS: [RGBColor; 6] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-];
 
 /// The default plots of a sweep: a heat map of the first numeric output over two numeric
 /// axes; otherwise curves of it against the first axis (the second, if any, as series).
@@ -167,21 +161,6 @@ pub fn column_label(name: &str) -> String {
     name.replace('_', " ")
 }
 
-/// A linear axis' tick label for an axis spanning `span`: enough decimals to tell ticks
-/// apart, or an exponent for spans under 10⁻³ and values from 10⁵ (plotters' default
-/// printed the ticks of a 5e-6…2e-5 axis as `0.00001` and `0.0`).
-fn tick_label(v: f64, span: f64) -> String {
-    if span > 0.0 && (span < 1e-3 || v.abs() >= 1e5) {
-        return format!("{v:.2e}");
-    }
-    let decimals = if span > 0.0 {
-        (1.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
-    } else {
-        2
-    };
-    format!("{v:.decimals$}")
-}
-
 /// The smallest max/min ratio drawn on a log axis (1.5 decades: at least one labelled
 /// decade inside the padded range).
 const LOG_MIN_SPAN: f64 = 30.0;
@@ -225,22 +204,9 @@ fn distinct<'a>(it: impl Iterator<Item = &'a str>) -> Vec<String> {
     v
 }
 
-fn pad(lo: f64, hi: f64) -> (f64, f64) {
-    if !(lo.is_finite() && hi.is_finite()) {
-        return (0.0, 1.0);
-    }
-    if hi - lo < 1e-12 * hi.abs().max(1.0) {
-        let d = 0.5 * hi.abs().max(1e-9);
-        return (lo - d, hi + d);
-    }
-    let d = 0.05 * (hi - lo);
-    (lo - d, hi + d)
-}
-
 /// Draw `spec` of `table` into an SVG file.
 pub fn draw(table: &Table, spec: &PlotSpec, default_title: &str, path: &Path) -> Result<()> {
-    let mut svg = String::new();
-    match spec {
+    let svg = match spec {
         PlotSpec::Curves {
             x,
             y,
@@ -255,29 +221,19 @@ pub fn draw(table: &Table, spec: &PlotSpec, default_title: &str, path: &Path) ->
             series.as_deref(),
             *log_y,
             title.as_deref().unwrap_or(default_title),
-            &mut svg,
         )?,
-        PlotSpec::HeatMap { x, y, z, title, .. } => heat_map(
-            table,
-            x,
-            y,
-            z,
-            title.as_deref().unwrap_or(default_title),
-            &mut svg,
-        )?,
-    }
+        PlotSpec::HeatMap { x, y, z, title, .. } => {
+            heat_map(table, x, y, z, title.as_deref().unwrap_or(default_title))?
+        }
+    };
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d)?;
     }
     std::fs::write(path, svg).map_err(|e| anyhow!("writing {}: {e}", path.display()))
 }
 
-fn e<E: std::fmt::Debug>(err: E) -> anyhow::Error {
-    anyhow!("plot: {err:?}")
-}
-
-/// One line: (x, ys at that x).
-type Line = Vec<(f64, Vec<f64>, bool)>;
+/// One line: (x, ys at that x, some row at x has no y).
+type Points = Vec<(f64, Vec<f64>, bool)>;
 
 fn curves(
     table: &Table,
@@ -286,8 +242,7 @@ fn curves(
     series: Option<&str>,
     log_y: bool,
     title: &str,
-    out: &mut String,
-) -> Result<()> {
+) -> Result<String> {
     if ys.is_empty() {
         bail!("plot: curves need at least one y column");
     }
@@ -310,52 +265,22 @@ fn curves(
     let names = si.map_or(vec![String::new()], |i| {
         distinct(rows.iter().map(|r| r[i].as_str()))
     });
-    let n = ys.len();
-    let (h, w) = if n == 1 {
-        (520, 820)
-    } else {
-        (380 * n.div_ceil(2) as u32 + 40, 1100)
-    };
-    let area = SVGBackend::with_string(out, (w, h)).into_drawing_area();
-    area.fill(&WHITE).map_err(e)?;
-    // Points whose delay phase did not converge are data: say how many are not drawn, in a
-    // footer of its own (under the panels' axis titles).
-    let not_converged = table.column("status").map_or(0, |st| {
-        table
-            .rows
-            .iter()
-            .filter(|r| r[st].starts_with(super::NOT_CONVERGED))
-            .count()
-    });
-    let area = if not_converged > 0 {
-        let (plots, footer) = area.split_vertically(h - 22);
-        footer
-            .draw(&Text::new(
-                format!(
-                    "{not_converged} of {} points did not converge (status `{}` in the table): not drawn",
-                    table.rows.len(),
-                    super::NOT_CONVERGED
-                ),
-                (12, 4),
-                ("sans-serif", 12).into_font().color(&RGBColor(160, 60, 0)),
-            ))
-            .map_err(e)?;
-        plots
-    } else {
-        area
-    };
-    let root = area.titled(title, ("sans-serif", 20)).map_err(e)?;
-    let panels = if n == 1 {
-        vec![root]
-    } else {
-        root.split_evenly((n.div_ceil(2), 2))
-    };
-    for (p, yname) in panels.iter().zip(ys) {
+    let mut plots = Vec::new();
+    for yname in ys {
         let yi = col(table, yname)?;
-        // Per series: x -> values.
-        let mut lines: Vec<(String, Line)> = Vec::new();
-        for name in &names {
-            let mut line: Line = Vec::new();
+        let mut p = XyPlot::new(
+            "",
+            (0, 0),
+            Axis::linear(column_label(x)),
+            Axis::linear(column_label(yname)),
+        );
+        if categorical {
+            p.x_categories = Some(cats.clone());
+        }
+        p.missing_label = "triangle at top: none found (empty cell)".into();
+        for (k, name) in names.iter().enumerate() {
+            // x -> the values there (several: seeds).
+            let mut line: Points = Vec::new();
             for r in rows.iter().filter(|r| si.is_none_or(|i| r[i] == *name)) {
                 let xx = xv(r);
                 let yy = num(&r[yi]).filter(|v| !log_y || *v > 0.0);
@@ -373,256 +298,88 @@ fn curves(
             if !categorical {
                 line.sort_by(|a, b| a.0.total_cmp(&b.0));
             }
-            lines.push((name.clone(), line));
-        }
-        let all_x: Vec<f64> = lines
-            .iter()
-            .flat_map(|(_, l)| l.iter().map(|(x, _, _)| *x))
-            .filter(|v| v.is_finite())
-            .collect();
-        let all_y: Vec<f64> = lines
-            .iter()
-            .flat_map(|(_, l)| l.iter().flat_map(|(_, v, _)| v.iter().copied()))
-            .collect();
-        let (x0, x1) = if categorical {
-            (-0.5, cats.len() as f64 - 0.5)
-        } else {
-            pad(
-                all_x.iter().copied().fold(f64::INFINITY, f64::min),
-                all_x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            )
-        };
-        let ymin = all_y.iter().copied().fold(f64::INFINITY, f64::min);
-        let ymax = all_y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mut cb = ChartBuilder::on(p);
-        cb.margin(12)
-            .x_label_area_size(if categorical { 60 } else { 40 })
-            .y_label_area_size(70);
-        let x_fmt = |v: &f64| {
-            if categorical {
-                let i = v.round();
-                if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < cats.len() {
-                    cats[i as usize].clone()
+            let colour = palette(k);
+            // The mean, broken where a value is missing.
+            p.lines.push(Line {
+                label: if si.is_some() {
+                    name.clone()
                 } else {
                     String::new()
-                }
-            } else {
-                tick_label(*v, x1 - x0)
-            }
-        };
-        let n_xlabels = if categorical { cats.len() + 1 } else { 10 };
-        let x_font = if categorical && cats.len() > 8 {
-            10
-        } else {
-            12
-        };
-        let has_missing = lines.iter().any(|(_, l)| l.iter().any(|(_, _, m)| *m));
+                },
+                points: line
+                    .iter()
+                    .map(|(x, v, _)| {
+                        let mean = if v.is_empty() {
+                            f64::NAN
+                        } else {
+                            v.iter().sum::<f64>() / v.len() as f64
+                        };
+                        (*x, mean)
+                    })
+                    .collect(),
+                colour,
+                width: 2,
+                dashed: false,
+            });
+            // Every value where there are several (seeds).
+            p.markers.push(Markers {
+                radius: 2,
+                opacity: 0.6,
+                ..Markers::new(
+                    "",
+                    line.iter()
+                        .filter(|(_, v, _)| v.len() > 1)
+                        .flat_map(|(x, v, _)| v.iter().map(|y| (*x, Spread::point(*y))))
+                        .collect(),
+                    colour,
+                )
+            });
+            p.missing.push(Missing {
+                xs: line.iter().filter(|l| l.2).map(|l| l.0).collect(),
+                colour,
+            });
+        }
         // A log axis is labelled at its decades: over less than [`LOG_MIN_SPAN`] it would
-        // carry no label at all, so such a panel is drawn linear.
-        let log_y = log_y && ymin > 0.0 && ymax / ymin >= LOG_MIN_SPAN;
-        let x_light = if categorical { 0 } else { 10 };
-        // Room above the data for the legend (a fraction of the y span).
-        let legend = si.is_some() || has_missing;
-        let headroom = if legend { 0.3 } else { 0.0 };
-        if log_y {
-            let (lo, hi) = if ymin.is_finite() {
-                (ymin / 1.5, ymax * 1.5)
-            } else {
-                (1e-3, 1.0)
-            };
-            let hi = hi * (hi / lo).powf(headroom);
-            let mut chart = cb
-                .build_cartesian_2d(x0..x1, (lo..hi).log_scale())
-                .map_err(e)?;
-            chart
-                .configure_mesh()
-                .x_desc(column_label(x))
-                .y_desc(column_label(yname))
-                .x_labels(n_xlabels)
-                .x_max_light_lines(x_light)
-                .y_labels(12)
-                .x_label_style(("sans-serif", x_font))
-                .x_label_formatter(&x_fmt)
-                .y_label_formatter(&|v| format!("{v:.1e}"))
-                .draw()
-                .map_err(e)?;
-            draw_lines(&mut chart, &lines, hi, si.is_some(), has_missing)?;
-        } else {
-            let (lo, hi) = pad(ymin, ymax);
-            let hi = hi + headroom * (hi - lo);
-            let mut chart = cb.build_cartesian_2d(x0..x1, lo..hi).map_err(e)?;
-            let y_fmt = |v: &f64| tick_label(*v, hi - lo);
-            chart
-                .configure_mesh()
-                .x_desc(column_label(x))
-                .y_desc(column_label(yname))
-                .x_labels(n_xlabels)
-                .x_max_light_lines(x_light)
-                .x_label_style(("sans-serif", x_font))
-                .x_label_formatter(&x_fmt)
-                .y_label_formatter(&y_fmt)
-                .draw()
-                .map_err(e)?;
-            draw_lines(&mut chart, &lines, hi, si.is_some(), has_missing)?;
+        // carry hardly a label, so such a panel is drawn linear.
+        let (lo, hi) = p
+            .y_values()
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+        p.y.log = log_y && lo > 0.0 && hi / lo >= LOG_MIN_SPAN;
+        // Room above the data for the legend.
+        if si.is_some() || p.missing.iter().any(|m| !m.xs.is_empty()) {
+            p.headroom = 0.3;
         }
+        plots.push(p);
     }
-    Ok(())
-}
-
-fn draw_lines<'a, DB: DrawingBackend + 'a, Y>(
-    chart: &mut ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
-    lines: &[(String, Line)],
-    y_top: f64,
-    legend: bool,
-    has_missing: bool,
-) -> Result<()>
-where
-    Y: Ranged<ValueType = f64>,
-{
-    for (k, (name, line)) in lines.iter().enumerate() {
-        let c = COLORS[k % COLORS.len()];
-        // Mean line, broken where a value is missing.
-        let mut segs: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
-        for (x, v, _) in line {
-            if v.is_empty() {
-                segs.push(Vec::new());
-            } else {
-                let m = v.iter().sum::<f64>() / v.len() as f64;
-                segs.last_mut().expect("one segment").push((*x, m));
-            }
-        }
-        let mut first = true;
-        for s in segs.into_iter().filter(|s| !s.is_empty()) {
-            let series = chart
-                .draw_series(LineSeries::new(s.clone(), c.stroke_width(2)))
-                .map_err(e)?;
-            if first && legend {
-                series
-                    .label(name.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
-            }
-            first = false;
-            if s.len() == 1 {
-                chart
-                    .draw_series(s.iter().map(|p| Circle::new(*p, 3, c.filled())))
-                    .map_err(e)?;
-            }
-        }
-        // Every value (several per x: seeds).
-        chart
-            .draw_series(
-                line.iter()
-                    .filter(|(_, v, _)| v.len() > 1)
-                    .flat_map(|(x, v, _)| {
-                        v.iter()
-                            .map(move |y| Circle::new((*x, *y), 2, c.mix(0.6).filled()))
-                    }),
-            )
-            .map_err(e)?;
-        // Missing values at the top.
-        chart
-            .draw_series(
-                line.iter()
-                    .filter(|(_, _, m)| *m)
-                    .map(|(x, _, _)| TriangleMarker::new((*x, y_top), 6, c.stroke_width(2))),
-            )
-            .map_err(e)?;
-    }
-    if legend || has_missing {
-        if has_missing {
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                .map_err(e)?
-                .label("triangle at top: none found (empty cell)")
-                .legend(|(x, y)| TriangleMarker::new((x + 10, y), 5, BLACK.stroke_width(2)));
-        }
-        // The legend goes to the corner with the fewest data points under it.
-        let (xr, yr) = chart.plotting_area().get_pixel_range();
-        let pixels: Vec<(i32, i32)> = lines
+    // Points whose delay phase did not converge are data: say how many are not drawn, in a
+    // footer of its own (under the panels' axis titles).
+    let not_converged = table.column("status").map_or(0, |st| {
+        table
+            .rows
             .iter()
-            .flat_map(|(_, l)| {
-                l.iter().flat_map(|(x, v, missing)| {
-                    v.iter()
-                        .map(move |y| (*x, *y))
-                        .chain(missing.then_some((*x, y_top)))
-                })
-            })
-            .map(|p| chart.backend_coord(&p))
-            .collect();
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(quietest_corner(&pixels, xr, yr))
-            .draw()
-            .map_err(e)?;
-    }
-    Ok(())
-}
-
-/// The corner of the plotting area (pixel ranges `xr`, `yr`) whose box of 40 % × 30 % holds
-/// the fewest of `pixels`; the upper right on a tie.
-fn quietest_corner(
-    pixels: &[(i32, i32)],
-    xr: std::ops::Range<i32>,
-    yr: std::ops::Range<i32>,
-) -> SeriesLabelPosition {
-    let (w, h) = (xr.end - xr.start, yr.end - yr.start);
-    let (bw, bh) = (w * 2 / 5, h * 3 / 10);
-    let count = |left: bool, top: bool| {
-        let x0 = if left { xr.start } else { xr.end - bw };
-        let y0 = if top { yr.start } else { yr.end - bh };
-        pixels
-            .iter()
-            .filter(|(x, y)| (x0..x0 + bw).contains(x) && (y0..y0 + bh).contains(y))
+            .filter(|r| r[st].starts_with(super::NOT_CONVERGED))
             .count()
+    });
+    let footer = (not_converged > 0).then(|| {
+        format!(
+            "{not_converged} of {} points did not converge (status `{}` in the table): not drawn",
+            table.rows.len(),
+            super::NOT_CONVERGED
+        )
+    });
+    let n = ys.len();
+    let (size, columns) = if n == 1 {
+        ((820, 520), 1)
+    } else {
+        ((1100, 380 * n.div_ceil(2) as u32 + 40), 2)
     };
-    [
-        (SeriesLabelPosition::UpperRight, count(false, true)),
-        (SeriesLabelPosition::UpperLeft, count(true, true)),
-        (SeriesLabelPosition::LowerRight, count(false, false)),
-        (SeriesLabelPosition::LowerLeft, count(true, false)),
-    ]
-    .into_iter()
-    .min_by_key(|(_, n)| *n)
-    .map_or(SeriesLabelPosition::UpperRight, |(p, _)| p)
+    Ok(panels(title, size, columns, &plots, footer.as_deref())?)
 }
 
-/// A perceptually ordered colour scale (viridis, 5 stops), `t` in 0..1.
-fn colour(t: f64) -> RGBColor {
-    const S: [(f64, f64, f64); 5] = [
-        (68.0, 1.0, 84.0),
-        (59.0, 82.0, 139.0),
-        (33.0, 145.0, 140.0),
-        (94.0, 201.0, 98.0),
-        (253.0, 231.0, 37.0),
-    ];
-    let t = t.clamp(0.0, 1.0) * (S.len() - 1) as f64;
-    let i = (t.floor() as usize).min(S.len() - 2);
-    let f = t - i as f64;
-    let l = |a: f64, b: f64| (a + (b - a) * f).round() as u8;
-    RGBColor(
-        l(S[i].0, S[i + 1].0),
-        l(S[i].1, S[i + 1].1),
-        l(S[i].2, S[i + 1].2),
-    )
-}
-
-/// Cell edges of sorted grid values: midpoints, the ends mirrored.
-fn edges(v: &[f64]) -> Vec<f64> {
-    if v.len() == 1 {
-        return vec![v[0] - 0.5, v[0] + 0.5];
-    }
-    let mut e = vec![v[0] - 0.5 * (v[1] - v[0])];
-    for w in v.windows(2) {
-        e.push(0.5 * (w[0] + w[1]));
-    }
-    let n = v.len();
-    e.push(v[n - 1] + 0.5 * (v[n - 1] - v[n - 2]));
-    e
-}
-
-fn heat_map(table: &Table, x: &str, y: &str, z: &str, title: &str, out: &mut String) -> Result<()> {
+fn heat_map(table: &Table, x: &str, y: &str, z: &str, title: &str) -> Result<String> {
     let (xi, yi, zi) = (col(table, x)?, col(table, y)?, col(table, z)?);
     // All rows place their cell; a failed one (status not `ok`) is drawn white.
     let st = table.column("status");
@@ -678,106 +435,42 @@ fn heat_map(table: &Table, x: &str, y: &str, z: &str, title: &str, out: &mut Str
     } else {
         (0.0, 1.0)
     };
-    let (ex, ey) = (edges(&xs), edges(&ys));
-    let root = SVGBackend::with_string(out, (900, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(e)?;
-    let (left, right) = root.split_horizontally(760);
-    let mut chart = ChartBuilder::on(&left)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(ex[0]..ex[xs.len()], ey[0]..ey[ys.len()])
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc(column_label(x))
-        .y_desc(column_label(y))
-        .draw()
-        .map_err(e)?;
-    let grey = RGBColor(200, 200, 200);
-    chart
-        .draw_series(
-            (0..ys.len())
-                .flat_map(|iy| (0..xs.len()).map(move |ix| (iy, ix)))
-                .map(|(iy, ix)| {
-                    let c = match cell(iy, ix) {
-                        Some(v) => colour((v - lo) / (hi - lo)),
-                        None if failed[iy][ix] => WHITE,
-                        None => grey,
-                    };
-                    Rectangle::new([(ex[ix], ey[iy]), (ex[ix + 1], ey[iy + 1])], c.filled())
-                }),
-        )
-        .map_err(e)?;
-    if xs.len() * ys.len() <= 160 {
-        chart
-            .draw_series(
-                (0..ys.len())
-                    .flat_map(|iy| (0..xs.len()).map(move |ix| (iy, ix)))
-                    .filter_map(|(iy, ix)| {
-                        cell(iy, ix).map(|v| {
-                            let t = (v - lo) / (hi - lo);
-                            let c = if t > 0.6 { BLACK } else { WHITE };
-                            Text::new(
-                                format!("{v:.3}"),
-                                (xs[ix], ys[iy]),
-                                ("sans-serif", 10).into_font().color(&c).pos(
-                                    plotters::style::text_anchor::Pos::new(
-                                        plotters::style::text_anchor::HPos::Center,
-                                        plotters::style::text_anchor::VPos::Center,
-                                    ),
-                                ),
-                            )
-                        })
-                    }),
-            )
-            .map_err(e)?;
-    }
-    // Colour bar.
-    let mut bar = ChartBuilder::on(&right)
-        .margin_top(12)
-        .margin_bottom(52)
-        .margin_right(20)
-        .y_label_area_size(56)
-        .caption(column_label(z), ("sans-serif", 12))
-        .build_cartesian_2d(0.0..1.0, lo..hi)
-        .map_err(e)?;
-    bar.configure_mesh()
-        .disable_mesh()
-        .disable_x_axis()
-        .y_labels(8)
-        .draw()
-        .map_err(e)?;
-    let steps = 100;
-    bar.draw_series((0..steps).map(|k| {
-        let a = lo + (hi - lo) * k as f64 / steps as f64;
-        let b = lo + (hi - lo) * (k + 1) as f64 / steps as f64;
-        Rectangle::new(
-            [(0.0, a), (1.0, b)],
-            colour(k as f64 / (steps - 1) as f64).filled(),
-        )
-    }))
-    .map_err(e)?;
-    let any_failed = failed.iter().flatten().any(|f| *f);
+    let mut notes = Vec::new();
     if vals.len() < xs.len() * ys.len() {
-        let mut note = vec!["grey: none found"];
-        if any_failed {
-            note.push("white: failed (status)");
-        }
-        for (k, n) in note.iter().enumerate() {
-            right
-                .draw(&Text::new(
-                    *n,
-                    (2, 560 - 62 + 14 * k as i32),
-                    ("sans-serif", 11).into_font(),
-                ))
-                .map_err(e)?;
+        notes.push("grey: none found".to_string());
+        if failed.iter().flatten().any(|f| *f) {
+            notes.push("white: failed (status)".to_string());
         }
     }
-    root.present().map_err(e)?;
-    Ok(())
+    // Rows top to bottom: the largest y first.
+    let cells = (0..ys.len())
+        .rev()
+        .map(|iy| {
+            (0..xs.len())
+                .map(|ix| Cell {
+                    fill: match cell(iy, ix) {
+                        Some(v) => Fill::Value(v),
+                        None if failed[iy][ix] => Fill::Plain((255, 255, 255)),
+                        None => Fill::Plain((200, 200, 200)),
+                    },
+                    text: cell(iy, ix).map(|v| format!("{v:.3}")).unwrap_or_default(),
+                    sub: String::new(),
+                    outlined: false,
+                })
+                .collect()
+        })
+        .collect();
+    Ok(draw_heat_map(&HeatMap {
+        title: title.to_string(),
+        x_label: column_label(x),
+        y_label: column_label(y),
+        cols: xs.iter().map(|v| fmt_num(*v)).collect(),
+        rows: ys.iter().rev().map(|v| fmt_num(*v)).collect(),
+        cells,
+        cell_px: None,
+        bar: ColourBar::new(column_label(z), VIRIDIS, lo, hi),
+        notes,
+    })?)
 }
 
 #[cfg(test)]
@@ -835,37 +528,7 @@ mod label_tests {
         // Linear labels on the narrow panel, decade labels on the wide one (plotters writes
         // each text on its own line).
         let has = |label: &str| svg.lines().any(|l| l.trim() == label);
-        assert!(has("50") && has("44"), "no linear labels: {svg}");
-        assert!(has("1.0e-5"), "no decade label on the log panel");
-    }
-
-    /// Issue 22: legends sat on the data.
-    #[test]
-    fn the_legend_goes_to_the_corner_without_data() {
-        let busy_top: Vec<(i32, i32)> = (0..100).map(|i| (i * 10, 5)).collect();
-        assert!(matches!(
-            quietest_corner(&busy_top, 0..1000, 0..500),
-            SeriesLabelPosition::LowerRight
-        ));
-        let mut busy = busy_top;
-        busy.extend((0..60).map(|i| (600 + i * 5, 480)));
-        assert!(matches!(
-            quietest_corner(&busy, 0..1000, 0..500),
-            SeriesLabelPosition::LowerLeft
-        ));
-        assert!(matches!(
-            quietest_corner(&[], 0..1000, 0..500),
-            SeriesLabelPosition::UpperRight
-        ));
-    }
-
-    #[test]
-    fn linear_tick_labels_tell_their_ticks_apart() {
-        assert_eq!(tick_label(5e-6, 2e-5), "5.00e-6");
-        assert_eq!(tick_label(0.0215, 0.009), "0.0215");
-        assert_eq!(tick_label(0.02, 0.009), "0.0200");
-        assert_eq!(tick_label(65.0, 40.0), "65");
-        assert_eq!(tick_label(2.5, 4.0), "2.5");
-        assert_eq!(tick_label(2.0e5, 1e5), "2.00e5");
+        assert!(has("50") && has("45"), "no linear labels: {svg}");
+        assert!(has("1e-5"), "no decade label on the log panel");
     }
 }
