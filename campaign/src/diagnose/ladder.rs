@@ -1,16 +1,16 @@
 //! The model ladder for people: one row per model (baseline, then each added effect) with
 //! its parameters, train and held-out fit per operating point, ΔBIC, residual whiteness and
 //! modal errors (frequency and damping of the deck's modes against the data's),
-//! as one self-contained HTML page (the plot helpers of [`crate::report::plots`]), the
+//! as one self-contained HTML page (the report's style and fit map, [`crate::plot`]'s bars), the
 //! [`Diagnosis`] JSON beside it, and a Rerun overlay of measured against each model's traces.
 //!
 //! Fit is shown as residual RMS over noise RMS (1 = the noise ceiling) and as fit % against
 //! its ceiling per channel and operating point (the heat map of `compare`, held out).
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result, anyhow};
+use maud::html;
 
 use super::evaluate::Evaluator;
 #[cfg(feature = "viewer")]
@@ -19,97 +19,14 @@ use super::{Diagnosis, ModelScore};
 #[cfg(feature = "viewer")]
 use crate::channels::CHANNEL_UNITS;
 use crate::channels::CHANNELS;
-use crate::plot::{self, BarChart};
+use crate::plot::{BarChart, bar_chart, fmt_num};
 #[cfg(feature = "viewer")]
 use crate::report::display_unit;
-use crate::report::html::escape;
+use crate::report::html::{fixed, page, svg};
 use crate::report::plots::{FitMap, fit_map};
-
-const CSS: &str = "body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em;color:#222}\
-h1{font-size:1.5em}h2{font-size:1.2em;border-bottom:1px solid #ccc;margin-top:1.6em}\
-table{border-collapse:collapse;font-size:.85em;margin:.5em 0}\
-th,td{border:1px solid #ddd;padding:2px 6px;text-align:right}th{background:#f3f3f3}\
-td.l,th.l{text-align:left}.ok{color:#1a7f37}.bad{color:#b42318}.note{color:#666;font-size:.85em}";
-
-fn f(v: f64, d: usize) -> String {
-    if v.is_finite() {
-        format!("{v:.d$}")
-    } else {
-        "–".into()
-    }
-}
 
 /// The ladder page.
 pub fn render_html(d: &Diagnosis) -> Result<String> {
-    let mut h = String::new();
-    let _ = write!(
-        h,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{}</title>\n<style>{CSS}</style>\n</head>\n<body>\n",
-        escape(&format!("diagnose: {}", d.campaign))
-    );
-    let _ = writeln!(
-        h,
-        "<h1>Model ladder: {}</h1>\n<p class=\"note\">{} runs, held out by {} ({}); residual RMS is shown as a multiple of the noise RMS (1 = the noise ceiling).</p>",
-        escape(&d.campaign),
-        d.n_runs,
-        escape(&d.held_out_by),
-        escape(&d.groups.join(", "))
-    );
-    let _ = writeln!(
-        h,
-        "<section id=\"verdict\"><h2>Verdict</h2><p><b>{}</b></p><ul>",
-        escape(&d.verdict_text)
-    );
-    for r in &d.reasons {
-        let _ = writeln!(h, "<li>{}</li>", escape(r));
-    }
-    h.push_str("</ul></section>\n");
-
-    if !d.calibration.is_empty() {
-        h.push_str("<section id=\"calibration\"><h2>Calibration</h2><p class=\"note\">Nuisance parameters fitted with their priors before any effect is ranked (and refitted with each effect): θ is the relative change of the nominal value; the interval is the run-clustered sandwich. Laser bias and drift are profiled out of every run.</p><table><tr><th class=\"l\">nuisance</th><th>θ %</th><th>± 95 % %</th><th>prior %</th><th class=\"l\">determined by the data</th></tr>\n");
-        for c in &d.calibration {
-            let _ = writeln!(
-                h,
-                "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
-                escape(&c.name),
-                f(100.0 * c.theta, 2),
-                f(100.0 * c.ci95, 2),
-                f(100.0 * c.prior_width, 1),
-                if c.determined {
-                    "yes"
-                } else {
-                    "no: the prior's"
-                }
-            );
-        }
-        h.push_str("</table></section>\n");
-    }
-    if let Some(m) = d.ladder.last() {
-        h.push_str("<section id=\"location\"><h2>Where the residual lives</h2><p class=\"note\">The last model's held-out residual: each part's share of the excess over the noise and its RMS over the noise.</p>\n");
-        for (what, v) in [
-            ("channel", &m.location.channels),
-            ("control case", &m.location.cases),
-            ("wind speed", &m.location.winds),
-            ("frequency band", &m.location.bands),
-        ] {
-            let _ = writeln!(
-                h,
-                "<table><tr><th class=\"l\">{what}</th><th>share of the excess %</th><th>× noise</th></tr>"
-            );
-            for s in v {
-                let _ = writeln!(
-                    h,
-                    "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td></tr>",
-                    escape(&s.label),
-                    s.percent_text(1),
-                    f(s.ratio, 3)
-                );
-            }
-            h.push_str("</table>\n");
-        }
-        h.push_str("</section>\n");
-    }
-
     let cats: Vec<String> = d.ladder.iter().map(|m| m.label.clone()).collect();
     let ratio = BarChart {
         title: "residual / noise RMS per model".into(),
@@ -137,21 +54,18 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
         )],
         reference: Some(("−10".into(), -10.0)),
     };
-    h.push_str("<section id=\"ladder\"><h2>Ladder</h2>\n");
-    h.push_str(&plot::inline(&plot::bar_chart(&ratio)?));
-    h.push_str(&plot::inline(&plot::bar_chart(&bic)?));
-    h.push_str("<table><tr><th class=\"l\">model</th><th>train</th><th>held out</th><th>ΔBIC</th><th>held-out stat</th><th>n_eff</th><th>white %</th><th>max |Δf| %</th><th>max |Δζ|</th><th class=\"l\">worst</th><th class=\"l\">parameters (95 %)</th></tr>\n");
-    for m in &d.ladder {
-        let params: Vec<String> = m
-            .parameters
+    let bars = [bar_chart(&ratio)?, bar_chart(&bic)?];
+    let heats = d.ladder.iter().map(heat).collect::<Result<Vec<_>>>()?;
+    let params = |m: &ModelScore| {
+        m.parameters
             .iter()
             .filter(|p| !p.nuisance)
             .map(|p| {
                 format!(
                     "{} = {} ± {}{}{}",
                     p.name,
-                    plot::fmt_num(p.value),
-                    plot::fmt_num(p.ci95),
+                    fmt_num(p.value),
+                    fmt_num(p.ci95),
                     p.unit_suffix(),
                     if p.identifiable {
                         ""
@@ -160,92 +74,174 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                     }
                 )
             })
-            .collect();
-        let _ = writeln!(
-            h,
-            "<tr><td class=\"l\">{}</td><td>{}</td><td class=\"{}\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{} ({}×)</td><td class=\"l\">{}</td></tr>",
-            escape(&m.label),
-            f(m.train_ratio, 3),
-            if m.within_noise { "ok" } else { "bad" },
-            f(m.heldout_ratio, 3),
-            f(m.delta_bic, 0),
-            f(m.heldout_stat, 0),
-            f(m.n_eff, 0),
-            f(100.0 * m.white_fraction, 0),
-            f(m.max_freq_error_pct.unwrap_or(f64::NAN), 2),
-            f(m.max_damping_error.unwrap_or(f64::NAN), 4),
-            escape(&m.worst.0),
-            f(m.worst.1, 2),
-            escape(&params.join("; "))
-        );
-    }
-    h.push_str("</table></section>\n");
-
-    if !d.screening.is_empty() {
-        h.push_str("<section id=\"screening\"><h2>Screening</h2><p class=\"note\">Score statistic of each candidate against the model of its ladder step, the nuisance re-optimized (a short profile for whole ticks), as a share of that model's excess over the noise.</p><table><tr><th>step</th><th class=\"l\">effect</th><th>predicted drop</th><th>share of excess %</th><th class=\"l\">meaning</th></tr>\n");
-        for s in &d.screening {
-            let _ = writeln!(
-                h,
-                "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
-                s.step + 1,
-                escape(&s.effect),
-                f(s.predicted_drop, 1),
-                f(100.0 * s.explained_fraction, 1),
-                escape(&s.meaning)
-            );
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    let body = html! {
+        h1 { "Model ladder: " (d.campaign) }
+        p.note {
+            (d.n_runs) " runs, held out by " (d.held_out_by) " (" (d.groups.join(", "))
+            "); residual RMS is shown as a multiple of the noise RMS (1 = the noise ceiling)."
         }
-        h.push_str("</table></section>\n");
-    }
-
-    h.push_str("<section id=\"operating-points\"><h2>Held-out fit per operating point</h2>\n");
-    for m in &d.ladder {
-        h.push_str(&plot::inline(&heat(m)?));
-        let _ = writeln!(
-            h,
-            "<table><tr><th class=\"l\">{}</th><th>train ×noise</th><th>held out ×noise</th></tr>",
-            escape(&m.label)
-        );
-        for o in &m.operating_points {
-            let _ = writeln!(
-                h,
-                "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td></tr>",
-                escape(&o.label),
-                f(o.train_ratio, 3),
-                f(o.heldout_ratio, 3)
-            );
+        section id="verdict" {
+            h2 { "Verdict" }
+            p { b { (d.verdict_text) } }
+            ul { @for r in &d.reasons { li { (r) } } }
         }
-        h.push_str("</table>\n");
-    }
-    h.push_str("</section>\n");
-
-    h.push_str("<section id=\"modes\"><h2>Modal errors per operating point</h2><p class=\"note\">Deck modes identified by ERA from the measured free decays and, by the same method, from each model's held-out prediction (medians over the runs); a mode is listed under the deck channel that shows it most.</p>\n");
-    for m in &d.ladder {
-        let _ = writeln!(
-            h,
-            "<table><tr><th class=\"l\">{}</th><th class=\"l\">mode</th><th>f data Hz</th><th>f model Hz</th><th>Δf %</th><th>ζ data</th><th>ζ model</th><th>Δζ</th><th>runs</th></tr>",
-            escape(&m.label)
-        );
-        for o in &m.operating_points {
-            for e in &o.modes {
-                let _ = writeln!(
-                    h,
-                    "<tr><td class=\"l\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                    escape(&o.label),
-                    escape(&e.channel),
-                    f(e.data_freq_hz, 3),
-                    f(e.model_freq_hz, 3),
-                    f(e.freq_error_pct, 2),
-                    f(e.data_damping, 4),
-                    f(e.model_damping, 4),
-                    f(e.damping_error, 4),
-                    e.runs
-                );
+        @if !d.calibration.is_empty() {
+            section id="calibration" {
+                h2 { "Calibration" }
+                p.note {
+                    "Nuisance parameters fitted with their priors before any effect is ranked (and \
+                     refitted with each effect): θ is the relative change of the nominal value; the \
+                     interval is the run-clustered sandwich. Laser bias and drift are profiled out of \
+                     every run."
+                }
+                table {
+                    tr {
+                        th.l { "nuisance" } th { "θ %" } th { "± 95 % %" } th { "prior %" }
+                        th.l { "determined by the data" }
+                    }
+                    @for c in &d.calibration {
+                        tr {
+                            td.l { (c.name) }
+                            td { (fixed(100.0 * c.theta, 2)) }
+                            td { (fixed(100.0 * c.ci95, 2)) }
+                            td { (fixed(100.0 * c.prior_width, 1)) }
+                            td.l { @if c.determined { "yes" } @else { "no: the prior's" } }
+                        }
+                    }
+                }
             }
         }
-        h.push_str("</table>\n");
-    }
-    h.push_str("</section>\n</body>\n</html>\n");
-    Ok(h)
+        @if let Some(m) = d.ladder.last() {
+            section id="location" {
+                h2 { "Where the residual lives" }
+                p.note {
+                    "The last model's held-out residual: each part's share of the excess over the \
+                     noise and its RMS over the noise."
+                }
+                @for (what, v) in [
+                    ("channel", &m.location.channels),
+                    ("control case", &m.location.cases),
+                    ("wind speed", &m.location.winds),
+                    ("frequency band", &m.location.bands),
+                ] {
+                    table {
+                        tr { th.l { (what) } th { "share of the excess %" } th { "× noise" } }
+                        @for s in v {
+                            tr {
+                                td.l { (s.label) }
+                                td { (s.percent_text(1)) }
+                                td { (fixed(s.ratio, 3)) }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        section id="ladder" {
+            h2 { "Ladder" }
+            @for s in &bars { (svg(s)) }
+            table {
+                tr {
+                    th.l { "model" } th { "train" } th { "held out" } th { "ΔBIC" }
+                    th { "held-out stat" } th { "n_eff" } th { "white %" } th { "max |Δf| %" }
+                    th { "max |Δζ|" } th.l { "worst" } th.l { "parameters (95 %)" }
+                }
+                @for m in &d.ladder {
+                    tr {
+                        td.l { (m.label) }
+                        td { (fixed(m.train_ratio, 3)) }
+                        td class=(if m.within_noise { "ok" } else { "bad" }) {
+                            (fixed(m.heldout_ratio, 3))
+                        }
+                        td { (fixed(m.delta_bic, 0)) }
+                        td { (fixed(m.heldout_stat, 0)) }
+                        td { (fixed(m.n_eff, 0)) }
+                        td { (fixed(100.0 * m.white_fraction, 0)) }
+                        td { (fixed(m.max_freq_error_pct.unwrap_or(f64::NAN), 2)) }
+                        td { (fixed(m.max_damping_error.unwrap_or(f64::NAN), 4)) }
+                        td.l { (m.worst.0) " (" (fixed(m.worst.1, 2)) "×)" }
+                        td.l { (params(m)) }
+                    }
+                }
+            }
+        }
+        @if !d.screening.is_empty() {
+            section id="screening" {
+                h2 { "Screening" }
+                p.note {
+                    "Score statistic of each candidate against the model of its ladder step, the \
+                     nuisance re-optimized (a short profile for whole ticks), as a share of that \
+                     model's excess over the noise."
+                }
+                table {
+                    tr {
+                        th { "step" } th.l { "effect" } th { "predicted drop" }
+                        th { "share of excess %" } th.l { "meaning" }
+                    }
+                    @for s in &d.screening {
+                        tr {
+                            td { (s.step + 1) }
+                            td.l { (s.effect) }
+                            td { (fixed(s.predicted_drop, 1)) }
+                            td { (fixed(100.0 * s.explained_fraction, 1)) }
+                            td.l { (s.meaning) }
+                        }
+                    }
+                }
+            }
+        }
+        section id="operating-points" {
+            h2 { "Held-out fit per operating point" }
+            @for (m, h) in d.ladder.iter().zip(&heats) {
+                (svg(h))
+                table {
+                    tr { th.l { (m.label) } th { "train ×noise" } th { "held out ×noise" } }
+                    @for o in &m.operating_points {
+                        tr {
+                            td.l { (o.label) }
+                            td { (fixed(o.train_ratio, 3)) }
+                            td { (fixed(o.heldout_ratio, 3)) }
+                        }
+                    }
+                }
+            }
+        }
+        section id="modes" {
+            h2 { "Modal errors per operating point" }
+            p.note {
+                "Deck modes identified by ERA from the measured free decays and, by the same method, \
+                 from each model's held-out prediction (medians over the runs); a mode is listed \
+                 under the deck channel that shows it most."
+            }
+            @for m in &d.ladder {
+                table {
+                    tr {
+                        th.l { (m.label) } th.l { "mode" } th { "f data Hz" } th { "f model Hz" }
+                        th { "Δf %" } th { "ζ data" } th { "ζ model" } th { "Δζ" } th { "runs" }
+                    }
+                    @for o in &m.operating_points {
+                        @for e in &o.modes {
+                            tr {
+                                td.l { (o.label) }
+                                td.l { (e.channel) }
+                                td { (fixed(e.data_freq_hz, 3)) }
+                                td { (fixed(e.model_freq_hz, 3)) }
+                                td { (fixed(e.freq_error_pct, 2)) }
+                                td { (fixed(e.data_damping, 4)) }
+                                td { (fixed(e.model_damping, 4)) }
+                                td { (fixed(e.damping_error, 4)) }
+                                td { (e.runs) }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    };
+    Ok(page(&format!("diagnose: {}", d.campaign), body))
 }
 
 /// Held-out fit % against its ceiling: channels × operating points of one model.

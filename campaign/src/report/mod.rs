@@ -6,7 +6,8 @@
 //!   spectra, the fit map), each an `<svg>` element drawn by [`crate::plot`].
 //! - [`html`]: the page: findings with their evidence first, then the heat map, the flutter
 //!   table, V–g plots, per-run overlays (collapsible), residual spectra, whiteness and
-//!   cross-correlation, equation-error residuals and modal estimates. Text is escaped; the
+//!   cross-correlation, equation-error residuals and modal estimates, built with `maud`, which
+//!   escapes every text it is given (the plots' SVG is inserted as it is); the
 //!   bytes depend only on the report (no date, no absolute path), so writing twice gives the
 //!   same file.
 //!
