@@ -905,9 +905,6 @@ pub fn profile_ticks(
 mod tests {
     use super::*;
 
-    /// The quadratic model's promise: for cost c + 2gᵀδ + δᵀGδ (normal equations G = JᵀJ,
-    /// g = Jᵀr) the undamped step δ = −G⁻¹g lowers it by gᵀG⁻¹g; a coordinate outside the
-    /// free set does not move.
     fn param(value: f64) -> FittedParam {
         FittedParam {
             name: "x".into(),
