@@ -213,7 +213,7 @@ pub struct IdentifyConfig {
     /// aerodynamic forces so that the derivatives hold the non-circulatory term the model's
     /// do (flat plate: ΔH4* = π/2). Zero: the seed's reading (still-air mass taken as the
     /// structure's, derivatives relative to still air).
-    pub apparent_mass: [[f64; 2]; 2],
+    pub apparent_mass: Matrix2<f64>,
 }
 
 impl IdentifyConfig {
@@ -255,12 +255,6 @@ impl IdentifyConfig {
         })
     }
 
-    /// [`Self::apparent_mass`] as a matrix.
-    fn apparent_mass_matrix(&self) -> Matrix2<f64> {
-        let a = self.apparent_mass;
-        Matrix2::new(a[0][0], a[0][1], a[1][0], a[1][1])
-    }
-
     /// The known spring stiffness per unit span, diag(k_h, k_α).
     fn spring_stiffness(&self) -> Matrix2<f64> {
         Matrix2::new(
@@ -275,12 +269,10 @@ impl IdentifyConfig {
 /// The heave/pitch block of the scenario's apparent mass per unit of `span_m`: the deck's
 /// still-air mass matrix less its structural one (the matrices the time domain solves with,
 /// `plant::AeroelasticDeck::still_air_mass_matrix`).
-fn apparent_mass_per_span(s: &Scenario, span_m: f64) -> Result<[[f64; 2]; 2]> {
+fn apparent_mass_per_span(s: &Scenario, span_m: f64) -> Result<Matrix2<f64>> {
     let (deck, _) = rig::build::deck(s)?;
     let added = deck.still_air_mass_matrix() - deck.structural_matrices().mass;
-    Ok(std::array::from_fn(|r| {
-        std::array::from_fn(|c| added[(r, c)] / span_m)
-    }))
+    Ok(added.fixed_view::<2, 2>(0, 0) / span_m)
 }
 
 /// Mean, standard deviation (sample, n − 1) and count of repeated estimates.
@@ -503,7 +495,7 @@ fn modal_of(kbar: &Matrix2<f64>, cbar: &Matrix2<f64>, cfg: &IdentifyConfig) -> O
     // Still-air mass (structure and air); the structure's damping C_s = M C̄.
     let m_air = ks * kbar.try_inverse()?;
     let cs = m_air * cbar;
-    let m = m_air - cfg.apparent_mass_matrix();
+    let m = m_air - cfg.apparent_mass;
     let (mass, inertia) = (m[(0, 0)], m[(1, 1)]);
     let s = 0.5 * (m[(0, 1)] + m[(1, 0)]);
     let wh = (ks[(0, 0)] / mass).sqrt();
@@ -806,10 +798,10 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
     // The still-air mass matrix: structure plus the air it carries (`apparent_mass`).
     let mass = cfg.spring_stiffness() * k_none.try_inverse().context("singular K̄_mech")?;
     let mass = 0.5 * (mass + mass.transpose());
-    if cfg.apparent_mass != [[0.0; 2]; 2] {
+    if cfg.apparent_mass != Matrix2::zeros() {
         notes.push(format!(
             "still-air runs carry the apparent mass (model's, per unit span): m_a = {:.4} kg/m, I_a = {:.3e} kg m; subtracted from the structure, added to the derivatives",
-            cfg.apparent_mass[0][0], cfg.apparent_mass[1][1]
+            cfg.apparent_mass[(0, 0)], cfg.apparent_mass[(1, 1)]
         ));
     }
 
@@ -949,7 +941,7 @@ fn wind_runs(
     notes: &mut Vec<String>,
 ) -> Result<Vec<Option<WindRun>>> {
     let mut aero: Vec<Option<WindRun>> = vec![None; est.len()];
-    let ma = cfg.apparent_mass_matrix();
+    let ma = cfg.apparent_mass;
     for (i, (e, p)) in est.iter_mut().enumerate() {
         if e.wind_mps < cfg.still_air_mps {
             continue;
