@@ -9,9 +9,14 @@
 //!   With runs as clusters it needs neither white residuals nor a correct model: it is the
 //!   spread of the estimate from run to run (White 1980; Liang & Zeger 1986).
 //! - [`t_quantile`]: Student's t quantile for G − 1 degrees of freedom (few clusters).
+//! - [`sign_test_p`]: the one-sided sign test of "k of n independent groups improved",
+//!   whose only sample size is the number of groups: it holds whatever the residual's
+//!   autocorrelation and the model's mismatch within a group.
 
 use nalgebra::{DMatrix, DVector};
-use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, StudentsT};
+use statrs::distribution::{
+    Binomial, ChiSquared, ContinuousCDF, DiscreteCDF, FisherSnedecor, StudentsT,
+};
 
 use crate::error::{AnalysisError, Result};
 
@@ -160,6 +165,26 @@ pub fn t_quantile(level: f64, df: f64) -> Result<f64> {
     Ok(t.inverse_cdf(0.5 + 0.5 * level))
 }
 
+/// The one-sided sign test: P(K ≥ `improved`) for K ~ Binomial(`groups`, ½), the chance
+/// that at least `improved` of `groups` independent groups improve when a change helps no
+/// group more often than it harms it (1 of 1 → 0.5, 9 of 10 → 0.011, 10 of 10 → 0.00098).
+/// 1 when `groups` is 0. Errors: `improved` > `groups`.
+pub fn sign_test_p(improved: usize, groups: usize) -> Result<f64> {
+    if improved > groups {
+        return Err(AnalysisError::InvalidParameter {
+            name: "improved",
+            value: improved as f64,
+            why: "must not exceed the number of groups",
+        });
+    }
+    if groups == 0 || improved == 0 {
+        return Ok(1.0);
+    }
+    let b =
+        Binomial::new(0.5, groups as u64).map_err(|e| AnalysisError::Numerical(e.to_string()))?;
+    Ok(b.sf(improved as u64 - 1))
+}
+
 /// The p-value of a cluster-robust Wald statistic `w` of `k` restrictions from `clusters`
 /// clusters: P(F(k, clusters − 1) > w / k), the small-sample calibration that matches the
 /// t intervals of [`t_quantile`] (k = 1: the two-sided t test). Errors: k = 0, fewer than
@@ -203,6 +228,26 @@ pub fn chi2_survival(x: f64, dof: usize) -> Result<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sign_test_matches_the_binomial_tail_by_hand() {
+        // Σ_{i ≥ k} C(n, i) / 2ⁿ, counted by hand.
+        let by_hand = |k: usize, n: usize| {
+            let c =
+                |n: usize, i: usize| (0..i).fold(1.0, |a, j| a * (n - j) as f64 / (j + 1) as f64);
+            (k..=n).map(|i| c(n, i)).sum::<f64>() / 2f64.powi(n as i32)
+        };
+        for n in 1..=12 {
+            for k in 1..=n {
+                let p = sign_test_p(k, n).unwrap();
+                assert!((p - by_hand(k, n)).abs() < 1e-12, "{k} of {n}: {p}");
+            }
+        }
+        assert!((sign_test_p(9, 10).unwrap() - 11.0 / 1024.0).abs() < 1e-15);
+        assert_eq!(sign_test_p(0, 10).unwrap(), 1.0);
+        assert_eq!(sign_test_p(0, 0).unwrap(), 1.0);
+        assert!(sign_test_p(3, 2).is_err());
+    }
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
     use rand_distr::StandardNormal;

@@ -27,7 +27,9 @@
 //!    −[`DiagnoseOptions::heldout_threshold`] (n_eff the Bartlett effective sample size of
 //!    the held-out residual), ΔBIC < [`DiagnoseOptions::delta_bic_threshold`] on the fit to
 //!    all runs, it explains at least [`DiagnoseOptions::min_share`] (half) of the calibrated
-//!    baseline's excess over the noise both held out and in the fit to all runs, and its
+//!    baseline's excess over the noise both held out and in the fit to all runs (or at
+//!    least [`DiagnoseOptions::consistent_share`] and it lowers the held-out residual of
+//!    enough held-out groups for a sign test, [`Consistency`]), and its
 //!    parameters differ from their absent values ([`EffectTest`]: a robust Wald test, or the
 //!    profile likelihood ratio of a whole-tick delay) at p below
 //!    [`DiagnoseOptions::family_alpha`] over the step's candidates. The ladder goes on from
@@ -97,6 +99,17 @@ pub struct DiagnoseOptions {
     /// aero_stiffness explaining 13 %; a term that only mends the calibration's
     /// extrapolation to a held-out wind speed explains little of the fit's own excess).
     pub min_share: f64,
+    /// A candidate that explains less than [`Self::min_share`] is still material when it
+    /// explains at least this share (0.25), held out and in the fit, and improves the
+    /// held-out prediction consistently: the residual of enough held-out groups falls that
+    /// a one-sided sign test over the groups gives p < [`Self::consistency_alpha`] (with ten
+    /// wind speeds, 9 of 10). On data the model cannot fit exactly (turbulence, the exact
+    /// Theodorsen function), a weak real effect explains less than half of an excess that
+    /// also holds that unmodellable floor, but it helps at every wind speed, where a stand-in
+    /// for the floor helps at some and harms at others.
+    pub consistent_share: f64,
+    /// Significance of the sign test of [`Self::consistent_share`] (0.05).
+    pub consistency_alpha: f64,
     /// Family-wise error rate of the presence test over one step's candidates: the added
     /// effect's parameters must differ from their absent values at p < this / candidates
     /// (Bonferroni; [`ModelScore::effect_test`]) (0.05).
@@ -132,6 +145,8 @@ impl Default for DiagnoseOptions {
             delta_bic_threshold: -10.0,
             heldout_threshold: 10.0,
             min_share: 0.5,
+            consistent_share: 0.25,
+            consistency_alpha: 0.05,
             family_alpha: 0.05,
             max_effects: 3,
             confounding: 0.95,
@@ -303,7 +318,7 @@ impl Location {
 }
 
 /// A model of the ladder: its effects, fitted parameters and scores.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct ModelScore {
     /// `nominal baseline`, `calibrated baseline`, `+ wake_shadowing`, ….
     pub label: String,
@@ -344,6 +359,9 @@ pub struct ModelScore {
     /// covariance is singular).
     #[serde(default)]
     pub effect_test: Option<EffectTest>,
+    /// How many held-out groups this step improves (`None` for the baselines).
+    #[serde(default)]
+    pub consistency: Option<Consistency>,
     /// √(RSS/N) of the train residual (1: the noise ceiling).
     pub train_ratio: f64,
     /// √(RSS/N) held out.
@@ -382,6 +400,20 @@ pub struct EffectTest {
     /// Parameters tested.
     pub dof: usize,
     /// Its p-value.
+    pub p_value: f64,
+}
+
+/// How consistently a step improves the held-out prediction: each held-out group (a wind
+/// speed or a control case left out of the fit) counts once, whatever its length, so the
+/// test's sample size is the number of groups, not of residual samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Consistency {
+    /// Held-out groups whose residual the step lowers.
+    pub improved: usize,
+    /// Held-out groups.
+    pub groups: usize,
+    /// The one-sided sign test's p-value of `improved` of `groups`
+    /// (`analysis::sysid::robust::sign_test_p`).
     pub p_value: f64,
 }
 
@@ -600,10 +632,12 @@ impl Excess {
 }
 
 /// What a model is scored against: the previous model of the ladder.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Reference {
     rss_train: f64,
     rss_heldout: f64,
+    /// Held-out RSS of each held-out group ([`Evaluator::groups`]).
+    group_rss_heldout: Vec<f64>,
     /// The calibrated baseline's excess over the noise (RSS − N).
     base_excess: Excess,
     /// Coordinates added over the reference.
@@ -629,7 +663,7 @@ fn score(
     } else {
         Some(fit::parameter_stats(layout, train, n, n_eff)?)
     };
-    let effect_test = match (&stats, reference) {
+    let effect_test = match (&stats, &reference) {
         (Some(st), Some(rf)) if rf.k_added > 0 => {
             let new = layout.last_effect_coords();
             st.wald(&layout.start(), &new)
@@ -655,7 +689,24 @@ fn score(
             0.0
         }
     };
-    let (delta_bic, heldout_stat, explained_share, explained_share_train) = match reference {
+    let consistency = match &reference {
+        Some(rf) if rf.k_added > 0 && ev.groups.len() > 1 => {
+            let now = group_rss(ev, heldout);
+            let improved = now
+                .iter()
+                .zip(&rf.group_rss_heldout)
+                .filter(|(a, b)| a < b)
+                .count();
+            Some(Consistency {
+                improved,
+                groups: now.len(),
+                p_value: sysid::robust::sign_test_p(improved, now.len())
+                    .map_err(|e| anyhow!("{e}"))?,
+            })
+        }
+        _ => None,
+    };
+    let (delta_bic, heldout_stat, explained_share, explained_share_train) = match &reference {
         Some(rf) if rf.k_added > 0 => (
             fit::delta_bic(train.rss, rf.rss_train, n_eff, rf.k_added)?,
             n_eff_heldout * (rss_heldout / rf.rss_heldout).ln(),
@@ -710,6 +761,7 @@ fn score(
         explained_share,
         explained_share_train,
         effect_test,
+        consistency,
         train_ratio: (train.rss / n.max(1) as f64).sqrt(),
         heldout_ratio,
         white_fraction: white.0 as f64 / white.1.max(1) as f64,
@@ -893,6 +945,15 @@ impl Current {
     fn rss_heldout(&self) -> f64 {
         rss(&self.heldout)
     }
+}
+
+/// Σ r² of the residuals `r` (every run, run order) within each held-out group.
+fn group_rss(ev: &Evaluator, r: &[Vec<f64>]) -> Vec<f64> {
+    let mut out = vec![0.0; ev.groups.len()];
+    for (run, res) in ev.runs.iter().zip(r) {
+        out[run.group] += res.iter().map(|v| v * v).sum::<f64>();
+    }
+    out
 }
 
 fn stage(ev: &Evaluator, msg: &str) {
@@ -1103,6 +1164,7 @@ fn refit(
     let reference = |k_added| Reference {
         rss_train: cur.fit.rss,
         rss_heldout: cur.rss_heldout(),
+        group_rss_heldout: group_rss(ev, &cur.heldout),
         base_excess,
         k_added,
     };
@@ -1430,14 +1492,22 @@ pub fn diagnose_loaded(
         diag.verdict_text = text;
         return Ok(finish(diag, reasons));
     }
-    let accepted = climb_ladder(ev, cal.clone(), base_excess, opts, &mut diag, &mut reasons)?;
+    let (accepted, refused) =
+        climb_ladder(ev, cal.clone(), base_excess, opts, &mut diag, &mut reasons)?;
     for c in &diag.confounded {
         reasons.push(format!(
             "{} and {} are confounded: their fits change the residual alike (corr {:.2})",
             c.a, c.b, c.correlation
         ));
     }
-    give_verdict(ev, &cal.score, &accepted, &mut diag, &mut reasons);
+    give_verdict(
+        ev,
+        &cal.score,
+        &accepted,
+        refused.as_ref(),
+        &mut diag,
+        &mut reasons,
+    );
     Ok(finish(diag, reasons))
 }
 
@@ -1533,7 +1603,8 @@ fn baseline_verdict(
 
 /// The ladder (module documentation, steps 3–5): from the calibrated baseline `cur`, add
 /// the best refitted candidate while it is accepted, at most `max_effects`. Returns the
-/// accepted models' scores; fills the screening, refits and confounding of `diag`.
+/// accepted models' scores, and the first step's best refit when it is refused; fills the
+/// screening, refits and confounding of `diag`.
 fn climb_ladder(
     ev: &Evaluator,
     mut cur: Current,
@@ -1541,7 +1612,7 @@ fn climb_ladder(
     opts: &DiagnoseOptions,
     diag: &mut Diagnosis,
     reasons: &mut Vec<String>,
-) -> Result<Vec<ModelScore>> {
+) -> Result<(Vec<ModelScore>, Option<Refused>)> {
     let present: Vec<&str> = ev.runs[0]
         .scenario
         .effects
@@ -1549,6 +1620,7 @@ fn climb_ladder(
         .map(|e| e.name())
         .collect();
     let mut accepted: Vec<ModelScore> = Vec::new();
+    let mut refused = None;
     for step in 0..opts.max_effects {
         let in_model: Vec<&str> = cur.score.effects.iter().map(|e| e.name()).collect();
         let candidates: Vec<&Effect> = opts
@@ -1585,18 +1657,26 @@ fn climb_ladder(
                     break;
                 }
             }
-            Err(why) => {
+            Err(refusal) => {
                 reasons.push(format!(
                     "step {}: best refit {} not accepted: {}",
                     step + 1,
                     best.name,
-                    why.join("; ")
+                    refusal.why.join("; ")
                 ));
+                if step == 0 {
+                    refused = Some(Refused {
+                        name: best.name.clone(),
+                        score: best.current.score.clone(),
+                        only_immaterial: refusal.only_immaterial,
+                        material: refusal.material,
+                    });
+                }
                 break;
             }
         }
     }
-    Ok(accepted)
+    Ok((accepted, refused))
 }
 
 /// One step of the ladder: screen `candidates` against `cur`, refit the best `top`, note
@@ -1743,11 +1823,24 @@ fn acceptance(
     b: &ModelScore,
     n_candidates: usize,
     opts: &DiagnoseOptions,
-) -> std::result::Result<String, Vec<String>> {
+) -> std::result::Result<String, Refusal> {
     let significant = b.heldout_stat < -opts.heldout_threshold;
     let bic_ok = b.delta_bic < opts.delta_bic_threshold;
     let share = b.explained_share.min(b.explained_share_train);
-    let material = share >= opts.min_share;
+    let consistent = b
+        .consistency
+        .as_ref()
+        .is_some_and(|c| c.p_value < opts.consistency_alpha);
+    let material = share >= opts.min_share || (share >= opts.consistent_share && consistent);
+    let consistency_text = b.consistency.as_ref().map_or_else(
+        || "no held-out groups to count".to_string(),
+        |c| {
+            format!(
+                "it lowers the held-out residual of {} of {} groups (sign test p = {:.2})",
+                c.improved, c.groups, c.p_value
+            )
+        },
+    );
     let alpha = opts.family_alpha / n_candidates as f64;
     let present = b.effect_test.as_ref().is_some_and(|t| t.p_value < alpha);
     let test_text = b.effect_test.as_ref().map_or_else(
@@ -1760,15 +1853,28 @@ fn acceptance(
         },
     );
     if significant && bic_ok && material && present {
+        let material_text = if share >= opts.min_share {
+            format!(
+                "{:.0} % of the excess held out and {:.0} % in the fit ≥ {:.0} %",
+                100.0 * b.explained_share,
+                100.0 * b.explained_share_train,
+                100.0 * opts.min_share
+            )
+        } else {
+            format!(
+                "{:.0} % of the excess held out and {:.0} % in the fit ≥ {:.0} %, and {consistency_text} < {}",
+                100.0 * b.explained_share,
+                100.0 * b.explained_share_train,
+                100.0 * opts.consistent_share,
+                opts.consistency_alpha
+            )
+        };
         return Ok(format!(
-            "held-out statistic {:.0} < −{:.0}, ΔBIC {:.0} < {:.0}, {:.0} % of the excess held out and {:.0} % in the fit ≥ {:.0} %, {test_text} < {:.0e} ({} over {} candidates)",
+            "held-out statistic {:.0} < −{:.0}, ΔBIC {:.0} < {:.0}, {material_text}, {test_text} < {:.0e} ({} over {} candidates)",
             b.heldout_stat,
             opts.heldout_threshold,
             b.delta_bic,
             opts.delta_bic_threshold,
-            100.0 * b.explained_share,
-            100.0 * b.explained_share_train,
-            100.0 * opts.min_share,
             alpha,
             opts.family_alpha,
             n_candidates
@@ -1789,10 +1895,15 @@ fn acceptance(
     }
     if !material {
         why.push(format!(
-            "explains {:.0} % of the excess held out and {:.0} % in the fit to all runs, under {:.0} %",
+            "explains {:.0} % of the excess held out and {:.0} % in the fit to all runs, under {:.0} %, and {}",
             100.0 * b.explained_share,
             100.0 * b.explained_share_train,
-            100.0 * opts.min_share
+            100.0 * opts.min_share,
+            if share < opts.consistent_share {
+                format!("under {:.0} % with any consistency", 100.0 * opts.consistent_share)
+            } else {
+                format!("{consistency_text}, not below {}", opts.consistency_alpha)
+            }
         ));
     }
     if !present {
@@ -1801,7 +1912,31 @@ fn acceptance(
             alpha, opts.family_alpha, n_candidates
         ));
     }
-    Err(why)
+    Err(Refusal {
+        only_immaterial: significant && bic_ok && present,
+        material,
+        why,
+    })
+}
+
+/// Why the best refit of a ladder step was not accepted.
+#[derive(Debug)]
+struct Refusal {
+    /// Every acceptance rule it fails.
+    why: Vec<String>,
+    /// It passes every rule but materiality: a significant, present effect that explains
+    /// too little of the excess.
+    only_immaterial: bool,
+    /// It explains enough of the excess (whatever else it fails).
+    material: bool,
+}
+
+/// The first step's best refit when it was not accepted.
+struct Refused {
+    name: String,
+    score: ModelScore,
+    only_immaterial: bool,
+    material: bool,
 }
 
 /// The verdict after the ladder: "missing: …" for the accepted effects, else
@@ -1810,6 +1945,7 @@ fn give_verdict(
     ev: &Evaluator,
     cal: &ModelScore,
     accepted: &[ModelScore],
+    refused: Option<&Refused>,
     diag: &mut Diagnosis,
     reasons: &mut Vec<String>,
 ) {
@@ -1825,8 +1961,9 @@ fn give_verdict(
             .collect();
         diag.verdict = Verdict::Unexplained;
         diag.verdict_text = format!(
-            "{UNEXPLAINED}: the residual lives in {where_}; the calibrated model is at {:.2}× the noise and no candidate accounts for it",
-            cal.heldout_ratio
+            "{UNEXPLAINED}: the residual lives in {where_}; the calibrated model is at {:.2}× the noise and {}",
+            cal.heldout_ratio,
+            refused.map_or_else(|| "no candidate accounts for it".to_string(), best_refused)
         );
         reasons.push(format!(
             "tried (screened share of the excess): {}",
@@ -1861,6 +1998,49 @@ fn give_verdict(
         effect: diag.found_effects[0].clone(),
     };
     diag.verdict_text = text;
+}
+
+/// The close of an "unexplained" verdict about the first step's refused best refit: a
+/// significant effect that explains too little, one the calibration stands in for, or none.
+fn best_refused(r: &Refused) -> String {
+    let b = &r.score;
+    let params: Vec<String> = b
+        .parameters
+        .iter()
+        .filter(|p| !p.nuisance)
+        .map(fmt_param)
+        .collect();
+    if r.only_immaterial {
+        return format!(
+            "no candidate accounts for it: the best, {} ({}), is significant but explains {:.0} % of the excess held out and {:.0} % in the fit, part of what is missing or a stand-in for it",
+            r.name,
+            params.join(", "),
+            100.0 * b.explained_share,
+            100.0 * b.explained_share_train
+        );
+    }
+    let with: Vec<String> = b
+        .correlated_parameters
+        .iter()
+        .filter_map(|(a, c, corr)| {
+            let (an, cn) = (a.starts_with("nuisance."), c.starts_with("nuisance."));
+            (an != cn).then(|| {
+                let n = if an { a } else { c };
+                format!("{} (corr {corr:.2})", n.trim_start_matches("nuisance."))
+            })
+        })
+        .collect();
+    if with.is_empty() || !r.material {
+        "no candidate accounts for it".to_string()
+    } else {
+        format!(
+            "no candidate accounts for it alone: the best, {} ({}), explains {:.0} % of the excess but the data cannot tell it from the calibration's {}",
+            r.name,
+            params.join(", "),
+            100.0 * b.explained_share.min(b.explained_share_train),
+            with.join(", ")
+        )
+    }
 }
 
 impl Diagnosis {
@@ -2251,6 +2431,53 @@ mod tests {
         assert_eq!(part(0.0).percent_text(0), "0");
         assert_eq!(part(-1e-6).percent_text(1), "below the noise");
         assert_eq!(part(-0.01).percent_text(0), "below the noise");
+    }
+
+    /// A refit that holds out, is present and explains `share` of the excess (held out and
+    /// in the fit), improving `improved` of 10 held-out wind speeds.
+    fn refit(share: f64, improved: usize) -> super::ModelScore {
+        super::ModelScore {
+            label: "+ wake_shadowing".into(),
+            heldout_stat: -8000.0,
+            delta_bic: -9000.0,
+            explained_share: share,
+            explained_share_train: share,
+            effect_test: Some(super::EffectTest {
+                kind: "Wald".into(),
+                statistic: 300.0,
+                dof: 2,
+                p_value: 1e-30,
+            }),
+            consistency: Some(super::Consistency {
+                improved,
+                groups: 10,
+                p_value: analysis::sysid::robust::sign_test_p(improved, 10).unwrap(),
+            }),
+            ..Default::default()
+        }
+    }
+
+    /// Issue 21: a weak real effect on data with an unmodellable floor explains under half
+    /// of the excess but helps at every wind speed; a stand-in for the floor helps at some.
+    #[test]
+    fn a_smaller_share_is_material_only_when_it_holds_out_consistently() {
+        let opts = super::DiagnoseOptions::default();
+        let ok = super::acceptance(&refit(0.6, 6), 10, &opts);
+        assert!(ok.is_ok_and(|t| t.contains("60 % of the excess held out")));
+        let ok = super::acceptance(&refit(0.4, 10), 10, &opts).unwrap();
+        assert!(ok.contains("10 of 10 groups"), "{ok}");
+        let ok = super::acceptance(&refit(0.4, 9), 10, &opts);
+        assert!(ok.is_ok(), "9 of 10: p = 0.011");
+        let no = super::acceptance(&refit(0.4, 8), 10, &opts).unwrap_err();
+        assert!(no.only_immaterial && !no.material);
+        assert!(no.why[0].contains("8 of 10 groups"), "{:?}", no.why);
+        let no = super::acceptance(&refit(0.2, 10), 10, &opts).unwrap_err();
+        assert!(no.only_immaterial);
+        assert!(
+            no.why[0].contains("under 25 % with any consistency"),
+            "{:?}",
+            no.why
+        );
     }
 
     /// Issue 22: a stray `–` followed every dimensionless parameter in the text.
