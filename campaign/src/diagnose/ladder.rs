@@ -146,7 +146,8 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
             table {
                 tr {
                     th.l { "model" } th { "train" } th { "held out" } th { "ΔBIC" }
-                    th { "held-out stat" } th { "n_eff" } th { "white %" } th { "max |Δf| %" }
+                    th { "held-out stat" } th { "groups improved" } th { "n_eff" } th { "white %" }
+                    th { "max |Δf| %" }
                     th { "max |Δζ|" } th.l { "worst" } th.l { "parameters (95 %)" }
                 }
                 @for m in &d.ladder {
@@ -158,6 +159,11 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                         }
                         td { (fixed(m.delta_bic, 0)) }
                         td { (fixed(m.heldout_stat, 0)) }
+                        td {
+                            @if let Some(c) = &m.consistency {
+                                (c.improved) " of " (c.groups) " (p " (fixed(c.p_value, 3)) ")"
+                            }
+                        }
                         td { (fixed(m.n_eff, 0)) }
                         td { (fixed(100.0 * m.white_fraction, 0)) }
                         td { (fixed(m.max_freq_error_pct.unwrap_or(f64::NAN), 2)) }

@@ -2114,8 +2114,8 @@ impl Diagnosis {
         let _ = writeln!(o, "model ladder (residual / noise RMS):");
         let _ = writeln!(
             o,
-            "  {:<34} {:>8} {:>9} {:>9} {:>9} {:>7}  parameters",
-            "model", "train", "held-out", "ΔBIC", "ho-stat", "white"
+            "  {:<34} {:>8} {:>9} {:>9} {:>9} {:>7} {:>7}  parameters",
+            "model", "train", "held-out", "ΔBIC", "ho-stat", "groups", "white"
         );
         for m in &self.ladder {
             let params: Vec<String> = m
@@ -2124,14 +2124,19 @@ impl Diagnosis {
                 .filter(|p| !p.nuisance)
                 .map(|p| format!("{} = {:.4} ± {:.2e}", p.name, p.value, p.ci95))
                 .collect();
+            let groups = m
+                .consistency
+                .as_ref()
+                .map_or_else(String::new, |c| format!("{}/{}", c.improved, c.groups));
             let _ = writeln!(
                 o,
-                "  {:<34} {:>8.3} {:>9.3} {:>9.0} {:>9.0} {:>6.0}%  {}",
+                "  {:<34} {:>8.3} {:>9.3} {:>9.0} {:>9.0} {:>7} {:>6.0}%  {}",
                 m.label,
                 m.train_ratio,
                 m.heldout_ratio,
                 m.delta_bic,
                 m.heldout_stat,
+                groups,
                 100.0 * m.white_fraction,
                 params.join(", ")
             );
