@@ -26,8 +26,8 @@
 //!    n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) below
 //!    −[`DiagnoseOptions::heldout_threshold`] (n_eff the Bartlett effective sample size of
 //!    the held-out residual), ΔBIC < [`DiagnoseOptions::delta_bic_threshold`] on the fit to
-//!    all runs, it explains at least [`DiagnoseOptions::min_share`] (half) of the calibrated
-//!    baseline's excess over the noise both held out and in the fit to all runs (or at
+//!    all runs, it explains at least [`DiagnoseOptions::min_share`] (half) of the current
+//!    model's excess over the noise both held out and in the fit to all runs (or at
 //!    least [`DiagnoseOptions::consistent_share`] and it lowers the held-out residual of
 //!    enough held-out groups for a sign test, [`Consistency`]), and its
 //!    parameters differ from their absent values ([`EffectTest`]: a robust Wald test, or the
@@ -93,8 +93,9 @@ pub struct DiagnoseOptions {
     /// A candidate's held-out improvement n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) must be
     /// below −this (10: as strong as the ΔBIC rule, on data the fit did not see).
     pub heldout_threshold: f64,
-    /// A candidate must explain at least this share of the calibrated baseline's excess over
-    /// the noise, both of the fit to all runs and held out (0.5: a term that leaves most of
+    /// A candidate must explain at least this share of the current model's excess over the
+    /// noise (the calibrated baseline's at the first step, what the accepted effects left
+    /// after), both of the fit to all runs and held out (0.5: a term that leaves most of
     /// the excess is not "the missing effect"; at 0.1 an outside effect was "found" as
     /// aero_stiffness explaining 13 %; a term that only mends the calibration's
     /// extrapolation to a held-out wind speed explains little of the fit's own excess).
@@ -349,10 +350,10 @@ pub struct ModelScore {
     /// n_eff,ho · ln(RSS_ho / RSS_ho of the previous model) (0 for the baselines).
     #[serde(default)]
     pub heldout_stat: f64,
-    /// Share of the calibrated baseline's held-out excess this step explains.
+    /// Share of the previous model's held-out excess over the noise this step explains.
     #[serde(default)]
     pub explained_share: f64,
-    /// Share of the calibrated baseline's excess in the fit to all runs this step explains.
+    /// Share of the previous model's excess in the fit to all runs this step explains.
     #[serde(default)]
     pub explained_share_train: f64,
     /// The test that the added effect is present (`None` for the baselines, or when its
@@ -613,8 +614,7 @@ pub fn locate(ev: &Evaluator, res: &[Vec<f64>]) -> Location {
     }
 }
 
-/// The calibrated baseline's excess over the noise (RSS − N), of the fit to all runs and
-/// held out.
+/// A model's excess over the noise (RSS − N), of the fit to all runs and held out.
 #[derive(Debug, Clone, Copy)]
 struct Excess {
     train: f64,
@@ -638,8 +638,8 @@ struct Reference {
     rss_heldout: f64,
     /// Held-out RSS of each held-out group ([`Evaluator::groups`]).
     group_rss_heldout: Vec<f64>,
-    /// The calibrated baseline's excess over the noise (RSS − N).
-    base_excess: Excess,
+    /// The reference model's excess over the noise (RSS − N).
+    excess: Excess,
     /// Coordinates added over the reference.
     k_added: usize,
 }
@@ -710,8 +710,8 @@ fn score(
         Some(rf) if rf.k_added > 0 => (
             fit::delta_bic(train.rss, rf.rss_train, n_eff, rf.k_added)?,
             n_eff_heldout * (rss_heldout / rf.rss_heldout).ln(),
-            share(rf.rss_heldout, rss_heldout, rf.base_excess.heldout),
-            share(rf.rss_train, train.rss, rf.base_excess.train),
+            share(rf.rss_heldout, rss_heldout, rf.excess.heldout),
+            share(rf.rss_train, train.rss, rf.excess.train),
         ),
         _ => (0.0, 0.0, 0.0, 0.0),
     };
@@ -1156,7 +1156,6 @@ fn refit(
     cur: &Current,
     cand: &Effect,
     screened: Option<&Screening>,
-    base_excess: Excess,
     opts: &DiagnoseOptions,
 ) -> Result<Option<Refit>> {
     let all = ev.all_runs();
@@ -1165,7 +1164,7 @@ fn refit(
         rss_train: cur.fit.rss,
         rss_heldout: cur.rss_heldout(),
         group_rss_heldout: group_rss(ev, &cur.heldout),
-        base_excess,
+        excess: Excess::of(&cur.score, noise_rss(ev)),
         k_added,
     };
     if fit::is_integer(cand) {
@@ -1452,7 +1451,6 @@ pub fn diagnose_loaded(
     }
     let sims0 = ev.simulations();
     let (nominal, cal) = calibrate(ev, opts)?;
-    let base_excess = Excess::of(&cal.score, noise_rss(ev));
     let (nominal_at_ceiling, worst_run) = ev.nominal_at_ceiling();
     let mut reasons = baseline_reasons(ev, &nominal, &cal.score, nominal_at_ceiling, worst_run);
     let mut diag = Diagnosis {
@@ -1492,8 +1490,7 @@ pub fn diagnose_loaded(
         diag.verdict_text = text;
         return Ok(finish(diag, reasons));
     }
-    let (accepted, refused) =
-        climb_ladder(ev, cal.clone(), base_excess, opts, &mut diag, &mut reasons)?;
+    let (accepted, refused) = climb_ladder(ev, cal.clone(), opts, &mut diag, &mut reasons)?;
     for c in &diag.confounded {
         reasons.push(format!(
             "{} and {} are confounded: their fits change the residual alike (corr {:.2})",
@@ -1608,7 +1605,6 @@ fn baseline_verdict(
 fn climb_ladder(
     ev: &Evaluator,
     mut cur: Current,
-    base_excess: Excess,
     opts: &DiagnoseOptions,
     diag: &mut Diagnosis,
     reasons: &mut Vec<String>,
@@ -1631,16 +1627,7 @@ fn climb_ladder(
         if candidates.is_empty() {
             break;
         }
-        let fits = ladder_step(
-            ev,
-            &cur,
-            &candidates,
-            step,
-            base_excess,
-            opts,
-            diag,
-            reasons,
-        )?;
+        let fits = ladder_step(ev, &cur, &candidates, step, opts, diag, reasons)?;
         let Some(best) = fits.into_iter().next() else {
             break;
         };
@@ -1681,13 +1668,11 @@ fn climb_ladder(
 
 /// One step of the ladder: screen `candidates` against `cur`, refit the best `top`, note
 /// the confounded pairs, and return the refits ranked by ΔBIC (best first).
-#[allow(clippy::too_many_arguments)]
 fn ladder_step(
     ev: &Evaluator,
     cur: &Current,
     candidates: &[&Effect],
     step: usize,
-    base_excess: Excess,
     opts: &DiagnoseOptions,
     diag: &mut Diagnosis,
     reasons: &mut Vec<String>,
@@ -1730,7 +1715,7 @@ fn ladder_step(
     );
     let mut fits: Vec<Refit> = top
         .par_iter()
-        .map(|(c, s)| refit(ev, cur, c, Some(s), base_excess, opts))
+        .map(|(c, s)| refit(ev, cur, c, Some(s), opts))
         .collect::<Result<Vec<_>>>()?
         .into_iter()
         .flatten()
@@ -1975,10 +1960,16 @@ fn give_verdict(
         .found_effects
         .iter()
         .zip(accepted)
-        .map(|(n, m)| {
+        .enumerate()
+        .map(|(i, (n, m))| {
             format!(
-                "{n} (explains {:.0} % of the excess)",
-                100.0 * m.explained_share
+                "{n} (explains {:.0} % of {})",
+                100.0 * m.explained_share,
+                if i == 0 {
+                    "the excess"
+                } else {
+                    "what remained"
+                }
             )
         })
         .collect();
@@ -2288,12 +2279,11 @@ pub fn fit_campaign(
         );
     }
     let (nominal, cal) = calibrate(&ev, opts)?;
-    let base_excess = Excess::of(&cal.score, noise_rss(&ev));
     let mut ladder = vec![nominal, cal.score.clone()];
     let mut cur = cal;
     for e in &effects {
         stage(&ev, &format!("fitting {}", e.name()));
-        let r = refit(&ev, &cur, e, None, base_excess, opts)?.ok_or_else(|| {
+        let r = refit(&ev, &cur, e, None, opts)?.ok_or_else(|| {
             anyhow!(
                 "`{}`: the profile over 0..={} ticks is lowest at 0 ticks: the data want no delay",
                 e.name(),
