@@ -64,11 +64,10 @@ pub enum ResidualError {
         model: usize,
     },
     /// The analysis crate refused the series (too short, non-finite, …).
-    #[error("{channel}: {source}")]
+    #[error("{channel}: {error}")]
     Analysis {
         channel: String,
-        #[source]
-        source: analysis::AnalysisError,
+        error: analysis::AnalysisError,
     },
 }
 
@@ -105,10 +104,10 @@ pub fn at_noise_ceiling(ratio: f64) -> bool {
 
 /// The noise RMS of a residual: min(white level above [`NOISE_BAND_MIN_HZ`], RMS).
 pub fn residual_noise_rms(channel: &str, resid: &[f64], dt_s: f64) -> Result<f64, ResidualError> {
-    let band = sysid::estimate_noise_rms(resid, dt_s, NOISE_BAND_MIN_HZ).map_err(|source| {
+    let band = sysid::estimate_noise_rms(resid, dt_s, NOISE_BAND_MIN_HZ).map_err(|error| {
         ResidualError::Analysis {
             channel: channel.to_string(),
-            source,
+            error,
         }
     })?;
     Ok(band.min(rms(resid)))
@@ -129,9 +128,9 @@ pub fn channel_residual(
             model: yhat.len(),
         });
     }
-    let an = |source| ResidualError::Analysis {
+    let an = |error| ResidualError::Analysis {
         channel: channel.to_string(),
-        source,
+        error,
     };
     let n = y.len();
     let resid: Vec<f64> = y.iter().zip(yhat).map(|(a, b)| a - b).collect();
@@ -226,9 +225,9 @@ pub fn residual_peak(
     noise_rms: f64,
     modes: &[(String, f64)],
 ) -> Result<Option<ResidualPeak>, ResidualError> {
-    let an = |source| ResidualError::Analysis {
+    let an = |error| ResidualError::Analysis {
         channel: channel.to_string(),
-        source,
+        error,
     };
     let psd =
         sysid::welch(resid, dt_s, sysid::spectrum::default_nperseg(resid.len())).map_err(an)?;

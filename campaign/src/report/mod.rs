@@ -39,12 +39,13 @@ pub enum ReportError {
         /// Why.
         reason: String,
     },
-    /// Writing the file failed.
-    #[error("writing {path}: {source}")]
+    /// Writing the file failed (the I/O error is the source).
+    #[error("writing {path}")]
     Io {
         /// The file.
         path: String,
         /// The error.
+        #[source]
         source: std::io::Error,
     },
     /// Writing the Rerun overlay failed.
