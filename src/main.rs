@@ -353,6 +353,10 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
+            // Work stopped by Ctrl-C exits 130, as a run does.
+            if campaign::interrupted_in(e.as_ref()).is_some() {
+                return ExitCode::from(130);
+            }
             ExitCode::from(run::error_exit_code(e.as_ref()))
         }
     }
@@ -439,7 +443,12 @@ fn real_main() -> Result<ExitCode> {
             out,
             mode_correction_passes,
             json,
-        } => campaign::identify::cli(&campaign, &out, mode_correction_passes, json),
+        } => Ok(campaign::identify::cli(
+            &campaign,
+            &out,
+            mode_correction_passes,
+            json,
+        )?),
         Command::Bench {
             scenario,
             duration_s,
@@ -520,11 +529,11 @@ fn real_main() -> Result<ExitCode> {
                 } else {
                     ExitCode::SUCCESS
                 }),
-                Err(e) if e.downcast_ref::<campaign::sweep::Interrupted>().is_some() => {
+                Err(e) if e.interrupted().is_some() => {
                     eprintln!("flutterlab sweep: {e}");
                     Ok(ExitCode::from(130))
                 }
-                Err(e) => Err(e),
+                Err(e) => Err(e.into()),
             }
         }
         Command::SweepMerge {

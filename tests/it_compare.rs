@@ -239,14 +239,13 @@ fn damaged_data_give_a_located_error() {
     }
     std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
     let e = compare::compare(&out.manifest, &CompareOptions::default()).unwrap_err();
-    let msg = format!("{e:#}");
+    let msg = rig::error::chain_text(&e);
     let name = csv.file_name().unwrap().to_string_lossy().to_string();
     assert!(msg.contains(&name) && msg.contains("50"), "{msg}");
     // A missing data file: named too.
     std::fs::remove_file(&csv).unwrap();
-    let msg = format!(
-        "{:#}",
-        compare::compare(&out.manifest, &CompareOptions::default()).unwrap_err()
+    let msg = rig::error::chain_text(
+        &compare::compare(&out.manifest, &CompareOptions::default()).unwrap_err(),
     );
     assert!(msg.contains(&name), "{msg}");
 }

@@ -540,7 +540,7 @@ fn the_fast_replay_is_the_faithful_replay() {
 }
 
 /// The interrupt flag (Ctrl-C in the Python module) stops compare, diagnose and fit before
-/// their next replay, with `campaign::INTERRUPTED`.
+/// their next replay, with a `campaign::Interrupted` at the end of the error's chain.
 #[test]
 fn a_set_interrupt_flag_stops_compare_diagnose_and_fit() {
     use std::sync::Arc;
@@ -552,16 +552,22 @@ fn a_set_interrupt_flag_stops_compare_diagnose_and_fit() {
         interrupt: flag.clone(),
         ..Default::default()
     };
-    let said = |e: anyhow::Error| format!("{e:#}");
-    let e = said(diagnose::diagnose(&manifest, &opts).unwrap_err());
-    assert!(e.ends_with(campaign::INTERRUPTED), "{e}");
-    let e =
-        said(diagnose::fit_campaign(&manifest, &["flap_inertia".into()], None, &opts).unwrap_err());
-    assert!(e.ends_with(campaign::INTERRUPTED), "{e}");
+    let interrupted = |e: campaign::Error| {
+        let said = rig::error::chain_text(&e);
+        assert_eq!(
+            e.interrupted(),
+            Some(&campaign::Interrupted { kept: None }),
+            "{said}"
+        );
+        assert!(said.ends_with("interrupted"), "{said}");
+    };
+    interrupted(diagnose::diagnose(&manifest, &opts).unwrap_err());
+    interrupted(
+        diagnose::fit_campaign(&manifest, &["flap_inertia".into()], None, &opts).unwrap_err(),
+    );
     let copts = campaign::compare::CompareOptions {
         interrupt: flag,
         ..Default::default()
     };
-    let e = said(campaign::compare::compare(&manifest, &copts).unwrap_err());
-    assert!(e.ends_with(campaign::INTERRUPTED), "{e}");
+    interrupted(campaign::compare::compare(&manifest, &copts).unwrap_err());
 }

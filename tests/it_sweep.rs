@@ -270,10 +270,11 @@ fn an_interrupted_sweep_keeps_its_rows_and_resumes() {
         ..opts(2, None)
     };
     let e = run_sweep(&sweep, &o).unwrap_err();
-    let i = e
-        .downcast_ref::<campaign::sweep::Interrupted>()
-        .expect("an interrupt");
-    assert_eq!((i.kept, i.total), (3, 8), "{e}");
+    let kept = e
+        .interrupted()
+        .and_then(|i| i.kept.as_ref())
+        .expect("an interrupted sweep");
+    assert_eq!((kept.rows, kept.total), (3, 8), "{e}");
     assert!(
         e.to_string()
             .contains("run the same command again to resume")

@@ -386,7 +386,6 @@ pub struct Finding {
 use std::path::Path;
 
 use analysis::sysid::{self, median, rms};
-use anyhow::{Context, Result, anyhow};
 use measurements::campaign::ControlCase;
 use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
 use plant::inputs::{FlapInputs, FlapMotion, FlapPair, SectionWinds};
@@ -395,6 +394,7 @@ use rayon::prelude::*;
 use scenarios::schema::Scenario;
 
 use crate::channels::channels_of;
+use crate::{Context, Result, bail};
 use rig::flutter_analysis::{self, FlutterMethod};
 
 pub use crate::residual::{NOISE_BAND_MIN_HZ, PEAK_BAND_HZ, PEAK_OVER_FLOOR};
@@ -429,7 +429,7 @@ pub struct CompareOptions {
     /// Also run the eigen analysis per control case (modal comparison and predicted
     /// flutter speed).
     pub eigen: bool,
-    /// Stop (with [`crate::INTERRUPTED`]) before the next replay once this is set.
+    /// Stop (with [`crate::Interrupted`]) before the next replay once this is set.
     pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
@@ -502,7 +502,7 @@ pub fn run_case_label(c: &ControlCase, s: &Scenario) -> String {
 /// Errors: an unreadable manifest, scenario or data file (the message names the file and
 /// line), a run whose model fails to simulate.
 pub fn compare(manifest: &Path, opts: &CompareOptions) -> Result<CompareReport> {
-    let loaded = LoadedCampaign::load(manifest).map_err(|e| anyhow!("{e}"))?;
+    let loaded = LoadedCampaign::load(manifest)?;
     let runs = loaded.runs().to_vec();
     let bar = crate::progress_bar(runs.len(), "compare", opts.progress);
     let replayed: Vec<(RunComparison, Scenario)> = runs
@@ -605,7 +605,7 @@ struct Aligned {
 fn align(data: Processed, model: Processed) -> Result<Aligned> {
     let dt = data.dt_s;
     if (dt - model.dt_s).abs() > 1e-6 * dt {
-        anyhow::bail!(
+        bail!(
             "the data are sampled every {:.6} s, the model records every {:.6} s: set the scenario's run.engine.record_period_s to the data's period",
             dt,
             model.dt_s
@@ -613,7 +613,7 @@ fn align(data: Processed, model: Processed) -> Result<Aligned> {
     }
     let off = ((data.t_s[0] - model.t_s[0]) / dt).round();
     if off < 0.0 {
-        anyhow::bail!(
+        bail!(
             "the data start at {} s, before the model's first sample",
             data.t_s[0]
         );
@@ -621,7 +621,7 @@ fn align(data: Processed, model: Processed) -> Result<Aligned> {
     let offset = off as usize;
     let n = data.t_s.len().min(model.t_s.len().saturating_sub(offset));
     if n < 64 {
-        anyhow::bail!("only {n} samples overlap between data and model (need 64)");
+        bail!("only {n} samples overlap between data and model (need 64)");
     }
     Ok(Aligned {
         data,
@@ -637,17 +637,15 @@ fn compare_run(
     opts: &CompareOptions,
 ) -> Result<(RunComparison, Scenario)> {
     crate::check_interrupt(&opts.interrupt)?;
-    let data = loaded.read(run, &opts.read).map_err(|e| anyhow!("{e}"))?;
+    let data = loaded.read(run, &opts.read)?;
     // Released runs start where their own lasers read (the manifest's `start`, default
     // `FromLasers`): a pull-up set by hand is millimetres off its nominal height.
-    let (s, _) = loaded
-        .scenario_for_data(run, &data)
-        .map_err(|e| anyhow!("{e}"))?;
+    let (s, _) = loaded.scenario_for_data(run, &data)?;
     let sim = rig::simulate::simulate(&s)?;
-    let model_m = Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
+    let model_m = Measurement::from_frames(&sim.frames, sim.step_ns)?;
     let lasers = &s.sensors.lasers;
-    let pd = process(&data, lasers, &opts.process).map_err(|e| anyhow!("{e}"))?;
-    let pm = process(&model_m, lasers, &opts.process).map_err(|e| anyhow!("{e}"))?;
+    let pd = process(&data, lasers, &opts.process)?;
+    let pm = process(&model_m, lasers, &opts.process)?;
     let a = align(pd, pm)?;
     let (n, off, dt) = (a.n, a.offset, a.data.dt_s);
     let yd = channels_of(&a.data);
@@ -738,7 +736,7 @@ fn channel_comparison(
     let (residual_rms, noise_rms, signal_std) = (cr.residual_rms, cr.noise_rms, cr.signal_std);
     let (fit_pct, ceiling_pct, has_signal) = (cr.fit_pct, cr.ceiling_pct, cr.has_signal);
     let lb = sysid::residual::ljung_box(&resid, sysid::residual::default_lags(n), 0)
-        .map_err(|e| anyhow!("{name}: Ljung–Box: {e}"))?;
+        .with_context(|| format!("{name}: Ljung–Box"))?;
     let ljung_box = LjungBoxResult {
         lags: lb.lags,
         q: lb.q,
@@ -751,7 +749,7 @@ fn channel_comparison(
             let mut best: Option<XcorrResult> = None;
             for (iname, u) in inputs {
                 let c = sysid::residual::cross_correlation(&resid, u, max_lag)
-                    .map_err(|e| anyhow!("{name} × {iname}: {e}"))?;
+                    .with_context(|| format!("{name} × {iname}"))?;
                 let (i, v) = c
                     .values
                     .iter()
@@ -775,7 +773,7 @@ fn channel_comparison(
     };
     let spectrum = residual_spectrum(&resid, dt, noise_rms)?;
     let w = ((SLIDING_WINDOW_S / dt).round() as usize).clamp(1, n);
-    let sl = sysid::residual::sliding_rms(&resid, w).map_err(|e| anyhow!("{name}: {e}"))?;
+    let sl = sysid::residual::sliding_rms(&resid, w).context(name)?;
     let hop = (w / 4).max(1);
     let sliding_error = SlidingError {
         window_s: w as f64 * dt,
@@ -834,7 +832,7 @@ fn channel_comparison(
 
 fn residual_spectrum(resid: &[f64], dt: f64, noise_rms: f64) -> Result<ResidualSpectrum> {
     let psd = sysid::welch(resid, dt, sysid::spectrum::default_nperseg(resid.len()))
-        .map_err(|e| anyhow!("residual spectrum: {e}"))?;
+        .context("residual spectrum")?;
     // White noise of RMS σ spread over 0..f_s/2: σ² / (f_s / 2) = 2 σ² dt.
     let noise_floor = 2.0 * noise_rms * noise_rms * dt;
     let peak = crate::residual::residual_peak("residual", resid, dt, noise_rms, &[])?;

@@ -4,6 +4,11 @@
 //! ([`diagnose`]) and parameter sweeps ([`sweep`]), drawn by one plotting stack ([`plot`]);
 //! [`residual`] is the one definition of a channel's residual, noise and noise ceiling they
 //! share.
+//!
+//! Errors: the workflows return [`Error`]; its message is the outermost step, each cause is
+//! a source, so the whole chain (`outer: cause: …`, what the CLI prints) is
+//! [`rig::error::chain_text`]. Work stopped by its interrupt flag ends with [`Interrupted`]
+//! ([`interrupted_in`] finds it in any chain).
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -18,14 +23,16 @@ pub mod residual;
 pub mod sweep;
 pub mod synth;
 
-/// The error text of work stopped by its interrupt flag (Ctrl-C in a notebook).
-pub const INTERRUPTED: &str = "interrupted";
+mod error;
 
-/// An error when `flag` is set: long work (compare's replays, every replay of diagnose and
-/// fit) looks at its flag before each simulation and stops there.
-pub fn check_interrupt(flag: &Option<Arc<AtomicBool>>) -> anyhow::Result<()> {
+pub use error::{Context, Error, Interrupted, Result, interrupted_in};
+pub(crate) use error::{bail, invalid, io_error};
+
+/// An [`Interrupted`] error when `flag` is set: long work (compare's replays, every replay
+/// of diagnose and fit) looks at its flag before each simulation and stops there.
+pub fn check_interrupt(flag: &Option<Arc<AtomicBool>>) -> Result<()> {
     if flag.as_ref().is_some_and(|f| f.load(Ordering::Relaxed)) {
-        anyhow::bail!(INTERRUPTED);
+        return Err(Interrupted { kept: None }.into());
     }
     Ok(())
 }

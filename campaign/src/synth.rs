@@ -35,7 +35,6 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, anyhow, bail};
 use measurements::campaign::{Campaign, CampaignRun, ControlCase};
 use measurements::{Measurement, ProcessOptions, process};
 use plant::effects::Effect;
@@ -50,6 +49,7 @@ use scenarios::{FieldIssue, Issues, Override, Validate};
 use serde::{Deserialize, Serialize};
 
 use crate::channels::channels_of;
+use crate::{Context, Result, bail, io_error};
 
 /// The override that turns the scenario's own laser quantization off in the truth and in
 /// the replay (synth injects noise and quantization itself).
@@ -404,7 +404,7 @@ pub fn run_seed(seed: u64, index: usize) -> u64 {
 
 /// Reads and validates a spec file (errors name the file, line, column and field).
 pub fn load_spec(path: &Path) -> Result<SynthSpec> {
-    scenarios::load_validated(path, &[]).map_err(|e| anyhow!("{e}"))
+    Ok(scenarios::load_validated(path, &[])?)
 }
 
 /// One planned run.
@@ -503,7 +503,9 @@ fn plan(spec: &SynthSpec, scenario_rel: &Path, lasers: &plant::LaserArray) -> Re
                     let seed = run_seed(spec.seed, index);
                     let mut rng = ChaCha8Rng::seed_from_u64(seed);
                     let jitter = if g.release_jitter_mm > 0.0 {
-                        Normal::new(0.0, g.release_jitter_mm)?.sample(&mut rng)
+                        Normal::new(0.0, g.release_jitter_mm)
+                            .map_err(|e| crate::invalid!("{e}"))?
+                            .sample(&mut rng)
                     } else {
                         0.0
                     };
@@ -541,9 +543,8 @@ fn plan(spec: &SynthSpec, scenario_rel: &Path, lasers: &plant::LaserArray) -> Re
 
 /// A path from `from_dir` to `target` (both made absolute), for the manifest.
 fn relative_path(target: &Path, from_dir: &Path) -> Result<PathBuf> {
-    let abs = |p: &Path| -> Result<PathBuf> {
-        std::path::absolute(p).with_context(|| format!("resolving {}", p.display()))
-    };
+    let abs =
+        |p: &Path| -> Result<PathBuf> { std::path::absolute(p).map_err(io_error("resolving", p)) };
     let (t, f) = (abs(target)?, abs(from_dir)?);
     let tc: Vec<_> = t.components().collect();
     let fc: Vec<_> = f.components().collect();
@@ -646,17 +647,15 @@ fn truth_scenario(
     truth_set: &[String],
 ) -> Result<Scenario> {
     let path = loaded.scenario_path(run);
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(io_error("reading", &path))?;
     let mut all = loaded.overrides(run);
     all.extend(truth_set.iter().cloned());
     let ov = all
         .iter()
         .map(|s| Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| anyhow!("{e}"))?;
+        .collect::<Result<Vec<_>, _>>()?;
     scenarios::from_str_validated(&text, &path.display().to_string(), &ov)
-        .map_err(|e| anyhow!("run {}: {e}", run.id))
+        .with_context(|| format!("run {}", run.id))
 }
 
 /// Simulates the campaign of `spec` (read from `spec_path`) and writes it.
@@ -672,11 +671,10 @@ pub fn synth(spec: &SynthSpec, spec_path: &Path, opts: &SynthOptions) -> Result<
         .out_dir
         .clone()
         .unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
-    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    std::fs::create_dir_all(&out_dir).map_err(io_error("creating", &out_dir))?;
     let spec_dir = spec_path.parent().unwrap_or(Path::new("."));
     let model_path = spec_dir.join(&spec.scenario);
-    let model: Scenario =
-        scenarios::load_validated(&model_path, &[]).map_err(|e| anyhow!("{e}"))?;
+    let model: Scenario = scenarios::load_validated(&model_path, &[])?;
     let scenario_rel = relative_path(&model_path, &out_dir)?;
     let planned = plan(spec, &scenario_rel, &model.sensors.lasers)?;
     let rig = draw_rig(&spec.imperfections, spec.seed, &model)?;
@@ -702,8 +700,8 @@ pub fn synth(spec: &SynthSpec, spec_path: &Path, opts: &SynthOptions) -> Result<
         runs: planned.iter().map(|p| p.run.clone()).collect(),
     };
     let manifest = out_dir.join("campaign.ron");
-    measurements::campaign::write(&manifest, &campaign).map_err(|e| anyhow!("{e}"))?;
-    let loaded = measurements::LoadedCampaign::load(&manifest).map_err(|e| anyhow!("{e}"))?;
+    measurements::campaign::write(&manifest, &campaign)?;
+    let loaded = measurements::LoadedCampaign::load(&manifest)?;
 
     let bar = crate::progress_bar(planned.len(), "synth", opts.progress);
     let runs: Vec<RunTruth> = planned
@@ -725,8 +723,7 @@ pub fn synth(spec: &SynthSpec, spec_path: &Path, opts: &SynthOptions) -> Result<
     };
     let truth_path = out_dir.join("truth.ron");
     let text = ron::ser::to_string_pretty(&truth, ron::ser::PrettyConfig::new())?;
-    std::fs::write(&truth_path, text + "\n")
-        .with_context(|| format!("writing {}", truth_path.display()))?;
+    std::fs::write(&truth_path, text + "\n").map_err(io_error("writing", &truth_path))?;
     Ok(SynthOutput {
         manifest,
         truth_path,
@@ -947,8 +944,7 @@ fn synth_run(
         imperfect(&mut s, &spec.imperfections, p, rig)?;
     }
     let sim = rig::simulate::simulate(&s)?;
-    let mut clean =
-        Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
+    let mut clean = Measurement::from_frames(&sim.frames, sim.step_ns)?;
     if let Some(imp) = &p.imp {
         bias_and_drift(&mut clean, &spec.imperfections, imp);
     }
@@ -957,8 +953,8 @@ fn synth_run(
     let mut noisy = add_noise(&clean, &spec.noise, &mut rng);
     let popts = ProcessOptions::default();
     let lasers = &s.sensors.lasers;
-    let pc = process(&clean, lasers, &popts).map_err(|e| anyhow!("{e}"))?;
-    let pn = process(&noisy, lasers, &popts).map_err(|e| anyhow!("{e}"))?;
+    let pc = process(&clean, lasers, &popts)?;
+    let pn = process(&noisy, lasers, &popts)?;
     let noise_rms = channels_of(&pn)
         .iter()
         .zip(channels_of(&pc))
@@ -966,7 +962,7 @@ fn synth_run(
         .collect();
     let (dropped_fields, lost_rows) = damage(&mut noisy, &spec.noise, &mut rng);
     let path = loaded.data_path(&p.run);
-    measurements::write_rig_csv(&path, &noisy).map_err(|e| anyhow!("{e}"))?;
+    measurements::write_rig_csv(&path, &noisy)?;
     Ok(RunTruth {
         id: p.run.id.clone(),
         seed: p.seed,

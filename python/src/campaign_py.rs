@@ -11,17 +11,32 @@ use crate::{ScenarioError, convert, err, interrupt};
 
 /// `work` without the GIL, stopped by Ctrl-C through `flag` (the `interrupt` option of
 /// compare, diagnose and fit): a KeyboardInterrupt raised meanwhile is raised again, in
-/// place of the work's own "interrupted" error.
+/// place of the work's own [`campaign::Interrupted`] error.
 fn interruptible<T: Send>(
     py: Python<'_>,
     flag: &Arc<AtomicBool>,
-    work: impl FnOnce() -> anyhow::Result<T> + Send,
+    work: impl FnOnce() -> campaign::Result<T> + Send,
 ) -> PyResult<T> {
     let (result, signal) = interrupt::run(py, flag, work)?;
     if let Some(e) = signal {
         return Err(e);
     }
-    result.map_err(|e| err(format!("{e:#}")))
+    result.map_err(campaign_error)
+}
+
+/// A campaign workflow's error in Python: a KeyboardInterrupt for an interrupted one, else
+/// the module's error with the whole chain (`outer: cause: …`, as the CLI prints it).
+pub(crate) fn campaign_error(e: campaign::Error) -> PyErr {
+    if e.interrupted().is_some() {
+        pyo3::exceptions::PyKeyboardInterrupt::new_err(e.to_string())
+    } else {
+        err(rig::error::chain_text(&e))
+    }
+}
+
+/// An unknown effect name: a `ValueError` with the known ones.
+fn effect_error(e: campaign::Error) -> PyErr {
+    pyo3::exceptions::PyValueError::new_err(rig::error::chain_text(&e))
 }
 
 fn load(path: &PathBuf) -> PyResult<measurements::LoadedCampaign> {
@@ -97,8 +112,8 @@ pub fn diagnose<'py>(
         opts.candidates = candidates
             .iter()
             .map(|n| campaign::diagnose::library_effect(n))
-            .collect::<anyhow::Result<_>>()
-            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:#}")))?;
+            .collect::<campaign::Result<_>>()
+            .map_err(effect_error)?;
     }
     let d = interruptible(py, &flag, || campaign::diagnose::diagnose(&path, &opts))?;
     convert::to_py(py, &d)
@@ -115,8 +130,7 @@ pub fn fit<'py>(
 ) -> PyResult<Bound<'py, PyAny>> {
     load(&path)?;
     for n in &effects {
-        campaign::diagnose::library_effect(n)
-            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("{e:#}")))?;
+        campaign::diagnose::library_effect(n).map_err(effect_error)?;
     }
     let flag = Arc::new(AtomicBool::new(false));
     let opts = campaign::diagnose::DiagnoseOptions {

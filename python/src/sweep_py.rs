@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::scenario::NativeScenario;
-use crate::{ScenarioError, err, interrupt};
+use crate::{ScenarioError, interrupt};
 
 fn parse_metric(name: &str) -> PyResult<Metric> {
     Metric::ALL
@@ -121,7 +121,7 @@ pub fn sweep<'py>(
     if let Some(sig) = signal {
         return Err(sig);
     }
-    let table = table.map_err(|e| err(format!("{e:#}")))?;
+    let table = table.map_err(crate::campaign_py::campaign_error)?;
     let d = PyDict::new(py);
     d.set_item("header", table.header)?;
     d.set_item("rows", table.rows)?;

@@ -32,7 +32,6 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use analysis::sysid::robust::{polynomial_basis, project_out};
-use anyhow::{Context, Result, anyhow, bail};
 use indicatif::ProgressBar;
 use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
 use plant::effects::Effect;
@@ -44,6 +43,7 @@ use super::nuisance::{self, Prior};
 use crate::channels::{CHANNELS, FIRST_FLAP_CHANNEL, channels_of};
 use crate::compare::{Thresholds, case_label};
 use crate::residual::{ChannelResidual, channel_residual};
+use crate::{Context, Result, bail};
 
 /// How residuals are formed.
 #[derive(Debug, Clone, PartialEq)]
@@ -151,7 +151,7 @@ pub struct Evaluator {
     simulations: Arc<AtomicUsize>,
     /// A progress bar ticked by every simulation.
     pub progress: Option<ProgressBar>,
-    /// Replays stop with [`crate::INTERRUPTED`] once this is set.
+    /// Replays stop with [`crate::Interrupted`] once this is set.
     pub interrupt: Option<Arc<std::sync::atomic::AtomicBool>>,
     /// N / n_eff of the nominal baseline's residual, set once by the calibration
     /// ([`Self::fit_priors`]).
@@ -209,8 +209,8 @@ fn replay(s: &Scenario, fast: bool, opts: &ProcessOptions) -> Result<Processed> 
     } else {
         rig::simulate::simulate(s)?
     };
-    let m = Measurement::from_frames(&sim.frames, sim.step_ns).map_err(|e| anyhow!("{e}"))?;
-    process(&m, &s.sensors.lasers, opts).map_err(|e| anyhow!("{e}"))
+    let m = Measurement::from_frames(&sim.frames, sim.step_ns)?;
+    Ok(process(&m, &s.sensors.lasers, opts)?)
 }
 
 /// Index of the model sample at data sample 0 (the model starts at step 0), for data
@@ -253,7 +253,7 @@ impl Evaluator {
         process_opts: &ProcessOptions,
         options: &EvalOptions,
     ) -> Result<Self> {
-        let campaign = LoadedCampaign::load(manifest).map_err(|e| anyhow!("{e}"))?;
+        let campaign = LoadedCampaign::load(manifest)?;
         let runs = campaign.runs().to_vec();
         let keys: Vec<(f64, String)> = runs
             .iter()
@@ -265,13 +265,11 @@ impl Evaluator {
             .par_iter()
             .enumerate()
             .map(|(i, r)| -> Result<RunData> {
-                let m = campaign.read(r, read).map_err(|e| anyhow!("{e}"))?;
+                let m = campaign.read(r, read)?;
                 // Released runs start where their own lasers read (the manifest's `start`,
                 // default `FromLasers`), as in `compare`.
-                let (s, _) = campaign
-                    .scenario_for_data(r, &m)
-                    .map_err(|e| anyhow!("{e}"))?;
-                let p = process(&m, &s.sensors.lasers, process_opts).map_err(|e| anyhow!("{e}"))?;
+                let (s, _) = campaign.scenario_for_data(r, &m)?;
+                let p = process(&m, &s.sensors.lasers, process_opts)?;
                 let n = p.t_s.len();
                 let ys = channels_of(&p);
                 // The nominal replay with the scenario's own engine, as `compare` replays it:
@@ -300,7 +298,7 @@ impl Evaluator {
                         p.dt_s,
                         th.min_signal_to_noise,
                     )
-                    .map_err(|e| anyhow!("run `{}`: {e}", r.id))?;
+                    .with_context(|| format!("run `{}`", r.id))?;
                     nominal.push(cr);
                     if cr.has_signal && cr.noise_rms > 0.0 {
                         let timing = if options.tick_timing_in_noise && k >= FIRST_FLAP_CHANNEL {
@@ -346,7 +344,7 @@ impl Evaluator {
             lens.dedup();
             for n in lens {
                 let b = polynomial_basis(n, d)
-                    .map_err(|e| anyhow!("{}: a run of {n} samples: {e}", manifest.display()))?;
+                    .with_context(|| format!("{}: a run of {n} samples", manifest.display()))?;
                 drift.push((n, b));
             }
         }

@@ -23,11 +23,12 @@
 //! narrower than the classical interval inflated by N/n_eff.
 
 use analysis::sysid::{self, FdStep, LeastSquares, LmOptions, damped_step, free_set};
-use anyhow::{Result, anyhow};
 use nalgebra::{DMatrix, DVector};
 use plant::effects::{Effect, N_SECTIONS, ParamSpec};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+
+use crate::{Context, Result, invalid};
 
 use super::evaluate::{Evaluator, Model, rss};
 use super::nuisance::Prior;
@@ -227,8 +228,7 @@ impl Layout {
                         .map(|s| (1.0 + a + b * SPAN_X[s] + c * SPAN_Q[s]).clamp(0.5, 1.5))
                         .collect();
                 }
-                e.with_parameters(&native[i])
-                    .map_err(|err| anyhow!("{}: {err}", e.name()))
+                e.with_parameters(&native[i]).with_context(|| e.name())
             })
             .collect::<Result<_>>()?;
         Ok(Model { effects, theta })
@@ -361,7 +361,7 @@ impl<'a> CampaignFit<'a> {
 }
 
 impl sysid::LeastSquares for CampaignFit<'_> {
-    type Error = anyhow::Error;
+    type Error = crate::Error;
 
     fn bounds(&self) -> &[(f64, f64)] {
         &self.bounds
@@ -373,7 +373,7 @@ impl sysid::LeastSquares for CampaignFit<'_> {
 
     fn jacobian(&mut self, p: &[f64], r: &[f64], fd: FdStep) -> Result<Vec<Vec<f64>>> {
         let FdStep::OfRange(fraction) = fd else {
-            return Err(anyhow!(
+            return Err(invalid!(
                 "a campaign fit differences by a fraction of each bound range"
             ));
         };
@@ -479,7 +479,7 @@ pub fn multi_start(
         .collect::<Result<_>>()?;
     fits.into_iter()
         .min_by(|a, b| a.cost.total_cmp(&b.cost))
-        .ok_or_else(|| anyhow!("no start point"))
+        .context("no start point")
 }
 
 /// Row offsets of each run's block in a flattened residual of `runs`.
@@ -576,7 +576,7 @@ pub fn effective_samples(ev: &Evaluator, runs: &[usize], residual: &[Vec<f64>]) 
         for c in r.chunks(n) {
             let lag = (n / 4).clamp(1, 200);
             total += sysid::residual::effective_sample_size_bartlett(c, lag)
-                .map_err(|e| anyhow!("run `{}`: {e}", ev.runs[i].id))?;
+                .with_context(|| format!("run `{}`", ev.runs[i].id))?;
         }
     }
     Ok(total)
@@ -735,7 +735,7 @@ pub fn parameter_stats(
         None
     };
     let t = if g >= 2 {
-        sysid::robust::t_quantile(0.95, (g - 1) as f64).map_err(|e| anyhow!("{e}"))?
+        sysid::robust::t_quantile(0.95, (g - 1) as f64)?
     } else {
         1.96
     };
@@ -867,8 +867,8 @@ pub fn score_drop(
 /// BIC difference of a fit with `k` more parameters than the reference:
 /// n_eff ln(RSS₁/RSS₀) + k ln n_eff (`analysis::sysid::bic` with the same n_eff).
 pub fn delta_bic(rss1: f64, rss0: f64, n_eff: f64, k: usize) -> Result<f64> {
-    let b1 = sysid::bic(rss1, n_eff, k).map_err(|e| anyhow!("{e}"))?;
-    let b0 = sysid::bic(rss0, n_eff, 0).map_err(|e| anyhow!("{e}"))?;
+    let b1 = sysid::bic(rss1, n_eff, k)?;
+    let b0 = sysid::bic(rss0, n_eff, 0)?;
     Ok(sysid::delta_bic(b1, b0))
 }
 

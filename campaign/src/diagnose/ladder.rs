@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, anyhow};
+use crate::{Result, io_error};
 use maud::html;
 
 use super::evaluate::Evaluator;
@@ -294,13 +294,12 @@ fn heat(m: &ModelScore) -> Result<String> {
 
 /// Writes `dir/diagnosis.json` and `dir/ladder.html`.
 pub fn write_report(d: &Diagnosis, dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(io_error("creating", dir))?;
     let json = dir.join("diagnosis.json");
     std::fs::write(&json, serde_json::to_string_pretty(d)? + "\n")
-        .with_context(|| format!("writing {}", json.display()))?;
+        .map_err(io_error("writing", &json))?;
     let html = dir.join("ladder.html");
-    std::fs::write(&html, render_html(d)?)
-        .with_context(|| format!("writing {}", html.display()))?;
+    std::fs::write(&html, render_html(d)?).map_err(io_error("writing", &html))?;
     Ok(())
 }
 
@@ -321,6 +320,7 @@ fn slug(s: &str) -> String {
 /// (campaign run, model), id `<run>__<model>` (Rerun escapes `@`), channels in display units (mm, deg).
 #[cfg(feature = "viewer")]
 pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<()> {
+    use crate::Context;
     let mut series = Vec::new();
     for m in ladder {
         for i in 0..ev.runs.len() {
@@ -371,14 +371,14 @@ pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<(
         })
         .collect();
     viewer::overlay::write_overlay(path, "flutterlab diagnose", &runs, false)
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Without the `viewer` feature: the error that says so.
 #[cfg(not(feature = "viewer"))]
 pub fn write_rrd(_ev: &Evaluator, _ladder: &[ModelScore], path: &Path) -> Result<()> {
-    Err(anyhow!(
-        "{}: this build has no Rerun support (the `viewer` cargo feature)",
-        path.display()
-    ))
+    Err(crate::report::ReportError::NoViewer {
+        path: path.display().to_string(),
+    }
+    .into())
 }

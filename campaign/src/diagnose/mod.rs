@@ -46,8 +46,8 @@ pub mod nuisance;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use crate::{Context, Result, bail, invalid, io_error};
 use analysis::sysid;
-use anyhow::{Context, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use measurements::{ProcessOptions, ReadOptions};
 use plant::effects::Effect;
@@ -115,7 +115,7 @@ pub struct DiagnoseOptions {
     pub process: ProcessOptions,
     /// Show a progress bar on stderr.
     pub progress: bool,
-    /// Stop (with [`crate::INTERRUPTED`]) before the next replay once this is set.
+    /// Stop (with [`crate::Interrupted`]) before the next replay once this is set.
     pub interrupt: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
@@ -163,7 +163,7 @@ pub fn library_effect(name: &str) -> Result<Effect> {
         .find(|e| e.name() == name)
         .ok_or_else(|| {
             let names: Vec<&str> = plant::effects::library().iter().map(|e| e.name()).collect();
-            anyhow!(
+            invalid!(
                 "no effect `{name}` in the library (known: {})",
                 names.join(", ")
             )
@@ -776,7 +776,7 @@ fn run_scores(
             // ‖y − ȳ‖ of the channel
             let dev = r.nominal[k].signal_std * sq;
             let lb = sysid::residual::ljung_box(a, sysid::residual::default_lags(r.n), 0)
-                .map_err(|e| anyhow!("run `{}` {}: {e}", r.id, CHANNELS[k]))?;
+                .with_context(|| format!("run `{}` {}", r.id, CHANNELS[k]))?;
             let is_white = lb.is_white(opts.ljung_box_alpha);
             white.0 += usize::from(is_white);
             white.1 += 1;
@@ -1166,7 +1166,7 @@ fn refit(
             kind: "profile likelihood ratio".into(),
             statistic: lr,
             dof: 1,
-            p_value: sysid::robust::chi2_survival(lr, 1).map_err(|e| anyhow!("{e}"))?,
+            p_value: sysid::robust::chi2_survival(lr, 1)?,
         });
         let lo = inside.iter().copied().min().unwrap_or(ticks);
         let hi = inside.iter().copied().max().unwrap_or(ticks);
@@ -2109,7 +2109,7 @@ pub fn fit_campaign(
     for e in &effects {
         stage(&ev, &format!("fitting {}", e.name()));
         let r = refit(&ev, &cur, e, None, base_excess, opts)?.ok_or_else(|| {
-            anyhow!(
+            invalid!(
                 "`{}`: the profile over 0..={} ticks is lowest at 0 ticks: the data want no delay",
                 e.name(),
                 opts.max_delay_ticks
@@ -2123,8 +2123,7 @@ pub fn fit_campaign(
     }
     let last = ladder.last().cloned().unwrap_or_else(|| cur.score.clone());
     let src = &scen_paths[0];
-    let mut scenario: scenarios::schema::Scenario =
-        scenarios::load_validated(src, &[]).map_err(|e| anyhow!("{e}"))?;
+    let mut scenario: scenarios::schema::Scenario = scenarios::load_validated(src, &[])?;
     scenario.effects.extend(last.effects.iter().cloned());
     nuisance::apply(&mut scenario, &ev.priors, &last.theta)?;
     let stem = src
@@ -2147,7 +2146,7 @@ pub fn fit_campaign(
             cal_s.join(", ")
         ),
     )
-    .with_context(|| format!("writing {}", out.display()))?;
+    .map_err(io_error("writing", &out))?;
     let mstem = manifest
         .file_stem()
         .and_then(|s| s.to_str())
@@ -2173,7 +2172,7 @@ pub fn fit_campaign(
     for r in c.runs.iter_mut() {
         r.scenario = scen_ref.clone();
     }
-    measurements::campaign::write(&new_manifest, &c).map_err(|e| anyhow!("{e}"))?;
+    measurements::campaign::write(&new_manifest, &c)?;
     let d = Diagnosis {
         campaign: ev.campaign.campaign.name.clone(),
         manifest: manifest.display().to_string(),

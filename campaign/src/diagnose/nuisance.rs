@@ -22,12 +22,13 @@
 //! that shift as a fraction of one control tick (`plant::effects::Effect::ControlTiming`),
 //! not a relative change.
 
-use anyhow::{Result, anyhow, bail};
 use controllers::{ControllerConfig, Gain};
 use plant::effects::Effect;
 use plant::{Eccentricity, IdentifiedStructure, StructureConfig, StructurePreset};
 use scenarios::schema::Scenario;
 use serde::{Deserialize, Serialize};
+
+use crate::{Result, bail, invalid};
 
 /// One uncertain rig value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -160,7 +161,7 @@ pub fn default_priors() -> Vec<Prior> {
 /// nominal is taken as exact). Errors name the known kinds.
 pub fn set_prior(priors: &mut Vec<Prior>, spec: &str) -> Result<()> {
     let (name, w) = spec.split_once('=').ok_or_else(|| {
-        anyhow!("--prior `{spec}`: expected NAME=WIDTH, e.g. pitch_frequency=0.02")
+        invalid!("--prior `{spec}`: expected NAME=WIDTH, e.g. pitch_frequency=0.02")
     })?;
     let kind = NuisanceKind::ALL
         .iter()
@@ -168,7 +169,7 @@ pub fn set_prior(priors: &mut Vec<Prior>, spec: &str) -> Result<()> {
         .find(|k| k.name() == name.trim())
         .ok_or_else(|| {
             let names: Vec<&str> = NuisanceKind::ALL.iter().map(|k| k.name()).collect();
-            anyhow!(
+            invalid!(
                 "--prior `{spec}`: no nuisance `{}` (known: {})",
                 name.trim(),
                 names.join(", ")
@@ -177,7 +178,7 @@ pub fn set_prior(priors: &mut Vec<Prior>, spec: &str) -> Result<()> {
     let width: f64 = w
         .trim()
         .parse()
-        .map_err(|_| anyhow!("--prior `{spec}`: width `{}` is not a number", w.trim()))?;
+        .map_err(|_| invalid!("--prior `{spec}`: width `{}` is not a number", w.trim()))?;
     if !(width >= 0.0 && width.is_finite()) {
         bail!("--prior `{spec}`: the width must be finite and ≥ 0");
     }

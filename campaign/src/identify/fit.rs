@@ -15,7 +15,7 @@
 //!
 //! The fit is reported as the seed's NRMSE fit, 100 (1 − ‖y − ŷ‖ / ‖y − ȳ‖) %, per channel.
 
-use anyhow::{Result, bail};
+use crate::{Context, Result, bail};
 use nalgebra::{Complex, DMatrix, DVector, Matrix2, Matrix4, Vector4};
 use serde::Serialize;
 
@@ -169,7 +169,7 @@ fn equation_error(
     q_ddot: [&[f64]; 2],
 ) -> Result<(Matrix2<f64>, Matrix2<f64>)> {
     let f = analysis::sysid::fit_second_order(&q, &q_dot, &q_ddot)
-        .map_err(|e| anyhow::anyhow!("equation-error least squares: {e}"))?;
+        .context("equation-error least squares")?;
     let m2 = |m: &DMatrix<f64>| Matrix2::new(m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
     Ok((m2(&f.kbar), m2(&f.cbar)))
 }
@@ -252,7 +252,7 @@ fn levenberg_marquardt(
         &[],
         &lm_opts,
     )
-    .map_err(|e| anyhow::anyhow!("output-error fit: {e}"))?;
+    .context("output-error fit")?;
     Ok((unscale(&res.p), res.iterations))
 }
 
@@ -386,12 +386,11 @@ pub fn fit_modal(
         },
         ..Default::default()
     };
-    let res = analysis::sysid::lm(residual, 2 * n, &theta0, &bounds, &lm_opts)
-        .map_err(|e| anyhow::anyhow!("modal fit: {e}"))?;
+    let res =
+        analysis::sysid::lm(residual, 2 * n, &theta0, &bounds, &lm_opts).context("modal fit")?;
     let theta = res.p;
     let basis = modal_basis(&theta, dt_s, n);
-    let coef = modal_coefficients(&basis, qs_ref)
-        .ok_or_else(|| anyhow::anyhow!("modal fit: singular least squares"))?;
+    let coef = modal_coefficients(&basis, qs_ref).context("modal fit: singular least squares")?;
     let mut modes: Vec<(Complex<f64>, [Complex<f64>; 2])> = (0..2)
         .map(|j| {
             let s = Complex::new(-theta[2 * j], theta[2 * j + 1]);

@@ -40,13 +40,13 @@ pub mod fit;
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
+use crate::{Context, Result, bail, io_error};
 use aero_rfa::config::DerivativesConfig;
 use aero_rfa::flat_plate::FlatPlate;
 use aero_rfa::tabulated::{
     DerivativeName, DerivativeSource, Extrapolation, IdentifiedPoint, PolynomialSpec,
     TABLE_10_6_ORDERS, TabulatedConfig, UredPolynomial, Weighting, fit_polynomial,
 };
-use anyhow::{Context, Result, bail};
 use nalgebra::{Complex, Matrix2};
 use plant::modal::{Eccentricity, ModalStructure};
 use plant::sensors::LaserArray;
@@ -467,8 +467,8 @@ fn process(run: &RunSeries, cfg: &IdentifyConfig) -> Result<Processed> {
         let w = &x[i0..i0 + n];
         let bias = w.iter().sum::<f64>() / n as f64;
         let xb: Vec<f64> = x.iter().map(|v| v - bias).collect();
-        let v = analysis::filter::seed_rates(&xb, run.dt_s).map_err(|e| anyhow::anyhow!("{e}"))?;
-        let a = analysis::filter::seed_rates(&v, run.dt_s).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let v = analysis::filter::seed_rates(&xb, run.dt_s)?;
+        let a = analysis::filter::seed_rates(&v, run.dt_s)?;
         q[c] = xb[i0..i0 + n].to_vec();
         qd[c] = v[i0..i0 + n].to_vec();
         qdd[c] = a[i0..i0 + n].to_vec();
@@ -1505,11 +1505,11 @@ pub fn identify_campaign(
     passes: usize,
 ) -> Result<(Identification, Scenario, IdentifyConfig)> {
     use measurements::campaign::ControlCase as Mc;
-    let c = measurements::LoadedCampaign::load(path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let c = measurements::LoadedCampaign::load(path)?;
     let mut series = Vec::new();
     let mut base: Option<Scenario> = None;
     for run in c.runs() {
-        let (s, _) = c.scenario(run).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let (s, _) = c.scenario(run)?;
         let case = match run.control {
             Mc::None => ControlCase::None,
             Mc::Leading(_) => ControlCase::Leading,
@@ -1525,7 +1525,7 @@ pub fn identify_campaign(
         };
         let m = c
             .read(run, &measurements::ReadOptions::default())
-            .map_err(|e| anyhow::anyhow!("run {}: {e}", run.id))?;
+            .with_context(|| format!("run {}", run.id))?;
         series.push(RunSeries::from_measurement(
             &run.id,
             case,
@@ -1559,18 +1559,16 @@ pub fn cli(
     json: bool,
 ) -> Result<std::process::ExitCode> {
     let (id, base, cfg) = identify_campaign(campaign, passes)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(io_error("creating", out))?;
     let s = identified_scenario(&base, &id, &cfg)?;
     let ron_path = out.join(format!("{}.ron", s.name));
-    std::fs::write(&ron_path, scenario_ron(&s)?)
-        .with_context(|| format!("writing {}", ron_path.display()))?;
+    std::fs::write(&ron_path, scenario_ron(&s)?).map_err(io_error("writing", &ron_path))?;
     let stem = campaign
         .file_stem()
         .map_or("campaign".into(), |s| s.to_string_lossy().into_owned());
     let json_path = out.join(format!("{stem}_identify.json"));
     let text = serde_json::to_string_pretty(&id)?;
-    std::fs::write(&json_path, &text)
-        .with_context(|| format!("writing {}", json_path.display()))?;
+    std::fs::write(&json_path, &text).map_err(io_error("writing", &json_path))?;
     if json {
         println!("{text}");
     } else {

@@ -155,8 +155,8 @@ pub struct CliOutputs {
 }
 
 /// `flutterlab compare <campaign.ron> [--report DIR] [--rrd FILE] [--json]`.
-pub fn cli(manifest: &Path, out: &CliOutputs) -> anyhow::Result<CompareReport> {
-    use anyhow::Context;
+pub fn cli(manifest: &Path, out: &CliOutputs) -> crate::Result<CompareReport> {
+    use crate::io_error;
     let opts = CompareOptions {
         progress: true,
         ..Default::default()
@@ -167,10 +167,9 @@ pub fn cli(manifest: &Path, out: &CliOutputs) -> anyhow::Result<CompareReport> {
         eprintln!("run {} ({}): repaired: {}", r.id, r.data, r.repairs);
     }
     if let Some(dir) = &out.report_dir {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        std::fs::create_dir_all(dir).map_err(io_error("creating", dir))?;
         let p = dir.join("report.json");
-        std::fs::write(&p, serde_json::to_string(&report)?)
-            .with_context(|| format!("writing {}", p.display()))?;
+        std::fs::write(&p, serde_json::to_string(&report)?).map_err(io_error("writing", &p))?;
         let html = dir.join("report.html");
         write_html(&report, &html)?;
         eprintln!("wrote {} and {}", p.display(), html.display());

@@ -34,6 +34,8 @@ use serde::Deserialize;
 use rig::flutter_analysis::{self, FlutterMethod};
 use rig::run::{self, RunOptions, RunReport};
 
+use crate::{Interrupted, bail, io_error};
+
 pub use plot::PlotSpec;
 
 /// Errors of sweep input (the sweep file, its axes, shard tables); each names its file.
@@ -695,15 +697,11 @@ pub struct SweepOptions {
     pub partial: Option<PathBuf>,
 }
 
-/// A sweep stopped by Ctrl-C, with what was kept.
-#[derive(Debug, thiserror::Error)]
-#[error(
-    "interrupted: kept {kept} of {total} rows in {}; run the same command again to resume",
-    .partial.as_ref().map_or("memory only (no partial file)".to_string(), |p| p.display().to_string())
-)]
-pub struct Interrupted {
+/// What a sweep stopped by Ctrl-C kept (the [`crate::Interrupted`] of a sweep).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Kept {
     /// Rows finished (this run and earlier ones).
-    pub kept: usize,
+    pub rows: usize,
     /// Rows of the sweep (or shard).
     pub total: usize,
     /// The partial table.
@@ -745,22 +743,21 @@ impl Table {
     }
 
     /// CSV text.
-    pub fn to_csv(&self) -> anyhow::Result<Vec<u8>> {
+    pub fn to_csv(&self) -> Result<Vec<u8>, csv::Error> {
         let mut w = csv::Writer::from_writer(Vec::new());
         w.write_record(&self.header)?;
         for r in &self.rows {
             w.write_record(r)?;
         }
-        w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))
+        w.into_inner().map_err(|e| e.into_error().into())
     }
 
     /// Write the CSV file (creating its folder).
-    pub fn write_csv(&self, path: &Path) -> anyhow::Result<()> {
+    pub fn write_csv(&self, path: &Path) -> crate::Result<()> {
         if let Some(d) = path.parent() {
-            std::fs::create_dir_all(d)?;
+            std::fs::create_dir_all(d).map_err(io_error("creating", d))?;
         }
-        std::fs::write(path, self.to_csv()?)
-            .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+        std::fs::write(path, self.to_csv()?).map_err(io_error("writing", path))
     }
 
     /// Read a CSV table.
@@ -797,7 +794,7 @@ struct Job<'a> {
 /// Run a sweep (or one shard of it). Rows are in point order, seeds in file order, whatever
 /// the number of threads. Bad combinations of axis values stop the sweep before any point
 /// runs; a point whose computation fails has its message in `status` and empty outputs.
-pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Table> {
+pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> crate::Result<Table> {
     let seeds = sweep.seeds();
     let jobs: Vec<Job<'_>> = sweep
         .points
@@ -809,7 +806,7 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
     if let Some(n) = opts.threads {
         builder = builder.num_threads(n);
     }
-    let pool = builder.build()?;
+    let pool = builder.build().map_err(|e| crate::invalid!("{e}"))?;
     let bar = if opts.progress {
         let b = indicatif::ProgressBar::new(jobs.len() as u64);
         b.set_style(
@@ -843,13 +840,12 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
                 .append(!fresh)
                 .truncate(fresh)
                 .open(p)
-                .map_err(|e| {
-                    anyhow::anyhow!("cannot write the partial table {}: {e}", p.display())
-                })?;
+                .map_err(io_error("cannot write the partial table", p))?;
             let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(f);
             if fresh {
                 w.write_record(&header)?;
-                w.flush()?;
+                w.flush()
+                    .map_err(io_error("cannot write the partial table", p))?;
             }
             Some(Mutex::new(w))
         }
@@ -863,7 +859,7 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
             .map(|j| sweep.scenario(&j.point.set, j.seed))
             .collect();
         if let Some((j, Err(e))) = jobs.iter().zip(&scenarios).find(|(_, s)| s.is_err()) {
-            anyhow::bail!(
+            bail!(
                 "{}: point {} ({}): {e}",
                 sweep.path.display(),
                 j.point.index,
@@ -892,7 +888,7 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
                 let (outs, status) = match evaluate(sweep, &s, stop.clone()) {
                     Ok(o) => (o, "ok".to_string()),
                     Err(e) => {
-                        let msg = format!("{e:#}");
+                        let msg = rig::error::chain_text(&e);
                         let status = if msg.contains("did not converge") {
                             format!("{NOT_CONVERGED}: {msg}")
                         } else {
@@ -923,9 +919,11 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> anyhow::Result<Tab
     bar.finish_and_clear();
     if rows.iter().any(Option::is_none) {
         return Err(Interrupted {
-            kept: rows.iter().filter(|r| r.is_some()).count(),
-            total: rows.len(),
-            partial: opts.partial.clone(),
+            kept: Some(Kept {
+                rows: rows.iter().filter(|r| r.is_some()).count(),
+                total: rows.len(),
+                partial: opts.partial.clone(),
+            }),
         }
         .into());
     }
@@ -940,7 +938,7 @@ fn evaluate(
     sweep: &LoadedSweep,
     s: &Scenario,
     interrupt: Option<Arc<AtomicBool>>,
-) -> anyhow::Result<Vec<String>> {
+) -> Result<Vec<String>, rig::RigError> {
     let mut out = Vec::new();
     if let Some(td) = &sweep.file.time_domain {
         let opts = RunOptions {
@@ -1076,7 +1074,7 @@ pub fn table_path(dir: &Path, sweep: &LoadedSweep, shard: Option<Shard>) -> Path
 
 /// Draw the sweep's plots (or the default ones) of the whole table into `dir`; returns the
 /// files written.
-pub fn write_plots(sweep: &LoadedSweep, table: &Table, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+pub fn write_plots(sweep: &LoadedSweep, table: &Table, dir: &Path) -> crate::Result<Vec<PathBuf>> {
     let specs = if sweep.file.plots.is_empty() {
         plot::default_plots(table, &sweep.axis_columns, &sweep.output_columns())
     } else {
@@ -1142,13 +1140,10 @@ impl SweepOutcome {
 
 /// Check that `dir` can hold the sweep's outputs before any point runs: create it and a
 /// probe file; the error names the path.
-pub fn check_output_dir(dir: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| anyhow::anyhow!("cannot create the output folder {}: {e}", dir.display()))?;
+pub fn check_output_dir(dir: &Path) -> crate::Result<()> {
+    std::fs::create_dir_all(dir).map_err(io_error("cannot create the output folder", dir))?;
     let probe = dir.join(".flutterlab-write-check");
-    std::fs::write(&probe, b"").map_err(|e| {
-        anyhow::anyhow!("cannot write into the output folder {}: {e}", dir.display())
-    })?;
+    std::fs::write(&probe, b"").map_err(io_error("cannot write into the output folder", dir))?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
 }
@@ -1168,7 +1163,7 @@ pub fn cli_sweep(
     out: &Path,
     opts: &SweepOptions,
     plots: bool,
-) -> anyhow::Result<SweepOutcome> {
+) -> crate::Result<SweepOutcome> {
     let sweep = LoadedSweep::load(path)?;
     check_output_dir(out)?;
     let csv = table_path(out, &sweep, opts.shard);
@@ -1232,10 +1227,10 @@ pub fn cli_merge(
     shards: &[PathBuf],
     out: Option<PathBuf>,
     plots: bool,
-) -> anyhow::Result<()> {
+) -> crate::Result<()> {
     let sweep = LoadedSweep::load(sweep_path)?;
     if shards.is_empty() {
-        anyhow::bail!("sweep-merge: no shard tables given");
+        bail!("sweep-merge: no shard tables given");
     }
     let tables = shards
         .iter()

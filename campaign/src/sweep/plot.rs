@@ -7,7 +7,6 @@
 
 use std::path::Path;
 
-use anyhow::{Result, anyhow, bail};
 use serde::Deserialize;
 
 use super::Table;
@@ -15,6 +14,7 @@ use crate::plot::{
     Axis, Cell, ColourBar, Fill, HeatMap, Line, Markers, Missing, Spread, VIRIDIS, XyPlot, fmt_num,
     heat_map as draw_heat_map, palette, panels,
 };
+use crate::{Result, bail, invalid, io_error};
 
 /// A plot of a sweep table.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -173,7 +173,7 @@ fn is_phase(name: &str) -> bool {
 
 fn col(table: &Table, name: &str) -> Result<usize> {
     table.column(name).ok_or_else(|| {
-        anyhow!(
+        invalid!(
             "plot: the table has no column `{name}` (it has: {})",
             table.header.join(", ")
         )
@@ -227,9 +227,9 @@ pub fn draw(table: &Table, spec: &PlotSpec, default_title: &str, path: &Path) ->
         }
     };
     if let Some(d) = path.parent() {
-        std::fs::create_dir_all(d)?;
+        std::fs::create_dir_all(d).map_err(io_error("creating", d))?;
     }
-    std::fs::write(path, svg).map_err(|e| anyhow!("writing {}: {e}", path.display()))
+    std::fs::write(path, svg).map_err(io_error("writing", path))
 }
 
 /// One line: (x, ys at that x, some row at x has no y).
@@ -388,7 +388,7 @@ fn heat_map(table: &Table, x: &str, y: &str, z: &str, title: &str) -> Result<Str
         let mut v = Vec::new();
         for r in &rows {
             let a = num(&r[i]).ok_or_else(|| {
-                anyhow!(
+                invalid!(
                     "plot: heat map: `{}` in column `{}` is not a number",
                     r[i],
                     table.header[i]
