@@ -10,6 +10,8 @@
 //! [`rig::error::chain_text`]. Work stopped by its interrupt flag ends with [`Interrupted`]
 //! ([`interrupted_in`] finds it in any chain).
 
+#![warn(missing_docs)]
+
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 

@@ -59,14 +59,19 @@ pub enum ResidualError {
     /// The measured and model series differ in length.
     #[error("{channel}: {measured} measured samples but {model} model samples")]
     Length {
+        /// The channel.
         channel: String,
+        /// Measured samples.
         measured: usize,
+        /// Model samples.
         model: usize,
     },
     /// The analysis crate refused the series (too short, non-finite, …).
     #[error("{channel}: {error}")]
     Analysis {
+        /// The channel.
         channel: String,
+        /// Why.
         error: analysis::AnalysisError,
     },
 }

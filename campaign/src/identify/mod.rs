@@ -278,8 +278,11 @@ fn apparent_mass_per_span(s: &Scenario, span_m: f64) -> Result<Matrix2<f64>> {
 /// Mean, standard deviation (sample, n − 1) and count of repeated estimates.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Stat {
+    /// Mean of the estimates, in their unit.
     pub mean: f64,
+    /// Sample standard deviation (n − 1), in their unit; 0 for one estimate.
     pub std: f64,
+    /// Number of estimates.
     pub n: usize,
 }
 
@@ -324,6 +327,7 @@ pub struct ModalEstimate {
 /// The structural estimate of one control case (Tables 10.1–10.3).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StructureEstimate {
+    /// The control case of the no-wind runs.
     pub case: ControlCase,
     /// K̄_mech entries (row-major h-h, h-α, α-h, α-α), 1/s².
     pub kbar_mech: [Stat; 4],
@@ -345,9 +349,13 @@ pub struct FlapLaw {
 /// One run's estimates.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunEstimate {
+    /// The campaign run's id.
     pub id: String,
+    /// Its control case.
     pub case: ControlCase,
+    /// Its mean wind speed, m/s.
     pub wind_mps: f64,
+    /// Its repeat index at this case and wind.
     pub repeat: u32,
     /// The state-matrix fit.
     pub fit: StateMatrixFit,
@@ -366,7 +374,9 @@ pub struct RunEstimate {
 /// The deck derivatives at one wind speed of one case over its repeats.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct DerivativePoint {
+    /// The control case.
     pub case: ControlCase,
+    /// The wind speed, m/s.
     pub wind_mps: f64,
     /// U_red = 2π/K of the heave-like and the pitch-like mode.
     pub u_red: [Stat; 2],
@@ -377,23 +387,30 @@ pub struct DerivativePoint {
 /// The flap derivatives at one wind speed of a single-edge case over its repeats.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FlapPoint {
+    /// The control case (leading or trailing flap).
     pub case: ControlCase,
+    /// The wind speed, m/s.
     pub wind_mps: f64,
     /// U_red of the pitch-like mode.
     pub u_red: Stat,
-    /// The actual gain A, rad/rad, and phase φ, deg.
+    /// The actual gain A, rad/rad.
     pub gain: Stat,
+    /// The actual phase lag φ, deg.
     pub phase_deg: Stat,
     /// Which derivatives.
     pub names: [DerivativeName; 4],
+    /// Their values (dimensionless), in the order of `names`.
     pub values: [Stat; 4],
 }
 
 /// A derivative's weighted polynomial fit in U_red.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FittedDerivative {
+    /// Which derivative.
     pub name: DerivativeName,
+    /// The polynomial's order.
     pub order: usize,
+    /// The identified points it was fitted to.
     pub points: Vec<IdentifiedPoint>,
     /// Coefficients in ascending powers of U_red, on the data's range.
     pub polynomial: UredPolynomial,
@@ -404,10 +421,15 @@ pub struct FittedDerivative {
 /// Everything `identify` estimates.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Identification {
+    /// Each run's estimates.
     pub runs: Vec<RunEstimate>,
+    /// The structure of each control case (its no-wind runs).
     pub structures: Vec<StructureEstimate>,
+    /// The deck derivatives per case and wind speed.
     pub derivatives: Vec<DerivativePoint>,
+    /// The flap derivatives per single-edge case and wind speed.
     pub flap_derivatives: Vec<FlapPoint>,
+    /// The polynomial fits of the derivatives in U_red.
     pub fits: Vec<FittedDerivative>,
     /// What was assumed or could not be done.
     pub notes: Vec<String>,

@@ -197,15 +197,17 @@ pub enum Metric {
     peak_laser_mm,
     /// Largest |flap angle|, deg.
     peak_flap_deg,
-    /// Heave frequency, Hz, and damping ratio, – (run classification; empty when not
-    /// oscillatory).
+    /// Heave frequency, Hz (run classification; empty when not oscillatory).
     f_h_hz,
+    /// Heave damping ratio, – (empty when not oscillatory).
     zeta_h,
-    /// Pitch frequency, Hz, and damping ratio, –.
+    /// Pitch frequency, Hz.
     f_alpha_hz,
+    /// Pitch damping ratio, –.
     zeta_alpha,
-    /// Roll frequency, Hz, and damping ratio, –.
+    /// Roll frequency, Hz.
     f_beta_hz,
+    /// Roll damping ratio, –.
     zeta_beta,
     /// Time of the safety trip, s (empty: none).
     safety_trip_s,
@@ -213,9 +215,11 @@ pub enum Metric {
     control_trigger_s,
     /// Eq 13.3: flap cost, J.
     c_f_j,
-    /// Eq 13.3: deck costs, J.
+    /// Eq 13.3: heave cost C_h, J.
     c_h_j,
+    /// Eq 13.3: pitch cost C_α, J.
     c_alpha_j,
+    /// Eq 13.3: roll cost C_β, J.
     c_beta_j,
     /// Eq 13.4: benefit B_X = 1/(C_h + C_α + C_β), 1/J.
     b_x_per_j,
@@ -339,8 +343,9 @@ pub struct LoadedSweep {
     pub path: PathBuf,
     /// Its content.
     pub file: SweepFile,
-    /// The base scenario's path (resolved against the sweep file's folder) and text.
+    /// The base scenario's path (resolved against the sweep file's folder).
     pub base_path: PathBuf,
+    /// The base scenario's text.
     pub base_text: String,
     /// Axis column names.
     pub axis_columns: Vec<String>,
@@ -732,7 +737,9 @@ fn read_partial(path: &Path, header: &[String]) -> BTreeMap<(String, String), Ve
 /// the shortest text that reads back to the same number).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Table {
+    /// Column names.
     pub header: Vec<String>,
+    /// Rows, one cell per column.
     pub rows: Vec<Vec<String>>,
 }
 
@@ -1102,8 +1109,11 @@ pub fn write_plots(sweep: &LoadedSweep, table: &Table, dir: &Path) -> crate::Res
 /// What a finished sweep's rows say: converged, not converged (data, flagged), failed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct SweepOutcome {
+    /// Rows with status `ok`.
     pub ok: usize,
+    /// Rows whose delay-phase iteration did not converge (data, flagged).
     pub not_converged: usize,
+    /// Rows whose computation failed.
     pub failed: usize,
 }
 
