@@ -3,29 +3,128 @@
 //! Left: the 3-D deck (¾) above tabs with the event log and the scenario file. Right: heave,
 //! pitch and roll; the eight flaps' set-point and angle (a 4 × 2 grid: leading l1..l4 on top,
 //! trailing t1..t4 below); motor currents, wind and lasers side by side. The time panel is on
-//! the `sim_time` timeline.
+//! the `sim_time` timeline. The small plots (flaps, currents, wind, lasers) have no legend:
+//! in a plot that small it covered the data and was cut off (hover a line to see its name).
+//!
+//! The SDK's view builders cannot set a view's legend, so [`Layout`] adds the legend
+//! property (`view/<id>/PlotLegend` in the blueprint store) to the blueprint's messages.
 
 use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{
-    Blueprint, BlueprintPanel, ContainerLike, Grid, Horizontal, SelectionPanel, Spatial3DView,
-    Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
+    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Grid, Horizontal,
+    SelectionPanel, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView,
+    Vertical,
 };
+use rerun::external::re_log_types::BlueprintActivationCommand;
+use rerun::external::re_sdk_types::blueprint::archetypes::PlotLegend;
+use rerun::log::LogMsg;
+use rerun::{ApplicationId, EntityPath, RecordingStream, RecordingStreamBuilder};
 
+use crate::error::{Result, ViewerError};
 use crate::paths::{self, TIMELINE_TIME};
 
+/// Name of the blueprint timeline the viewer reads layouts on (sequence 0).
+const BLUEPRINT_TIMELINE: &str = "blueprint";
+
+/// Entity name of a view's legend property, under the view's blueprint path.
+pub const PLOT_LEGEND: &str = "PlotLegend";
+
+/// A blueprint and the legends of some of its time-series views.
+pub struct Layout {
+    blueprint: Blueprint,
+    /// (the view's blueprint path `view/<id>`, its legend).
+    legends: Vec<(EntityPath, PlotLegend)>,
+}
+
+impl Layout {
+    /// Blueprint paths (`view/<id>`) of the views with a set legend, and their legends.
+    pub fn legends(&self) -> &[(EntityPath, PlotLegend)] {
+        &self.legends
+    }
+
+    /// The blueprint store's messages (store info, then the data) with the legends, and the
+    /// command that activates them, for `application_id`.
+    pub fn messages(
+        &self,
+        application_id: ApplicationId,
+        activation: BlueprintActivation,
+    ) -> Result<(Vec<LogMsg>, BlueprintActivationCommand)> {
+        // The SDK builds the messages under a random blueprint id: capture them.
+        let (capture, storage) = RecordingStreamBuilder::new(application_id.clone()).memory()?;
+        self.blueprint.send(&capture, activation)?;
+        let mut msgs = Vec::new();
+        let mut activation_cmd = None;
+        for msg in storage.take() {
+            match msg {
+                LogMsg::BlueprintActivationCommand(cmd) => activation_cmd = Some(cmd),
+                msg if msg.store_id().is_blueprint() => msgs.push(msg),
+                // The capturing recording's own store info.
+                _ => {}
+            }
+        }
+        let cmd = activation_cmd.ok_or(ViewerError::Blueprint(
+            "the SDK sent no blueprint activation (is RERUN=off set?)",
+        ))?;
+        // The legends, in the same blueprint store.
+        let (props, prop_storage) = RecordingStreamBuilder::new(application_id)
+            .recording_id(cmd.blueprint_id.recording_id().clone())
+            .blueprint()
+            .memory()?;
+        props.set_time_sequence(BLUEPRINT_TIMELINE, 0);
+        for (view, legend) in &self.legends {
+            props.log(format!("{view}/{PLOT_LEGEND}"), legend)?;
+        }
+        msgs.extend(
+            prop_storage
+                .take()
+                .into_iter()
+                .filter(|m| matches!(m, LogMsg::ArrowMsg(..))),
+        );
+        Ok((msgs, cmd))
+    }
+
+    /// Send the layout to `rec` (any sink: file, spawned or connected viewer) and activate it
+    /// as [`Blueprint::send`] does.
+    pub fn send(&self, rec: &RecordingStream, activation: BlueprintActivation) -> Result<()> {
+        let application_id = rec
+            .store_info()
+            .map(|info| info.application_id().clone())
+            .unwrap_or_else(|| ApplicationId::from(crate::APPLICATION_ID));
+        let (msgs, cmd) = self.messages(application_id, activation)?;
+        rec.send_blueprint(msgs, cmd);
+        Ok(())
+    }
+}
+
+/// A time-series view of the entity `origin`.
 fn series(name: &str, origin: impl Into<String>) -> ContainerLike {
     TimeSeriesView::new(name)
         .with_origin(origin.into().as_str())
         .into()
 }
 
+/// [`series`] with its legend hidden; its blueprint path goes to `hidden`.
+fn small_series(
+    name: &str,
+    origin: impl Into<String>,
+    hidden: &mut Vec<EntityPath>,
+) -> ContainerLike {
+    let view = series(name, origin);
+    if let ContainerLike::View(v) = &view {
+        hidden.push(v.blueprint_path());
+    }
+    view
+}
+
 /// The default layout.
-pub fn default_blueprint() -> Blueprint {
+pub fn default_layout() -> Layout {
+    let mut hidden = Vec::new();
     let flaps: Vec<ContainerLike> = (0..recorder::FLAP_NAMES.len())
         .map(|i| {
-            series(
+            small_series(
                 &format!("flap {} (deg)", recorder::FLAP_NAMES[i]),
                 paths::plot_flap(i),
+                &mut hidden,
             )
         })
         .collect();
@@ -46,15 +145,91 @@ pub fn default_blueprint() -> Blueprint {
         series("roll β (deg)", paths::PLOT_BETA),
         Grid::new(flaps).with_grid_columns(4).into(),
         Horizontal::new([
-            series("motor current (A)", paths::PLOT_CURRENT),
-            series("wind (m/s)", paths::PLOT_WIND),
-            series("lasers (mm)", paths::PLOT_LASERS),
+            small_series("motor current (A)", paths::PLOT_CURRENT, &mut hidden),
+            small_series("wind (m/s)", paths::PLOT_WIND, &mut hidden),
+            small_series("lasers (mm)", paths::PLOT_LASERS, &mut hidden),
         ])
         .into(),
     ])
     .with_row_shares([1.0, 1.0, 1.0, 2.0, 1.2]);
-    Blueprint::new(Horizontal::new([left.into(), right.into()]).with_column_shares([0.45, 0.55]))
-        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
-        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
-        .with_time_panel(TimePanel::new().with_timeline(TIMELINE_TIME))
+    let blueprint = Blueprint::new(
+        Horizontal::new([left.into(), right.into()]).with_column_shares([0.45, 0.55]),
+    )
+    .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+    .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+    .with_time_panel(TimePanel::new().with_timeline(TIMELINE_TIME));
+    Layout {
+        blueprint,
+        legends: hidden
+            .into_iter()
+            .map(|view| (view, PlotLegend::new().with_visible(false)))
+            .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::{BTreeMap, BTreeSet};
+
+    use rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint;
+    use rerun::log::Chunk;
+
+    use super::*;
+
+    /// Issue 22: the small plots' legends covered their data and were cut off ("I1–I3 of 8").
+    #[test]
+    fn the_small_plots_have_their_legend_hidden_in_the_blueprint_store() {
+        let (msgs, cmd) = default_layout()
+            .messages(crate::APPLICATION_ID.into(), BlueprintActivation::default())
+            .unwrap();
+        assert!(cmd.make_active && cmd.make_default);
+        assert!(matches!(msgs.first(), Some(LogMsg::SetStoreInfo(_))));
+        let mut origins = BTreeMap::new(); // view path → its origin
+        let mut legends = BTreeMap::new(); // view path → legend visible
+        for msg in &msgs {
+            assert_eq!(msg.store_id(), &cmd.blueprint_id, "one blueprint store");
+            let LogMsg::ArrowMsg(_, arrow) = msg else {
+                continue;
+            };
+            let chunk = Chunk::from_arrow_msg(arrow).unwrap();
+            let entity = chunk.entity_path().to_string();
+            let entity = entity.trim_start_matches('/');
+            if let Some(view) = entity.strip_suffix(&format!("/{PLOT_LEGEND}")) {
+                assert!(
+                    chunk
+                        .timelines()
+                        .keys()
+                        .any(|t| t.as_str() == BLUEPRINT_TIMELINE)
+                );
+                let id = PlotLegend::descriptor_visible().component;
+                for v in chunk.iter_slices::<bool>(id) {
+                    legends.insert(view.to_string(), v.iter().collect::<Vec<bool>>());
+                }
+            } else if entity.starts_with("view/") && entity.matches('/').count() == 1 {
+                let id = ViewBlueprint::descriptor_space_origin().component;
+                for o in chunk.iter_slices::<String>(id) {
+                    origins.insert(entity.to_string(), o[0].trim_start_matches('/').to_string());
+                }
+            }
+        }
+        let hidden: BTreeSet<&str> = legends
+            .iter()
+            .map(|(view, visible)| {
+                assert_eq!(visible, &[false], "{view}");
+                origins[view].as_str()
+            })
+            .collect();
+        let mut small: BTreeSet<String> = (0..recorder::FLAP_NAMES.len())
+            .map(paths::plot_flap)
+            .collect();
+        small.extend([paths::PLOT_CURRENT, paths::PLOT_WIND, paths::PLOT_LASERS].map(String::from));
+        assert_eq!(hidden, small.iter().map(String::as_str).collect());
+        // The large plots keep theirs.
+        for p in [paths::PLOT_H, paths::PLOT_ALPHA, paths::PLOT_BETA] {
+            assert!(
+                origins.values().any(|o| o == p) && !hidden.contains(p),
+                "{p}"
+            );
+        }
+    }
 }

@@ -29,6 +29,9 @@ pub enum ViewerError {
     /// Data could not be serialized into Rerun components.
     #[error("rerun serialization: {0}")]
     Serialization(#[from] rerun::SerializationError),
+    /// The layout's messages could not be built.
+    #[error("rerun blueprint: {0}")]
+    Blueprint(&'static str),
     /// Flushing the sink failed or timed out.
     #[error("flushing the Rerun sink failed: {0}")]
     Flush(String),

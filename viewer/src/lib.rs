@@ -4,7 +4,7 @@
 //! eight flaps, wind), its events ([`recorder::EventKind`] + text), the run header
 //! ([`recorder::RunInfo`]: name, scenario text, `step_ns`) and a static [`DeckGeometry`].
 //! Out: a Rerun recording stream to an `.rrd` file, a spawned viewer or a running one
-//! ([`Sink`]), with a default layout ([`blueprint::default_blueprint`]).
+//! ([`Sink`]), with a default layout ([`blueprint::default_layout`]).
 //!
 //! ```no_run
 //! # use viewer::*;

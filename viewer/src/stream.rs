@@ -211,7 +211,7 @@ impl Viewer {
             finished: false,
         };
         if opts.blueprint {
-            crate::blueprint::default_blueprint()
+            crate::blueprint::default_layout()
                 .send(&v.rec, rerun::blueprint::BlueprintActivation::default())?;
         }
         v.log_static(info)?;

@@ -166,6 +166,16 @@ fn saved_rrd_holds_the_documented_entities_timelines_and_layout() {
             .count()
             >= 14
     );
+    // The legends of the small plots (8 flaps, currents, wind, lasers) are hidden.
+    assert_eq!(
+        s.blueprint_entities
+            .iter()
+            .filter(|p| p.ends_with(&format!("/{}", viewer::blueprint::PLOT_LEGEND)))
+            .count(),
+        11,
+        "{:?}",
+        s.blueprint_entities
+    );
 }
 
 #[test]
