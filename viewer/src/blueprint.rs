@@ -3,13 +3,14 @@
 //! Left: the 3-D deck (¾) above tabs with the event log and the scenario file. Right: heave,
 //! pitch and roll; the eight flaps' set-point and angle (a 4 × 2 grid: leading l1..l4 on top,
 //! trailing t1..t4 below); motor currents, wind and lasers side by side. The time panel is on
-//! the `sim_time` timeline. The small plots (flaps, currents, wind, lasers) have no legend:
-//! in a plot that small it covered the data and was cut off (hover a line to see its name).
+//! the `sim_time` timeline. The small plots (flaps, currents, wind, lasers) have no legend (in
+//! plots that small it would cover the data and be cut off; hovering a line shows its name);
+//! heave, pitch and roll have theirs at the top right, clear of the release at the left.
 //!
 //! The SDK's view builders cannot set a view's legend, so [`Layout`] adds the legend
 //! property (`view/<id>/PlotLegend` in the blueprint store) to the blueprint's messages.
 
-use rerun::blueprint::components::PanelState;
+use rerun::blueprint::components::{Corner2D, PanelState};
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Grid, Horizontal,
     SelectionPanel, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView,
@@ -37,11 +38,6 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// Blueprint paths (`view/<id>`) of the views with a set legend, and their legends.
-    pub fn legends(&self) -> &[(EntityPath, PlotLegend)] {
-        &self.legends
-    }
-
     /// The blueprint store's messages (store info, then the data) with the legends, and the
     /// command that activates them, for `application_id`.
     pub fn messages(
@@ -96,38 +92,19 @@ impl Layout {
     }
 }
 
-/// A time-series view of the entity `origin`.
-fn series(name: &str, origin: impl Into<String>) -> ContainerLike {
-    TimeSeriesView::new(name)
-        .with_origin(origin.into().as_str())
-        .into()
-}
-
-/// [`series`] with its legend hidden; its blueprint path goes to `hidden`.
-fn small_series(
-    name: &str,
-    origin: impl Into<String>,
-    hidden: &mut Vec<EntityPath>,
-) -> ContainerLike {
-    let view = series(name, origin);
-    if let ContainerLike::View(v) = &view {
-        hidden.push(v.blueprint_path());
-    }
-    view
-}
-
 /// The default layout.
 pub fn default_layout() -> Layout {
-    let mut hidden = Vec::new();
-    let flaps: Vec<ContainerLike> = (0..recorder::FLAP_NAMES.len())
-        .map(|i| {
-            small_series(
-                &format!("flap {} (deg)", recorder::FLAP_NAMES[i]),
-                paths::plot_flap(i),
-                &mut hidden,
-            )
-        })
-        .collect();
+    let hidden = PlotLegend::new().with_visible(false);
+    let top_right = PlotLegend::new().with_corner(Corner2D::RightTop);
+    let mut legends = Vec::new();
+    // A time-series view of the entity `origin` with `legend`.
+    let mut plot = |name: &str, origin: &str, legend: &PlotLegend| -> ContainerLike {
+        let view = TimeSeriesView::new(name).with_origin(origin).into();
+        if let ContainerLike::View(v) = &view {
+            legends.push((v.blueprint_path(), legend.clone()));
+        }
+        view
+    };
     let left = Vertical::new([
         Spatial3DView::new("deck").with_origin(paths::WORLD).into(),
         Tabs::new([
@@ -139,32 +116,38 @@ pub fn default_layout() -> Layout {
         .into(),
     ])
     .with_row_shares([3.0, 1.0]);
-    let right = Vertical::new([
-        series("heave h (mm)", paths::PLOT_H),
-        series("pitch α (deg)", paths::PLOT_ALPHA),
-        series("roll β (deg)", paths::PLOT_BETA),
-        Grid::new(flaps).with_grid_columns(4).into(),
+    let mut right = vec![
+        plot("heave h (mm)", paths::PLOT_H, &top_right),
+        plot("pitch α (deg)", paths::PLOT_ALPHA, &top_right),
+        plot("roll β (deg)", paths::PLOT_BETA, &top_right),
+    ];
+    let flaps: Vec<ContainerLike> = (0..recorder::FLAP_NAMES.len())
+        .map(|i| {
+            plot(
+                &format!("flap {} (deg)", recorder::FLAP_NAMES[i]),
+                &paths::plot_flap(i),
+                &hidden,
+            )
+        })
+        .collect();
+    right.push(Grid::new(flaps).with_grid_columns(4).into());
+    right.push(
         Horizontal::new([
-            small_series("motor current (A)", paths::PLOT_CURRENT, &mut hidden),
-            small_series("wind (m/s)", paths::PLOT_WIND, &mut hidden),
-            small_series("lasers (mm)", paths::PLOT_LASERS, &mut hidden),
+            plot("motor current (A)", paths::PLOT_CURRENT, &hidden),
+            plot("wind (m/s)", paths::PLOT_WIND, &hidden),
+            plot("lasers (mm)", paths::PLOT_LASERS, &hidden),
         ])
         .into(),
-    ])
-    .with_row_shares([1.0, 1.0, 1.0, 2.0, 1.2]);
+    );
+    // Heave is the tallest: its legend lists the event markers too.
+    let right = Vertical::new(right).with_row_shares([1.5, 1.0, 0.9, 2.0, 1.2]);
     let blueprint = Blueprint::new(
         Horizontal::new([left.into(), right.into()]).with_column_shares([0.45, 0.55]),
     )
     .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
     .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
     .with_time_panel(TimePanel::new().with_timeline(TIMELINE_TIME));
-    Layout {
-        blueprint,
-        legends: hidden
-            .into_iter()
-            .map(|view| (view, PlotLegend::new().with_visible(false)))
-            .collect(),
-    }
+    Layout { blueprint, legends }
 }
 
 #[cfg(test)]
@@ -176,16 +159,17 @@ mod tests {
 
     use super::*;
 
-    /// Issue 22: the small plots' legends covered their data and were cut off ("I1–I3 of 8").
+    /// Issue 22: the small plots' legends covered their data and were cut off ("l1–l3 of 8");
+    /// the large plots' legends covered the release at the left.
     #[test]
-    fn the_small_plots_have_their_legend_hidden_in_the_blueprint_store() {
+    fn small_plots_hide_their_legend_and_large_ones_put_it_top_right() {
         let (msgs, cmd) = default_layout()
             .messages(crate::APPLICATION_ID.into(), BlueprintActivation::default())
             .unwrap();
         assert!(cmd.make_active && cmd.make_default);
         assert!(matches!(msgs.first(), Some(LogMsg::SetStoreInfo(_))));
         let mut origins = BTreeMap::new(); // view path → its origin
-        let mut legends = BTreeMap::new(); // view path → legend visible
+        let mut legends = BTreeMap::new(); // origin's view path → (visible, corner)
         for msg in &msgs {
             assert_eq!(msg.store_id(), &cmd.blueprint_id, "one blueprint store");
             let LogMsg::ArrowMsg(_, arrow) = msg else {
@@ -201,10 +185,15 @@ mod tests {
                         .keys()
                         .any(|t| t.as_str() == BLUEPRINT_TIMELINE)
                 );
-                let id = PlotLegend::descriptor_visible().component;
-                for v in chunk.iter_slices::<bool>(id) {
-                    legends.insert(view.to_string(), v.iter().collect::<Vec<bool>>());
-                }
+                let visible: Vec<bool> = chunk
+                    .iter_slices::<bool>(PlotLegend::descriptor_visible().component)
+                    .flat_map(|v| v.iter().collect::<Vec<_>>())
+                    .collect();
+                let corner: Vec<Corner2D> = chunk
+                    .iter_component::<Corner2D>(PlotLegend::descriptor_corner().component)
+                    .flat_map(|c| c.to_vec())
+                    .collect();
+                legends.insert(view.to_string(), (visible, corner));
             } else if entity.starts_with("view/") && entity.matches('/').count() == 1 {
                 let id = ViewBlueprint::descriptor_space_origin().component;
                 for o in chunk.iter_slices::<String>(id) {
@@ -212,24 +201,22 @@ mod tests {
                 }
             }
         }
-        let hidden: BTreeSet<&str> = legends
+        let by_origin: BTreeMap<&str, _> = legends
             .iter()
-            .map(|(view, visible)| {
-                assert_eq!(visible, &[false], "{view}");
-                origins[view].as_str()
-            })
+            .map(|(view, legend)| (origins[view].as_str(), legend))
             .collect();
-        let mut small: BTreeSet<String> = (0..recorder::FLAP_NAMES.len())
+        let mut small: Vec<String> = (0..recorder::FLAP_NAMES.len())
             .map(paths::plot_flap)
             .collect();
         small.extend([paths::PLOT_CURRENT, paths::PLOT_WIND, paths::PLOT_LASERS].map(String::from));
-        assert_eq!(hidden, small.iter().map(String::as_str).collect());
-        // The large plots keep theirs.
-        for p in [paths::PLOT_H, paths::PLOT_ALPHA, paths::PLOT_BETA] {
-            assert!(
-                origins.values().any(|o| o == p) && !hidden.contains(p),
-                "{p}"
-            );
+        let large = [paths::PLOT_H, paths::PLOT_ALPHA, paths::PLOT_BETA];
+        for p in &small {
+            assert_eq!(by_origin[p.as_str()], &(vec![false], vec![]), "{p}");
         }
+        for p in large {
+            assert_eq!(by_origin[p], &(vec![], vec![Corner2D::RightTop]), "{p}");
+        }
+        let expected: BTreeSet<&str> = small.iter().map(String::as_str).chain(large).collect();
+        assert_eq!(by_origin.keys().copied().collect::<BTreeSet<_>>(), expected);
     }
 }

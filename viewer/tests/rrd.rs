@@ -166,13 +166,14 @@ fn saved_rrd_holds_the_documented_entities_timelines_and_layout() {
             .count()
             >= 14
     );
-    // The legends of the small plots (8 flaps, currents, wind, lasers) are hidden.
+    // A legend setting for each time-series view: hidden on the small plots (8 flaps,
+    // currents, wind, lasers), top right on heave, pitch and roll.
     assert_eq!(
         s.blueprint_entities
             .iter()
             .filter(|p| p.ends_with(&format!("/{}", viewer::blueprint::PLOT_LEGEND)))
             .count(),
-        11,
+        14,
         "{:?}",
         s.blueprint_entities
     );
