@@ -3,32 +3,108 @@
 //! Left: the 3-D deck (¾) above tabs with the event log and the scenario file. Right: heave,
 //! pitch and roll; the eight flaps' set-point and angle (a 4 × 2 grid: leading l1..l4 on top,
 //! trailing t1..t4 below); motor currents, wind and lasers side by side. The time panel is on
-//! the `sim_time` timeline.
+//! the `sim_time` timeline. The small plots (flaps, currents, wind, lasers) have no legend (in
+//! plots that small it would cover the data and be cut off; hovering a line shows its name);
+//! heave, pitch and roll have theirs at the top right, clear of the release at the left.
+//!
+//! The SDK's view builders cannot set a view's legend, so [`Layout`] adds the legend
+//! property (`view/<id>/PlotLegend` in the blueprint store) to the blueprint's messages.
 
-use rerun::blueprint::components::PanelState;
+use rerun::blueprint::components::{Corner2D, PanelState};
 use rerun::blueprint::{
-    Blueprint, BlueprintPanel, ContainerLike, Grid, Horizontal, SelectionPanel, Spatial3DView,
-    Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
+    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Grid, Horizontal,
+    SelectionPanel, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView,
+    Vertical,
 };
+use rerun::external::re_log_types::BlueprintActivationCommand;
+use rerun::external::re_sdk_types::blueprint::archetypes::PlotLegend;
+use rerun::log::LogMsg;
+use rerun::{ApplicationId, EntityPath, RecordingStream, RecordingStreamBuilder};
 
+use crate::error::{Result, ViewerError};
 use crate::paths::{self, TIMELINE_TIME};
 
-fn series(name: &str, origin: impl Into<String>) -> ContainerLike {
-    TimeSeriesView::new(name)
-        .with_origin(origin.into().as_str())
-        .into()
+/// Name of the blueprint timeline the viewer reads layouts on (sequence 0).
+const BLUEPRINT_TIMELINE: &str = "blueprint";
+
+/// Entity name of a view's legend property, under the view's blueprint path.
+pub const PLOT_LEGEND: &str = "PlotLegend";
+
+/// A blueprint and the legends of some of its time-series views.
+pub struct Layout {
+    blueprint: Blueprint,
+    /// (the view's blueprint path `view/<id>`, its legend).
+    legends: Vec<(EntityPath, PlotLegend)>,
+}
+
+impl Layout {
+    /// The blueprint store's messages (store info, then the data) with the legends, and the
+    /// command that activates them, for `application_id`.
+    pub fn messages(
+        &self,
+        application_id: ApplicationId,
+        activation: BlueprintActivation,
+    ) -> Result<(Vec<LogMsg>, BlueprintActivationCommand)> {
+        // The SDK builds the messages under a random blueprint id: capture them.
+        let (capture, storage) = RecordingStreamBuilder::new(application_id.clone()).memory()?;
+        self.blueprint.send(&capture, activation)?;
+        let mut msgs = Vec::new();
+        let mut activation_cmd = None;
+        for msg in storage.take() {
+            match msg {
+                LogMsg::BlueprintActivationCommand(cmd) => activation_cmd = Some(cmd),
+                msg if msg.store_id().is_blueprint() => msgs.push(msg),
+                // The capturing recording's own store info.
+                _ => {}
+            }
+        }
+        let cmd = activation_cmd.ok_or(ViewerError::Blueprint(
+            "the SDK sent no blueprint activation (is RERUN=off set?)",
+        ))?;
+        // The legends, in the same blueprint store.
+        let (props, prop_storage) = RecordingStreamBuilder::new(application_id)
+            .recording_id(cmd.blueprint_id.recording_id().clone())
+            .blueprint()
+            .memory()?;
+        props.set_time_sequence(BLUEPRINT_TIMELINE, 0);
+        for (view, legend) in &self.legends {
+            props.log(format!("{view}/{PLOT_LEGEND}"), legend)?;
+        }
+        msgs.extend(
+            prop_storage
+                .take()
+                .into_iter()
+                .filter(|m| matches!(m, LogMsg::ArrowMsg(..))),
+        );
+        Ok((msgs, cmd))
+    }
+
+    /// Send the layout to `rec` (any sink: file, spawned or connected viewer) and activate it
+    /// as [`Blueprint::send`] does.
+    pub fn send(&self, rec: &RecordingStream, activation: BlueprintActivation) -> Result<()> {
+        let application_id = rec
+            .store_info()
+            .map(|info| info.application_id().clone())
+            .unwrap_or_else(|| ApplicationId::from(crate::APPLICATION_ID));
+        let (msgs, cmd) = self.messages(application_id, activation)?;
+        rec.send_blueprint(msgs, cmd);
+        Ok(())
+    }
 }
 
 /// The default layout.
-pub fn default_blueprint() -> Blueprint {
-    let flaps: Vec<ContainerLike> = (0..recorder::FLAP_NAMES.len())
-        .map(|i| {
-            series(
-                &format!("flap {} (deg)", recorder::FLAP_NAMES[i]),
-                paths::plot_flap(i),
-            )
-        })
-        .collect();
+pub fn default_layout() -> Layout {
+    let hidden = PlotLegend::new().with_visible(false);
+    let top_right = PlotLegend::new().with_corner(Corner2D::RightTop);
+    let mut legends = Vec::new();
+    // A time-series view of the entity `origin` with `legend`.
+    let mut plot = |name: &str, origin: &str, legend: &PlotLegend| -> ContainerLike {
+        let view = TimeSeriesView::new(name).with_origin(origin).into();
+        if let ContainerLike::View(v) = &view {
+            legends.push((v.blueprint_path(), legend.clone()));
+        }
+        view
+    };
     let left = Vertical::new([
         Spatial3DView::new("deck").with_origin(paths::WORLD).into(),
         Tabs::new([
@@ -40,21 +116,107 @@ pub fn default_blueprint() -> Blueprint {
         .into(),
     ])
     .with_row_shares([3.0, 1.0]);
-    let right = Vertical::new([
-        series("heave h (mm)", paths::PLOT_H),
-        series("pitch α (deg)", paths::PLOT_ALPHA),
-        series("roll β (deg)", paths::PLOT_BETA),
-        Grid::new(flaps).with_grid_columns(4).into(),
+    let mut right = vec![
+        plot("heave h (mm)", paths::PLOT_H, &top_right),
+        plot("pitch α (deg)", paths::PLOT_ALPHA, &top_right),
+        plot("roll β (deg)", paths::PLOT_BETA, &top_right),
+    ];
+    let flaps: Vec<ContainerLike> = (0..recorder::FLAP_NAMES.len())
+        .map(|i| {
+            plot(
+                &format!("flap {} (deg)", recorder::FLAP_NAMES[i]),
+                &paths::plot_flap(i),
+                &hidden,
+            )
+        })
+        .collect();
+    right.push(Grid::new(flaps).with_grid_columns(4).into());
+    right.push(
         Horizontal::new([
-            series("motor current (A)", paths::PLOT_CURRENT),
-            series("wind (m/s)", paths::PLOT_WIND),
-            series("lasers (mm)", paths::PLOT_LASERS),
+            plot("motor current (A)", paths::PLOT_CURRENT, &hidden),
+            plot("wind (m/s)", paths::PLOT_WIND, &hidden),
+            plot("lasers (mm)", paths::PLOT_LASERS, &hidden),
         ])
         .into(),
-    ])
-    .with_row_shares([1.0, 1.0, 1.0, 2.0, 1.2]);
-    Blueprint::new(Horizontal::new([left.into(), right.into()]).with_column_shares([0.45, 0.55]))
-        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
-        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
-        .with_time_panel(TimePanel::new().with_timeline(TIMELINE_TIME))
+    );
+    // Heave is the tallest: its legend lists the event markers too.
+    let right = Vertical::new(right).with_row_shares([1.5, 1.0, 0.9, 2.0, 1.2]);
+    let blueprint = Blueprint::new(
+        Horizontal::new([left.into(), right.into()]).with_column_shares([0.45, 0.55]),
+    )
+    .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+    .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+    .with_time_panel(TimePanel::new().with_timeline(TIMELINE_TIME));
+    Layout { blueprint, legends }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::{BTreeMap, BTreeSet};
+
+    use rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint;
+    use rerun::log::Chunk;
+
+    use super::*;
+
+    /// Issue 22: the small plots' legends covered their data and were cut off ("l1–l3 of 8");
+    /// the large plots' legends covered the release at the left.
+    #[test]
+    fn small_plots_hide_their_legend_and_large_ones_put_it_top_right() {
+        let (msgs, cmd) = default_layout()
+            .messages(crate::APPLICATION_ID.into(), BlueprintActivation::default())
+            .unwrap();
+        assert!(cmd.make_active && cmd.make_default);
+        assert!(matches!(msgs.first(), Some(LogMsg::SetStoreInfo(_))));
+        let mut origins = BTreeMap::new(); // view path → its origin
+        let mut legends = BTreeMap::new(); // origin's view path → (visible, corner)
+        for msg in &msgs {
+            assert_eq!(msg.store_id(), &cmd.blueprint_id, "one blueprint store");
+            let LogMsg::ArrowMsg(_, arrow) = msg else {
+                continue;
+            };
+            let chunk = Chunk::from_arrow_msg(arrow).unwrap();
+            let entity = chunk.entity_path().to_string();
+            let entity = entity.trim_start_matches('/');
+            if let Some(view) = entity.strip_suffix(&format!("/{PLOT_LEGEND}")) {
+                assert!(
+                    chunk
+                        .timelines()
+                        .keys()
+                        .any(|t| t.as_str() == BLUEPRINT_TIMELINE)
+                );
+                let visible: Vec<bool> = chunk
+                    .iter_slices::<bool>(PlotLegend::descriptor_visible().component)
+                    .flat_map(|v| v.iter().collect::<Vec<_>>())
+                    .collect();
+                let corner: Vec<Corner2D> = chunk
+                    .iter_component::<Corner2D>(PlotLegend::descriptor_corner().component)
+                    .flat_map(|c| c.to_vec())
+                    .collect();
+                legends.insert(view.to_string(), (visible, corner));
+            } else if entity.starts_with("view/") && entity.matches('/').count() == 1 {
+                let id = ViewBlueprint::descriptor_space_origin().component;
+                for o in chunk.iter_slices::<String>(id) {
+                    origins.insert(entity.to_string(), o[0].trim_start_matches('/').to_string());
+                }
+            }
+        }
+        let by_origin: BTreeMap<&str, _> = legends
+            .iter()
+            .map(|(view, legend)| (origins[view].as_str(), legend))
+            .collect();
+        let mut small: Vec<String> = (0..recorder::FLAP_NAMES.len())
+            .map(paths::plot_flap)
+            .collect();
+        small.extend([paths::PLOT_CURRENT, paths::PLOT_WIND, paths::PLOT_LASERS].map(String::from));
+        let large = [paths::PLOT_H, paths::PLOT_ALPHA, paths::PLOT_BETA];
+        for p in &small {
+            assert_eq!(by_origin[p.as_str()], &(vec![false], vec![]), "{p}");
+        }
+        for p in large {
+            assert_eq!(by_origin[p], &(vec![], vec![Corner2D::RightTop]), "{p}");
+        }
+        let expected: BTreeSet<&str> = small.iter().map(String::as_str).chain(large).collect();
+        assert_eq!(by_origin.keys().copied().collect::<BTreeSet<_>>(), expected);
+    }
 }
