@@ -1384,19 +1384,26 @@ fn calibration_of(m: &ModelScore, priors: &[nuisance::Prior]) -> Vec<nuisance::C
 
 /// Effect parameters confounded with a nuisance parameter (|corr| > 0.9): sentences.
 fn nuisance_confounding(m: &ModelScore) -> Vec<String> {
-    m.correlated_parameters
-        .iter()
-        .filter_map(|(a, b, c)| {
-            let an = a.starts_with("nuisance.");
-            let bn = b.starts_with("nuisance.");
-            (an != bn).then(|| {
-                let (e, n) = if an { (b, a) } else { (a, b) };
-                format!(
-                    "{e} is confounded with {n} (corr {c:.2}): the data fix a combination of the two, so the effect's value rests on that nuisance's prior"
-                )
-            })
+    effect_nuisance_pairs(m)
+        .map(|(e, n, c)| {
+            format!(
+                "{e} is confounded with {n} (corr {c:.2}): the data fix a combination of the two, so the effect's value rests on that nuisance's prior"
+            )
         })
         .collect()
+}
+
+/// The correlated parameter pairs of `m` that join an effect's parameter with a nuisance
+/// parameter: (effect parameter, `nuisance.…` parameter, correlation).
+fn effect_nuisance_pairs(m: &ModelScore) -> impl Iterator<Item = (&str, &str, f64)> {
+    m.correlated_parameters.iter().filter_map(|(a, b, c)| {
+        let an = a.starts_with("nuisance.");
+        let bn = b.starts_with("nuisance.");
+        (an != bn).then(|| {
+            let (e, n) = if an { (b, a) } else { (a, b) };
+            (e.as_str(), n.as_str(), *c)
+        })
+    })
 }
 
 /// Diagnoses the campaign `manifest` (module documentation).
@@ -1652,10 +1659,9 @@ fn climb_ladder(
                 ));
                 if step == 0 {
                     refused = Some(Refused {
-                        name: best.name.clone(),
-                        score: best.current.score.clone(),
-                        only_immaterial: refusal.only_immaterial,
-                        material: refusal.material,
+                        name: best.name,
+                        score: best.current.score,
+                        refusal,
                     });
                 }
                 break;
@@ -1919,8 +1925,7 @@ struct Refusal {
 struct Refused {
     name: String,
     score: ModelScore,
-    only_immaterial: bool,
-    material: bool,
+    refusal: Refusal,
 }
 
 /// The verdict after the ladder: "missing: …" for the accepted effects, else
@@ -2000,7 +2005,7 @@ fn best_refused(r: &Refused) -> String {
         .filter(|p| !p.nuisance)
         .map(fmt_param)
         .collect();
-    if r.only_immaterial {
+    if r.refusal.only_immaterial {
         return format!(
             "no candidate accounts for it: the best, {} ({}), is significant but explains {:.0} % of the excess held out and {:.0} % in the fit, part of what is missing or a stand-in for it",
             r.name,
@@ -2009,18 +2014,10 @@ fn best_refused(r: &Refused) -> String {
             100.0 * b.explained_share_train
         );
     }
-    let with: Vec<String> = b
-        .correlated_parameters
-        .iter()
-        .filter_map(|(a, c, corr)| {
-            let (an, cn) = (a.starts_with("nuisance."), c.starts_with("nuisance."));
-            (an != cn).then(|| {
-                let n = if an { a } else { c };
-                format!("{} (corr {corr:.2})", n.trim_start_matches("nuisance."))
-            })
-        })
+    let with: Vec<String> = effect_nuisance_pairs(b)
+        .map(|(_, n, corr)| format!("{} (corr {corr:.2})", n.trim_start_matches("nuisance.")))
         .collect();
-    if with.is_empty() || !r.material {
+    if with.is_empty() || !r.refusal.material {
         "no candidate accounts for it".to_string()
     } else {
         format!(
