@@ -485,7 +485,8 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
 /// The fast replay (exact integrator) is the scenario's own replay: on a perfect campaign
 /// the residual of each run and channel is the same either way, to 0.1 % of the noise, in
 /// the case-III run near its flutter speed too (stepping ideal actuators at the control rate
-/// had put its pitch at 5.8× the noise), with and without an actuation lag.
+/// had put its pitch at 5.8× the noise), with and without an actuation lag, and with the
+/// test set's amplitude damping (held over each actuator step in the fast replay).
 #[test]
 fn the_fast_replay_is_the_faithful_replay() {
     use campaign::diagnose::evaluate::{EvalOptions, Evaluator, Model};
@@ -521,8 +522,18 @@ fn the_fast_replay_is_the_faithful_replay() {
             effects: vec![plant::effects::Effect::ActuationLag { tau_s: 0.02 }],
             ..Default::default()
         };
+        // Amplitude damping at the test set's truth: held over each actuator step in the fast
+        // replay, in the right-hand side of the scenario's RK4 in the faithful one.
+        let drag = Model {
+            effects: vec![plant::effects::Effect::AmplitudeDamping {
+                heave_coefficient: 8.0,
+                pitch_coefficient: 8.0,
+            }],
+            ..Default::default()
+        };
         let mut r = ev.residuals(&ev.all_runs(), &Model::default()).unwrap();
         r.extend(ev.residuals(&ev.all_runs(), &lag).unwrap());
+        r.extend(ev.residuals(&ev.all_runs(), &drag).unwrap());
         r
     };
     let (fast, slow) = (residuals(true), residuals(false));

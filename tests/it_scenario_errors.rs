@@ -132,7 +132,7 @@ fn bad_override_names_the_override() {
 }
 
 /// The exact integrator is refused where it cannot or should not run: a model that is not
-/// linear in its state, and turbulence (a new matrix exponential at every actuator tick).
+/// linear in its state (an effect plugin is opaque), and turbulence (a new matrix exponential at every actuator tick).
 #[test]
 fn exact_integrator_where_it_does_not_apply_is_named_with_its_line() {
     let exact = BASE.replace(
@@ -143,19 +143,14 @@ fn exact_integrator_where_it_does_not_apply_is_named_with_its_line() {
     );
     let nonlinear = exact.replace(
         "    actuators: Ideal,",
-        "    effects: [AmplitudeDamping(heave_coefficient: 0.5, pitch_coefficient: 0.1)],\n    \
-         actuators: Ideal,",
+        "    effects: [Plugin(library: \"effect.so\", params: [])],\n    actuators: Ideal,",
     );
     let turbulent = exact.replace(
         "wind: (mean_speed: [(t_s: 0.0, speed_mps: 10.0)]),",
         "wind: (mean_speed: [(t_s: 0.0, speed_mps: 10.0)], turbulence: Some((seed: 3))),",
     );
     for (name, text, what) in [
-        (
-            "exact_nonlinear.ron",
-            nonlinear,
-            "effects[0] (amplitude_damping)",
-        ),
+        ("exact_nonlinear.ron", nonlinear, "effects[0] (plugin)"),
         ("exact_turbulent.ron", turbulent, "wind.turbulence"),
     ] {
         check(

@@ -548,6 +548,12 @@ pub struct ActiveEffects {
     pub wake_shadowing: Option<WakeShadowing>,
     /// Quadratic cross-flow drag coefficients (C_h, C_α), –.
     pub amplitude_damping: Option<[f64; 2]>,
+    /// The quadratic drag is held over each actuator step instead of acting in the
+    /// right-hand side: the rig evaluates it from the state at the step's start
+    /// ([`crate::AeroelasticDeck::held_drag_forces`]) and passes it in as a held force, as it
+    /// does the flap motion, so that the deck stays affine in its state for the exact
+    /// integrator ([`crate::AeroelasticDeck::holding_amplitude_damping`]).
+    pub hold_amplitude_damping: bool,
     /// Off-diagonal damping (c_hα N s/rad, c_αh N s), added to C at build.
     pub damping_coupling: [f64; 2],
     /// User effects (plugins).

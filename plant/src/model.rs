@@ -360,6 +360,7 @@ impl AeroelasticDeck {
         x: &[f64],
         flaps: &FlapInputs,
         wind: &SectionWinds,
+        held: Option<&[f64; 3]>,
         mut dlag: Option<&mut [f64]>,
     ) -> Vector3<f64> {
         assert!(x.len() >= self.n_states, "state vector too short");
@@ -468,6 +469,11 @@ impl AeroelasticDeck {
         if let Some(e) = &self.effects {
             self.effect_forces(e, x, flaps, wind, &mut f);
         }
+        if let Some(h) = held {
+            for (fi, hi) in f.iter_mut().zip(h) {
+                *fi += hi;
+            }
+        }
 
         for (i, &locked) in self.locks.iter().enumerate() {
             if locked {
@@ -495,15 +501,10 @@ impl AeroelasticDeck {
         wind: &SectionWinds,
         f: &mut Vector3<f64>,
     ) {
-        if let Some([c_h, c_a]) = e.amplitude_damping {
-            let (rho, b) = (self.aero.air_density_kg_m3, self.aero.width_m);
-            for sec in &self.sections {
-                let vj = x[3 + HEAVE] + sec.y_m * x[3 + ROLL];
-                let fh = crate::effects::heave_drag_n(rho, c_h, b, sec.span_m, vj);
-                f[HEAVE] += fh;
-                f[ROLL] += sec.y_m * fh;
-                f[PITCH] += crate::effects::pitch_drag_nm(rho, c_a, b, sec.span_m, x[3 + PITCH]);
-            }
+        if let Some(c) = e.amplitude_damping
+            && !e.hold_amplitude_damping
+        {
+            self.quadratic_drag(c, [x[3], x[4], x[5]], f);
         }
         for ext in &e.external {
             let mut out = [0.0; 3];
@@ -514,25 +515,90 @@ impl AeroelasticDeck {
         }
     }
 
+    /// The quadratic cross-flow drag of every section (amplitude damping, coefficients
+    /// `[C_h, C_α]`) at the deck rates `v` (ḣ m/s, α̇ rad/s, β̇ rad/s), added to the
+    /// generalized forces `f`.
+    fn quadratic_drag(&self, [c_h, c_a]: [f64; 2], v: [f64; 3], f: &mut Vector3<f64>) {
+        let (rho, b) = (self.aero.air_density_kg_m3, self.aero.width_m);
+        for sec in &self.sections {
+            let vj = v[HEAVE] + sec.y_m * v[ROLL];
+            let fh = crate::effects::heave_drag_n(rho, c_h, b, sec.span_m, vj);
+            f[HEAVE] += fh;
+            f[ROLL] += sec.y_m * fh;
+            f[PITCH] += crate::effects::pitch_drag_nm(rho, c_a, b, sec.span_m, v[PITCH]);
+        }
+    }
+
+    /// The deck with its amplitude damping held over each actuator step
+    /// ([`ActiveEffects::hold_amplitude_damping`]): [`Self::rhs`] leaves the quadratic drag
+    /// out, and the caller adds [`Self::held_drag_forces`] at the step's rates through
+    /// [`Self::rhs_with_held`]. Unchanged without amplitude damping.
+    pub fn holding_amplitude_damping(mut self) -> Self {
+        if let Some(e) = self.effects.as_mut()
+            && e.amplitude_damping.is_some()
+        {
+            e.hold_amplitude_damping = true;
+        }
+        self
+    }
+
+    /// The held quadratic drag at the deck rates `v` (ḣ m/s, α̇ rad/s, β̇ rad/s): heave N,
+    /// pitch N m, roll N m, when the deck holds its amplitude damping
+    /// ([`Self::holding_amplitude_damping`]); `None` otherwise.
+    pub fn held_drag_forces(&self, v: [f64; 3]) -> Option<[f64; 3]> {
+        let e = self.effects.as_deref()?;
+        let c = e.amplitude_damping.filter(|_| e.hold_amplitude_damping)?;
+        let mut f = Vector3::zeros();
+        self.quadratic_drag(c, v, &mut f);
+        Some([f[0], f[1], f[2]])
+    }
+
     /// Whether [`Self::rhs`] is affine in the state for held flaps and winds, with a state
     /// matrix that depends on the winds' speeds only: true unless amplitude damping (quadratic
-    /// in the rates) or an effect plugin (opaque) is on. What the exact integrator needs.
+    /// in the rates; unless held, [`Self::holding_amplitude_damping`]) or an effect plugin
+    /// (opaque) is on. What the exact integrator needs.
     pub fn is_affine_in_state(&self) -> bool {
-        self.effects
-            .as_ref()
-            .is_none_or(|e| e.amplitude_damping.is_none() && e.external.is_empty())
+        self.effects.as_ref().is_none_or(|e| {
+            (e.amplitude_damping.is_none() || e.hold_amplitude_damping) && e.external.is_empty()
+        })
     }
 
     /// Time derivative of the state: `dx = f(x, flaps, wind)`; no allocation.
     ///
     /// `x` and `dx` have length [`Self::n_states`]; `flaps` and `wind` one entry per section.
     pub fn rhs(&self, x: &[f64], flaps: &FlapInputs, wind: &SectionWinds, dx: &mut [f64]) {
+        self.rhs_held(x, flaps, wind, None, dx);
+    }
+
+    /// [`Self::rhs`] with the generalized forces `held` (heave N, pitch N m, roll N m) added:
+    /// the held quadratic drag ([`Self::held_drag_forces`]) of a deck holding its amplitude
+    /// damping.
+    pub fn rhs_with_held(
+        &self,
+        x: &[f64],
+        flaps: &FlapInputs,
+        wind: &SectionWinds,
+        held: &[f64; 3],
+        dx: &mut [f64],
+    ) {
+        self.rhs_held(x, flaps, wind, Some(held), dx);
+    }
+
+    fn rhs_held(
+        &self,
+        x: &[f64],
+        flaps: &FlapInputs,
+        wind: &SectionWinds,
+        held: Option<&[f64; 3]>,
+        dx: &mut [f64],
+    ) {
         assert!(dx.len() >= self.n_states, "derivative vector too short");
         let (deck, lags) = dx.split_at_mut(N_DECK_STATES);
         let acc = self.solve(
             x,
             flaps,
             wind,
+            held,
             Some(&mut lags[..self.n_states - N_DECK_STATES]),
         );
         for i in 0..3 {
@@ -546,9 +612,11 @@ impl AeroelasticDeck {
         }
     }
 
-    /// Deck accelerations (ḧ, α̈, β̈) at state `x`, m/s², rad/s², rad/s² (zero if locked).
+    /// Deck accelerations (ḧ, α̈, β̈) at state `x`, m/s², rad/s², rad/s² (zero if locked); a
+    /// held amplitude damping acts with its drag at `x`.
     pub fn accelerations(&self, x: &[f64], flaps: &FlapInputs, wind: &SectionWinds) -> [f64; 3] {
-        let a = self.solve(x, flaps, wind, None);
+        let held = self.held_drag_forces([x[3], x[4], x[5]]);
+        let a = self.solve(x, flaps, wind, held.as_ref(), None);
         [a[0], a[1], a[2]]
     }
 

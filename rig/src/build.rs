@@ -10,7 +10,7 @@ use flap_actuator::{ActuatorBank, Edge, Member};
 use plant::effects::{Effect, ExternalEffect};
 use plant::model::AeroelasticDeck;
 use scenarios::schema::Scenario;
-use sim_core::Engine;
+use sim_core::{Engine, IntegratorConfig};
 use std::sync::Arc;
 use tunnel::safety::SafetySwitch;
 use tunnel::wind::WindField;
@@ -48,6 +48,13 @@ pub fn deck(s: &Scenario) -> Result<(AeroelasticDeck, FitReport)> {
         .deck
         .build_with_effects(rfas, &s.effects, external)
         .map_err(|e| RigError::Invalid(format!("deck.{}: {e}", e.field())))?;
+    // The exact integrator needs a deck affine in its state: amplitude damping is then held
+    // over each actuator step (`docs/effects.md`).
+    let deck = if matches!(s.run.engine.integrator, IntegratorConfig::LinearExact) {
+        deck.holding_amplitude_damping()
+    } else {
+        deck
+    };
     Ok((deck, report))
 }
 

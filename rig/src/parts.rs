@@ -51,6 +51,10 @@ pub struct DeckInput {
     pub flaps: FlapInputs,
     /// Every section's wind speed and incidence.
     pub winds: SectionWinds,
+    /// Generalized forces held over the step (heave N, pitch N m, roll N m): the quadratic
+    /// drag of a deck that holds its amplitude damping
+    /// ([`AeroelasticDeck::holding_amplitude_damping`]), `None` for any other deck.
+    pub held_forces: Option<[f64; 3]>,
 }
 
 // `clone_from` reuses the allocations (the exact integrator keeps the last input).
@@ -59,11 +63,13 @@ impl Clone for DeckInput {
         Self {
             flaps: self.flaps.clone(),
             winds: self.winds.clone(),
+            held_forces: self.held_forces,
         }
     }
     fn clone_from(&mut self, source: &Self) {
         self.flaps.clone_from(&source.flaps);
         self.winds.clone_from(&source.winds);
+        self.held_forces = source.held_forces;
     }
 }
 
@@ -73,7 +79,10 @@ impl ContinuousSystem for DeckPlant {
         self.deck.n_states()
     }
     fn rhs(&self, _t_s: f64, x: &[f64], u: &DeckInput, dx: &mut [f64]) {
-        self.deck.rhs(x, &u.flaps, &u.winds, dx);
+        match &u.held_forces {
+            Some(h) => self.deck.rhs_with_held(x, &u.flaps, &u.winds, h, dx),
+            None => self.deck.rhs(x, &u.flaps, &u.winds, dx),
+        }
     }
     fn is_affine_in_state(&self) -> bool {
         self.deck.is_affine_in_state()
@@ -117,6 +126,8 @@ pub struct RigParts {
     input: DeckInput,
     /// Changes whenever `input` does ([`DiscreteParts::input_revision`]).
     input_revision: u64,
+    /// The deck rates (ḣ, α̇, β̇) at the last actuator step, for a held drag.
+    drag_rates: Option<[f64; 3]>,
     reactions: Vec<FlapPair<f64>>,
     control_events: Vec<controllers::ControlEvent>,
     /// Step at which the control law was triggered, if it was.
@@ -167,8 +178,10 @@ impl RigParts {
             input: DeckInput {
                 flaps: FlapInputs::zeros(n),
                 winds: SectionWinds::uniform(n, 0.0),
+                held_forces: None,
             },
             input_revision: 0,
+            drag_rates: None,
             reactions: vec![FlapPair::default(); n],
             control_events: Vec::new(),
             trigger_step: None,
@@ -318,6 +331,22 @@ impl RigParts {
 /// position loops settle in well under 0.5 s).
 pub const HOLD_S: f64 = 2.0;
 
+impl RigParts {
+    /// The quadratic drag of a deck that holds its amplitude damping, for the actuator step
+    /// starting at state `x`: at the rates extrapolated to the step's middle from this step's
+    /// and the last one's, v + (v − v_prev)/2 (second order in the step, where the rates at
+    /// its start alone give first order), at this step's rates on the first.
+    fn held_drag(&mut self, plant: &DeckPlant, x: &[f64]) -> Option<[f64; 3]> {
+        plant.deck.effects().filter(|e| e.hold_amplitude_damping)?;
+        let now = [x[3], x[4], x[5]];
+        let mid = self.drag_rates.map_or(now, |prev| {
+            std::array::from_fn(|i| now[i] + 0.5 * (now[i] - prev[i]))
+        });
+        self.drag_rates = Some(now);
+        plant.deck.held_drag_forces(mid)
+    }
+}
+
 /// `*slot = v`, and whether that changed it (`!=`, as the exact integrator's compare of
 /// inputs).
 #[inline]
@@ -372,6 +401,9 @@ impl DiscreteParts<DeckPlant> for RigParts {
         let n = self.section_y_m.len();
         // whether the deck's input changes (compared as it is written, `input_revision`)
         let mut changed = false;
+        if let Some(h) = self.held_drag(plant, x) {
+            changed |= set(&mut self.input.held_forces, Some(h));
+        }
         for j in 0..n {
             let ws = &self.wind_sample.per_section[j];
             changed |= set(&mut self.input.winds.speed_mps[j], ws.speed_mps);

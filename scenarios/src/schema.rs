@@ -180,9 +180,12 @@ impl Validate for Scenario {
             }
         }
         if self.run.engine.integrator == sim_core::IntegratorConfig::LinearExact {
-            let nonlinear = self.effects.iter().enumerate().find(|(_, e)| {
-                matches!(e, Effect::AmplitudeDamping { .. } | Effect::Plugin { .. })
-            });
+            // Amplitude damping is held over each actuator step there (docs/effects.md).
+            let nonlinear = self
+                .effects
+                .iter()
+                .enumerate()
+                .find(|(_, e)| matches!(e, Effect::Plugin { .. }));
             if let Some((i, e)) = nonlinear {
                 issues.push(
                     "run.engine.integrator",

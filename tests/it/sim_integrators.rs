@@ -114,3 +114,39 @@ fn exact_integrator_matches_rk4_on_every_bundled_scenario() {
         }
     }
 }
+
+/// Amplitude damping on the exact integrator: its quadratic drag is held over each actuator
+/// step at the rates extrapolated to the step's middle (the deck stays affine in its state).
+/// On the Table 10.2 deck at 9 m/s with a drag far above the test set's (C_h = C_α = 20),
+/// released from the scenario's pull, the held drag's run is within 1e-5 of the peak of RK4
+/// at 0.25 ms (measured 3.0e-6; holding the drag at the step's initial rates gave 1.8e-4),
+/// and the hold moves the run by under 0.1 % of what the drag itself does.
+#[test]
+fn held_amplitude_damping_on_the_exact_integrator_tracks_rk4() {
+    let drag = "effects=[AmplitudeDamping(heave_coefficient: 20.0, pitch_coefficient: 20.0)]";
+    let at_9 = |integrator: &str, effects: &str| {
+        let run = run_with(integrator);
+        states_of(
+            "smartbridge_ch10.ron",
+            &[
+                "wind.mean_speed.0.speed_mps=9",
+                &run,
+                "actuators=Ideal",
+                effects,
+            ],
+        )
+    };
+    let fine = at_9("Rk4(dt_s: 0.00025)", drag);
+    let d_exact = run_diff(&at_9("LinearExact", drag), &fine);
+    let d_coarse = run_diff(&at_9("Rk4(dt_s: 0.001)", drag), &fine);
+    let d_effect = run_diff(&at_9("Rk4(dt_s: 0.00025)", "effects=[]"), &fine);
+    eprintln!(
+        "held drag on the exact integrator {d_exact:.2e}, RK4 1 ms {d_coarse:.2e}, \
+         the drag itself {d_effect:.2e} (against RK4 0.25 ms, relative to the peak)"
+    );
+    assert!(d_exact < 1e-5, "held drag {d_exact:e}");
+    assert!(
+        d_exact < 1e-3 * d_effect,
+        "held drag {d_exact:e}, effect {d_effect:e}"
+    );
+}

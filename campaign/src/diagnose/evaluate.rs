@@ -183,19 +183,17 @@ fn group_labels(runs: &[(f64, String)]) -> (Vec<String>, Vec<usize>) {
 
 /// Whether a fast replay ([`EvalOptions::fast_replay`]) reproduces `s`: ideal actuators,
 /// no hinge friction (it acts in the actuator loop), no turbulence (its section winds change
-/// at every actuator step, and with them the state matrix) and an affine deck (no amplitude
-/// damping, no effect plugin). An actuation lag is allowed: it is advanced exactly in the
-/// actuator step, and the deck sees its output as a held input like any flap motion.
+/// at every actuator step, and with them the state matrix) and no effect plugin (opaque). An
+/// actuation lag is allowed: it is advanced exactly in the actuator step, and the deck sees
+/// its output as a held input like any flap motion. So is amplitude damping: its drag is
+/// held over each actuator step from the state at the step's start (`docs/effects.md`).
 fn fast_allowed(s: &Scenario) -> bool {
     matches!(s.actuators, ActuatorsConfig::Ideal)
         && s.wind.turbulence.is_none()
         && !s.effects.iter().any(|e| {
             matches!(
                 e,
-                Effect::HingeFriction { .. }
-                    | Effect::AmplitudeDamping { .. }
-                    | Effect::Turbulence { .. }
-                    | Effect::Plugin { .. }
+                Effect::HingeFriction { .. } | Effect::Turbulence { .. } | Effect::Plugin { .. }
             )
         })
 }
