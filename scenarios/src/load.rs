@@ -5,7 +5,7 @@ use std::path::Path;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::overrides::{self, Doc, Edited, Kind, Origin, Override, Target};
+use crate::overrides::{self, Doc, Edited, Kind, Origin, Override, PathError, Target};
 use crate::{Diagnostic, FieldIssue, ScenarioError, Validate};
 
 /// 1-based line and column (in characters) of byte `offset` in `text`.
@@ -179,14 +179,14 @@ fn default_at<T: DeserializeOwned + Serialize>(
     name: &str,
     text: &str,
     path: &[String],
-) -> Result<String, String> {
+) -> Result<String, PathError> {
     let plain = Edited {
         text: text.to_string(),
         edits: Vec::new(),
     };
-    let v: T = deserialize(name, text, &plain, &[]).map_err(|e| e.to_string())?;
-    let full = ron::ser::to_string(&v).map_err(|e| e.to_string())?;
-    let doc = Doc::parse(&full).map_err(|e| e.msg)?;
+    let v: T = deserialize(name, text, &plain, &[])?;
+    let full = ron::ser::to_string(&v)?;
+    let doc = Doc::parse(&full)?;
     let fields_of = |n: &overrides::Node| match &n.kind {
         Kind::Fields { fields, .. } => fields
             .iter()
@@ -197,17 +197,16 @@ fn default_at<T: DeserializeOwned + Serialize>(
     };
     match overrides::locate(&full, &doc.root, path)? {
         Target::Value(n) => Ok(full[n.start..n.end].to_string()),
-        Target::Missing { parent, name } => Err(format!(
-            "`{}` has no field `{name}` (it has: {})",
-            path[..path.len() - 1].join("."),
-            fields_of(parent)
-        )),
-        Target::MissingPrefix { parent, depth } => Err(format!(
-            "`{}` has no field `{}` (it has: {})",
-            path[..depth].join("."),
-            path[depth],
-            fields_of(parent)
-        )),
+        Target::Missing { parent, name } => Err(PathError::NoField {
+            parent: path[..path.len() - 1].join("."),
+            name,
+            fields: fields_of(parent),
+        }),
+        Target::MissingPrefix { parent, depth } => Err(PathError::NoField {
+            parent: path[..depth].join("."),
+            name: path[depth].clone(),
+            fields: fields_of(parent),
+        }),
     }
 }
 

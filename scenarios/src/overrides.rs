@@ -122,7 +122,9 @@ pub(crate) struct Field {
     pub value: Node,
 }
 
-#[derive(Debug)]
+/// Where and why the span parser stopped.
+#[derive(Debug, thiserror::Error)]
+#[error("{msg}")]
 pub(crate) struct SyntaxError {
     pub pos: usize,
     pub msg: String,
@@ -578,9 +580,52 @@ pub(crate) enum Target<'n> {
     MissingPrefix { parent: &'n Node, depth: usize },
 }
 
+/// Why a path leads to no value of a document, or why the default of a struct the file
+/// leaves out cannot be written out. Its text becomes the message of the override's
+/// diagnostic.
+#[derive(Debug, thiserror::Error)]
+pub(crate) enum PathError {
+    /// An index past the end of a list or tuple.
+    #[error("index {index} is out of range: {here} has {len} elements")]
+    OutOfRange {
+        index: usize,
+        here: String,
+        len: usize,
+    },
+    /// A segment that is not a number, inside a list or tuple.
+    #[error("{here} is a list or tuple; `{seg}` is not an index")]
+    NotAnIndex { here: String, seg: String },
+    /// A key the map does not have.
+    #[error("{here} is a map without the key `{seg}`")]
+    NoKey { here: String, seg: String },
+    /// A segment below a plain value.
+    #[error("{here} is `{value}`, which has no field `{seg}` (set the whole value instead)")]
+    BelowValue {
+        here: String,
+        value: String,
+        seg: String,
+    },
+    /// A field the struct `parent` does not have even with its defaults filled in.
+    #[error("`{parent}` has no field `{name}` (it has: {fields})")]
+    NoField {
+        parent: String,
+        name: String,
+        fields: String,
+    },
+    /// The document does not deserialize.
+    #[error(transparent)]
+    Document(#[from] ScenarioError),
+    /// The deserialized document cannot be written back as RON.
+    #[error(transparent)]
+    Serialize(#[from] ron::Error),
+    /// The written-back document does not parse.
+    #[error(transparent)]
+    Syntax(#[from] SyntaxError),
+}
+
 /// The RON text of the value at a path of the document as deserialized with every default
 /// filled in (e.g. `run.engine` → `(base_step_s: 0.001, …)`); `Err` says why not.
-pub(crate) type Materialize<'m> = &'m dyn Fn(&[String]) -> Result<String, String>;
+pub(crate) type Materialize<'m> = &'m dyn Fn(&[String]) -> Result<String, PathError>;
 
 fn seg_index(seg: &str) -> Option<usize> {
     seg.parse().ok()
@@ -608,7 +653,7 @@ pub(crate) fn locate<'n>(
     text: &str,
     node: &'n Node,
     segs: &[String],
-) -> Result<Target<'n>, String> {
+) -> Result<Target<'n>, PathError> {
     let mut node = node;
     let mut i = 0;
     loop {
@@ -656,16 +701,18 @@ pub(crate) fn locate<'n>(
                             i += 1;
                         }
                         None => {
-                            return Err(format!(
-                                "index {k} is out of range: {here} has {} elements",
-                                items.len()
-                            ));
+                            return Err(PathError::OutOfRange {
+                                index: k,
+                                here,
+                                len: items.len(),
+                            });
                         }
                     }
                 } else {
-                    return Err(format!(
-                        "{here} is a list or tuple; `{seg}` is not an index"
-                    ));
+                    return Err(PathError::NotAnIndex {
+                        here,
+                        seg: seg.to_string(),
+                    });
                 }
             }
             Kind::Map { entries } => {
@@ -675,14 +722,20 @@ pub(crate) fn locate<'n>(
                         node = v;
                         i += 1;
                     }
-                    None => return Err(format!("{here} is a map without the key `{seg}`")),
+                    None => {
+                        return Err(PathError::NoKey {
+                            here,
+                            seg: seg.to_string(),
+                        });
+                    }
                 }
             }
             Kind::Atom => {
-                return Err(format!(
-                    "{here} is `{}`, which has no field `{seg}` (set the whole value instead)",
-                    &text[node.start..node.end]
-                ));
+                return Err(PathError::BelowValue {
+                    here,
+                    value: text[node.start..node.end].to_string(),
+                    seg: seg.to_string(),
+                });
             }
         }
     }
@@ -815,7 +868,7 @@ pub(crate) fn apply(
         let fail = |why: String| {
             ScenarioError::Override(Box::new(Diagnostic::for_override(&o.spec, None, why)))
         };
-        match locate(text, &doc.root, &o.path).map_err(fail)? {
+        match locate(text, &doc.root, &o.path).map_err(|e| fail(e.to_string()))? {
             Target::Value(n) => plan.push((n.start, n.end, o.value.clone(), k)),
             Target::Missing { parent, name } => {
                 let (at, rep) = insertion(parent, &name, &o.value);
@@ -861,7 +914,7 @@ pub(crate) fn apply(
                 }
             )));
         };
-        let default = materialize(&prefix).map_err(fail)?;
+        let default = materialize(&prefix).map_err(|e| fail(e.to_string()))?;
         if default.trim() == "None" {
             return Err(fail(format!(
                 "`{0}` is not in the file and defaults to None; set it whole (`{0}=Some(...)`)",

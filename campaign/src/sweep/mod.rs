@@ -27,8 +27,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
-use scenarios::Override;
 use scenarios::schema::Scenario;
+use scenarios::{Override, ScenarioError};
 use serde::Deserialize;
 
 use rig::flutter_analysis::{self, FlutterMethod};
@@ -46,14 +46,14 @@ pub enum SweepError {
     File(String),
     /// An axis (or list point, or the global `set`) whose override does not apply to the base
     /// scenario.
-    #[error("{file}: {axis}: {message}")]
+    #[error("{file}: {axis}: {error}")]
     Axis {
         /// The sweep file.
         file: String,
         /// Which axis and value, e.g. ``axis 1 `controller.leading.gain`, value `2.0` ``.
         axis: String,
-        /// The scenario loader's message (file:line:column: field path: message).
-        message: String,
+        /// The scenario loader's error (file:line:column: field path: message).
+        error: ScenarioError,
     },
     /// A `--shard K/N` that is not two integers with K < N.
     #[error("--shard `{0}`: expected K/N with 0 <= K < N, e.g. 0/4")]
@@ -454,10 +454,8 @@ fn set_all(path: &str, also: &[String], value: &str) -> Vec<String> {
         .collect()
 }
 
-fn parse_overrides(set: &[String]) -> Result<Vec<Override>, String> {
-    set.iter()
-        .map(|s| Override::parse(s).map_err(|e| e.to_string()))
-        .collect()
+fn parse_overrides(set: &[String]) -> Result<Vec<Override>, ScenarioError> {
+    set.iter().map(|s| Override::parse(s)).collect()
 }
 
 impl LoadedSweep {
@@ -575,15 +573,15 @@ impl LoadedSweep {
     fn check(&self, src: &Source) -> Result<(), SweepError> {
         self.scenario(&src.set, None)
             .map(|_| ())
-            .map_err(|message| SweepError::Axis {
+            .map_err(|error| SweepError::Axis {
                 file: self.path.display().to_string(),
                 axis: src.what.clone(),
-                message,
+                error,
             })
     }
 
     /// The base scenario with the global overrides, `set`, and `run.seed` when given.
-    pub fn scenario(&self, set: &[String], seed: Option<u64>) -> Result<Scenario, String> {
+    pub fn scenario(&self, set: &[String], seed: Option<u64>) -> Result<Scenario, ScenarioError> {
         let mut all = self.file.set.clone();
         all.extend(set.iter().cloned());
         if let Some(s) = seed {
@@ -591,7 +589,6 @@ impl LoadedSweep {
         }
         let ov = parse_overrides(&all)?;
         scenarios::from_str_validated(&self.base_text, &self.base_path.display().to_string(), &ov)
-            .map_err(|e| e.to_string())
     }
 
     /// The seeds of each point (`None`: the scenario's own).
@@ -861,17 +858,21 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> crate::Result<Tabl
     let key = |j: &Job<'_>, s: &Scenario| (j.point.index.to_string(), s.run.seed.to_string());
     let rows = pool.install(|| {
         // Scenarios first: a bad combination stops the sweep before anything runs.
-        let scenarios: Vec<Result<Scenario, String>> = jobs
+        let mut scenarios: Vec<Result<Scenario, ScenarioError>> = jobs
             .par_iter()
             .map(|j| sweep.scenario(&j.point.set, j.seed))
             .collect();
-        if let Some((j, Err(e))) = jobs.iter().zip(&scenarios).find(|(_, s)| s.is_err()) {
-            bail!(
-                "{}: point {} ({}): {e}",
-                sweep.path.display(),
-                j.point.index,
-                j.point.set.join(", ")
-            );
+        if let Some(k) = scenarios.iter().position(Result::is_err) {
+            let j = &jobs[k];
+            return Err(crate::Error::Context {
+                what: format!(
+                    "{}: point {} ({})",
+                    sweep.path.display(),
+                    j.point.index,
+                    j.point.set.join(", ")
+                ),
+                source: Box::new(scenarios.swap_remove(k).expect_err("an error").into()),
+            });
         }
         // One task per point: points differ in cost (a run that trips the safety switch
         // stops its turbulence; one that stops early is shorter), and rayon's adaptive

@@ -297,6 +297,7 @@ macro_rules! param_spec_table {
 }
 
 /// A controller written in Rust. One value of the implementing type is one instance.
+/// Errors are `String`s (`Err(format!(..))`): the message crosses the C ABI as text.
 pub trait Plugin: Sized + Send + 'static {
     /// Build an instance; `params` has one value per manifest entry, in manifest order,
     /// range-checked by the host. `tick_s` is the control period, s.

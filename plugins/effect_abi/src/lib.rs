@@ -157,6 +157,7 @@ unsafe impl Sync for FlEffectDescriptor {}
 pub type FlEffectEntryFn = unsafe extern "C" fn() -> *const FlEffectDescriptor;
 
 /// An effect written in Rust; one value is one instance (read-only after `create`).
+/// Errors are `String`s (`Err(format!(..))`): the message crosses the C ABI as text.
 pub trait EffectPlugin: Sized + Send + Sync + 'static {
     /// Build an instance; `params` has one value per manifest entry, range-checked by the host.
     fn create(params: &[f64], geometry: &FlEffectGeometry) -> Result<Self, String>;
