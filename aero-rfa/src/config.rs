@@ -14,10 +14,10 @@ use crate::theodorsen::Approximation;
 #[derive(Debug, thiserror::Error)]
 pub enum AeroConfigError {
     /// The tabulated derivatives do not build.
-    #[error("derivatives: {0}")]
+    #[error("derivatives")]
     Tabulated(#[from] TabulatedError),
     /// The RFA fit failed.
-    #[error("rfa: {0}")]
+    #[error("rfa")]
     Rfa(#[from] RfaError),
     /// The poles are not usable.
     #[error("rfa.poles: {0}")]

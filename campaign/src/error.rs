@@ -55,9 +55,8 @@ pub enum Error {
     /// A replay or flutter analysis of the rig failed.
     #[error(transparent)]
     Rig(#[from] rig::RigError),
-    /// Aerodynamics that do not build (tabulated derivatives, the RFA fit); the message holds
-    /// the cause.
-    #[error("{0}")]
+    /// Aerodynamics that do not build (tabulated derivatives, the RFA fit), unchanged.
+    #[error(transparent)]
     Aero(aero_rfa::config::AeroConfigError),
     /// A deck structure the plant model cannot use.
     #[error(transparent)]
@@ -74,9 +73,9 @@ pub enum Error {
     /// A report could not be drawn or written.
     #[error(transparent)]
     Report(#[from] crate::report::ReportError),
-    /// A Rerun overlay could not be written (the message holds the cause).
+    /// A Rerun overlay could not be written, unchanged.
     #[cfg(feature = "viewer")]
-    #[error("{0}")]
+    #[error(transparent)]
     Viewer(viewer::ViewerError),
     /// A plot could not be drawn.
     #[error(transparent)]

@@ -139,7 +139,7 @@ pub enum RegressError {
         message: String,
     },
     /// A baseline file cannot be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}")]
     Io {
         /// The file.
         path: PathBuf,

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use crate::error::{Result, RigError, bail};
+use crate::error::{Result, RigError, bail, chain_text};
 pub use crate::outcome::{RunError, StopKind};
 use analysis::{ClassifyOptions, RunClassification, Verdict, classify_run};
 use analysis::{MetricParams, Metrics, Window, metrics};
@@ -413,7 +413,7 @@ impl Observer<DeckPlant, RigParts> for RunObserver {
         if let Some(v) = self.viewer.as_mut()
             && let Err(e) = v.frame(&f)
         {
-            self.viewer_error.get_or_insert(e.to_string());
+            self.viewer_error.get_or_insert(chain_text(&e));
         }
         // Running on without a recording would lose the run: stop at the first failure.
         if let Some(e) = &self.record_error {
@@ -436,7 +436,7 @@ impl Observer<DeckPlant, RigParts> for RunObserver {
         if let Some(v) = self.viewer.as_mut()
             && let Err(e) = v.event(ev.step, kind, &text)
         {
-            self.viewer_error.get_or_insert(e.to_string());
+            self.viewer_error.get_or_insert(chain_text(&e));
         }
         if let Some(r) = self.recorder.as_mut() {
             let res = r.write_event(ev.step, kind, text);
@@ -574,7 +574,10 @@ pub fn run_custom(
                 // The recording is already open: close it saying why, and name it.
                 let note = match (recorder.take(), &recording) {
                     (Some(r), Some(path)) => {
-                        let why = format!("not started: opening the Rerun stream failed: {e}");
+                        let why = format!(
+                            "not started: opening the Rerun stream failed: {}",
+                            chain_text(&e)
+                        );
                         match r.abort(0, why) {
                             Ok(_) => format!(
                                 "; the recording {} holds no frames and says why",
@@ -588,7 +591,7 @@ pub fn run_custom(
                     }
                     _ => String::new(),
                 };
-                bail!("opening the Rerun stream: {e}{note}");
+                bail!("opening the Rerun stream: {}{note}", chain_text(&e));
             }
         },
         None => None,
@@ -614,7 +617,7 @@ pub fn run_custom(
     if let Some(v) = obs.viewer.as_mut()
         && let Err(e) = v.event(0, EventKind::Release, &release_text(s))
     {
-        obs.viewer_error.get_or_insert(e.to_string());
+        obs.viewer_error.get_or_insert(chain_text(&e));
     }
     let result = {
         let mut observers: Vec<&mut dyn Observer<DeckPlant, RigParts>> =
@@ -667,7 +670,7 @@ pub fn run_custom(
     if let Some(v) = obs.viewer.take()
         && let Err(e) = v.finish()
     {
-        obs.viewer_error.get_or_insert(e.to_string());
+        obs.viewer_error.get_or_insert(chain_text(&e));
     }
     if let Some(e) = obs.viewer_error {
         let rec = match (&report.recording, &obs.record_error) {

@@ -14,11 +14,11 @@ pub enum ViewerError {
         reason: String,
     },
     /// The Rerun recording stream could not be created (file, spawn, connection).
-    #[error("rerun: {0}")]
+    #[error("rerun")]
     Stream(#[from] rerun::RecordingStreamError),
     /// Spawning a viewer failed (e.g. no `rerun` binary on the PATH).
     #[error(
-        "spawning the Rerun viewer failed: {source}\n(install a matching viewer: `pip install rerun-sdk=={version}`)"
+        "spawning the Rerun viewer failed (install a matching viewer: `pip install rerun-sdk=={version}`)"
     )]
     Spawn {
         /// The SDK's error.
@@ -27,7 +27,7 @@ pub enum ViewerError {
         version: String,
     },
     /// Data could not be serialized into Rerun components.
-    #[error("rerun serialization: {0}")]
+    #[error("rerun serialization")]
     Serialization(#[from] rerun::SerializationError),
     /// The layout's messages could not be built.
     #[error("rerun blueprint: {0}")]
