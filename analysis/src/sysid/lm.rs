@@ -363,6 +363,33 @@ fn finite_or_inf(c: f64) -> f64 {
     if c.is_finite() { c } else { f64::INFINITY }
 }
 
+/// The bounds (one pair per parameter, lower ≤ upper, no NaN) and a finite `p0`.
+fn check_start(bounds: &[(f64, f64)], p0: &[f64]) -> Result<()> {
+    let n = p0.len();
+    crate::error::same_len("bounds (one pair per parameter)", n, bounds.len())?;
+    if let Some(j) = (0..n).find(|&j| {
+        let (lo, hi) = bounds[j];
+        lo.is_nan() || hi.is_nan() || lo > hi || !p0[j].is_finite()
+    }) {
+        return Err(AnalysisError::InvalidParameter {
+            name: "bounds",
+            value: j as f64,
+            why: "parameter index with lower > upper, a NaN bound or a non-finite p0",
+        });
+    }
+    Ok(())
+}
+
+/// At least as many residuals (`m`) as parameters (`n`).
+fn enough_residuals(m: usize, n: usize) -> Result<()> {
+    if m < n {
+        return Err(AnalysisError::Numerical(format!(
+            "{m} residuals cannot determine {n} parameters"
+        )));
+    }
+    Ok(())
+}
+
 /// Minimizes Σ r(p)² + Σ P_j p_j² of `problem` within its bounds from `p0` (clamped into
 /// the box) (module documentation).
 ///
@@ -376,18 +403,7 @@ pub fn levenberg_marquardt<P: LeastSquares>(
 ) -> std::result::Result<LmResult, P::Error> {
     let n = p0.len();
     let bounds = problem.bounds().to_vec();
-    crate::error::same_len("bounds (one pair per parameter)", n, bounds.len())?;
-    if let Some(j) = (0..n).find(|&j| {
-        let (lo, hi) = bounds[j];
-        lo.is_nan() || hi.is_nan() || lo > hi || !p0[j].is_finite()
-    }) {
-        return Err(AnalysisError::InvalidParameter {
-            name: "bounds",
-            value: j as f64,
-            why: "parameter index with lower > upper, a NaN bound or a non-finite p0",
-        }
-        .into());
-    }
+    check_start(&bounds, p0)?;
     let clamp = |p: &[f64]| -> Vec<f64> {
         p.iter()
             .zip(&bounds)
@@ -402,13 +418,7 @@ pub fn levenberg_marquardt<P: LeastSquares>(
     let mut p = clamp(p0);
     let mut r = problem.residual(&p)?;
     let mut evaluations = 1;
-    if r.len() < n {
-        return Err(AnalysisError::Numerical(format!(
-            "{} residuals cannot determine {n} parameters",
-            r.len()
-        ))
-        .into());
-    }
+    enough_residuals(r.len(), n)?;
     let mut data = dot(&r, &r);
     let mut cost = data + prior_cost(problem, &p);
     if !cost.is_finite() {
