@@ -223,12 +223,10 @@ const PERIOD_TOLERANCE: f64 = 0.25;
 /// Rebuilds missing times, inserts rows lost entirely, fills short gaps and refuses long
 /// ones (see the module documentation).
 pub(crate) fn assemble(path: &Path, raw: RawTable, opts: &ReadOptions) -> Result<Measurement> {
-    let err = |line: Option<usize>, col: Option<&str>, msg: String| {
-        MeasurementError::data(path, line, col, msg)
-    };
     let n = raw.len();
     if n < 2 {
-        return Err(err(
+        return Err(MeasurementError::data(
+            path,
             raw.lines.first().copied(),
             None,
             format!("{n} data row(s): at least 2 are needed"),
@@ -237,124 +235,10 @@ pub(crate) fn assemble(path: &Path, raw: RawTable, opts: &ReadOptions) -> Result
     let mut repairs = Repairs::default();
     let lines = &raw.lines;
     let t_col = RIG_CSV_COLUMNS[0];
-
-    // 1. Valid times must increase; the period is the median step between them.
-    let valid: Vec<usize> = (0..n).filter(|&i| raw.cols[0][i].is_some()).collect();
-    if valid.len() < 2 {
-        // Located at the only valid time, else at the first row.
-        return Err(err(
-            Some(valid.first().map_or(lines[0], |&i| lines[i])),
-            Some(t_col),
-            format!(
-                "{} valid time(s) in the whole column: at least 2 are needed",
-                valid.len()
-            ),
-        ));
-    }
-    let t_of = |i: usize| raw.cols[0][i].unwrap_or(f64::NAN);
-    let mut steps = Vec::with_capacity(valid.len() - 1);
-    for w in valid.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        if t_of(b) <= t_of(a) {
-            return Err(err(
-                Some(lines[b]),
-                Some(t_col),
-                format!(
-                    "time does not increase: {} s after {} s on line {}",
-                    t_of(b),
-                    t_of(a),
-                    lines[a]
-                ),
-            ));
-        }
-        steps.push((t_of(b) - t_of(a)) / (b - a) as f64);
-    }
-    let dt = analysis::sysid::median(steps).unwrap_or(f64::NAN);
-    if !(dt.is_finite() && dt > 0.0) {
-        // Times too far apart to subtract (e.g. ±1e308): located at the first valid time.
-        return Err(err(
-            Some(lines[valid[0]]),
-            Some(t_col),
-            format!("bad sample period {dt} s (median step between valid times)"),
-        ));
-    }
-
-    // 2. Rebuild missing times from the neighbours.
-    let mut t: Vec<f64> = (0..n).map(|i| raw.cols[0][i].unwrap_or(f64::NAN)).collect();
-    let mut t_gaps = Vec::new();
-    let (first, last) = (valid[0], valid[valid.len() - 1]);
-    for i in 0..first {
-        t[i] = t[first] - (first - i) as f64 * dt;
-    }
-    if first > 0 {
-        t_gaps.push((0, first));
-    }
-    for w in valid.windows(2) {
-        let (a, b) = (w[0], w[1]);
-        if b - a < 2 {
-            continue;
-        }
-        let m = b - a - 1;
-        let ratio = (t[b] - t[a]) / dt;
-        if (ratio - (m + 1) as f64).abs() > PERIOD_TOLERANCE {
-            return Err(err(
-                Some(lines[a + 1]),
-                Some(t_col),
-                format!(
-                    "time missing on {m} row(s) between line {} ({} s) and line {} ({} s), \
-                     which span {ratio:.2} sample periods of {dt} s: cannot rebuild the time",
-                    lines[a], t[a], lines[b], t[b]
-                ),
-            ));
-        }
-        for i in a + 1..b {
-            t[i] = t[a] + (t[b] - t[a]) * (i - a) as f64 / (m + 1) as f64;
-        }
-        t_gaps.push((a + 1, m));
-    }
-    for i in last + 1..n {
-        t[i] = t[last] + (i - last) as f64 * dt;
-    }
-    if last + 1 < n {
-        t_gaps.push((last + 1, n - last - 1));
-    }
-
-    // 3. Jumps of k periods: k − 1 rows lost entirely.
-    let mut out_t = Vec::with_capacity(n);
-    let mut out_line = Vec::with_capacity(n);
-    let mut src = Vec::with_capacity(n); // index into raw, or None for a lost row
-    for i in 0..n {
-        if i > 0 {
-            let k = ((t[i] - t[i - 1]) / dt).round();
-            if k >= 2.0 {
-                let lost = k - 1.0;
-                if lost > opts.max_gap_samples as f64 {
-                    return Err(err(
-                        Some(lines[i]),
-                        Some(t_col),
-                        format!(
-                            "gap of {lost} samples (> max {}): time jumps from {} s (line {}) \
-                             to {} s at a sample period of {dt} s",
-                            opts.max_gap_samples,
-                            t[i - 1],
-                            lines[i - 1],
-                            t[i]
-                        ),
-                    ));
-                }
-                let k = k as usize;
-                for s in 1..k {
-                    out_t.push(t[i - 1] + (t[i] - t[i - 1]) * s as f64 / k as f64);
-                    out_line.push(lines[i]);
-                    src.push(None);
-                }
-                repairs.rows_dropped += k - 1;
-            }
-        }
-        out_t.push(t[i]);
-        out_line.push(lines[i]);
-        src.push(Some(i));
-    }
+    let (valid, dt) = sample_period(path, &raw)?;
+    let (t, t_gaps) = rebuild_times(path, &raw, &valid, dt)?;
+    let rows = restore_lost_rows(path, lines, &t, dt, opts.max_gap_samples)?;
+    repairs.rows_dropped += rows.dropped;
     for &(s, m) in &t_gaps {
         repairs.gaps.push(Gap {
             column: t_col.to_string(),
@@ -364,6 +248,12 @@ pub(crate) fn assemble(path: &Path, raw: RawTable, opts: &ReadOptions) -> Result
     }
 
     // 4. Fill each value column.
+    let RestoredRows {
+        t: out_t,
+        line: out_line,
+        src,
+        ..
+    } = rows;
     let mut filled: Vec<Vec<f64>> = Vec::with_capacity(N_COLUMNS - 1);
     for (c, name) in RIG_CSV_COLUMNS.iter().enumerate().skip(1) {
         let vals: Vec<Option<f64>> = src.iter().map(|s| s.and_then(|i| raw.cols[c][i])).collect();
@@ -392,6 +282,174 @@ pub(crate) fn assemble(path: &Path, raw: RawTable, opts: &ReadOptions) -> Result
         flaps_deg,
         wind_mps,
         repairs,
+    })
+}
+
+/// Step 1 of [`assemble`]: the rows with a valid time (they must increase) and the sample
+/// period, s, the median step between them.
+fn sample_period(path: &Path, raw: &RawTable) -> Result<(Vec<usize>, f64)> {
+    let n = raw.len();
+    let lines = &raw.lines;
+    let t_col = RIG_CSV_COLUMNS[0];
+    let err =
+        |line: Option<usize>, msg: String| MeasurementError::data(path, line, Some(t_col), msg);
+    let valid: Vec<usize> = (0..n).filter(|&i| raw.cols[0][i].is_some()).collect();
+    if valid.len() < 2 {
+        // Located at the only valid time, else at the first row.
+        return Err(err(
+            Some(valid.first().map_or(lines[0], |&i| lines[i])),
+            format!(
+                "{} valid time(s) in the whole column: at least 2 are needed",
+                valid.len()
+            ),
+        ));
+    }
+    let t_of = |i: usize| raw.cols[0][i].unwrap_or(f64::NAN);
+    let mut steps = Vec::with_capacity(valid.len() - 1);
+    for w in valid.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if t_of(b) <= t_of(a) {
+            return Err(err(
+                Some(lines[b]),
+                format!(
+                    "time does not increase: {} s after {} s on line {}",
+                    t_of(b),
+                    t_of(a),
+                    lines[a]
+                ),
+            ));
+        }
+        steps.push((t_of(b) - t_of(a)) / (b - a) as f64);
+    }
+    let dt = analysis::sysid::median(steps).unwrap_or(f64::NAN);
+    if !(dt.is_finite() && dt > 0.0) {
+        // Times too far apart to subtract (e.g. ±1e308): located at the first valid time.
+        return Err(err(
+            Some(lines[valid[0]]),
+            format!("bad sample period {dt} s (median step between valid times)"),
+        ));
+    }
+    Ok((valid, dt))
+}
+
+/// Step 2 of [`assemble`]: every row's time, s, the missing ones rebuilt from the
+/// neighbours, and the runs rebuilt (first row, rows).
+fn rebuild_times(
+    path: &Path,
+    raw: &RawTable,
+    valid: &[usize],
+    dt: f64,
+) -> Result<(Vec<f64>, Vec<(usize, usize)>)> {
+    let n = raw.len();
+    let lines = &raw.lines;
+    let t_col = RIG_CSV_COLUMNS[0];
+    let mut t: Vec<f64> = (0..n).map(|i| raw.cols[0][i].unwrap_or(f64::NAN)).collect();
+    let mut t_gaps = Vec::new();
+    let (first, last) = (valid[0], valid[valid.len() - 1]);
+    for i in 0..first {
+        t[i] = t[first] - (first - i) as f64 * dt;
+    }
+    if first > 0 {
+        t_gaps.push((0, first));
+    }
+    for w in valid.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b - a < 2 {
+            continue;
+        }
+        let m = b - a - 1;
+        let ratio = (t[b] - t[a]) / dt;
+        if (ratio - (m + 1) as f64).abs() > PERIOD_TOLERANCE {
+            return Err(MeasurementError::data(
+                path,
+                Some(lines[a + 1]),
+                Some(t_col),
+                format!(
+                    "time missing on {m} row(s) between line {} ({} s) and line {} ({} s), \
+                     which span {ratio:.2} sample periods of {dt} s: cannot rebuild the time",
+                    lines[a], t[a], lines[b], t[b]
+                ),
+            ));
+        }
+        for i in a + 1..b {
+            t[i] = t[a] + (t[b] - t[a]) * (i - a) as f64 / (m + 1) as f64;
+        }
+        t_gaps.push((a + 1, m));
+    }
+    for i in last + 1..n {
+        t[i] = t[last] + (i - last) as f64 * dt;
+    }
+    if last + 1 < n {
+        t_gaps.push((last + 1, n - last - 1));
+    }
+    Ok((t, t_gaps))
+}
+
+/// The rows of a table on a regular time grid (step 3 of [`assemble`]).
+struct RestoredRows {
+    /// Time of each row, s.
+    t: Vec<f64>,
+    /// The file line of each row (a lost row: the line after it).
+    line: Vec<usize>,
+    /// The raw row of each row, `None` for a lost row.
+    src: Vec<Option<usize>>,
+    /// Rows lost entirely.
+    dropped: usize,
+}
+
+/// Step 3 of [`assemble`]: a jump of k periods has k − 1 rows lost entirely; put them back
+/// (times interpolated, values missing), refusing gaps longer than `max_gap` samples.
+fn restore_lost_rows(
+    path: &Path,
+    lines: &[usize],
+    t: &[f64],
+    dt: f64,
+    max_gap: usize,
+) -> Result<RestoredRows> {
+    let n = t.len();
+    let t_col = RIG_CSV_COLUMNS[0];
+    let mut out_t = Vec::with_capacity(n);
+    let mut out_line = Vec::with_capacity(n);
+    let mut src = Vec::with_capacity(n); // index into raw, or None for a lost row
+    let mut dropped = 0;
+    for i in 0..n {
+        if i > 0 {
+            let k = ((t[i] - t[i - 1]) / dt).round();
+            if k >= 2.0 {
+                let lost = k - 1.0;
+                if lost > max_gap as f64 {
+                    return Err(MeasurementError::data(
+                        path,
+                        Some(lines[i]),
+                        Some(t_col),
+                        format!(
+                            "gap of {lost} samples (> max {}): time jumps from {} s (line {}) \
+                             to {} s at a sample period of {dt} s",
+                            max_gap,
+                            t[i - 1],
+                            lines[i - 1],
+                            t[i]
+                        ),
+                    ));
+                }
+                let k = k as usize;
+                for s in 1..k {
+                    out_t.push(t[i - 1] + (t[i] - t[i - 1]) * s as f64 / k as f64);
+                    out_line.push(lines[i]);
+                    src.push(None);
+                }
+                dropped += k - 1;
+            }
+        }
+        out_t.push(t[i]);
+        out_line.push(lines[i]);
+        src.push(Some(i));
+    }
+    Ok(RestoredRows {
+        t: out_t,
+        line: out_line,
+        src,
+        dropped,
     })
 }
 
