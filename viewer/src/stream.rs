@@ -367,6 +367,27 @@ impl Viewer {
     }
 
     fn log_static(&self, info: &RunInfo) -> Result<()> {
+        let rec = &self.rec;
+        self.log_deck()?;
+        self.log_flaps()?;
+        self.log_lasers_and_wind()?;
+        self.log_series_styles()?;
+        rec.log_static(
+            paths::SCENARIO,
+            &TextDocument::from_markdown(format!(
+                "# {}\n\nstep {} ns\n\n```{}\n{}\n```\n",
+                info.scenario_name, info.step_ns, info.scenario_format, info.scenario_text
+            )),
+        )?;
+        // The static rows go through the SDK's batcher; push them out now so that they come
+        // first in the stream (a viewer shows the scene, colours and series names at once).
+        rec.flush_blocking()
+            .map_err(|e| ViewerError::Flush(e.to_string()))?;
+        Ok(())
+    }
+
+    /// The world's axes, the deck's sections, its rest outline and its support arms.
+    fn log_deck(&self) -> Result<()> {
         let g = &self.geometry;
         let rec = &self.rec;
         rec.log_static(paths::WORLD, &ViewCoordinates::FRD())?;
@@ -425,6 +446,13 @@ impl Viewer {
                 .with_colors([colour::SUPPORT])
                 .with_radii([0.006]),
         )?;
+        Ok(())
+    }
+
+    /// Each flap: its hinge offset, its plate and its set-point outline.
+    fn log_flaps(&self) -> Result<()> {
+        let g = &self.geometry;
+        let rec = &self.rec;
         // Flaps: hinge offset (static) on the flap entity, the plate on its turning child.
         for (i, name) in FLAP_NAMES.iter().enumerate() {
             let (f, y) = g.flap(i);
@@ -458,6 +486,13 @@ impl Viewer {
                     .with_radii([0.0015]),
             )?;
         }
+        Ok(())
+    }
+
+    /// The laser heads and the styles of the laser beams and the wind arrow.
+    fn log_lasers_and_wind(&self) -> Result<()> {
+        let g = &self.geometry;
+        let rec = &self.rec;
         let heads: Vec<[f32; 3]> = g
             .lasers_xy_m
             .iter()
@@ -488,7 +523,12 @@ impl Viewer {
                 .with_colors([colour::WIND])
                 .with_radii([0.008]),
         )?;
-        // Series styles.
+        Ok(())
+    }
+
+    /// The names and colours of the plotted series.
+    fn log_series_styles(&self) -> Result<()> {
+        let rec = &self.rec;
         let two = |names: [&str; 2]| {
             SeriesLines::new()
                 .with_names(names)
@@ -527,27 +567,20 @@ impl Viewer {
                 .with_names(["mean", "pitot", "S1", "S2", "S3", "S4"])
                 .with_colors(colour::WIND_SERIES),
         )?;
-        rec.log_static(
-            paths::SCENARIO,
-            &TextDocument::from_markdown(format!(
-                "# {}\n\nstep {} ns\n\n```{}\n{}\n```\n",
-                info.scenario_name, info.step_ns, info.scenario_format, info.scenario_text
-            )),
-        )?;
-        // The static rows go through the SDK's batcher; push them out now so that they come
-        // first in the stream (a viewer shows the scene, colours and series names at once).
-        rec.flush_blocking()
-            .map_err(|e| ViewerError::Flush(e.to_string()))?;
         Ok(())
     }
 
     fn send_frames(&self, buf: &[Frame]) -> Result<()> {
         let steps: Vec<u64> = buf.iter().map(|f| f.step).collect();
         let t = self.time_columns(&steps)?;
-        let n = buf.len();
-        let s = self.opts.motion_scale;
-        let g = &self.geometry;
+        self.send_poses(buf, &t)?;
+        self.send_beams_and_wind(buf, &t)?;
+        self.send_series(buf, &t)
+    }
 
+    /// The deck's pose and each flap's angle and set-point, at the frames' times `t`.
+    fn send_poses(&self, buf: &[Frame], t: &[TimeColumn; 2]) -> Result<()> {
+        let s = self.opts.motion_scale;
         // Deck pose.
         let trans: Vec<[f32; 3]> = buf
             .iter()
@@ -559,7 +592,7 @@ impl Viewer {
             .collect();
         self.send(
             paths::DECK,
-            &t,
+            t,
             Transform3D::update_fields()
                 .with_many_translation(trans)
                 .with_many_quaternion(quats)
@@ -585,7 +618,7 @@ impl Viewer {
                     .collect();
                 self.send(
                     &path,
-                    &t,
+                    t,
                     Transform3D::update_fields()
                         .with_many_quaternion(q)
                         .columns_of_unit_batches()?
@@ -593,6 +626,14 @@ impl Viewer {
                 )?;
             }
         }
+        Ok(())
+    }
+
+    /// The laser beams (head → measured point) and the wind arrows, at the frames' times `t`.
+    fn send_beams_and_wind(&self, buf: &[Frame], t: &[TimeColumn; 2]) -> Result<()> {
+        let n = buf.len();
+        let s = self.opts.motion_scale;
+        let g = &self.geometry;
         // Laser beams: head → measured point (x_i, y_i, reading).
         let head_z = -self.opts.laser_head_height_m as f32;
         let mut strips: Vec<[[f32; 3]; 2]> = Vec::with_capacity(4 * n);
@@ -604,7 +645,7 @@ impl Viewer {
         }
         self.send(
             paths::LASER_BEAMS,
-            &t,
+            t,
             LineStrips3D::new(strips)
                 .columns(std::iter::repeat_n(4, n))?
                 .collect(),
@@ -625,20 +666,25 @@ impl Viewer {
         }
         self.send(
             paths::WIND,
-            &t,
+            t,
             Arrows3D::from_vectors(vectors)
                 .with_origins(origins)
                 .with_labels(labels)
                 .columns(std::iter::repeat_n(N_SECTIONS, n))?
                 .collect(),
         )?;
+        Ok(())
+    }
+
+    /// The plotted time series, at the frames' times `t`.
+    fn send_series(&self, buf: &[Frame], t: &[TimeColumn; 2]) -> Result<()> {
         // Time series. Values below PLOT_ROUND_OFF_FLOOR (e.g. the roll of a deck nothing
         // excites, 1e-19°) are drawn as 0: autoscaled, round-off looked like a large
         // oscillation.
         let deg = |v: f64| zero_round_off(f64::to_degrees(v));
         self.send(
             paths::PLOT_H,
-            &t,
+            t,
             scalar_columns(buf, |f| {
                 [
                     zero_round_off(f.deck.h_m * 1e3),
@@ -648,23 +694,19 @@ impl Viewer {
         )?;
         self.send(
             paths::PLOT_ALPHA,
-            &t,
+            t,
             scalar_columns(buf, |f| [deg(f.deck.alpha_rad), deg(f.derived.alpha_rad)])?,
         )?;
         self.send(
             paths::PLOT_BETA,
-            &t,
+            t,
             scalar_columns(buf, |f| [deg(f.deck.beta_rad), deg(f.derived.beta_rad)])?,
         )?;
-        self.send(
-            paths::PLOT_LASERS,
-            &t,
-            scalar_columns(buf, |f| f.lasers_mm)?,
-        )?;
+        self.send(paths::PLOT_LASERS, t, scalar_columns(buf, |f| f.lasers_mm)?)?;
         for i in 0..FLAP_NAMES.len() {
             self.send(
                 &paths::plot_flap(i),
-                &t,
+                t,
                 scalar_columns(buf, |f| {
                     [deg(f.flaps[i].setpoint_rad), deg(f.flaps[i].angle_rad)]
                 })?,
@@ -672,12 +714,12 @@ impl Viewer {
         }
         self.send(
             paths::PLOT_CURRENT,
-            &t,
+            t,
             scalar_columns(buf, |f| f.flaps.map(|fl| fl.current_a))?,
         )?;
         self.send(
             paths::PLOT_WIND,
-            &t,
+            t,
             scalar_columns(buf, |f| {
                 let w = &f.wind;
                 [
