@@ -13,6 +13,7 @@ use flutter::eigen::{ActuatorLag, EigenAnalysis, EigenConfig, FlapLaw, Sweep, Vg
 use flutter::selberg::{SelbergForm, selberg};
 use flutter::{ControlLaw, Phase, StructureModel, TheodorsenConfig, TheodorsenMethod};
 use plant::FlapInertia;
+use plant::model::AeroelasticDeck;
 use rayon::prelude::*;
 use scenarios::schema::Scenario;
 use serde::Serialize;
@@ -256,68 +257,17 @@ pub fn analyze_with(
         FlutterMethod::Theodorsen => {
             let set = s.aero.derivative_set().context("aero")?;
             // Flap inertia per unit span from the sections' totals.
-            let span = structure.reference_span_m;
-            let (mut st, mut sl, mut it, mut il) = (0.0, 0.0, 0.0, 0.0);
-            for sec in deck.sections() {
-                let c = sec.flap_coupling();
-                st += c.s_t_kg_m;
-                sl += c.s_l_kg_m;
-                it += c.i_t_kg_m2;
-                il += c.i_l_kg_m2;
-            }
-            let flap_inertia =
-                (st != 0.0 || sl != 0.0 || it != 0.0 || il != 0.0).then(|| FlapInertia {
-                    s_l_kg_m_per_m: sl / span,
-                    s_t_kg_m_per_m: st / span,
-                    i_l_kg_m2_per_m: il / span,
-                    i_t_kg_m2_per_m: it / span,
-                });
             let model = StructureModel {
                 modal,
                 eccentricity: ecc,
-                flap_inertia,
+                flap_inertia: flap_inertia_per_span(&deck, structure.reference_span_m),
             };
             let cfg = TheodorsenConfig {
                 air_density_kg_m3: rho,
                 width_m: width,
                 ..TheodorsenConfig::default()
             };
-            let control = match &law {
-                None => ControlLaw::default(),
-                Some(l) => {
-                    let span_total: f64 = deck.sections().iter().map(|x| x.span_m).sum();
-                    let mean_factor = deck
-                        .sections()
-                        .iter()
-                        .zip(l.sections)
-                        .map(|(x, f)| x.span_m * f)
-                        .sum::<f64>()
-                        / span_total;
-                    if l.sections.iter().any(|f| (f - l.sections[0]).abs() > 1e-12) {
-                        notes.push(format!(
-                            "the flap law differs between sections; Theodorsen's 2-D method uses the span-weighted mean gain factor {mean_factor:.3}"
-                        ));
-                    }
-                    if l.input == LawInput::LocalHeave {
-                        notes.push(
-                            "local-heave input is treated as heave in the 2-D method (no roll)"
-                                .into(),
-                        );
-                    }
-                    let input = l.input;
-                    let mk = |e: Option<(f64, f64)>| {
-                        e.map(|(g, tau)| flutter::FlapLaw {
-                            gain: g * mean_factor,
-                            phase: Phase::DelayS(tau),
-                        })
-                    };
-                    ControlLaw {
-                        input,
-                        leading: mk(l.leading),
-                        trailing: mk(l.trailing),
-                    }
-                }
-            };
+            let control = two_d_law(&deck, &law, &mut notes);
             // The dropped derivatives are already zero in `set` (one source for both paths).
             let tm = TheodorsenMethod {
                 structure: model,
@@ -373,6 +323,65 @@ pub fn analyze_with(
     }
     report.notes = notes;
     Ok(report)
+}
+
+/// The flap inertia per unit span (`span`, m) of the deck's sections; `None` without flap
+/// inertia.
+fn flap_inertia_per_span(deck: &AeroelasticDeck, span: f64) -> Option<FlapInertia> {
+    let (mut st, mut sl, mut it, mut il) = (0.0, 0.0, 0.0, 0.0);
+    for sec in deck.sections() {
+        let c = sec.flap_coupling();
+        st += c.s_t_kg_m;
+        sl += c.s_l_kg_m;
+        it += c.i_t_kg_m2;
+        il += c.i_l_kg_m2;
+    }
+    (st != 0.0 || sl != 0.0 || it != 0.0 || il != 0.0).then(|| FlapInertia {
+        s_l_kg_m_per_m: sl / span,
+        s_t_kg_m_per_m: st / span,
+        i_l_kg_m2_per_m: il / span,
+        i_t_kg_m2_per_m: it / span,
+    })
+}
+
+/// The flap law `law` as Theodorsen's 2-D method takes it: the span-weighted mean gain
+/// factor of the sections; `notes` say what the 2-D method does not represent.
+fn two_d_law(deck: &AeroelasticDeck, law: &Option<Law>, notes: &mut Vec<String>) -> ControlLaw {
+    match law {
+        None => ControlLaw::default(),
+        Some(l) => {
+            let span_total: f64 = deck.sections().iter().map(|x| x.span_m).sum();
+            let mean_factor = deck
+                .sections()
+                .iter()
+                .zip(l.sections)
+                .map(|(x, f)| x.span_m * f)
+                .sum::<f64>()
+                / span_total;
+            if l.sections.iter().any(|f| (f - l.sections[0]).abs() > 1e-12) {
+                notes.push(format!(
+                    "the flap law differs between sections; Theodorsen's 2-D method uses the span-weighted mean gain factor {mean_factor:.3}"
+                ));
+            }
+            if l.input == LawInput::LocalHeave {
+                notes.push(
+                    "local-heave input is treated as heave in the 2-D method (no roll)".into(),
+                );
+            }
+            let input = l.input;
+            let mk = |e: Option<(f64, f64)>| {
+                e.map(|(g, tau)| flutter::FlapLaw {
+                    gain: g * mean_factor,
+                    phase: Phase::DelayS(tau),
+                })
+            };
+            ControlLaw {
+                input,
+                leading: mk(l.leading),
+                trailing: mk(l.trailing),
+            }
+        }
+    }
 }
 
 fn set_first(r: &mut FlutterReport) {
