@@ -508,22 +508,7 @@ pub fn run_custom(
     customize: impl FnOnce(&mut RigParts),
     extra: &mut [&mut dyn Observer<DeckPlant, RigParts>],
 ) -> Result<RunReport> {
-    if let (Some(limit), true) = (
-        opts.max_recording_bytes,
-        opts.out_dir.is_some() || recording.is_some(),
-    ) {
-        let est = estimated_recording_bytes(s);
-        if est > limit as f64 {
-            bail!(
-                "run.duration_s = {} s would write a recording of about {} ({:.0} frames at {} B each), beyond the limit of {}; shorten the run or pass --force",
-                s.run.duration_s,
-                human_bytes(est),
-                est / RECORDING_BYTES_PER_FRAME,
-                RECORDING_BYTES_PER_FRAME,
-                human_bytes(limit as f64)
-            );
-        }
-    }
+    check_recording_size(s, opts, recording.is_some())?;
     let (deck, fit) = build::deck(s)?;
     let x0 = build::initial_state(s, &deck)?;
     let plant = DeckPlant { deck };
@@ -544,7 +529,7 @@ pub fn run_custom(
         scenario_text: text.to_string(),
         step_ns,
     };
-    let mut recorder = match &recording {
+    let recorder = match &recording {
         Some(path) => Some(create_recorder(path, &info)?),
         None => None,
     };
@@ -553,46 +538,20 @@ pub fn run_custom(
     let mut parts = match build::parts(s, &plant) {
         Ok(p) => p,
         Err(e) => {
-            let message = format!("{e:#}");
-            if let Some(mut r) = recorder.take() {
-                let report = not_started(s, &message, recording.clone(), fit.worst_max_rel());
-                let res = r
-                    .write_summary(&report)
-                    .and_then(|_| r.abort(0, format!("not started: {message}")));
-                if let Err(w) = res {
-                    return Err(output_error(&w, Some(&message)).into());
-                }
-            }
-            return Err(RunError::NotStarted { message, recording }.into());
+            return Err(parts_failed(
+                s,
+                &e,
+                recorder,
+                recording,
+                fit.worst_max_rel(),
+            ));
         }
     };
     customize(&mut parts);
     let viewer = match &opts.viewer {
         Some(sink) => match open_viewer(sink, &info, s, &parts, opts.viewer_scale) {
             Ok(v) => Some(v),
-            Err(e) => {
-                // The recording is already open: close it saying why, and name it.
-                let note = match (recorder.take(), &recording) {
-                    (Some(r), Some(path)) => {
-                        let why = format!(
-                            "not started: opening the Rerun stream failed: {}",
-                            chain_text(&e)
-                        );
-                        match r.abort(0, why) {
-                            Ok(_) => format!(
-                                "; the recording {} holds no frames and says why",
-                                path.display()
-                            ),
-                            Err(w) => format!(
-                                "; the recording {} could not be closed either ({w}): delete it",
-                                path.display()
-                            ),
-                        }
-                    }
-                    _ => String::new(),
-                };
-                bail!("opening the Rerun stream: {}{note}", chain_text(&e));
-            }
+            Err(e) => return Err(viewer_failed(&e, recorder, recording.as_deref())),
         },
         None => None,
     };
@@ -648,6 +607,89 @@ pub fn run_custom(
         fit.worst_max_rel(),
         recording.clone(),
     );
+    close_outputs(obs, &summary, report)
+}
+
+/// A run that would write a recording larger than `opts.max_recording_bytes` (when it
+/// writes one: `recording`, or an output folder) is refused.
+fn check_recording_size(s: &Scenario, opts: &RunOptions, recording: bool) -> Result<()> {
+    if let (Some(limit), true) = (
+        opts.max_recording_bytes,
+        opts.out_dir.is_some() || recording,
+    ) {
+        let est = estimated_recording_bytes(s);
+        if est > limit as f64 {
+            bail!(
+                "run.duration_s = {} s would write a recording of about {} ({:.0} frames at {} B each), beyond the limit of {}; shorten the run or pass --force",
+                s.run.duration_s,
+                human_bytes(est),
+                est / RECORDING_BYTES_PER_FRAME,
+                RECORDING_BYTES_PER_FRAME,
+                human_bytes(limit as f64)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The error of a run whose discrete parts (the controller) could not be built: a run that
+/// did not start, its recording (if open) closed with a summary saying why.
+fn parts_failed(
+    s: &Scenario,
+    e: &RigError,
+    recorder: Option<Recorder>,
+    recording: Option<PathBuf>,
+    fit_err: f64,
+) -> RigError {
+    let message = format!("{e:#}");
+    if let Some(mut r) = recorder {
+        let report = not_started(s, &message, recording.clone(), fit_err);
+        let res = r
+            .write_summary(&report)
+            .and_then(|_| r.abort(0, format!("not started: {message}")));
+        if let Err(w) = res {
+            return output_error(&w, Some(&message)).into();
+        }
+    }
+    RunError::NotStarted { message, recording }.into()
+}
+
+/// The error of a Rerun stream that did not open; the recording, already open, is closed
+/// saying why, and the message names it.
+fn viewer_failed(
+    e: &ViewerError,
+    recorder: Option<Recorder>,
+    recording: Option<&Path>,
+) -> RigError {
+    let note = match (recorder, recording) {
+        (Some(r), Some(path)) => {
+            let why = format!(
+                "not started: opening the Rerun stream failed: {}",
+                chain_text(e)
+            );
+            match r.abort(0, why) {
+                Ok(_) => format!(
+                    "; the recording {} holds no frames and says why",
+                    path.display()
+                ),
+                Err(w) => format!(
+                    "; the recording {} could not be closed either ({w}): delete it",
+                    path.display()
+                ),
+            }
+        }
+        _ => String::new(),
+    };
+    RigError::Invalid(format!("opening the Rerun stream: {}{note}", chain_text(e)))
+}
+
+/// Close the recording (its summary, then finished or cut at the stop) and the Rerun
+/// stream; an output that failed is the run's error, naming the other output's state.
+fn close_outputs(
+    mut obs: RunObserver,
+    summary: &RunSummary,
+    report: RunReport,
+) -> Result<RunReport> {
     if let Some(mut r) = obs.recorder.take() {
         // The recording names itself by file name only: its bytes do not depend on the
         // output folder (same scenario and seed, same recording).
