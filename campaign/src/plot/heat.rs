@@ -12,7 +12,7 @@ use plotters::style::FontTransform;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::xy::label_span;
-use super::{Colour, FONT, Result, ink_on, plot_err, render, rgb, tick_label};
+use super::{Area, Colour, FONT, Result, ink_on, plot_err, render, rgb, tick_label};
 
 /// A colour scale: colours at positions 0..1 (ascending, first at 0, last at 1), linear in
 /// between.
@@ -152,10 +152,30 @@ fn text_px(s: &str, size: i32) -> i32 {
     (s.chars().count() as f64 * 0.6 * f64::from(size)).ceil() as i32
 }
 
-/// Render a heat map as an `<svg>` ([`HeatMap::cell_px`] sets the cells' size). Cells of 40 ×
-/// 16 px or more carry their text and every column label; in smaller cells the text is left
-/// out and the column labels are thinned to every k-th where they would overlap.
-pub fn heat_map(h: &HeatMap) -> Result<String> {
+/// Where the parts of a heat map go, px.
+#[derive(Clone, Copy)]
+struct Layout {
+    /// Cell width and height.
+    cw: i32,
+    ch: i32,
+    /// Whether the cells are large enough for their text.
+    roomy: bool,
+    /// The grid's left and top edges, width and height.
+    left: i32,
+    top: i32,
+    grid_w: i32,
+    grid_h: i32,
+    /// The colour bar's left edge, top and bottom.
+    bx: i32,
+    by0: i32,
+    by1: i32,
+    /// The whole picture.
+    width: i32,
+    height: i32,
+}
+
+/// The layout of `h` ([`HeatMap::cell_px`], or cells fitted to about 720 × 440 px).
+fn layout(h: &HeatMap) -> Layout {
     let (nr, nc) = (h.rows.len(), h.cols.len());
     let nci = nc.max(1) as i32;
     let nri = nr.max(1) as i32;
@@ -191,173 +211,242 @@ pub fn heat_map(h: &HeatMap) -> Result<String> {
     let height = (top + grid_h + 20)
         .max(by1 + 20 + 16 * h.notes.len() as i32)
         .max(200);
+    Layout {
+        cw,
+        ch,
+        roomy,
+        left,
+        top,
+        grid_w,
+        grid_h,
+        bx,
+        by0,
+        by1,
+        width,
+        height,
+    }
+}
+
+/// A text at `pos` in `colour`, anchored at `hp` and centred vertically.
+fn text(
+    s: &str,
+    size: i32,
+    pos: (i32, i32),
+    hp: HPos,
+    colour: RGBColor,
+) -> Text<'static, (i32, i32), String> {
+    Text::new(
+        s.to_string(),
+        pos,
+        (FONT, size)
+            .into_font()
+            .color(&colour)
+            .pos(Pos::new(hp, VPos::Center)),
+    )
+}
+
+/// Render a heat map as an `<svg>` ([`HeatMap::cell_px`] sets the cells' size). Cells of 40 ×
+/// 16 px or more carry their text and every column label; in smaller cells the text is left
+/// out and the column labels are thinned to every k-th where they would overlap.
+pub fn heat_map(h: &HeatMap) -> Result<String> {
+    let l = layout(h);
     let what = if h.title.is_empty() {
         "heat map"
     } else {
         &h.title
     };
+    render(what, (l.width as u32, l.height as u32), |root| {
+        draw_labels(root, h, &l, what)?;
+        draw_cells(root, h, &l, what)?;
+        draw_colour_bar(root, h, &l, what)
+    })
+}
+
+/// The title, the axis labels and the column labels.
+fn draw_labels(root: &Area<'_>, h: &HeatMap, l: &Layout, what: &str) -> Result<()> {
+    let Layout {
+        cw,
+        roomy,
+        left,
+        top,
+        grid_w,
+        grid_h,
+        width,
+        ..
+    } = *l;
     let e = |err| plot_err(what, err);
-    let text = |s: &str, size: i32, pos: (i32, i32), hp: HPos, colour: RGBColor| {
-        Text::new(
-            s.to_string(),
-            pos,
-            (FONT, size)
+    root.draw(&text(&h.title, 15, (width / 2, 14), HPos::Center, BLACK))
+        .map_err(e)?;
+    if !h.x_label.is_empty() {
+        root.draw(&text(
+            &h.x_label,
+            13,
+            (left + grid_w / 2, 39),
+            HPos::Center,
+            BLACK,
+        ))
+        .map_err(e)?;
+    }
+    if !h.y_label.is_empty() {
+        root.draw(&Text::new(
+            h.y_label.clone(),
+            (6, top + grid_h / 2),
+            (FONT, 13)
                 .into_font()
-                .color(&colour)
-                .pos(Pos::new(hp, VPos::Center)),
-        )
-    };
-    render(what, (width as u32, height as u32), |root| {
-        root.draw(&text(&h.title, 15, (width / 2, 14), HPos::Center, BLACK))
-            .map_err(e)?;
-        if !h.x_label.is_empty() {
-            root.draw(&text(
-                &h.x_label,
-                13,
-                (left + grid_w / 2, 39),
-                HPos::Center,
-                BLACK,
-            ))
-            .map_err(e)?;
+                .transform(FontTransform::Rotate270)
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Top)),
+        ))
+        .map_err(e)?;
+    }
+    // In small cells every k-th column label, k as small as keeps them apart.
+    let widest = h
+        .cols
+        .iter()
+        .flat_map(|l| l.split(" @ "))
+        .map(|l| text_px(l, 11) + 4)
+        .max()
+        .unwrap_or(0);
+    let stride = if roomy { 1 } else { (widest / cw + 1) as usize };
+    for (c, label) in h.cols.iter().enumerate().step_by(stride) {
+        let x = left + cw * c as i32 + cw / 2;
+        let (a, b) = match label.split_once(" @ ") {
+            Some((a, b)) => (a.to_string(), format!("@ {b}")),
+            None => (String::new(), label.clone()),
+        };
+        if !a.is_empty() {
+            root.draw(&text(&a, 11, (x, top - 22), HPos::Center, BLACK))
+                .map_err(e)?;
         }
-        if !h.y_label.is_empty() {
-            root.draw(&Text::new(
-                h.y_label.clone(),
-                (6, top + grid_h / 2),
-                (FONT, 13)
-                    .into_font()
-                    .transform(FontTransform::Rotate270)
-                    .color(&BLACK)
-                    .pos(Pos::new(HPos::Center, VPos::Top)),
-            ))
+        root.draw(&text(&b, 11, (x, top - 9), HPos::Center, BLACK))
             .map_err(e)?;
-        }
-        // In small cells every k-th column label, k as small as keeps them apart.
-        let widest = h
-            .cols
-            .iter()
-            .flat_map(|l| l.split(" @ "))
-            .map(|l| text_px(l, 11) + 4)
-            .max()
-            .unwrap_or(0);
-        let stride = if roomy { 1 } else { (widest / cw + 1) as usize };
-        for (c, label) in h.cols.iter().enumerate().step_by(stride) {
-            let x = left + cw * c as i32 + cw / 2;
-            let (a, b) = match label.split_once(" @ ") {
-                Some((a, b)) => (a.to_string(), format!("@ {b}")),
-                None => (String::new(), label.clone()),
+    }
+    Ok(())
+}
+
+/// Each row's label and cells: fill, outline and text.
+fn draw_cells(root: &Area<'_>, h: &HeatMap, l: &Layout, what: &str) -> Result<()> {
+    let Layout {
+        cw,
+        ch,
+        roomy,
+        left,
+        top,
+        ..
+    } = *l;
+    let nc = h.cols.len();
+    let e = |err| plot_err(what, err);
+    for (r, label) in h.rows.iter().enumerate() {
+        let y = top + ch * r as i32;
+        root.draw(&text(label, 12, (left - 6, y + ch / 2), HPos::Right, BLACK))
+            .map_err(e)?;
+        for c in 0..nc {
+            let x = left + cw * c as i32;
+            let Some(cell) = h.cells.get(r).and_then(|v| v.get(c)) else {
+                continue;
             };
-            if !a.is_empty() {
-                root.draw(&text(&a, 11, (x, top - 22), HPos::Center, BLACK))
-                    .map_err(e)?;
-            }
-            root.draw(&text(&b, 11, (x, top - 9), HPos::Center, BLACK))
-                .map_err(e)?;
-        }
-        for (r, label) in h.rows.iter().enumerate() {
-            let y = top + ch * r as i32;
-            root.draw(&text(label, 12, (left - 6, y + ch / 2), HPos::Right, BLACK))
-                .map_err(e)?;
-            for c in 0..nc {
-                let x = left + cw * c as i32;
-                let Some(cell) = h.cells.get(r).and_then(|v| v.get(c)) else {
-                    continue;
-                };
-                let fill = match cell.fill {
-                    Fill::Value(v) => h.bar.colour(v),
-                    Fill::Plain(c) => c,
-                };
+            let fill = match cell.fill {
+                Fill::Value(v) => h.bar.colour(v),
+                Fill::Plain(c) => c,
+            };
+            root.draw(&Rectangle::new(
+                [(x, y), (x + cw, y + ch)],
+                rgb(fill).filled(),
+            ))
+            .map_err(e)?;
+            if cell.outlined {
                 root.draw(&Rectangle::new(
-                    [(x, y), (x + cw, y + ch)],
-                    rgb(fill).filled(),
+                    [(x + 1, y + 1), (x + cw - 1, y + ch - 1)],
+                    BLACK.stroke_width(3),
                 ))
                 .map_err(e)?;
-                if cell.outlined {
-                    root.draw(&Rectangle::new(
-                        [(x + 1, y + 1), (x + cw - 1, y + ch - 1)],
-                        BLACK.stroke_width(3),
-                    ))
-                    .map_err(e)?;
-                } else if roomy {
-                    root.draw(&Rectangle::new(
-                        [(x + 1, y + 1), (x + cw - 1, y + ch - 1)],
-                        WHITE.stroke_width(1),
-                    ))
-                    .map_err(e)?;
-                }
-                if !roomy || cell.text.is_empty() {
-                    continue;
-                }
-                let ink = ink_on(fill);
-                let main_y = if cell.sub.is_empty() {
-                    y + ch / 2
-                } else {
-                    y + 11
-                };
+            } else if roomy {
+                root.draw(&Rectangle::new(
+                    [(x + 1, y + 1), (x + cw - 1, y + ch - 1)],
+                    WHITE.stroke_width(1),
+                ))
+                .map_err(e)?;
+            }
+            if !roomy || cell.text.is_empty() {
+                continue;
+            }
+            let ink = ink_on(fill);
+            let main_y = if cell.sub.is_empty() {
+                y + ch / 2
+            } else {
+                y + 11
+            };
+            root.draw(&text(
+                &cell.text,
+                13,
+                (x + cw / 2, main_y),
+                HPos::Center,
+                ink,
+            ))
+            .map_err(e)?;
+            if !cell.sub.is_empty() {
                 root.draw(&text(
-                    &cell.text,
-                    13,
-                    (x + cw / 2, main_y),
+                    &cell.sub,
+                    10,
+                    (x + cw / 2, y + 25),
                     HPos::Center,
                     ink,
                 ))
                 .map_err(e)?;
-                if !cell.sub.is_empty() {
-                    root.draw(&text(
-                        &cell.sub,
-                        10,
-                        (x + cw / 2, y + 25),
-                        HPos::Center,
-                        ink,
-                    ))
-                    .map_err(e)?;
-                }
             }
         }
-        // The colour bar.
-        let bar = &h.bar;
-        root.draw(&text(&bar.label, 11, (bx - 8, top - 22), HPos::Left, BLACK))
-            .map_err(e)?;
-        let steps = 50;
-        for k in 0..steps {
-            let t = 1.0 - (f64::from(k) + 0.5) / f64::from(steps);
-            let ya = by0 + (by1 - by0) * k / steps;
-            let yb = by0 + (by1 - by0) * (k + 1) / steps;
-            root.draw(&Rectangle::new(
-                [(bx, ya), (bx + 18, yb)],
-                rgb(bar.map.at(t)).filled(),
-            ))
-            .map_err(e)?;
-        }
+    }
+    Ok(())
+}
+
+/// The colour bar, its ticks and the notes under it.
+fn draw_colour_bar(root: &Area<'_>, h: &HeatMap, l: &Layout, what: &str) -> Result<()> {
+    let Layout {
+        top, bx, by0, by1, ..
+    } = *l;
+    let e = |err| plot_err(what, err);
+    let bar = &h.bar;
+    root.draw(&text(&bar.label, 11, (bx - 8, top - 22), HPos::Left, BLACK))
+        .map_err(e)?;
+    let steps = 50;
+    for k in 0..steps {
+        let t = 1.0 - (f64::from(k) + 0.5) / f64::from(steps);
+        let ya = by0 + (by1 - by0) * k / steps;
+        let yb = by0 + (by1 - by0) * (k + 1) / steps;
         root.draw(&Rectangle::new(
-            [(bx, by0), (bx + 18, by1)],
-            RGBColor(120, 120, 120),
+            [(bx, ya), (bx + 18, yb)],
+            rgb(bar.map.at(t)).filled(),
         ))
         .map_err(e)?;
-        let span = bar.hi - bar.lo;
-        for (v, label) in &bar.ticks {
-            let t = if span > 0.0 { (v - bar.lo) / span } else { 0.0 };
-            if !(-1e-9..=1.0 + 1e-9).contains(&t) {
-                continue;
-            }
-            let y = by1 - (f64::from(by1 - by0) * t).round() as i32;
-            root.draw(&PathElement::new(vec![(bx + 18, y), (bx + 22, y)], BLACK))
-                .map_err(e)?;
-            root.draw(&text(label, 10, (bx + 25, y), HPos::Left, BLACK))
-                .map_err(e)?;
+    }
+    root.draw(&Rectangle::new(
+        [(bx, by0), (bx + 18, by1)],
+        RGBColor(120, 120, 120),
+    ))
+    .map_err(e)?;
+    let span = bar.hi - bar.lo;
+    for (v, label) in &bar.ticks {
+        let t = if span > 0.0 { (v - bar.lo) / span } else { 0.0 };
+        if !(-1e-9..=1.0 + 1e-9).contains(&t) {
+            continue;
         }
-        for (k, n) in h.notes.iter().enumerate() {
-            root.draw(&text(
-                n,
-                11,
-                (bx - 8, by1 + 18 + 16 * k as i32),
-                HPos::Left,
-                BLACK,
-            ))
+        let y = by1 - (f64::from(by1 - by0) * t).round() as i32;
+        root.draw(&PathElement::new(vec![(bx + 18, y), (bx + 22, y)], BLACK))
             .map_err(e)?;
-        }
-        Ok(())
-    })
+        root.draw(&text(label, 10, (bx + 25, y), HPos::Left, BLACK))
+            .map_err(e)?;
+    }
+    for (k, n) in h.notes.iter().enumerate() {
+        root.draw(&text(
+            n,
+            11,
+            (bx - 8, by1 + 18 + 16 * k as i32),
+            HPos::Left,
+            BLACK,
+        ))
+        .map_err(e)?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]
