@@ -11,8 +11,8 @@ use plotters::element::{ErrorBar, PathElement};
 use plotters::prelude::*;
 
 use super::{
-    Area, Colour, FONT, PlotError, Result, draw_legend, log_tick_label, plot_err, render, rgb,
-    tick_label,
+    Area, Chart, Colour, FONT, PlotError, Result, draw_legend, log_tick_label, plot_err, render,
+    rgb, tick_label,
 };
 
 /// One axis.
@@ -309,6 +309,32 @@ fn draw_xy(area: &Area<'_>, p: &XyPlot) -> Result<()> {
         b.caption(&p.title, (FONT, 15));
     }
     let mut chart = b.build_cartesian_2d(x0..x1, y0..y1).map_err(e)?;
+    let (width, _) = area.dim_in_pixel();
+    draw_mesh(&mut chart, p, width, (x0, x1), (y0, y1), what)?;
+
+    // Plot-space points under the legend's candidate corners.
+    let mut drawn: Vec<(f64, f64)> = Vec::new();
+    let mut legend = draw_hlines(&mut chart, p, (x0, x1), what)?;
+    legend |= draw_lines_and_markers(&mut chart, p, &mut drawn, what)?;
+    // Missing values sit just under the top edge.
+    let y_top = y1 - 0.02 * (y1 - y0);
+    legend |= draw_missing(&mut chart, p, y_top, &mut drawn, what)?;
+    if legend {
+        draw_legend(&mut chart, &drawn)?;
+    }
+    Ok(())
+}
+
+/// The axes, their labels (about one per 95 px of `width` on x) and the grid.
+fn draw_mesh<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    p: &XyPlot,
+    width: u32,
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    what: &str,
+) -> Result<()> {
+    let e = |err| plot_err(what, err);
     let tick = |axis: &Axis, v: f64, span: f64| {
         if axis.log {
             log_tick_label(v)
@@ -316,7 +342,6 @@ fn draw_xy(area: &Area<'_>, p: &XyPlot) -> Result<()> {
             tick_label(v, span)
         }
     };
-    let (width, _) = area.dim_in_pixel();
     let n_x = (width as usize / 95).clamp(4, 10);
     let (x_span, y_span) = (label_span(x0, x1, n_x), label_span(y0, y1, 6));
     let xf = |v: &f64| tick(&p.x, *v, x_span);
@@ -352,8 +377,17 @@ fn draw_xy(area: &Area<'_>, p: &XyPlot) -> Result<()> {
     }
     mesh.draw().map_err(e)?;
 
-    // Plot-space points under the legend's candidate corners.
-    let mut drawn: Vec<(f64, f64)> = Vec::new();
+    Ok(())
+}
+
+/// The horizontal lines across the plot (`x0..x1`); whether one has a legend entry.
+fn draw_hlines<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    p: &XyPlot,
+    (x0, x1): (f64, f64),
+    what: &str,
+) -> Result<bool> {
+    let e = |err| plot_err(what, err);
     let mut legend = false;
     for h in &p.hlines {
         let Some(yv) = ty(&p.y, h.y) else { continue };
@@ -368,6 +402,19 @@ fn draw_xy(area: &Area<'_>, p: &XyPlot) -> Result<()> {
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
         }
     }
+    Ok(legend)
+}
+
+/// The lines, segment by segment (a one-point segment as a dot), then the markers with
+/// their error bars, their points added to `drawn`; whether one has a legend entry.
+fn draw_lines_and_markers<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    p: &XyPlot,
+    drawn: &mut Vec<(f64, f64)>,
+    what: &str,
+) -> Result<bool> {
+    let e = |err| plot_err(what, err);
+    let mut legend = false;
     for l in &p.lines {
         let style = rgb(l.colour).stroke_width(l.width.max(1));
         let mut first = true;
@@ -432,8 +479,20 @@ fn draw_xy(area: &Area<'_>, p: &XyPlot) -> Result<()> {
                 .legend(move |(x, y)| Circle::new((x + 9, y), r, dot));
         }
     }
-    // Missing values sit just under the top edge.
-    let y_top = y1 - 0.02 * (y1 - y0);
+    Ok(legend)
+}
+
+/// The missing values as triangles at `y_top`, added to `drawn`; whether they have a legend
+/// entry.
+fn draw_missing<'a, 'b: 'a>(
+    chart: &mut Chart<'a, 'b>,
+    p: &XyPlot,
+    y_top: f64,
+    drawn: &mut Vec<(f64, f64)>,
+    what: &str,
+) -> Result<bool> {
+    let e = |err| plot_err(what, err);
+    let mut legend = false;
     for m in &p.missing {
         let c = rgb(m.colour);
         let pts: Vec<(f64, f64)> =
@@ -457,10 +516,7 @@ fn draw_xy(area: &Area<'_>, p: &XyPlot) -> Result<()> {
             .label(p.missing_label.as_str())
             .legend(|(x, y)| TriangleMarker::new((x + 9, y), 5, BLACK.stroke_width(2)));
     }
-    if legend {
-        draw_legend(&mut chart, &drawn)?;
-    }
-    Ok(())
+    Ok(legend)
 }
 
 /// Render an x–y plot as an `<svg>` element of its size.
