@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use crate::{Result, io_error};
-use maud::html;
+use maud::{Markup, html};
 
 use super::evaluate::Evaluator;
 #[cfg(feature = "viewer")]
@@ -56,27 +56,6 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
     };
     let bars = [bar_chart(&ratio)?, bar_chart(&bic)?];
     let heats = d.ladder.iter().map(heat).collect::<Result<Vec<_>>>()?;
-    let params = |m: &ModelScore| {
-        m.parameters
-            .iter()
-            .filter(|p| !p.nuisance)
-            .map(|p| {
-                format!(
-                    "{} = {} ± {}{}{}",
-                    p.name,
-                    fmt_num(p.value),
-                    fmt_num(p.ci95),
-                    p.unit_suffix(),
-                    if p.identifiable {
-                        ""
-                    } else {
-                        " (not identifiable)"
-                    }
-                )
-            })
-            .collect::<Vec<_>>()
-            .join("; ")
-    };
     let body = html! {
         h1 { "Model ladder: " (d.campaign) }
         p.note {
@@ -88,6 +67,42 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
             p { b { (d.verdict_text) } }
             ul { @for r in &d.reasons { li { (r) } } }
         }
+        (calibration_section(d))
+        (location_section(d))
+        (ladder_section(d, &bars))
+        (screening_section(d))
+        (operating_points_section(d, &heats))
+        (modes_section(d))
+    };
+    Ok(page(&format!("diagnose: {}", d.campaign), body))
+}
+
+/// The parameters of `m` other than the nuisance, with their 95 % intervals.
+fn parameters_text(m: &ModelScore) -> String {
+    m.parameters
+        .iter()
+        .filter(|p| !p.nuisance)
+        .map(|p| {
+            format!(
+                "{} = {} ± {}{}{}",
+                p.name,
+                fmt_num(p.value),
+                fmt_num(p.ci95),
+                p.unit_suffix(),
+                if p.identifiable {
+                    ""
+                } else {
+                    " (not identifiable)"
+                }
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The fitted nuisance parameters (nothing without any).
+fn calibration_section(d: &Diagnosis) -> Markup {
+    html! {
         @if !d.calibration.is_empty() {
             section id="calibration" {
                 h2 { "Calibration" }
@@ -114,6 +129,12 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                 }
             }
         }
+    }
+}
+
+/// Where the last model's held-out residual lives (nothing without a model).
+fn location_section(d: &Diagnosis) -> Markup {
+    html! {
         @if let Some(m) = d.ladder.last() {
             section id="location" {
                 h2 { "Where the residual lives" }
@@ -140,9 +161,15 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                 }
             }
         }
+    }
+}
+
+/// The ladder: its bar charts `bars` and one row per model.
+fn ladder_section(d: &Diagnosis, bars: &[String]) -> Markup {
+    html! {
         section id="ladder" {
             h2 { "Ladder" }
-            @for s in &bars { (svg(s)) }
+            @for s in bars { (svg(s)) }
             table {
                 tr {
                     th.l { "model" } th { "train" } th { "held out" } th { "ΔBIC" }
@@ -169,11 +196,17 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                         td { (fixed(m.max_freq_error_pct.unwrap_or(f64::NAN), 2)) }
                         td { (fixed(m.max_damping_error.unwrap_or(f64::NAN), 4)) }
                         td.l { (m.worst.0) " (" (fixed(m.worst.1, 2)) "×)" }
-                        td.l { (params(m)) }
+                        td.l { (parameters_text(m)) }
                     }
                 }
             }
         }
+    }
+}
+
+/// The screening of the candidates (nothing without any).
+fn screening_section(d: &Diagnosis) -> Markup {
+    html! {
         @if !d.screening.is_empty() {
             section id="screening" {
                 h2 { "Screening" }
@@ -199,9 +232,15 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                 }
             }
         }
+    }
+}
+
+/// Each model's held-out fit per operating point: its heat map (`heats`) and table.
+fn operating_points_section(d: &Diagnosis, heats: &[String]) -> Markup {
+    html! {
         section id="operating-points" {
             h2 { "Held-out fit per operating point" }
-            @for (m, h) in d.ladder.iter().zip(&heats) {
+            @for (m, h) in d.ladder.iter().zip(heats) {
                 (svg(h))
                 table {
                     tr { th.l { (m.label) } th { "train ×noise" } th { "held out ×noise" } }
@@ -215,6 +254,12 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                 }
             }
         }
+    }
+}
+
+/// The modal errors of each model per operating point.
+fn modes_section(d: &Diagnosis) -> Markup {
+    html! {
         section id="modes" {
             h2 { "Modal errors per operating point" }
             p.note {
@@ -246,8 +291,7 @@ pub fn render_html(d: &Diagnosis) -> Result<String> {
                 }
             }
         }
-    };
-    Ok(page(&format!("diagnose: {}", d.campaign), body))
+    }
 }
 
 /// Held-out fit % against its ceiling: channels × operating points of one model.
