@@ -1446,161 +1446,194 @@ fn trend(points: &[(f64, f64)]) -> Option<&'static str> {
 /// does grouped under it; or the single sentence that the model reaches the ceiling.
 fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> Vec<Finding> {
     // Each finding with its residual peak (Hz, resolution Hz).
-    let mut out: Vec<(Finding, Option<(f64, f64)>)> = Vec::new();
-    for (k, ch) in CHANNELS.iter().enumerate() {
-        let flagged_ops: Vec<&OperatingPoint> = ops
+    let mut out: Vec<(Finding, Option<(f64, f64)>)> = CHANNELS
+        .iter()
+        .enumerate()
+        .filter_map(|(k, ch)| channel_finding(runs, ops, th, k, ch))
+        .collect();
+    out.sort_by(|a, b| b.0.score.total_cmp(&a.0.score));
+    let mut out = group_by_peak(out);
+    if out.is_empty() {
+        out.push(ceiling_reached(runs, ops, th));
+    }
+    out
+}
+
+/// The finding of channel `k` (`ch`) with its residual peak (Hz, resolution Hz); `None` when
+/// no operating point flags it.
+fn channel_finding(
+    runs: &[RunComparison],
+    ops: &[OperatingPoint],
+    th: &Thresholds,
+    k: usize,
+    ch: &str,
+) -> Option<(Finding, Option<(f64, f64)>)> {
+    let flagged_ops: Vec<&OperatingPoint> = ops
+        .iter()
+        .filter(|o| o.runs.iter().any(|&r| runs[r].channels[k].flagged))
+        .collect();
+    if flagged_ops.is_empty() {
+        return None;
+    }
+    let cs = |o: &OperatingPoint| -> Vec<&ChannelComparison> {
+        o.runs.iter().map(|&r| &runs[r].channels[k]).collect()
+    };
+    let gap = |o: &OperatingPoint| {
+        median(cs(o).iter().map(|c| c.ceiling_pct - c.fit_pct).collect()).unwrap_or(0.0)
+    };
+    let score: f64 = flagged_ops.iter().map(|o| gap(o)).sum();
+    // Where: all operating points, or per case the wind speeds.
+    let signal_ops = ops
+        .iter()
+        .filter(|o| cs(o).iter().any(|c| c.has_signal))
+        .count();
+    let where_ = where_text(ops, &flagged_ops, signal_ops);
+    let peaks: Vec<f64> = flagged_ops
+        .iter()
+        .flat_map(|o| cs(o).into_iter().filter_map(|c| c.spectrum.peak_hz))
+        .collect();
+    let peak = median(peaks);
+    let resolution = median(
+        flagged_ops
             .iter()
-            .filter(|o| o.runs.iter().any(|&r| runs[r].channels[k].flagged))
-            .collect();
-        if flagged_ops.is_empty() {
-            continue;
-        }
-        let cs = |o: &OperatingPoint| -> Vec<&ChannelComparison> {
-            o.runs.iter().map(|&r| &runs[r].channels[k]).collect()
-        };
-        let gap = |o: &OperatingPoint| {
-            median(cs(o).iter().map(|c| c.ceiling_pct - c.fit_pct).collect()).unwrap_or(0.0)
-        };
-        let score: f64 = flagged_ops.iter().map(|o| gap(o)).sum();
-        // Where: all operating points, or per case the wind speeds.
-        let signal_ops = ops
-            .iter()
-            .filter(|o| cs(o).iter().any(|c| c.has_signal))
-            .count();
-        let mut cases: Vec<&str> = flagged_ops.iter().map(|o| o.control.as_str()).collect();
-        cases.dedup();
-        let all_cases: std::collections::BTreeSet<&str> =
-            ops.iter().map(|o| o.control.as_str()).collect();
-        let where_ = if flagged_ops.len() == signal_ops {
-            "at every operating point".to_string()
-        } else {
-            let per_case: Vec<String> = cases
-                .iter()
-                .map(|c| {
-                    let winds: Vec<String> = flagged_ops
-                        .iter()
-                        .filter(|o| o.control == *c)
-                        .map(|o| format!("{:.1}", o.wind_mps))
-                        .collect();
-                    format!("case {c} at {} m/s", winds.join(", "))
-                })
-                .collect();
-            let only = if cases.len() < all_cases.len() {
-                " only"
-            } else {
-                ""
-            };
-            format!("{}{only}", per_case.join("; "))
-        };
-        let peaks: Vec<f64> = flagged_ops
-            .iter()
-            .flat_map(|o| cs(o).into_iter().filter_map(|c| c.spectrum.peak_hz))
-            .collect();
-        let peak = median(peaks);
-        let resolution = median(
-            flagged_ops
-                .iter()
-                .flat_map(|o| cs(o).into_iter().filter_map(|c| c.spectrum.resolution_hz))
-                .collect(),
-        );
-        // The mode most of the flagged runs' peaks sit at.
-        let mut mode_votes: Vec<((String, f64), usize)> = Vec::new();
-        for m in flagged_ops.iter().flat_map(|o| {
-            cs(o)
-                .into_iter()
-                .filter_map(|c| c.spectrum.peak_mode.clone())
-        }) {
-            match mode_votes.iter_mut().find(|(k, _)| k.0 == m.0) {
-                Some((_, n)) => *n += 1,
-                None => mode_votes.push((m, 1)),
-            }
-        }
-        let mode = mode_votes
+            .flat_map(|o| cs(o).into_iter().filter_map(|c| c.spectrum.resolution_hz))
+            .collect(),
+    );
+    // The mode most of the flagged runs' peaks sit at.
+    let mut mode_votes: Vec<((String, f64), usize)> = Vec::new();
+    for m in flagged_ops.iter().flat_map(|o| {
+        cs(o)
             .into_iter()
-            .max_by_key(|(_, n)| *n)
-            .map(|(m, _)| m);
-        // The residual over the noise per operating point (each its own runs).
-        let ratio_of = |o: &OperatingPoint| {
-            median(
-                cs(o)
-                    .iter()
-                    .map(|c| c.residual_rms / c.noise_rms.max(1e-300))
-                    .collect(),
-            )
-            .unwrap_or(0.0)
+            .filter_map(|c| c.spectrum.peak_mode.clone())
+    }) {
+        match mode_votes.iter_mut().find(|(k, _)| k.0 == m.0) {
+            Some((_, n)) => *n += 1,
+            None => mode_votes.push((m, 1)),
+        }
+    }
+    let mode = mode_votes
+        .into_iter()
+        .max_by_key(|(_, n)| *n)
+        .map(|(m, _)| m);
+    // The residual over the noise per operating point (each its own runs).
+    let ratio_of = |o: &OperatingPoint| {
+        median(
+            cs(o)
+                .iter()
+                .map(|c| c.residual_rms / c.noise_rms.max(1e-300))
+                .collect(),
+        )
+        .unwrap_or(0.0)
+    };
+    let ratio_pts: Vec<(f64, f64)> = flagged_ops
+        .iter()
+        .map(|o| (o.wind_mps, ratio_of(o)))
+        .collect();
+    let mut sentence = format!("{} fails {where_}", channel_label(ch));
+    if let Some(f) = peak {
+        let p = crate::residual::ResidualPeak {
+            f_hz: f,
+            resolution_hz: resolution.unwrap_or(f64::NAN),
+            over_floor: 0.0,
+            mode: mode.clone(),
         };
-        let ratio_pts: Vec<(f64, f64)> = flagged_ops
-            .iter()
-            .map(|o| (o.wind_mps, ratio_of(o)))
-            .collect();
-        let mut sentence = format!("{} fails {where_}", channel_label(ch));
-        if let Some(f) = peak {
-            let p = crate::residual::ResidualPeak {
-                f_hz: f,
-                resolution_hz: resolution.unwrap_or(f64::NAN),
-                over_floor: 0.0,
-                mode: mode.clone(),
-            };
-            sentence += &format!(", residual {}", p.describe());
-        }
-        if let Some(t) = trend(&ratio_pts) {
-            sentence += &format!(", {t}");
-        }
-        let mut evidence: Vec<String> = flagged_ops
-            .iter()
-            .map(|o| {
-                let c = cs(o);
-                let fit = median(c.iter().map(|c| c.fit_pct).collect()).unwrap_or(0.0);
-                let ceil = median(c.iter().map(|c| c.ceiling_pct).collect()).unwrap_or(0.0);
-                format!(
-                    "{}: fit {fit:.1} % vs ceiling {ceil:.1} %, residual {:.1}× noise",
-                    o.label,
-                    ratio_of(o)
-                )
-            })
-            .collect();
-        let white_fail = flagged_ops
-            .iter()
-            .flat_map(|o| cs(o))
-            .filter(|c| !c.ljung_box.white)
-            .count();
+        sentence += &format!(", residual {}", p.describe());
+    }
+    if let Some(t) = trend(&ratio_pts) {
+        sentence += &format!(", {t}");
+    }
+    let mut evidence: Vec<String> = flagged_ops
+        .iter()
+        .map(|o| {
+            let c = cs(o);
+            let fit = median(c.iter().map(|c| c.fit_pct).collect()).unwrap_or(0.0);
+            let ceil = median(c.iter().map(|c| c.ceiling_pct).collect()).unwrap_or(0.0);
+            format!(
+                "{}: fit {fit:.1} % vs ceiling {ceil:.1} %, residual {:.1}× noise",
+                o.label,
+                ratio_of(o)
+            )
+        })
+        .collect();
+    let white_fail = flagged_ops
+        .iter()
+        .flat_map(|o| cs(o))
+        .filter(|c| !c.ljung_box.white)
+        .count();
+    evidence.push(format!(
+        "Ljung–Box rejects whiteness in {white_fail} of the flagged runs (α = {})",
+        th.ljung_box_alpha
+    ));
+    // Equation error: the equation with the largest relative residual in these runs.
+    let eq: Vec<(String, f64)> = ["h", "alpha", "beta"]
+        .iter()
+        .map(|d| {
+            let v: Vec<f64> = flagged_ops
+                .iter()
+                .flat_map(|o| o.runs.iter())
+                .filter_map(|&r| runs[r].equation_error.iter().find(|e| e.dof == *d))
+                .map(|e| e.ratio)
+                .collect();
+            (d.to_string(), median(v).unwrap_or(0.0))
+        })
+        .collect();
+    if let Some((d, r)) = eq.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
         evidence.push(format!(
-            "Ljung–Box rejects whiteness in {white_fail} of the flagged runs (α = {})",
-            th.ljung_box_alpha
-        ));
-        // Equation error: the equation with the largest relative residual in these runs.
-        let eq: Vec<(String, f64)> = ["h", "alpha", "beta"]
-            .iter()
-            .map(|d| {
-                let v: Vec<f64> = flagged_ops
-                    .iter()
-                    .flat_map(|o| o.runs.iter())
-                    .filter_map(|&r| runs[r].equation_error.iter().find(|e| e.dof == *d))
-                    .map(|e| e.ratio)
-                    .collect();
-                (d.to_string(), median(v).unwrap_or(0.0))
-            })
-            .collect();
-        if let Some((d, r)) = eq.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
-            evidence.push(format!(
-                "equation error largest in the {} equation ({:.1}× what processing alone leaves)",
-                channel_label(d),
-                r
-            ));
-        }
-        out.push((
-            Finding {
-                sentence,
-                channel: Some(ch.to_string()),
-                operating_points: flagged_ops.iter().map(|o| o.label.clone()).collect(),
-                evidence,
-                score,
-                following: Vec::new(),
-            },
-            peak.map(|f| (f, resolution.unwrap_or(0.0))),
+            "equation error largest in the {} equation ({:.1}× what processing alone leaves)",
+            channel_label(d),
+            r
         ));
     }
-    out.sort_by(|a, b| b.0.score.total_cmp(&a.0.score));
+    Some((
+        Finding {
+            sentence,
+            channel: Some(ch.to_string()),
+            operating_points: flagged_ops.iter().map(|o| o.label.clone()).collect(),
+            evidence,
+            score,
+            following: Vec::new(),
+        },
+        peak.map(|f| (f, resolution.unwrap_or(0.0))),
+    ))
+}
+
+/// Where a channel fails: at every operating point with a signal (`signal_ops` of them), or
+/// per case the wind speeds of `flagged_ops`.
+fn where_text(
+    ops: &[OperatingPoint],
+    flagged_ops: &[&OperatingPoint],
+    signal_ops: usize,
+) -> String {
+    let mut cases: Vec<&str> = flagged_ops.iter().map(|o| o.control.as_str()).collect();
+    cases.dedup();
+    let all_cases: std::collections::BTreeSet<&str> =
+        ops.iter().map(|o| o.control.as_str()).collect();
+    if flagged_ops.len() == signal_ops {
+        "at every operating point".to_string()
+    } else {
+        let per_case: Vec<String> = cases
+            .iter()
+            .map(|c| {
+                let winds: Vec<String> = flagged_ops
+                    .iter()
+                    .filter(|o| o.control == *c)
+                    .map(|o| format!("{:.1}", o.wind_mps))
+                    .collect();
+                format!("case {c} at {} m/s", winds.join(", "))
+            })
+            .collect();
+        let only = if cases.len() < all_cases.len() {
+            " only"
+        } else {
+            ""
+        };
+        format!("{}{only}", per_case.join("; "))
+    }
+}
+
+/// `out` (strongest first) with each channel whose residual peaks at the frequency of a
+/// stronger finding's residual listed under that finding.
+fn group_by_peak(out: Vec<(Finding, Option<(f64, f64)>)>) -> Vec<Finding> {
     // A channel whose residual peaks at the frequency of a stronger finding's residual (within
     // the resolution) is most likely driven by that error through the coupling (aerodynamic
     // or inertial): it is listed under that finding, not as one of its own.
@@ -1629,38 +1662,41 @@ fn findings(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> 
             ));
         }
     }
-    if out.is_empty() {
-        let worst = runs
-            .iter()
-            .flat_map(|r| r.channels.iter().map(move |c| (r, c)))
-            .filter(|(_, c)| c.has_signal && c.noise_rms > 0.0)
-            .max_by(|a, b| {
-                (a.1.residual_rms / a.1.noise_rms).total_cmp(&(b.1.residual_rms / b.1.noise_rms))
-            });
-        let mut evidence = vec![format!(
-            "{} runs, {} operating points; no channel's residual RMS exceeds its noise RMS by more than {:.0} %",
-            runs.len(),
-            ops.len(),
-            100.0 * th.residual_over_noise
-        )];
-        if let Some((r, c)) = worst {
-            evidence.push(format!(
-                "closest: {} in run {}, residual {:.3}× the noise RMS",
-                channel_label(&c.name),
-                r.id,
-                c.residual_rms / c.noise_rms
-            ));
-        }
-        out.push(Finding {
-            sentence: "the model reaches the noise ceiling on every channel".into(),
-            channel: None,
-            operating_points: ops.iter().map(|o| o.label.clone()).collect(),
-            evidence,
-            score: 0.0,
-            following: Vec::new(),
-        });
-    }
     out
+}
+
+/// The single finding of a model that reaches the noise ceiling on every channel, with the
+/// closest channel.
+fn ceiling_reached(runs: &[RunComparison], ops: &[OperatingPoint], th: &Thresholds) -> Finding {
+    let worst = runs
+        .iter()
+        .flat_map(|r| r.channels.iter().map(move |c| (r, c)))
+        .filter(|(_, c)| c.has_signal && c.noise_rms > 0.0)
+        .max_by(|a, b| {
+            (a.1.residual_rms / a.1.noise_rms).total_cmp(&(b.1.residual_rms / b.1.noise_rms))
+        });
+    let mut evidence = vec![format!(
+        "{} runs, {} operating points; no channel's residual RMS exceeds its noise RMS by more than {:.0} %",
+        runs.len(),
+        ops.len(),
+        100.0 * th.residual_over_noise
+    )];
+    if let Some((r, c)) = worst {
+        evidence.push(format!(
+            "closest: {} in run {}, residual {:.3}× the noise RMS",
+            channel_label(&c.name),
+            r.id,
+            c.residual_rms / c.noise_rms
+        ));
+    }
+    Finding {
+        sentence: "the model reaches the noise ceiling on every channel".into(),
+        channel: None,
+        operating_points: ops.iter().map(|o| o.label.clone()).collect(),
+        evidence,
+        score: 0.0,
+        following: Vec::new(),
+    }
 }
 
 impl CompareReport {
