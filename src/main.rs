@@ -362,6 +362,181 @@ fn main() -> ExitCode {
     }
 }
 
+/// A flag that Ctrl-C sets (a second Ctrl-C while stopping is ignored; the work ends at its
+/// next check).
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let f = flag.clone();
+    let _ = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst));
+    flag
+}
+
+/// `flutterlab flutter`: the flutter analysis of a scenario (`at`: the modes at one speed,
+/// m/s).
+fn flutter(
+    scenario: &Path,
+    method: MethodArg,
+    drop: &[String],
+    set: &[String],
+    at: Option<f64>,
+    json: bool,
+) -> Result<ExitCode> {
+    let (s, _) = load(scenario, set)?;
+    let method = match method {
+        MethodArg::Theodorsen => FlutterMethod::Theodorsen,
+        MethodArg::Eigen => FlutterMethod::Eigen,
+        MethodArg::Selberg => FlutterMethod::Selberg,
+    };
+    if at.is_some() && method != FlutterMethod::Eigen {
+        anyhow::bail!("--at needs --method eigen");
+    }
+    let mut report = flutter_analysis::analyze(&s, method, drop)?;
+    if let Some(u) = at {
+        report.modes_at = Some(flutter_analysis::ModesAtSpeed {
+            speed_mps: u,
+            modes: flutter_analysis::modes_at(&s, u, drop)?,
+        });
+    }
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print!("{}", report.to_text());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `flutterlab bench`: the speed cases on a scenario, `duration_s` simulated each, the
+/// median of `repeats`.
+fn bench(
+    scenario: &Path,
+    duration_s: f64,
+    repeats: usize,
+    cases: &[String],
+    json: bool,
+) -> Result<ExitCode> {
+    let (s, _) = load(scenario, &[])?;
+    let cases = rig::bench::bench(&s, duration_s, repeats, cases)?;
+    if json {
+        println!("{}", serde_json::to_string(&cases)?);
+    } else {
+        for c in &cases {
+            println!(
+                "{:<42} {:>8.1} x real time ({} s simulated in {:.3} s, median of {repeats})",
+                c.name, c.realtime_ratio, c.simulated_s, c.wall_s
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `flutterlab regress`: the bundled cases against their stored baselines (exit code 1 on a
+/// difference).
+fn regress(
+    rebaseline: bool,
+    only: Option<String>,
+    tolerance: f64,
+    dir: PathBuf,
+) -> Result<ExitCode> {
+    let opts = rig::regress::RegressOptions {
+        dir,
+        only,
+        tolerance,
+        rebaseline,
+        ..Default::default()
+    };
+    let report = rig::regress::regress(&opts)?;
+    print!("{}", report.to_text());
+    Ok(if report.pass() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// `flutterlab export`: a recording as a rig CSV table (`output`, or the recording's name
+/// with `.csv`).
+fn export(recording: &Path, csv: bool, output: Option<PathBuf>) -> Result<ExitCode> {
+    if !csv {
+        anyhow::bail!("export: choose a format (--csv)");
+    }
+    let out = output.unwrap_or_else(|| recording.with_extension("csv"));
+    for line in export_csv(recording, &out)? {
+        eprintln!("{line}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `flutterlab sweep`: the points of a sweep file (exit code 1 when the sweep failed, 130
+/// when interrupted).
+fn run_sweep(
+    sweep: &Path,
+    out: &Path,
+    threads: Option<usize>,
+    shard: Option<String>,
+    no_plots: bool,
+    quiet: bool,
+    strict: bool,
+) -> Result<ExitCode> {
+    let flag = interrupt_flag();
+    let opts = campaign::sweep::SweepOptions {
+        threads,
+        shard: shard
+            .map(|s| campaign::sweep::Shard::parse(&s))
+            .transpose()?,
+        progress: !quiet,
+        interrupt: Some(flag),
+        partial: None,
+    };
+    match campaign::sweep::cli_sweep(sweep, out, &opts, !no_plots) {
+        Ok(o) => Ok(if o.is_failure(strict) {
+            ExitCode::from(1)
+        } else {
+            ExitCode::SUCCESS
+        }),
+        Err(e) if e.interrupted().is_some() => {
+            eprintln!("flutterlab sweep: {e}");
+            Ok(ExitCode::from(130))
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// `flutterlab run` once the scenario is loaded: run it, print its report (JSON or text),
+/// and the exit code of how it stopped.
+fn run_scenario(s: &Scenario, text: &str, opts: &RunOptions, json: bool) -> Result<ExitCode> {
+    let report = run::run(s, text, opts)?;
+    if json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        print!("{}", report.to_text());
+    }
+    let code = report.stop_kind.exit_code();
+    if !report.completed {
+        eprintln!("flutterlab run: {} (exit code {code})", report.stop_reason);
+    }
+    Ok(ExitCode::from(code))
+}
+
+/// `flutterlab diagnose`: which candidate effects explain a campaign's measurements.
+fn diagnose(
+    campaign: &Path,
+    candidates: &[String],
+    report: Option<PathBuf>,
+    rrd: Option<PathBuf>,
+    json: bool,
+    priors: Vec<String>,
+) -> Result<ExitCode> {
+    let out = campaign::diagnose::CliOutputs {
+        report_dir: report,
+        rrd,
+        json,
+        priors,
+        quiet: false,
+    };
+    campaign::diagnose::cli_diagnose(campaign, candidates, &out)?;
+    Ok(ExitCode::SUCCESS)
+}
+
 fn real_main() -> Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
@@ -372,30 +547,7 @@ fn real_main() -> Result<ExitCode> {
             set,
             at,
             json,
-        } => {
-            let (s, _) = load(&scenario, &set)?;
-            let method = match method {
-                MethodArg::Theodorsen => FlutterMethod::Theodorsen,
-                MethodArg::Eigen => FlutterMethod::Eigen,
-                MethodArg::Selberg => FlutterMethod::Selberg,
-            };
-            if at.is_some() && method != FlutterMethod::Eigen {
-                anyhow::bail!("--at needs --method eigen");
-            }
-            let mut report = flutter_analysis::analyze(&s, method, &drop)?;
-            if let Some(u) = at {
-                report.modes_at = Some(flutter_analysis::ModesAtSpeed {
-                    speed_mps: u,
-                    modes: flutter_analysis::modes_at(&s, u, &drop)?,
-                });
-            }
-            if json {
-                println!("{}", serde_json::to_string(&report)?);
-            } else {
-                print!("{}", report.to_text());
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        } => flutter(&scenario, method, &drop, &set, at, json),
         Command::Run {
             scenario,
             out,
@@ -409,15 +561,9 @@ fn real_main() -> Result<ExitCode> {
             scale,
         } => {
             let (s, text) = load(&scenario, &set)?;
-            let flag = Arc::new(AtomicBool::new(false));
-            {
-                let f = flag.clone();
-                // A second Ctrl-C while stopping is ignored; the run ends at the next step.
-                let _ = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst));
-            }
             let opts = RunOptions {
                 out_dir: Some(out),
-                interrupt: Some(flag),
+                interrupt: Some(interrupt_flag()),
                 viewer: rrd
                     .map(viewer::Sink::Save)
                     .or(spawn.then_some(viewer::Sink::Spawn))
@@ -426,17 +572,7 @@ fn real_main() -> Result<ExitCode> {
                 progress: !quiet && !json,
                 viewer_scale: scale,
             };
-            let report = run::run(&s, &text, &opts)?;
-            if json {
-                println!("{}", serde_json::to_string(&report)?);
-            } else {
-                print!("{}", report.to_text());
-            }
-            let code = report.stop_kind.exit_code();
-            if !report.completed {
-                eprintln!("flutterlab run: {} (exit code {code})", report.stop_reason);
-            }
-            Ok(ExitCode::from(code))
+            run_scenario(&s, &text, &opts, json)
         }
         Command::Identify {
             campaign,
@@ -455,21 +591,7 @@ fn real_main() -> Result<ExitCode> {
             repeats,
             cases,
             json,
-        } => {
-            let (s, _) = load(&scenario, &[])?;
-            let cases = rig::bench::bench(&s, duration_s, repeats, &cases)?;
-            if json {
-                println!("{}", serde_json::to_string(&cases)?);
-            } else {
-                for c in &cases {
-                    println!(
-                        "{:<42} {:>8.1} x real time ({} s simulated in {:.3} s, median of {repeats})",
-                        c.name, c.realtime_ratio, c.simulated_s, c.wall_s
-                    );
-                }
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        } => bench(&scenario, duration_s, repeats, &cases, json),
         Command::Plugin {
             command:
                 PluginCommand::Check {
@@ -508,34 +630,7 @@ fn real_main() -> Result<ExitCode> {
             no_plots,
             quiet,
             strict,
-        } => {
-            let flag = Arc::new(AtomicBool::new(false));
-            {
-                let f = flag.clone();
-                let _ = ctrlc::set_handler(move || f.store(true, Ordering::SeqCst));
-            }
-            let opts = campaign::sweep::SweepOptions {
-                threads,
-                shard: shard
-                    .map(|s| campaign::sweep::Shard::parse(&s))
-                    .transpose()?,
-                progress: !quiet,
-                interrupt: Some(flag),
-                partial: None,
-            };
-            match campaign::sweep::cli_sweep(&sweep, &out, &opts, !no_plots) {
-                Ok(o) => Ok(if o.is_failure(strict) {
-                    ExitCode::from(1)
-                } else {
-                    ExitCode::SUCCESS
-                }),
-                Err(e) if e.interrupted().is_some() => {
-                    eprintln!("flutterlab sweep: {e}");
-                    Ok(ExitCode::from(130))
-                }
-                Err(e) => Err(e.into()),
-            }
-        }
+        } => run_sweep(&sweep, &out, threads, shard, no_plots, quiet, strict),
         Command::SweepMerge {
             sweep,
             shards,
@@ -552,17 +647,7 @@ fn real_main() -> Result<ExitCode> {
             rrd,
             json,
             priors,
-        } => {
-            let out = campaign::diagnose::CliOutputs {
-                report_dir: report,
-                rrd,
-                json,
-                priors,
-                quiet: false,
-            };
-            campaign::diagnose::cli_diagnose(&campaign, &candidates, &out)?;
-            Ok(ExitCode::SUCCESS)
-        }
+        } => diagnose(&campaign, &candidates, report, rrd, json, priors),
         Command::Fit {
             campaign,
             effects,
@@ -586,35 +671,11 @@ fn real_main() -> Result<ExitCode> {
             only,
             tolerance,
             dir,
-        } => {
-            let opts = rig::regress::RegressOptions {
-                dir,
-                only,
-                tolerance,
-                rebaseline,
-                ..Default::default()
-            };
-            let report = rig::regress::regress(&opts)?;
-            print!("{}", report.to_text());
-            Ok(if report.pass() {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::from(1)
-            })
-        }
+        } => regress(rebaseline, only, tolerance, dir),
         Command::Export {
             recording,
             csv,
             output,
-        } => {
-            if !csv {
-                anyhow::bail!("export: choose a format (--csv)");
-            }
-            let out = output.unwrap_or_else(|| recording.with_extension("csv"));
-            for line in export_csv(&recording, &out)? {
-                eprintln!("{line}");
-            }
-            Ok(ExitCode::SUCCESS)
-        }
+        } => export(&recording, csv, output),
     }
 }
