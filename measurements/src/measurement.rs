@@ -332,6 +332,9 @@ fn sample_period(path: &Path, raw: &RawTable) -> Result<(Vec<usize>, f64)> {
     Ok((valid, dt))
 }
 
+/// A run of rows: (first row, rows).
+type RowRun = (usize, usize);
+
 /// Step 2 of [`assemble`]: every row's time, s, the missing ones rebuilt from the
 /// neighbours, and the runs rebuilt (first row, rows).
 fn rebuild_times(
@@ -339,7 +342,7 @@ fn rebuild_times(
     raw: &RawTable,
     valid: &[usize],
     dt: f64,
-) -> Result<(Vec<f64>, Vec<(usize, usize)>)> {
+) -> Result<(Vec<f64>, Vec<RowRun>)> {
     let n = raw.len();
     let lines = &raw.lines;
     let t_col = RIG_CSV_COLUMNS[0];
