@@ -26,10 +26,11 @@ pub fn channel_label(name: &str) -> String {
     }
 }
 
-/// The compared channels of a processed run, [`CHANNELS`] order.
-pub fn channels_of(p: &measurements::Processed) -> Vec<&[f64]> {
-    let mut v: Vec<&[f64]> = p.q.iter().map(Vec::as_slice).collect();
-    v.extend(p.flaps_rad.iter().map(Vec::as_slice));
+/// The compared channels of a run's positions `q` (h, α, β) and flap angles (rad), in
+/// [`CHANNELS`] order (of a [`measurements::Processed`] or [`measurements::Positions`]).
+pub fn channels_of<'a>(q: &'a [Vec<f64>; 3], flaps_rad: &'a [Vec<f64>; 8]) -> Vec<&'a [f64]> {
+    let mut v: Vec<&[f64]> = q.iter().map(Vec::as_slice).collect();
+    v.extend(flaps_rad.iter().map(Vec::as_slice));
     debug_assert_eq!(v.len(), CHANNELS.len());
     v
 }

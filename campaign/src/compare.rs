@@ -648,8 +648,8 @@ fn compare_run(
     let pm = process(&model_m, lasers, &opts.process)?;
     let a = align(pd, pm)?;
     let (n, off, dt) = (a.n, a.offset, a.data.dt_s);
-    let yd = channels_of(&a.data);
-    let ym = channels_of(&a.model);
+    let yd = channels_of(&a.data.q, &a.data.flaps_rad);
+    let ym = channels_of(&a.model.q, &a.model.flaps_rad);
     let flap_inputs: Vec<(&str, &[f64])> = (3..CHANNELS.len())
         .map(|k| (CHANNELS[k], &yd[k][..n]))
         .filter(|(_, u)| {

@@ -20,7 +20,7 @@ use std::path::Path;
 pub use campaign::{Campaign, CampaignRun, ControlCase, LoadedCampaign, RunDefaults, StartState};
 pub use error::{MeasurementError, Result};
 pub use measurement::{Gap, Measurement, ReadOptions, Repairs};
-pub use process::{BiasMode, ProcessOptions, Processed, process};
+pub use process::{BiasMode, Positions, ProcessOptions, Processed, positions, process};
 pub use rig_csv::{read_rig_csv, read_rig_csv_from, write_rig_csv, write_rig_csv_to};
 
 /// Reads a measurement: a `.csv` rig table or a `.mcap` flutterlab recording (by the

@@ -3,7 +3,8 @@
 //! filter, accelerations likewise; flap angles to radians.
 //!
 //! Measured and simulated runs go through this one function, so model and experiment are
-//! compared through the same sensor and processing path.
+//! compared through the same sensor and processing path; [`positions`] is its first half, for
+//! a comparison of positions and flap angles only (diagnose's replays).
 
 use analysis::filter::{Iir, SEED_VELOCITY_CUTOFF, SEED_VELOCITY_FILTER_ORDER, differentiate};
 use plant::sensors::LaserArray;
@@ -68,11 +69,57 @@ pub struct Processed {
     pub bias: [f64; 3],
 }
 
+/// A run's positions as [`process`] derives them, before it differentiates: what a
+/// comparison on positions and flap angles needs (SI units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Positions {
+    /// Time of each sample, s.
+    pub t_s: Vec<f64>,
+    /// Sample period, s.
+    pub dt_s: f64,
+    /// h (m, down), α (rad, nose-up), β (rad, side B down), bias removed.
+    pub q: [Vec<f64>; 3],
+    /// Flap angles, rad, order l1..l4, t1..t4.
+    pub flaps_rad: [Vec<f64>; 8],
+    /// Pitot wind, m/s.
+    pub wind_mps: Vec<f64>,
+    /// The bias subtracted from h (m), α (rad), β (rad).
+    pub bias: [f64; 3],
+}
+
 /// Processes a measurement as the rig does (see the module documentation).
 ///
 /// Errors: invalid options (order 0, cut-off outside (0, 1), a non-positive tail), fewer
 /// than 2 samples, non-uniform or non-finite data.
 pub fn process(m: &Measurement, lasers: &LaserArray, opts: &ProcessOptions) -> Result<Processed> {
+    let p = positions(m, lasers, opts)?;
+    let bad = |message: String| MeasurementError::Process {
+        source_name: m.source.display().to_string(),
+        message,
+    };
+    let filter = Iir::butterworth_lowpass(opts.butterworth_order, opts.cutoff_normalized)
+        .map_err(|e| bad(e.to_string()))?;
+    let dt = p.dt_s;
+    let rate = |x: &[f64]| -> Result<Vec<f64>> {
+        Ok(filter.filtfilt(&differentiate(x, dt).map_err(|e| bad(e.to_string()))?))
+    };
+    let q_dot = [rate(&p.q[0])?, rate(&p.q[1])?, rate(&p.q[2])?];
+    let q_ddot = [rate(&q_dot[0])?, rate(&q_dot[1])?, rate(&q_dot[2])?];
+    Ok(Processed {
+        t_s: p.t_s,
+        dt_s: dt,
+        q: p.q,
+        q_dot,
+        q_ddot,
+        flaps_rad: p.flaps_rad,
+        wind_mps: p.wind_mps,
+        bias: p.bias,
+    })
+}
+
+/// [`process`] without the rates: the same checks (the options' filter too), the same
+/// positions and flap angles to the bit.
+pub fn positions(m: &Measurement, lasers: &LaserArray, opts: &ProcessOptions) -> Result<Positions> {
     let name = m.source.display().to_string();
     let bad = |message: String| MeasurementError::Process {
         source_name: name.clone(),
@@ -89,7 +136,7 @@ pub fn process(m: &Measurement, lasers: &LaserArray, opts: &ProcessOptions) -> R
     if !(dt.is_finite() && dt > 0.0) {
         return Err(bad(format!("bad sample period {dt} s")));
     }
-    let filter = Iir::butterworth_lowpass(opts.butterworth_order, opts.cutoff_normalized)
+    Iir::butterworth_lowpass(opts.butterworth_order, opts.cutoff_normalized)
         .map_err(|e| bad(e.to_string()))?;
     lasers.validate().map_err(|e| bad(e.to_string()))?;
 
@@ -117,17 +164,10 @@ pub fn process(m: &Measurement, lasers: &LaserArray, opts: &ProcessOptions) -> R
     for (qi, b) in q.iter_mut().zip(bias) {
         qi.iter_mut().for_each(|v| *v -= b);
     }
-    let rate = |x: &[f64]| -> Result<Vec<f64>> {
-        Ok(filter.filtfilt(&differentiate(x, dt).map_err(|e| bad(e.to_string()))?))
-    };
-    let q_dot = [rate(&q[0])?, rate(&q[1])?, rate(&q[2])?];
-    let q_ddot = [rate(&q_dot[0])?, rate(&q_dot[1])?, rate(&q_dot[2])?];
-    Ok(Processed {
+    Ok(Positions {
         t_s: m.t_s.clone(),
         dt_s: dt,
         q,
-        q_dot,
-        q_ddot,
         flaps_rad: m
             .flaps_deg
             .each_ref()

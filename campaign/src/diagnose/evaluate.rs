@@ -33,7 +33,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use analysis::sysid::robust::{polynomial_basis, project_out};
 use indicatif::ProgressBar;
-use measurements::{LoadedCampaign, Measurement, ProcessOptions, Processed, ReadOptions, process};
+use measurements::{
+    LoadedCampaign, Measurement, Positions, ProcessOptions, ReadOptions, positions, process,
+};
 use plant::effects::Effect;
 use rayon::prelude::*;
 use scenarios::schema::{ActuatorsConfig, Scenario};
@@ -198,8 +200,9 @@ fn fast_allowed(s: &Scenario) -> bool {
         })
 }
 
-/// A processed replay of `s` (the frames through the data's sensor path).
-fn replay(s: &Scenario, fast: bool, opts: &ProcessOptions) -> Result<Processed> {
+/// The positions and flap angles of a replay of `s` (the frames through the data's sensor
+/// path; the residual compares nothing else, so the rates are not derived).
+fn replay(s: &Scenario, fast: bool, opts: &ProcessOptions) -> Result<Positions> {
     let sim = if fast && fast_allowed(s) {
         let mut f = s.clone();
         f.run.engine.integrator = IntegratorConfig::LinearExact;
@@ -208,12 +211,12 @@ fn replay(s: &Scenario, fast: bool, opts: &ProcessOptions) -> Result<Processed> 
         rig::simulate::simulate(s)?
     };
     let m = Measurement::from_frames(&sim.frames, sim.step_ns)?;
-    Ok(process(&m, &s.sensors.lasers, opts)?)
+    Ok(positions(&m, &s.sensors.lasers, opts)?)
 }
 
 /// Index of the model sample at data sample 0 (the model starts at step 0), for data
 /// starting at `t0_s` sampled every `dt_s`.
-fn model_offset(t0_s: f64, dt_s: f64, model: &Processed) -> Result<usize> {
+fn model_offset(t0_s: f64, dt_s: f64, model: &Positions) -> Result<usize> {
     if (dt_s - model.dt_s).abs() > 1e-6 * dt_s {
         bail!(
             "the data are sampled every {dt_s:.6} s, the model records every {:.6} s: set the scenario's run.engine.record_period_s to the data's period",
@@ -269,7 +272,7 @@ impl Evaluator {
                 let (s, _) = campaign.scenario_for_data(r, &m)?;
                 let p = process(&m, &s.sensors.lasers, process_opts)?;
                 let n = p.t_s.len();
-                let ys = channels_of(&p);
+                let ys = channels_of(&p.q, &p.flaps_rad);
                 // The nominal replay with the scenario's own engine, as `compare` replays it:
                 // its residual gives each channel's noise (`crate::residual`: the white
                 // level above NOISE_BAND_MIN_HZ, where content the data and the model share,
@@ -277,7 +280,7 @@ impl Evaluator {
                 let model =
                     replay(&s, false, process_opts).with_context(|| format!("run `{}`", r.id))?;
                 let off = model_offset(p.t_s[0], p.dt_s, &model)?;
-                let ym = channels_of(&model);
+                let ym = channels_of(&model.q, &model.flaps_rad);
                 if ym[0].len() < off + n {
                     bail!(
                         "run `{}`: the model has {} samples, the data {n} from model sample {off}",
@@ -445,7 +448,7 @@ impl Evaluator {
             pb.inc(1);
         }
         let off = model_offset(r.t_s[0], r.dt_s, &out)?;
-        let ym = channels_of(&out);
+        let ym = channels_of(&out.q, &out.flaps_rad);
         if ym[0].len() < off + r.n {
             bail!(
                 "run `{}`: the model has {} samples, the data {} from model sample {off}",

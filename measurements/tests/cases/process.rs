@@ -267,3 +267,40 @@ fn simulated_frames_take_the_same_path() {
     }
     assert!(Measurement::from_frames(&[], step_ns).is_err());
 }
+
+/// `positions` is `process` without the rates: the same positions, flap angles, times and
+/// bias to the bit under every bias mode, and the same refusal of bad options.
+#[test]
+fn positions_are_the_processed_positions() {
+    let lasers = LaserArray::smartbridge();
+    let d = dofs();
+    let m = measurement_of(600, |t| [d[0].x(t), d[1].x(t), d[2].x(t)], &lasers);
+    for bias in [
+        BiasMode::Mean,
+        BiasMode::None,
+        BiasMode::Tail { seconds: 1.0 },
+    ] {
+        let opts = ProcessOptions {
+            bias,
+            ..Default::default()
+        };
+        let p = process(&m, &lasers, &opts).expect("process");
+        let q = measurements::positions(&m, &lasers, &opts).expect("positions");
+        assert_eq!((&q.t_s, q.dt_s, &q.q), (&p.t_s, p.dt_s, &p.q), "{bias:?}");
+        assert_eq!(
+            (&q.flaps_rad, &q.wind_mps, q.bias),
+            (&p.flaps_rad, &p.wind_mps, p.bias)
+        );
+    }
+    let bad = ProcessOptions {
+        butterworth_order: 0,
+        ..Default::default()
+    };
+    let (a, b) = (
+        process(&m, &lasers, &bad).unwrap_err().to_string(),
+        measurements::positions(&m, &lasers, &bad)
+            .unwrap_err()
+            .to_string(),
+    );
+    assert_eq!(a, b);
+}
