@@ -548,6 +548,8 @@ pub fn run_custom(
         }
     };
     customize(&mut parts);
+    // Without the `viewer` feature a sink cannot exist, so its arm cannot be reached.
+    #[cfg_attr(not(feature = "viewer"), allow(unreachable_code))]
     let viewer = match &opts.viewer {
         Some(sink) => match open_viewer(sink, &info, s, &parts, opts.viewer_scale) {
             Ok(v) => Some(v),
