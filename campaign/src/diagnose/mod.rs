@@ -1149,6 +1149,116 @@ struct Refit {
     name: String,
 }
 
+/// The reference a refit of `cur` plus `k_added` coordinates is scored against.
+fn reference_of(ev: &Evaluator, cur: &Current, k_added: usize) -> Reference {
+    Reference {
+        rss_train: cur.fit.rss,
+        rss_heldout: cur.rss_heldout(),
+        group_rss_heldout: group_rss(ev, &cur.heldout),
+        excess: Excess::of(&cur.score, noise_rss(ev)),
+        k_added,
+    }
+}
+
+/// [`refit`] of the integer control delay: a profile over whole ticks, the rest refitted at
+/// the best, each held-out group predicted at the tick its own training groups prefer.
+fn refit_control_delay(
+    ev: &Evaluator,
+    cur: &Current,
+    cand: &Effect,
+    mut effects: Vec<Effect>,
+    opts: &DiagnoseOptions,
+) -> Result<Option<Refit>> {
+    let all = ev.all_runs();
+    let base = whole_ticks(ev, cur.model()?);
+    let prof = fit::profile_ticks(ev, &base, &cur.fit.residual, opts.max_delay_ticks)?;
+    let rsses: Vec<f64> = prof.iter().map(|(_, r)| rss(r)).collect();
+    let best = (0..prof.len())
+        .min_by(|&a, &b| rsses[a].total_cmp(&rsses[b]))
+        .unwrap_or(0);
+    let ticks = prof[best].0;
+    if ticks == 0 {
+        return Ok(None);
+    }
+    effects.push(Effect::ControlDelay { ticks });
+    let layout = Layout::new(&effects, &ev.fit_priors(), &cur.score.theta, true);
+    let f = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
+    let mut ho = fit::held_out(ev, &layout, &f)?;
+    // A held-out group whose own profile prefers another tick is predicted at it.
+    for g in 0..ev.groups.len().max(1) {
+        if ev.groups.len() < 2 {
+            break;
+        }
+        let (train, test) = ev.split(g);
+        let train_rss = |k: usize| {
+            train
+                .iter()
+                .map(|&i| prof[k].1[i].iter().map(|v| v * v).sum::<f64>())
+                .sum::<f64>()
+        };
+        let kbest = (0..prof.len())
+            .min_by(|&a, &b| train_rss(a).total_cmp(&train_rss(b)))
+            .unwrap_or(0);
+        if kbest != best {
+            for &i in &test {
+                ho[i] = prof[kbest].1[i].clone();
+            }
+        }
+    }
+    let mut s = score(
+        ev,
+        label_of(&effects),
+        &layout,
+        &f,
+        &ho,
+        Some(reference_of(ev, cur, 1)),
+        opts,
+    )?;
+    // The profile interval: ticks whose RSS, scaled to effective samples, is within
+    // χ²₁(95 %) = 3.84 of the best.
+    let scale = s.n_eff / s.n.max(1) as f64;
+    let inside: Vec<u32> = prof
+        .iter()
+        .zip(&rsses)
+        .filter(|(_, v)| (*v - rsses[best]) * scale <= 3.84)
+        .map(|((t, _), _)| *t)
+        .collect();
+    // The profile starts at 0 ticks (the current model's residual).
+    let lr = ((rsses[0] - rsses[best]) * scale).max(0.0);
+    s.effect_test = Some(EffectTest {
+        kind: "profile likelihood ratio".into(),
+        statistic: lr,
+        dof: 1,
+        p_value: sysid::robust::chi2_survival(lr, 1)?,
+    });
+    let lo = inside.iter().copied().min().unwrap_or(ticks);
+    let hi = inside.iter().copied().max().unwrap_or(ticks);
+    let open = hi == prof.last().map_or(ticks, |p| p.0) && hi < opts.max_delay_ticks;
+    s.parameters.insert(
+        0,
+        FittedParam {
+            name: "control_delay.ticks".into(),
+            unit: "ticks".into(),
+            value: f64::from(ticks),
+            ci95: f64::from((ticks - lo).max(hi - ticks)),
+            lower: 0.0,
+            upper: f64::from(opts.max_delay_ticks),
+            identifiable: lo > 0 && !open,
+            at_bound: ticks == opts.max_delay_ticks,
+            nuisance: false,
+        },
+    );
+    Ok(Some(Refit {
+        current: Current {
+            layout,
+            fit: f,
+            heldout: ho,
+            score: s,
+        },
+        name: cand.name().into(),
+    }))
+}
+
 /// Refits the current model plus `cand` (module documentation, step 4).
 fn refit(
     ev: &Evaluator,
@@ -1159,101 +1269,8 @@ fn refit(
 ) -> Result<Option<Refit>> {
     let all = ev.all_runs();
     let mut effects: Vec<Effect> = cur.score.effects.clone();
-    let reference = |k_added| Reference {
-        rss_train: cur.fit.rss,
-        rss_heldout: cur.rss_heldout(),
-        group_rss_heldout: group_rss(ev, &cur.heldout),
-        excess: Excess::of(&cur.score, noise_rss(ev)),
-        k_added,
-    };
     if fit::is_integer(cand) {
-        let base = whole_ticks(ev, cur.model()?);
-        let prof = fit::profile_ticks(ev, &base, &cur.fit.residual, opts.max_delay_ticks)?;
-        let rsses: Vec<f64> = prof.iter().map(|(_, r)| rss(r)).collect();
-        let best = (0..prof.len())
-            .min_by(|&a, &b| rsses[a].total_cmp(&rsses[b]))
-            .unwrap_or(0);
-        let ticks = prof[best].0;
-        if ticks == 0 {
-            return Ok(None);
-        }
-        effects.push(Effect::ControlDelay { ticks });
-        let layout = Layout::new(&effects, &ev.fit_priors(), &cur.score.theta, true);
-        let f = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
-        let mut ho = fit::held_out(ev, &layout, &f)?;
-        // A held-out group whose own profile prefers another tick is predicted at it.
-        for g in 0..ev.groups.len().max(1) {
-            if ev.groups.len() < 2 {
-                break;
-            }
-            let (train, test) = ev.split(g);
-            let train_rss = |k: usize| {
-                train
-                    .iter()
-                    .map(|&i| prof[k].1[i].iter().map(|v| v * v).sum::<f64>())
-                    .sum::<f64>()
-            };
-            let kbest = (0..prof.len())
-                .min_by(|&a, &b| train_rss(a).total_cmp(&train_rss(b)))
-                .unwrap_or(0);
-            if kbest != best {
-                for &i in &test {
-                    ho[i] = prof[kbest].1[i].clone();
-                }
-            }
-        }
-        let mut s = score(
-            ev,
-            label_of(&effects),
-            &layout,
-            &f,
-            &ho,
-            Some(reference(1)),
-            opts,
-        )?;
-        // The profile interval: ticks whose RSS, scaled to effective samples, is within
-        // χ²₁(95 %) = 3.84 of the best.
-        let scale = s.n_eff / s.n.max(1) as f64;
-        let inside: Vec<u32> = prof
-            .iter()
-            .zip(&rsses)
-            .filter(|(_, v)| (*v - rsses[best]) * scale <= 3.84)
-            .map(|((t, _), _)| *t)
-            .collect();
-        // The profile starts at 0 ticks (the current model's residual).
-        let lr = ((rsses[0] - rsses[best]) * scale).max(0.0);
-        s.effect_test = Some(EffectTest {
-            kind: "profile likelihood ratio".into(),
-            statistic: lr,
-            dof: 1,
-            p_value: sysid::robust::chi2_survival(lr, 1)?,
-        });
-        let lo = inside.iter().copied().min().unwrap_or(ticks);
-        let hi = inside.iter().copied().max().unwrap_or(ticks);
-        let open = hi == prof.last().map_or(ticks, |p| p.0) && hi < opts.max_delay_ticks;
-        s.parameters.insert(
-            0,
-            FittedParam {
-                name: "control_delay.ticks".into(),
-                unit: "ticks".into(),
-                value: f64::from(ticks),
-                ci95: f64::from((ticks - lo).max(hi - ticks)),
-                lower: 0.0,
-                upper: f64::from(opts.max_delay_ticks),
-                identifiable: lo > 0 && !open,
-                at_bound: ticks == opts.max_delay_ticks,
-                nuisance: false,
-            },
-        );
-        return Ok(Some(Refit {
-            current: Current {
-                layout,
-                fit: f,
-                heldout: ho,
-                score: s,
-            },
-            name: cand.name().into(),
-        }));
+        return refit_control_delay(ev, cur, cand, effects, opts);
     }
     effects.push(cand.clone());
     let layout = Layout::new(&effects, &ev.fit_priors(), &cur.score.theta, true);
@@ -1300,7 +1317,7 @@ fn refit(
         &layout,
         &f,
         &ho,
-        Some(reference(k_added)),
+        Some(reference_of(ev, cur, k_added)),
         opts,
     )?;
     Ok(Some(Refit {
