@@ -39,18 +39,9 @@ impl RigError {
     }
 }
 
-/// The whole chain of `e` as the CLI prints it: its message, then each source's, joined by
-/// ": " (what `anyhow`'s `{:#}` shows; a `RigError`'s own `{}` is the outermost message only).
-pub fn chain_text(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut text = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        text.push_str(": ");
-        text.push_str(&c.to_string());
-        cause = c.source();
-    }
-    text
-}
+/// The whole chain of an error as the CLI prints it: its message, then each source's, joined
+/// by ": " (a `RigError`'s own `{}` is the outermost message only).
+pub use smartbridge::chain_text;
 
 /// `Result` with [`RigError`].
 pub type Result<T, E = RigError> = std::result::Result<T, E>;

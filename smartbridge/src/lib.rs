@@ -3,7 +3,7 @@
 //! eight-element arrays, what the flaps are called, and the amplitude-gain / time-delay
 //! flap law (its input and its parameters). One definition of each; the crates
 //! that need them (controllers, flutter, measurements, recorder, viewer, plant, rig) use
-//! these.
+//! these. Also [`chain_text`], the user's text of an error with all its causes.
 //!
 //! ```
 //! use smartbridge::{Edge, FLAP_NAMES, flap_index, flap_of_index};
@@ -15,6 +15,9 @@
 #![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
+
+mod error;
+pub use error::chain_text;
 
 /// Number of spanwise sections S1..S4 (numbered from wall side A to side B).
 pub const N_SECTIONS: usize = 4;
