@@ -307,7 +307,8 @@ fn export_csv(recording: &Path, out: &Path) -> Result<Vec<String>> {
             recording.display()
         );
     }
-    let rec = recorder::read_recording(recording).map_err(|e| anyhow::anyhow!("export: {e}"))?;
+    let rec = recorder::read_recording(recording)
+        .map_err(|e| anyhow::anyhow!("export: {}", rig::error::chain_text(&e)))?;
     if rec.frames.is_empty() {
         eprintln!(
             "export: note: the recording {} holds no frames{}; the table has its header only",
@@ -332,8 +333,9 @@ fn export_csv(recording: &Path, out: &Path) -> Result<Vec<String>> {
         recording,
         &measurements::ReadOptions::default(),
     )
-    .map_err(|e| anyhow::anyhow!("export: {e}"))?;
-    measurements::write_rig_csv(out, &m).map_err(|e| anyhow::anyhow!("export: {e}"))?;
+    .map_err(|e| anyhow::anyhow!("export: {}", rig::error::chain_text(&e)))?;
+    measurements::write_rig_csv(out, &m)
+        .map_err(|e| anyhow::anyhow!("export: {}", rig::error::chain_text(&e)))?;
     let last = rec.frames.last().map_or(0.0, |f| rec.time_s(f.step));
     let mut lines = vec![format!(
         "wrote {} ({} rows, 0 to {last:.3} s)",

@@ -3,9 +3,8 @@
 //!
 //! An error's own message (`{}`) is its outermost step; the cause of a step is its source.
 //! The whole chain, `outer: cause: …`, is what the CLI prints (`anyhow`'s `{:#}`) and what
-//! [`rig::error::chain_text`] returns. Errors of the lower crates whose message already
-//! holds their cause (measurements, scenarios) are kept as their message, without source,
-//! so no cause is printed twice.
+//! [`rig::error::chain_text`] returns. No part of a chain prints its cause, so each cause
+//! is printed once.
 
 use std::path::{Path, PathBuf};
 
@@ -46,11 +45,11 @@ pub enum Error {
     #[error(transparent)]
     Interrupted(#[from] Interrupted),
     /// A campaign manifest, data file or recording that does not read, parse or process; the
-    /// message names the file and line (and holds its cause).
-    #[error("{0}")]
+    /// message names the file and line, the cause (if any) is its source.
+    #[error(transparent)]
     Measurement(measurements::MeasurementError),
     /// A scenario that does not read, parse or validate (`file:line:column: field: …`).
-    #[error("{0}")]
+    #[error(transparent)]
     Scenario(scenarios::ScenarioError),
     /// A replay or flutter analysis of the rig failed.
     #[error(transparent)]

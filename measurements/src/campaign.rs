@@ -250,7 +250,7 @@ impl LoadedCampaign {
                 source,
             },
             // Not UTF-8: located at the first bad byte.
-            source => MeasurementError::Scenario { run: None, source },
+            source => MeasurementError::Manifest(source),
         })?;
         Self::from_str(&text, path)
     }
@@ -258,8 +258,8 @@ impl LoadedCampaign {
     /// Parses and validates manifest text as if read from `path`.
     pub fn from_str(text: &str, path: &Path) -> Result<Self> {
         let name = path.display().to_string();
-        let campaign: Campaign = scenarios::from_str_validated(text, &name, &[])
-            .map_err(|source| MeasurementError::Scenario { run: None, source })?;
+        let campaign: Campaign =
+            scenarios::from_str_validated(text, &name, &[]).map_err(MeasurementError::Manifest)?;
         Ok(Self {
             path: path.to_path_buf(),
             dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
@@ -365,7 +365,7 @@ impl LoadedCampaign {
     /// run and the file, line and field, or the override that set the bad value.
     pub fn scenario(&self, run: &CampaignRun) -> Result<(Scenario, String)> {
         let wrap = |source| MeasurementError::Scenario {
-            run: Some(run.id.clone()),
+            run: run.id.clone(),
             source,
         };
         let path = self.scenario_path(run);

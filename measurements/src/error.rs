@@ -7,7 +7,7 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum MeasurementError {
     /// The file cannot be read (or written).
-    #[error("{}: {what}: {source}", .path.display())]
+    #[error("{}: {what}", .path.display())]
     Io {
         /// The file.
         path: PathBuf,
@@ -37,7 +37,7 @@ pub enum MeasurementError {
         path: PathBuf,
     },
     /// A flutterlab recording could not be read.
-    #[error("{}: {source}", .path.display())]
+    #[error("{}", .path.display())]
     Recording {
         /// The file.
         path: PathBuf,
@@ -53,12 +53,16 @@ pub enum MeasurementError {
         /// What is wrong.
         message: String,
     },
-    /// A campaign manifest (or a scenario it names, with the run's overrides) is invalid;
-    /// the diagnostics name the file, line, column and field, or the override.
-    #[error("{}", match .run { Some(r) => format!("run `{r}`: {source}"), None => source.to_string() })]
+    /// A campaign manifest that is not UTF-8, does not parse or is invalid; the diagnostics
+    /// name the file, line, column and field.
+    #[error(transparent)]
+    Manifest(scenarios::ScenarioError),
+    /// The scenario a campaign run names (with the run's overrides) does not read or is
+    /// invalid; the diagnostics name the file, line, column and field, or the override.
+    #[error("run `{run}`")]
     Scenario {
-        /// The campaign run, when the error is about one run's scenario.
-        run: Option<String>,
+        /// The campaign run.
+        run: String,
         /// The located error.
         #[source]
         source: scenarios::ScenarioError,
@@ -92,3 +96,16 @@ impl MeasurementError {
 
 /// Result with [`MeasurementError`].
 pub type Result<T, E = MeasurementError> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn an_io_error_names_the_file_and_the_os_error_once() {
+        let path = std::env::temp_dir().join("flutterlab-no-such-dir/missing.csv");
+        let e = crate::read_rig_csv(&path, &crate::ReadOptions::default()).unwrap_err();
+        let os = std::fs::File::open(&path).unwrap_err().to_string();
+        let text = smartbridge::chain_text(&e);
+        assert_eq!(text, format!("{}: cannot open: {os}", path.display()));
+        assert_eq!(text.matches(&os).count(), 1, "{text}");
+    }
+}

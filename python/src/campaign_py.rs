@@ -40,7 +40,8 @@ fn effect_error(e: campaign::Error) -> PyErr {
 }
 
 fn load(path: &PathBuf) -> PyResult<measurements::LoadedCampaign> {
-    measurements::LoadedCampaign::load(path).map_err(|e| ScenarioError::new_err(e.to_string()))
+    measurements::LoadedCampaign::load(path)
+        .map_err(|e| ScenarioError::new_err(rig::error::chain_text(&e)))
 }
 
 /// The manifest, validated: name, description, folder and runs (id, data, wind).

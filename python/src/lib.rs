@@ -64,7 +64,7 @@ pub(crate) fn run_error(py: Python<'_>, e: &rig::RigError) -> PyErr {
 fn read_recording<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDict>> {
     let rec = py
         .detach(|| recorder::read_recording(&path))
-        .map_err(|e| err(e.to_string()))?;
+        .map_err(|e| err(rig::error::chain_text(&e)))?;
     let events: Vec<_> = rec
         .events
         .iter()
@@ -99,7 +99,7 @@ fn read_rig_csv<'py>(
     let opts = measurements::ReadOptions { max_gap_samples };
     let m = py
         .detach(|| measurements::read_rig_csv(&path, &opts))
-        .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+        .map_err(|e| ScenarioError::new_err(rig::error::chain_text(&e)))?;
     convert::measurement_dict(py, &m)
 }
 

@@ -30,8 +30,8 @@ pub struct NativeScenario {
     pub scenario: Scenario,
 }
 
-fn scenario_error(e: impl std::fmt::Display) -> PyErr {
-    ScenarioError::new_err(e.to_string())
+fn scenario_error(e: scenarios::ScenarioError) -> PyErr {
+    ScenarioError::new_err(rig::error::chain_text(&e))
 }
 
 impl NativeScenario {

@@ -108,7 +108,7 @@ pub fn sweep<'py>(
     };
     let label = PathBuf::from(format!("sweep of {}", sc.file));
     let loaded = LoadedSweep::from_base(&label, file, PathBuf::from(&sc.file), sc.text.clone())
-        .map_err(|e| ScenarioError::new_err(e.to_string()))?;
+        .map_err(|e| ScenarioError::new_err(rig::error::chain_text(&e)))?;
     let flag = Arc::new(AtomicBool::new(false));
     let opts = SweepOptions {
         threads,

@@ -1,4 +1,5 @@
-//! Errors of the recorder crate.
+//! Errors of the recorder crate. A wrapper's message is its own context (the file, the
+//! channel); the cause is its source, and [`smartbridge::chain_text`] prints them all.
 
 use std::path::PathBuf;
 
@@ -6,7 +7,7 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum RecorderError {
     /// A file could not be created, written, flushed or opened.
-    #[error("I/O error on {path}: {source}")]
+    #[error("I/O error on {path}")]
     Io {
         /// The file concerned (or a label for an in-memory target).
         path: PathBuf,
@@ -15,7 +16,7 @@ pub enum RecorderError {
         source: std::io::Error,
     },
     /// The MCAP library reported an error while writing.
-    #[error("MCAP error on {path}: {}", chain(.source))]
+    #[error("MCAP error on {path}")]
     Mcap {
         /// The file concerned.
         path: PathBuf,
@@ -24,7 +25,7 @@ pub enum RecorderError {
         source: mcap::McapError,
     },
     /// A message could not be encoded or decoded as JSON.
-    #[error("JSON error on channel {topic}: {source}")]
+    #[error("JSON error on channel {topic}")]
     Json {
         /// The channel of the message.
         topic: String,
@@ -33,7 +34,7 @@ pub enum RecorderError {
         source: serde_json::Error,
     },
     /// The CSV export failed.
-    #[error("CSV error on {path}: {source}")]
+    #[error("CSV error on {path}")]
     Csv {
         /// The CSV file.
         path: PathBuf,
@@ -83,19 +84,20 @@ pub enum RecorderError {
     },
 }
 
-/// An error and its sources (the MCAP library's I/O error hides the OS error in its source).
-fn chain(e: &dyn std::error::Error) -> String {
-    let mut s = e.to_string();
-    let mut cur = e.source();
-    while let Some(c) = cur {
-        let t = c.to_string();
-        if !s.contains(&t) {
-            s += &format!(": {t}");
-        }
-        cur = c.source();
-    }
-    s
-}
-
 /// Result alias of the recorder crate.
 pub type Result<T, E = RecorderError> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn an_io_error_names_the_file_and_the_os_error_once() {
+        let path = std::env::temp_dir().join("flutterlab-no-such-dir/missing.mcap");
+        let Err(e) = crate::RecordingReader::open(&path) else {
+            panic!("{} opened", path.display())
+        };
+        let os = std::fs::File::open(&path).unwrap_err().to_string();
+        let text = smartbridge::chain_text(&e);
+        assert_eq!(text, format!("I/O error on {}: {os}", path.display()));
+        assert_eq!(text.matches(&os).count(), 1, "{text}");
+    }
+}

@@ -412,7 +412,7 @@ impl<W: Write + Seek> Recorder<W> {
         if let Err(e @ (RecorderError::Io { .. } | RecorderError::Mcap { .. })) = &r
             && self.failed.is_none()
         {
-            self.failed = Some(e.to_string());
+            self.failed = Some(smartbridge::chain_text(e));
         }
         r
     }

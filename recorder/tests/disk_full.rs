@@ -62,9 +62,9 @@ fn a_full_disk_stops_the_recorder_and_leaves_a_readable_prefix() {
         }
         assert!(written < 100_000, "the disk never filled");
     };
-    let text = err.to_string();
+    let text = smartbridge::chain_text(&err);
     assert!(text.contains("small-disk.mcap"), "{text}");
-    assert!(text.contains("No space left on device"), "{text}");
+    assert_eq!(text.matches("No space left on device").count(), 1, "{text}");
     assert!(rec.failure().is_some());
     // Nothing more is attempted: later writes and the abort are refused by the recorder.
     let attempts = *disk.writes_after_full.lock().unwrap();

@@ -20,6 +20,7 @@ use scenarios::Override;
 use scenarios::schema::Scenario;
 use thiserror::Error;
 
+use crate::error::chain_text;
 use crate::simulate::simulate;
 
 /// Default tolerance on the range-normalized error of a channel.
@@ -476,7 +477,7 @@ pub fn case_scenario(case: &Case, root: &Path) -> Result<Scenario, RegressError>
     ov.push(
         Override::parse(&format!("run.duration_s={DURATION_S}")).map_err(|e| err(e.to_string()))?,
     );
-    scenarios::load_validated(&path, &ov).map_err(|e| err(e.to_string()))
+    scenarios::load_validated(&path, &ov).map_err(|e| err(chain_text(&e)))
 }
 
 /// The channels of a case, simulated now.

@@ -335,7 +335,7 @@ impl RunObserver {
         if let Err(e) = r
             && self.record_error.is_none()
         {
-            self.record_error = Some(e.to_string());
+            self.record_error = Some(chain_text(&e));
         }
     }
 }
@@ -749,7 +749,11 @@ fn create_recorder(path: &Path, info: &RunInfo) -> Result<Recorder, RunError> {
         })?;
     }
     Recorder::create(path, info, &RecorderOptions::default()).map_err(|e| RunError::Output {
-        message: format!("cannot create the recording {}: {e}", path.display()),
+        message: format!(
+            "cannot create the recording {}: {}",
+            path.display(),
+            chain_text(&e)
+        ),
         stop_reason: None,
     })
 }
@@ -757,7 +761,8 @@ fn create_recorder(path: &Path, info: &RunInfo) -> Result<Recorder, RunError> {
 fn output_error(e: &recorder::RecorderError, run: Option<&str>) -> RunError {
     RunError::Output {
         message: format!(
-            "the recording could not be written: {e}{}",
+            "the recording could not be written: {}{}",
+            chain_text(e),
             run.map(|r| format!(" (run: {r})")).unwrap_or_default()
         ),
         stop_reason: run.map(str::to_string),

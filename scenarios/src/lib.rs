@@ -92,8 +92,8 @@ impl fmt::Display for Diagnostic {
 /// Errors of scenario loading.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// The file cannot be read.
-    #[error("{file}: cannot read: {source}")]
+    /// The file cannot be read (the I/O error is the source).
+    #[error("{file}: cannot read")]
     Io {
         /// The file.
         file: String,

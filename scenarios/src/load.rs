@@ -407,3 +407,16 @@ fn find_field_text(text: &str, name: &str) -> Option<usize> {
         before_ok && after.starts_with(':')
     })
 }
+
+#[cfg(test)]
+mod io_error_tests {
+    #[test]
+    fn an_unreadable_file_is_named_with_the_os_error_once() {
+        let path = std::env::temp_dir().join("flutterlab-no-such-dir/missing.ron");
+        let e = super::read_text(&path).unwrap_err();
+        let os = std::fs::read(&path).unwrap_err().to_string();
+        let text = smartbridge::chain_text(&e);
+        assert_eq!(text, format!("{}: cannot read: {os}", path.display()));
+        assert_eq!(text.matches(&os).count(), 1, "{text}");
+    }
+}

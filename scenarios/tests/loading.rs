@@ -101,7 +101,7 @@ fn ov(specs: &[&str]) -> Vec<Override> {
 }
 
 fn err_text<T: std::fmt::Debug>(r: Result<T, ScenarioError>) -> String {
-    r.expect_err("expected an error").to_string()
+    smartbridge::chain_text(&r.expect_err("expected an error"))
 }
 
 #[test]

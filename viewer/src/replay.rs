@@ -31,11 +31,11 @@ pub fn replay_recording(
         path: mcap.display().to_string(),
         reason,
     };
-    let mut reader = RecordingReader::open(mcap).map_err(|e| err(e.to_string()))?;
+    let mut reader = RecordingReader::open(mcap).map_err(|e| err(smartbridge::chain_text(&e)))?;
     let mut viewer: Option<Viewer> = None;
     let mut stats = ReplayStats::default();
     for rec in reader.by_ref() {
-        match rec.map_err(|e| err(e.to_string()))? {
+        match rec.map_err(|e| err(smartbridge::chain_text(&e)))? {
             Record::Header(h) => {
                 if viewer.is_none() {
                     let info = RunInfo {

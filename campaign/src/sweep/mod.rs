@@ -46,7 +46,7 @@ pub enum SweepError {
     File(String),
     /// An axis (or list point, or the global `set`) whose override does not apply to the base
     /// scenario.
-    #[error("{file}: {axis}: {error}")]
+    #[error("{file}: {axis}: {}", rig::error::chain_text(.error))]
     Axis {
         /// The sweep file.
         file: String,
@@ -463,9 +463,10 @@ impl LoadedSweep {
     /// value on the base scenario (an error names the sweep file and the axis).
     pub fn load(path: impl AsRef<Path>) -> Result<LoadedSweep, SweepError> {
         let path = path.as_ref();
-        let text = scenarios::read_text(path).map_err(|e| SweepError::File(e.to_string()))?;
+        let text =
+            scenarios::read_text(path).map_err(|e| SweepError::File(rig::error::chain_text(&e)))?;
         let file: SweepFile = scenarios::from_str_named(&text, &path.display().to_string())
-            .map_err(|e| SweepError::File(e.to_string()))?;
+            .map_err(|e| SweepError::File(rig::error::chain_text(&e)))?;
         Self::from_file(path, file)
     }
 

@@ -186,7 +186,7 @@ fn a_bad_condition_is_reported_as_its_override() {
     let o = c.overrides(run);
     assert_eq!(o[0], "wind.mean_speed=[(t_s: 0.0, speed_mps: 5.0)]");
     assert!(o.iter().any(|s| s == "run.duration_s=6.0"), "{o:?}");
-    let msg = c.scenario(run).expect_err("bad preset").to_string();
+    let msg = smartbridge::chain_text(&c.scenario(run).expect_err("bad preset"));
     assert!(
         msg.starts_with("run `r`: override `deck.structure=Preset(NoSuchPreset)`"),
         "{msg}"

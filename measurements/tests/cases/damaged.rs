@@ -54,7 +54,7 @@ fn write(lines: &[String]) -> Written {
 fn read_err(lines: &[String]) -> (String, PathBuf) {
     let w = write(lines);
     let e = read(&w.path, &ReadOptions::default()).expect_err("must be refused");
-    (e.to_string(), w.path.clone())
+    (smartbridge::chain_text(&e), w.path.clone())
 }
 
 fn assert_located(msg: &str, path: &Path, line: usize, column: &str) {

@@ -58,7 +58,7 @@ fn check_measurement(m: &Measurement, label: &str) {
 
 /// A data error names the file, and the line where it is about one.
 fn check_data_error(e: &MeasurementError, name: &Path, label: &str) {
-    let text = e.to_string();
+    let text = smartbridge::chain_text(e);
     match e {
         MeasurementError::Data {
             path,
@@ -102,7 +102,7 @@ fn check_mcap(bytes: &[u8], label: &str) {
     saving_on_failure("mcap", "mcap", bytes, || match &r {
         Ok(m) => check_measurement(m, label),
         Err(e) => {
-            let text = e.to_string();
+            let text = smartbridge::chain_text(e);
             assert_starts(&text, "fuzz.mcap", label);
             let rest = text
                 .trim_start_matches("fuzz.mcap")
@@ -153,7 +153,7 @@ fn check_campaign(bytes: &[u8], label: &str) {
             Ok(runs) => {
                 for (id, rr) in runs {
                     let Err(e) = rr else { continue };
-                    let text = e.to_string();
+                    let text = smartbridge::chain_text(&e);
                     assert_starts(&text, &format!("run `{id}`: "), label);
                     let MeasurementError::Scenario { source, .. } = &e else {
                         panic!("{label}: {text}")
@@ -170,9 +170,7 @@ fn check_campaign(bytes: &[u8], label: &str) {
                     check_error(source, &file, true, label);
                 }
             }
-            Err(MeasurementError::Scenario { run: None, source }) => {
-                check_error(&source, &name, false, label)
-            }
+            Err(MeasurementError::Manifest(source)) => check_error(&source, &name, false, label),
             Err(e) => panic!("{label}: not a located manifest error: {e}"),
         }
     });
