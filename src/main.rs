@@ -280,11 +280,9 @@ fn load(path: &Path, set: &[String]) -> Result<(Scenario, String)> {
     let overrides = set
         .iter()
         .map(|s| Override::parse(s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+        .collect::<Result<Vec<_>, _>>()?;
     let scenario: Scenario =
-        scenarios::from_str_validated(&text, &path.display().to_string(), &overrides)
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        scenarios::from_str_validated(&text, &path.display().to_string(), &overrides)?;
     Ok((scenario, text))
 }
 
