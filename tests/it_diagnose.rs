@@ -442,6 +442,23 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
             summary.entities.keys()
         );
     }
+    // Issue 22: the ladder's layout (one tab per run, one view per channel), activated; it
+    // was written without one, and the viewer laid the series out as unrelated panels.
+    assert!(summary.has_blueprint && summary.blueprint_activated);
+    let count = |prefix: &str, slashes: usize| {
+        summary
+            .blueprint_entities
+            .iter()
+            .filter(|e| e.starts_with(prefix) && e.matches('/').count() == slashes)
+            .count()
+    };
+    let views: usize = ev.runs.iter().map(|r| r.channels.len()).sum();
+    assert_eq!(count("view/", 1), views, "{:?}", summary.blueprint_entities);
+    assert_eq!(
+        count("container/", 1),
+        ev.runs.len() + 1,
+        "tabs and a grid per run"
+    );
     let text = std::fs::read_to_string(&out.scenario).unwrap();
     assert!(text.contains("WakeShadowing"), "{text}");
     let s: scenarios::schema::Scenario = scenarios::load_validated(&out.scenario, &[]).unwrap();

@@ -34,10 +34,25 @@ pub const PLOT_LEGEND: &str = "PlotLegend";
 pub struct Layout {
     blueprint: Blueprint,
     /// (the view's blueprint path `view/<id>`, its legend).
-    legends: Vec<(EntityPath, PlotLegend)>,
+    pub(crate) legends: Vec<(EntityPath, PlotLegend)>,
 }
 
 impl Layout {
+    /// `blueprint` with no legend set (each view shows the viewer's default).
+    pub(crate) fn new(blueprint: Blueprint) -> Self {
+        Self {
+            blueprint,
+            legends: Vec::new(),
+        }
+    }
+
+    /// Put the legend of the view at `view` (its blueprint path `view/<id>`, a view of this
+    /// layout's blueprint) at its top right.
+    pub(crate) fn legend_top_right(&mut self, view: EntityPath) {
+        self.legends
+            .push((view, PlotLegend::new().with_corner(Corner2D::RightTop)));
+    }
+
     /// The blueprint store's messages (store info, then the data) with the legends, and the
     /// command that activates them, for `application_id`.
     pub fn messages(

@@ -39,6 +39,7 @@ use rerun::log::TimeColumn;
 use rerun::{EntityPath, EntityPathPart, RecordingStream, RecordingStreamBuilder, Scalars};
 use rerun::{SeriesLines, TimelineName};
 
+use crate::blueprint::Layout;
 use crate::error::{Result, ViewerError, invalid};
 use crate::paths::TIMELINE_STEP;
 use crate::stream::APPLICATION_ID;
@@ -176,8 +177,10 @@ fn time_columns(t_s: &[f64]) -> Result<[TimeColumn; 2]> {
 }
 
 /// The overlay layout: one tab per run, each a grid of time-series views (one per channel,
-/// measured and model together), on the [`TIMELINE_OVERLAY`] timeline.
-pub fn overlay_blueprint(runs: &[OverlayRun<'_>]) -> Blueprint {
+/// measured and model together, the legend at the top right), on the [`TIMELINE_OVERLAY`]
+/// timeline.
+pub fn overlay_blueprint(runs: &[OverlayRun<'_>]) -> Layout {
+    let mut legend_paths = Vec::new();
     let tabs: Vec<ContainerLike> = runs
         .iter()
         .map(|run| {
@@ -185,7 +188,7 @@ pub fn overlay_blueprint(runs: &[OverlayRun<'_>]) -> Blueprint {
                 .channels
                 .iter()
                 .map(|ch| {
-                    TimeSeriesView::new(format!("{} {} ({})", run.id, ch.name, ch.unit))
+                    let view = TimeSeriesView::new(format!("{} {} ({})", run.id, ch.name, ch.unit))
                         .with_origin(EntityPath::new(vec![
                             EntityPathPart::new("runs"),
                             EntityPathPart::new(run.id),
@@ -195,7 +198,9 @@ pub fn overlay_blueprint(runs: &[OverlayRun<'_>]) -> Blueprint {
                             format!("+ {}", model_path(run.id, ch.name)),
                             format!("+ {}", residual_path(run.id, ch.name)),
                         ])
-                        .into()
+                        .into();
+                    legend_paths.extend(blueprint_path(&view));
+                    view
                 })
                 .collect();
             Grid::new(views)
@@ -204,10 +209,30 @@ pub fn overlay_blueprint(runs: &[OverlayRun<'_>]) -> Blueprint {
                 .into()
         })
         .collect();
-    Blueprint::new(Tabs::new(tabs))
-        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
-        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
-        .with_time_panel(TimePanel::new().with_timeline(TIMELINE_OVERLAY))
+    tabs_layout(tabs, legend_paths)
+}
+
+/// The blueprint path of a view (`None` for a container).
+fn blueprint_path(view: &ContainerLike) -> Option<EntityPath> {
+    match view {
+        ContainerLike::View(v) => Some(v.blueprint_path()),
+        _ => None,
+    }
+}
+
+/// Tabs of grids with the blueprint and selection panels collapsed, on the overlay timeline,
+/// each view of `views` (blueprint paths) with its legend at the top right.
+fn tabs_layout(tabs: Vec<ContainerLike>, views: Vec<EntityPath>) -> Layout {
+    let mut layout = Layout::new(
+        Blueprint::new(Tabs::new(tabs))
+            .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+            .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+            .with_time_panel(TimePanel::new().with_timeline(TIMELINE_OVERLAY)),
+    );
+    for v in views {
+        layout.legend_top_right(v);
+    }
+    layout
 }
 
 /// One run of a model ladder (`flutterlab diagnose --rrd`) for [`ladder_blueprint`]: the run
@@ -226,8 +251,10 @@ pub struct LadderRun<'a> {
 
 /// The layout of a model ladder: one tab per campaign run, named `run <id>`; in it one view
 /// per channel with the measured series, every ladder model's series and the baseline's
-/// residual overlaid. Without it the viewer laid ~1000 series out as 8 unrelated panels.
-pub fn ladder_blueprint(runs: &[LadderRun<'_>]) -> Blueprint {
+/// residual overlaid, the legend at the top right. Without it the viewer laid ~1000 series
+/// out as 8 unrelated panels.
+pub fn ladder_blueprint(runs: &[LadderRun<'_>]) -> Layout {
+    let mut legend_paths = Vec::new();
     let tabs: Vec<ContainerLike> = runs
         .iter()
         .map(|run| {
@@ -243,10 +270,12 @@ pub fn ladder_blueprint(runs: &[LadderRun<'_>]) -> Blueprint {
                     for (id, _) in &run.models {
                         contents.push(format!("+ {}", model_path(id, ch)));
                     }
-                    TimeSeriesView::new(format!("{} {ch} ({unit})", run.run))
+                    let view = TimeSeriesView::new(format!("{} {ch} ({unit})", run.run))
                         .with_origin("runs")
                         .with_contents(contents)
-                        .into()
+                        .into();
+                    legend_paths.extend(blueprint_path(&view));
+                    view
                 })
                 .collect();
             Grid::new(views)
@@ -255,10 +284,7 @@ pub fn ladder_blueprint(runs: &[LadderRun<'_>]) -> Blueprint {
                 .into()
         })
         .collect();
-    Blueprint::new(Tabs::new(tabs))
-        .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
-        .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
-        .with_time_panel(TimePanel::new().with_timeline(TIMELINE_OVERLAY))
+    tabs_layout(tabs, legend_paths)
 }
 
 /// The series names of a ladder's models: `runs/<overlay id>/model/<channel>` named after
@@ -546,6 +572,15 @@ mod tests {
             "tabs and one grid: {:?}",
             s.blueprint_entities
         );
+        // Issue 22: the SDK's default legend sat bottom left, over the troughs of a decay.
+        let legends = s
+            .blueprint_entities
+            .iter()
+            .filter(|e| e.starts_with("view/") && e.ends_with("/PlotLegend"))
+            .count();
+        assert_eq!(legends, 1, "{:?}", s.blueprint_entities);
+        let layout = overlay_blueprint(&runs);
+        assert_eq!(layout.legends.len(), 2, "one legend per run and channel");
     }
 
     #[test]

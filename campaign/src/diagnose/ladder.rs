@@ -420,7 +420,29 @@ pub fn write_rrd(ev: &Evaluator, ladder: &[ModelScore], path: &Path) -> Result<(
                 .collect(),
         })
         .collect();
-    viewer::overlay::write_overlay(path, "flutterlab diagnose", &runs, false)
+    // One tab per campaign run: its measured series, the first model's residual and every
+    // model (`series` is model-major).
+    let n = ev.runs.len();
+    let tabs: Vec<viewer::overlay::LadderRun<'_>> = ev
+        .runs
+        .iter()
+        .enumerate()
+        .map(|(i, r)| viewer::overlay::LadderRun {
+            run: &r.id,
+            models: ladder
+                .iter()
+                .enumerate()
+                .map(|(mi, m)| (series[mi * n + i].0.as_str(), m.label.as_str()))
+                .collect(),
+            channels: r
+                .channels
+                .iter()
+                .zip(&scaled[i])
+                .map(|(&k, (u, _, _))| (CHANNELS[k], u.as_str()))
+                .collect(),
+        })
+        .collect();
+    viewer::overlay::write_ladder_overlay(path, "flutterlab diagnose", &runs, &tabs)
         .with_context(|| format!("writing {}", path.display()))
 }
 
