@@ -1149,6 +1149,27 @@ struct Refit {
     name: String,
 }
 
+impl Refit {
+    /// The refit of `cand`: its layout, fit, held-out residuals and score.
+    fn of(
+        cand: &Effect,
+        layout: Layout,
+        fit: LmOutcome,
+        heldout: Vec<Vec<f64>>,
+        score: ModelScore,
+    ) -> Self {
+        Self {
+            current: Current {
+                layout,
+                fit,
+                heldout,
+                score,
+            },
+            name: cand.name().into(),
+        }
+    }
+}
+
 /// The reference a refit of `cur` plus `k_added` coordinates is scored against.
 fn reference_of(ev: &Evaluator, cur: &Current, k_added: usize) -> Reference {
     Reference {
@@ -1248,15 +1269,7 @@ fn refit_control_delay(
             nuisance: false,
         },
     );
-    Ok(Some(Refit {
-        current: Current {
-            layout,
-            fit: f,
-            heldout: ho,
-            score: s,
-        },
-        name: cand.name().into(),
-    }))
+    Ok(Some(Refit::of(cand, layout, f, ho, s)))
 }
 
 /// Refits the current model plus `cand` (module documentation, step 4).
@@ -1320,15 +1333,7 @@ fn refit(
         Some(reference_of(ev, cur, k_added)),
         opts,
     )?;
-    Ok(Some(Refit {
-        current: Current {
-            layout,
-            fit: f,
-            heldout: ho,
-            score: s,
-        },
-        name: cand.name().into(),
-    }))
+    Ok(Some(Refit::of(cand, layout, f, ho, s)))
 }
 
 fn correlation(a: &[f64], b: &[f64]) -> f64 {
