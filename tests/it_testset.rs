@@ -23,7 +23,7 @@ use campaign::synth::{self, SynthOptions};
 /// Library cases whose hidden effect must be the best first-step refit.
 const MIN_RANKED_FIRST: usize = 8;
 /// Accepted true effects whose 95 % intervals must cover every true parameter value.
-const MIN_COVERED: usize = 3;
+const MIN_COVERED: usize = 4;
 
 /// (spec, hidden effect, its true parameter values in the diagnosis's parameter order; NaN
 /// for one not checked).

@@ -18,9 +18,12 @@
 //! is zero (the saturation angle of a wake shadowing of strength 0) are left out of the step.
 //!
 //! Intervals ([`parameter_stats`]): the cluster-robust sandwich with the runs as clusters
-//! (`analysis::sysid::robust::cluster_sandwich`), which holds when the model is not exact
-//! and the residual is autocorrelated, with Student's t for G − 1 degrees of freedom; never
-//! narrower than the classical interval inflated by N/n_eff.
+//! (`analysis::sysid::robust::cluster_sandwich`), which holds when the residual is
+//! autocorrelated and its scatter differs between runs, with Student's t for G − 1 degrees
+//! of freedom; never narrower than the classical interval inflated by N/n_eff, nor than the
+//! delete-a-group jackknife of the held-out fits ([`jackknife_variance`]), which widens an
+//! interval when the estimate moves with the wind speed left out (a model that is not
+//! exact).
 
 use analysis::sysid::{self, FdStep, LeastSquares, LmOptions, damped_step, free_set};
 use nalgebra::{DMatrix, DVector};
@@ -96,6 +99,22 @@ impl Layout {
     /// The layout of `effects` (from their own values) with the nuisance `priors` as
     /// coordinates when `fit_nuisance` (from `theta0`), else held at `theta0`.
     pub fn new(effects: &[Effect], priors: &[Prior], theta0: &[f64], fit_nuisance: bool) -> Self {
+        let which: Vec<usize> = if fit_nuisance {
+            (0..priors.len()).collect()
+        } else {
+            Vec::new()
+        };
+        Self::with_nuisance(effects, priors, theta0, &which)
+    }
+
+    /// [`Layout::new`] with only the nuisance coordinates `which` (indices into `priors`,
+    /// ascending) fitted; the others are held at `theta0`.
+    pub fn with_nuisance(
+        effects: &[Effect],
+        priors: &[Prior],
+        theta0: &[f64],
+        which: &[usize],
+    ) -> Self {
         let mut specs = Vec::new();
         let mut coords = Vec::new();
         for (i, e) in effects.iter().enumerate() {
@@ -134,12 +153,10 @@ impl Layout {
         } else {
             vec![0.0; priors.len()]
         };
-        if fit_nuisance {
-            for (k, p) in priors.iter().enumerate() {
-                let (lo, hi) = p.kind.bounds();
-                specs.push(spec(p.kind.name(), "–", theta0[k], lo, hi));
-                coords.push(Coord::Nuisance(k));
-            }
+        for &k in which {
+            let (lo, hi) = priors[k].kind.bounds();
+            specs.push(spec(priors[k].kind.name(), "–", theta0[k], lo, hi));
+            coords.push(Coord::Nuisance(k));
         }
         Self {
             effects: effects.to_vec(),
@@ -491,6 +508,10 @@ fn offsets(residual: &[Vec<f64>]) -> Vec<usize> {
     o
 }
 
+/// One held-out group's prediction: its runs, their residuals, the point they were
+/// predicted at.
+type GroupPrediction = (Vec<usize>, Vec<Vec<f64>>, Vec<f64>);
+
 /// Halvings of a held-out step before the full fit's point is kept ([`held_out`]).
 const HELD_OUT_HALVINGS: usize = 4;
 
@@ -507,19 +528,22 @@ const HELD_OUT_HALVINGS: usize = 4;
 /// group instead of a multi-start fit per group. The halving matters near flutter: leaving
 /// out the top wind speed, an undamped step overshot and its prediction there was up to 3×
 /// worse than the fit's.
-pub fn held_out(ev: &Evaluator, layout: &Layout, fit: &LmOutcome) -> Result<Vec<Vec<f64>>> {
+pub fn held_out(ev: &Evaluator, layout: &Layout, fit: &LmOutcome) -> Result<HeldOut> {
     if ev.groups.len() < 2 || layout.is_empty() {
-        return Ok(fit.residual.clone());
+        return Ok(HeldOut {
+            residual: fit.residual.clone(),
+            points: Vec::new(),
+        });
     }
     let all = ev.all_runs();
     let off = offsets(&fit.residual);
     let k = layout.len();
-    let parts: Vec<(Vec<usize>, Vec<Vec<f64>>)> = (0..ev.groups.len())
+    let parts: Vec<GroupPrediction> = (0..ev.groups.len())
         .into_par_iter()
         .map(|g| -> Result<_> {
             let (train, test) = ev.split(g);
             if test.is_empty() {
-                return Ok((test, Vec::new()));
+                return Ok((test, Vec::new(), Vec::new()));
             }
             let rows: Vec<(usize, usize)> = train.iter().map(|&i| (off[i], off[i + 1])).collect();
             let sub = |c: &[f64]| -> Vec<f64> {
@@ -549,21 +573,61 @@ pub fn held_out(ev: &Evaluator, layout: &Layout, fit: &LmOutcome) -> Result<Vec<
                 let c =
                     train.iter().map(|&i| dot(&r[i], &r[i])).sum::<f64>() + layout.prior_cost(&q);
                 if c < c0 {
-                    return Ok((test.clone(), test.iter().map(|&i| r[i].clone()).collect()));
+                    let r = test.iter().map(|&i| r[i].clone()).collect();
+                    return Ok((test, r, q));
                 }
                 scale *= 0.5;
             }
             let r = test.iter().map(|&i| fit.residual[i].clone()).collect();
-            Ok((test, r))
+            Ok((test, r, fit.p.clone()))
         })
         .collect::<Result<_>>()?;
-    let mut out = vec![Vec::new(); ev.runs.len()];
-    for (test, r) in parts {
+    let mut residual = vec![Vec::new(); ev.runs.len()];
+    let mut points = Vec::new();
+    for (test, r, q) in parts {
+        if !q.is_empty() {
+            points.push(q);
+        }
         for (i, v) in test.into_iter().zip(r) {
-            out[i] = v;
+            residual[i] = v;
         }
     }
-    Ok(out)
+    Ok(HeldOut { residual, points })
+}
+
+/// The leave-one-group-out prediction of a fit ([`held_out`]).
+#[derive(Debug, Clone)]
+pub struct HeldOut {
+    /// Each run's residual predicted without its group (run order).
+    pub residual: Vec<Vec<f64>>,
+    /// The coordinates each held-out group was predicted at: the fit to the other groups
+    /// (one per group with runs; none with fewer than two groups).
+    pub points: Vec<Vec<f64>>,
+}
+
+/// The delete-a-group jackknife variance of each coordinate, (G − 1)/G · Σ_g (p_g − p̄)², of
+/// the fits without one group each (`points`, [`HeldOut::points`]); `None` with fewer than
+/// two groups.
+///
+/// Why beside the sandwich: the sandwich holds the model's form fixed and measures the
+/// runs' scatter about it; when the model is not exact, a parameter may stand in for what
+/// it lacks differently at each wind speed, and leaving that wind speed out moves it. The
+/// jackknife sees that movement; the sandwich does not.
+pub fn jackknife_variance(points: &[Vec<f64>]) -> Option<Vec<f64>> {
+    let g = points.len();
+    if g < 2 {
+        return None;
+    }
+    let k = points[0].len();
+    let gf = g as f64;
+    Some(
+        (0..k)
+            .map(|j| {
+                let mean = points.iter().map(|p| p[j]).sum::<f64>() / gf;
+                (gf - 1.0) / gf * points.iter().map(|p| (p[j] - mean).powi(2)).sum::<f64>()
+            })
+            .collect(),
+    )
 }
 
 /// Effective number of independent samples of a set of run residuals: the Bartlett
@@ -593,7 +657,8 @@ pub struct FittedParam {
     pub value: f64,
     /// Half-width of the 95 % interval: the run-clustered sandwich with Student's t for
     /// runs − 1 degrees of freedom, never below the classical interval inflated by
-    /// N/n_eff; infinite when not identifiable.
+    /// N/n_eff nor the leave-one-group-out jackknife's (t for groups − 1); infinite when
+    /// not identifiable.
     pub ci95: f64,
     /// Lower bound.
     pub lower: f64,
@@ -665,12 +730,15 @@ impl ParamStats {
 }
 
 /// Parameter statistics at a fit: values, robust intervals, the correlation and covariance
-/// matrices. `n` residual samples, `n_eff` effective ones.
+/// matrices. `n` residual samples, `n_eff` effective ones, `heldout` the fit's
+/// leave-one-group-out points ([`HeldOut::points`]): an interval is never narrower than
+/// their jackknife's ([`jackknife_variance`], Student's t for G − 1 degrees of freedom).
 pub fn parameter_stats(
     layout: &Layout,
     fit: &LmOutcome,
     n: usize,
     n_eff: f64,
+    heldout: &[Vec<f64>],
 ) -> Result<ParamStats> {
     let k = layout.len();
     let r = flat(&fit.residual);
@@ -740,6 +808,11 @@ pub fn parameter_stats(
         1.96
     };
     let cov = sandwich.clone().unwrap_or_else(|| classical.clone());
+    let jack = jackknife_variance(heldout).filter(|v| v.len() == k);
+    let t_jack = match &jack {
+        Some(_) => sysid::robust::t_quantile(0.95, (heldout.len() - 1) as f64)?,
+        None => 0.0,
+    };
     let params = (0..k)
         .map(|j| {
             let s = &layout.specs[j];
@@ -750,6 +823,10 @@ pub fn parameter_stats(
                 (true, false) => t * vs.sqrt(),
                 (false, true) => 1.96 * vc.sqrt(),
                 (false, false) => f64::INFINITY,
+            };
+            let half = match &jack {
+                Some(v) if v[j].is_finite() => half.max(t_jack * v[j].sqrt()),
+                _ => half,
             };
             let range = s.upper - s.lower;
             let nuisance = matches!(layout.coords[j], Coord::Nuisance(_));
@@ -872,26 +949,81 @@ pub fn delta_bic(rss1: f64, rss0: f64, n_eff: f64, k: usize) -> Result<f64> {
     Ok(sysid::delta_bic(b1, b0))
 }
 
-/// The profile of an integer parameter: the campaign RSS at `base` with a control delay of
-/// each number of ticks 0, 1, 2, … (the other coordinates held), stopped two ticks after the
-/// RSS last fell or at `max_ticks`. Returns (ticks, per-run residuals) in tick order; tick
-/// 0 is `base_residual` itself.
+/// One point of the control delay's profile ([`profile_ticks`]).
+#[derive(Debug, Clone)]
+pub struct TickPoint {
+    /// The delay, control ticks.
+    pub ticks: u32,
+    /// The runs' residuals at it (order of the campaign's runs).
+    pub residual: Vec<Vec<f64>>,
+    /// The cost there: Σ r² plus every nuisance prior's Σ (θ/w)².
+    pub cost: f64,
+    /// The nuisance θ there (the `refit` coordinate fitted, the others held).
+    pub theta: Vec<f64>,
+}
+
+/// The profile of the integer control delay: the campaign cost of `effects` at nuisance
+/// `theta` plus a delay of each number of ticks 0, 1, 2, …, stopped two ticks after the cost
+/// last fell or at `max_ticks`. At each tick the nuisance coordinate `refit` (the law's
+/// sub-tick timing, which trades against whole ticks) is fitted from 0 by
+/// [`levenberg_marquardt`], the others held, so that the profile compares each tick at its
+/// best timing: held at one timing, a tick that needed the other half of the tick lost to its
+/// neighbour. Tick 0 is `base` (the current fit) itself.
+#[allow(clippy::too_many_arguments)]
 pub fn profile_ticks(
     ev: &Evaluator,
-    base: &Model,
-    base_residual: &[Vec<f64>],
+    effects: &[Effect],
+    priors: &[Prior],
+    theta: &[f64],
+    base: &LmOutcome,
+    refit: Option<usize>,
     max_ticks: u32,
-) -> Result<Vec<(u32, Vec<Vec<f64>>)>> {
+    opts: &LmOptions,
+) -> Result<Vec<TickPoint>> {
     let all = ev.all_runs();
-    let mut out = vec![(0u32, base_residual.to_vec())];
-    let mut best = (0u32, rss(base_residual));
+    let prior_cost = |th: &[f64]| -> f64 {
+        priors
+            .iter()
+            .zip(th)
+            .map(|(p, v)| (v / p.width).powi(2))
+            .sum()
+    };
+    let mut out = vec![TickPoint {
+        ticks: 0,
+        residual: base.residual.clone(),
+        cost: base.rss + prior_cost(theta),
+        theta: theta.to_vec(),
+    }];
+    let mut best = (0u32, out[0].cost);
     for t in 1..=max_ticks {
-        let mut m = base.clone();
-        m.effects.retain(|e| !is_integer(e));
-        m.effects.push(Effect::ControlDelay { ticks: t });
-        let r = ev.residuals(&all, &m)?;
-        let v = rss(&r);
-        out.push((t, r));
+        let mut with: Vec<Effect> = effects.iter().filter(|e| !is_integer(e)).cloned().collect();
+        with.push(Effect::ControlDelay { ticks: t });
+        let mut th = theta.to_vec();
+        let point = match refit.filter(|&k| k < th.len()) {
+            Some(k) => {
+                th[k] = 0.0;
+                let layout = Layout::with_nuisance(&with, priors, &th, &[k]);
+                let f = levenberg_marquardt(ev, &all, &layout, &layout.start(), opts)?;
+                th[k] = f.p[0];
+                TickPoint {
+                    ticks: t,
+                    cost: f.rss + prior_cost(&th),
+                    residual: f.residual,
+                    theta: th,
+                }
+            }
+            None => {
+                let r = ev.residuals(&all, &Model { effects: with, theta: th.clone() })?;
+                TickPoint {
+                    ticks: t,
+                    cost: rss(&r) + prior_cost(&th),
+                    residual: r,
+                    theta: th,
+                }
+            }
+        };
+        let v = point.cost;
+        out.push(point);
         if v < best.1 {
             best = (t, v);
         } else if t >= best.0 + 2 {
@@ -917,6 +1049,16 @@ mod tests {
             at_bound: false,
             nuisance: false,
         }
+    }
+
+    #[test]
+    fn the_jackknife_variance_is_the_delete_a_group_formula() {
+        // Three groups: p̄ = 2, Σ (p_g − p̄)² = 2, (G − 1)/G · 2 = 4/3; a coordinate that
+        // does not move has none.
+        let v = jackknife_variance(&[vec![1.0, 5.0], vec![2.0, 5.0], vec![3.0, 5.0]]).unwrap();
+        assert!((v[0] - 4.0 / 3.0).abs() < 1e-15, "{v:?}");
+        assert_eq!(v[1], 0.0);
+        assert!(jackknife_variance(&[vec![1.0]]).is_none());
     }
 
     #[test]

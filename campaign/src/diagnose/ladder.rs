@@ -108,22 +108,28 @@ fn calibration_section(d: &Diagnosis) -> Markup {
                 h2 { "Calibration" }
                 p.note {
                     "Nuisance parameters fitted with their priors before any effect is ranked (and \
-                     refitted with each effect): θ is the relative change of the nominal value; the \
+                     refitted with each effect): θ is the relative change of the nominal value (the law \
+                     timing's: its shift in control ticks); the \
                      interval is the run-clustered sandwich. Laser bias and drift are profiled out of \
                      every run."
                 }
                 table {
                     tr {
-                        th.l { "nuisance" } th { "θ %" } th { "± 95 % %" } th { "prior %" }
+                        th.l { "nuisance" } th { "θ" } th { "± 95 %" } th { "prior" }
                         th.l { "determined by the data" }
                     }
                     @for c in &d.calibration {
+                        @let (v, ci, w) = c.shown();
                         tr {
                             td.l { (c.name) }
-                            td { (fixed(100.0 * c.theta, 2)) }
-                            td { (fixed(100.0 * c.ci95, 2)) }
-                            td { (fixed(100.0 * c.prior_width, 1)) }
-                            td.l { @if c.determined { "yes" } @else { "no: the prior's" } }
+                            td { (v) }
+                            td { (ci) }
+                            td { (w) }
+                            td.l {
+                                @if c.at_bound() { "no: at its bound" }
+                                @else if c.determined { "yes" }
+                                @else { "no: the prior's" }
+                            }
                         }
                     }
                 }

@@ -650,10 +650,11 @@ fn score(
     label: String,
     layout: &Layout,
     train: &LmOutcome,
-    heldout: &[Vec<f64>],
+    ho: &fit::HeldOut,
     reference: Option<Reference>,
     opts: &DiagnoseOptions,
 ) -> Result<ModelScore> {
+    let heldout = ho.residual.as_slice();
     let all = ev.all_runs();
     let n = ev.len();
     let n_eff = fit::effective_samples(ev, &all, &train.residual)?;
@@ -661,7 +662,7 @@ fn score(
     let stats = if layout.is_empty() {
         None
     } else {
-        Some(fit::parameter_stats(layout, train, n, n_eff)?)
+        Some(fit::parameter_stats(layout, train, n, n_eff, &ho.points)?)
     };
     let effect_test = match (&stats, &reference) {
         (Some(st), Some(rf)) if rf.k_added > 0 => {
@@ -965,10 +966,9 @@ fn flat(r: &[Vec<f64>]) -> Vec<f64> {
     r.iter().flatten().copied().collect()
 }
 
-/// `m` with the law's sub-tick timing (the `law_timing` nuisance) at 0: the control delay
-/// is profiled over whole ticks of the law as it is written, and the refit then finds the
-/// sub-tick part (profiled from a calibrated timing at its bound, 2 ticks + ½ had tied 3
-/// ticks + ½ against a true 3 and won).
+/// `m` with the law's sub-tick timing (the `law_timing` nuisance) at 0: the screening's short
+/// profile of the control delay runs over whole ticks of the law as it is written (the
+/// refit's profile fits the timing at each tick, [`fit::profile_ticks`]).
 fn whole_ticks(ev: &Evaluator, mut m: Model) -> Model {
     if let Some(k) = ev
         .priors
@@ -980,6 +980,9 @@ fn whole_ticks(ev: &Evaluator, mut m: Model) -> Model {
     }
     m
 }
+
+/// The control delay's whole-tick parameter, as its fits name it.
+const CONTROL_DELAY_TICKS: &str = "control_delay.ticks";
 
 /// Expected Σ r² of pure noise: every residual sample less the drift profile's.
 fn noise_rss(ev: &Evaluator) -> f64 {
@@ -1013,7 +1016,10 @@ fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Curr
         "nominal baseline".into(),
         &empty,
         &nominal_fit,
-        &res,
+        &fit::HeldOut {
+            residual: res.clone(),
+            points: Vec::new(),
+        },
         None,
         opts,
     )?;
@@ -1053,7 +1059,7 @@ fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Curr
         Current {
             layout,
             fit,
-            heldout,
+            heldout: heldout.residual,
             score: s,
         },
     ))
@@ -1181,8 +1187,9 @@ fn reference_of(ev: &Evaluator, cur: &Current, k_added: usize) -> Reference {
     }
 }
 
-/// [`refit`] of the integer control delay: a profile over whole ticks, the rest refitted at
-/// the best, each held-out group predicted at the tick its own training groups prefer.
+/// [`refit`] of the integer control delay: a profile over whole ticks (the law's sub-tick
+/// timing fitted at each), the rest refitted at the best, each held-out group predicted at the
+/// tick its own training groups prefer.
 fn refit_control_delay(
     ev: &Evaluator,
     cur: &Current,
@@ -1191,18 +1198,30 @@ fn refit_control_delay(
     opts: &DiagnoseOptions,
 ) -> Result<Option<Refit>> {
     let all = ev.all_runs();
-    let base = whole_ticks(ev, cur.model()?);
-    let prof = fit::profile_ticks(ev, &base, &cur.fit.residual, opts.max_delay_ticks)?;
-    let rsses: Vec<f64> = prof.iter().map(|(_, r)| rss(r)).collect();
+    let priors = ev.fit_priors();
+    let timing = priors
+        .iter()
+        .position(|p| p.kind == nuisance::NuisanceKind::LawTiming);
+    let prof = fit::profile_ticks(
+        ev,
+        &effects,
+        &priors,
+        &cur.score.theta,
+        &cur.fit,
+        timing,
+        opts.max_delay_ticks,
+        &opts.lm,
+    )?;
+    let costs: Vec<f64> = prof.iter().map(|p| p.cost).collect();
     let best = (0..prof.len())
-        .min_by(|&a, &b| rsses[a].total_cmp(&rsses[b]))
+        .min_by(|&a, &b| costs[a].total_cmp(&costs[b]))
         .unwrap_or(0);
-    let ticks = prof[best].0;
+    let ticks = prof[best].ticks;
     if ticks == 0 {
         return Ok(None);
     }
     effects.push(Effect::ControlDelay { ticks });
-    let layout = Layout::new(&effects, &ev.fit_priors(), &cur.score.theta, true);
+    let layout = Layout::new(&effects, &priors, &prof[best].theta, true);
     let f = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
     let mut ho = fit::held_out(ev, &layout, &f)?;
     // A held-out group whose own profile prefers another tick is predicted at it.
@@ -1214,7 +1233,7 @@ fn refit_control_delay(
         let train_rss = |k: usize| {
             train
                 .iter()
-                .map(|&i| prof[k].1[i].iter().map(|v| v * v).sum::<f64>())
+                .map(|&i| prof[k].residual[i].iter().map(|v| v * v).sum::<f64>())
                 .sum::<f64>()
         };
         let kbest = (0..prof.len())
@@ -1222,7 +1241,7 @@ fn refit_control_delay(
             .unwrap_or(0);
         if kbest != best {
             for &i in &test {
-                ho[i] = prof[kbest].1[i].clone();
+                ho.residual[i] = prof[kbest].residual[i].clone();
             }
         }
     }
@@ -1235,30 +1254,38 @@ fn refit_control_delay(
         Some(reference_of(ev, cur, 1)),
         opts,
     )?;
-    // The profile interval: ticks whose RSS, scaled to effective samples, is within
+    // The profile interval: ticks whose cost, scaled to effective samples, is within
     // χ²₁(95 %) = 3.84 of the best.
     let scale = s.n_eff / s.n.max(1) as f64;
-    let inside: Vec<u32> = prof
+    let inside: Vec<&fit::TickPoint> = prof
         .iter()
-        .zip(&rsses)
-        .filter(|(_, v)| (*v - rsses[best]) * scale <= 3.84)
-        .map(|((t, _), _)| *t)
+        .filter(|p| (p.cost - costs[best]) * scale <= 3.84)
         .collect();
-    // The profile starts at 0 ticks (the current model's residual).
-    let lr = ((rsses[0] - rsses[best]) * scale).max(0.0);
+    // The profile starts at 0 ticks (the current model).
+    let lr = ((costs[0] - costs[best]) * scale).max(0.0);
     s.effect_test = Some(EffectTest {
         kind: "profile likelihood ratio".into(),
         statistic: lr,
         dof: 1,
         p_value: sysid::robust::chi2_survival(lr, 1)?,
     });
+    if let Some(k) = timing
+        && let Some(c) = tick_timing_correlation(&inside, k)
+    {
+        s.correlated_parameters.push((
+            CONTROL_DELAY_TICKS.into(),
+            format!("nuisance.{}", priors[k].kind.name()),
+            c,
+        ));
+    }
+    let inside: Vec<u32> = inside.iter().map(|p| p.ticks).collect();
     let lo = inside.iter().copied().min().unwrap_or(ticks);
     let hi = inside.iter().copied().max().unwrap_or(ticks);
-    let open = hi == prof.last().map_or(ticks, |p| p.0) && hi < opts.max_delay_ticks;
+    let open = hi == prof.last().map_or(ticks, |p| p.ticks) && hi < opts.max_delay_ticks;
     s.parameters.insert(
         0,
         FittedParam {
-            name: "control_delay.ticks".into(),
+            name: CONTROL_DELAY_TICKS.into(),
             unit: "ticks".into(),
             value: f64::from(ticks),
             ci95: f64::from((ticks - lo).max(hi - ticks)),
@@ -1269,7 +1296,24 @@ fn refit_control_delay(
             nuisance: false,
         },
     );
-    Ok(Some(Refit::of(cand, layout, f, ho, s)))
+    Ok(Some(Refit::of(cand, layout, f, ho.residual, s)))
+}
+
+/// The correlation of the ticks with the fitted sub-tick timing (nuisance `k`) over the
+/// points of the delay's profile interval: near −1 when the data fix the total latency and
+/// not its split into whole ticks and a fraction. `None` for a one-tick interval or a timing
+/// that did not move.
+fn tick_timing_correlation(inside: &[&fit::TickPoint], k: usize) -> Option<f64> {
+    if inside.len() < 2 {
+        return None;
+    }
+    let centred = |v: Vec<f64>| {
+        let m = v.iter().sum::<f64>() / v.len() as f64;
+        v.into_iter().map(|x| x - m).collect::<Vec<f64>>()
+    };
+    let x = centred(inside.iter().map(|p| f64::from(p.ticks)).collect());
+    let y = centred(inside.iter().map(|p| p.theta.get(k).copied().unwrap_or(0.0)).collect());
+    (y.iter().map(|v| v * v).sum::<f64>() > 1e-12).then(|| correlation(&x, &y))
 }
 
 /// Refits the current model plus `cand` (module documentation, step 4).
@@ -1333,7 +1377,7 @@ fn refit(
         Some(reference_of(ev, cur, k_added)),
         opts,
     )?;
-    Ok(Some(Refit::of(cand, layout, f, ho, s)))
+    Ok(Some(Refit::of(cand, layout, f, ho.residual, s)))
 }
 
 fn correlation(a: &[f64], b: &[f64]) -> f64 {
@@ -1359,12 +1403,17 @@ fn held_out_by(ev: &Evaluator) -> &'static str {
 }
 
 fn fmt_param(p: &FittedParam) -> String {
-    let mut s = if p.nuisance {
+    let mut s = if p.nuisance
+        && let Some(k) = nuisance::NuisanceKind::named(&p.name)
+    {
+        format!("{} = {} ± {}", p.name, k.show(p.value), k.show_width(p.ci95))
+    } else if p.name == CONTROL_DELAY_TICKS {
         format!(
-            "{} = {:+.2} % ± {:.2} %",
+            "{} = {} (95 %: {}–{} ticks)",
             p.name,
-            100.0 * p.value,
-            100.0 * p.ci95
+            p.value,
+            (p.value - p.ci95).max(p.lower),
+            (p.value + p.ci95).min(p.upper)
         )
     } else {
         format!(
@@ -1815,6 +1864,7 @@ fn refit_reason(step: usize, r: &ModelScore) -> String {
                     )
                 }),
         )
+        .chain(latency(r))
         .collect();
     format!(
         "step {}: {}: held-out {:.2}× the noise (train {:.2}×), held-out statistic {:.0}, ΔBIC {:.0}, explains {:.0} % of the excess; {}",
@@ -1827,6 +1877,26 @@ fn refit_reason(step: usize, r: &ModelScore) -> String {
         100.0 * r.explained_share,
         params.join(", ")
     )
+}
+
+/// What a fit with a control delay says about the latency: the whole ticks and the law's
+/// sub-tick timing together (`None` without a delay or a calibrated timing).
+fn latency(r: &ModelScore) -> Option<String> {
+    let ticks = r.effects.iter().find_map(|e| match e {
+        Effect::ControlDelay { ticks } => Some(*ticks),
+        _ => None,
+    })?;
+    let timing = r
+        .parameters
+        .iter()
+        .find(|p| nuisance::NuisanceKind::named(&p.name) == Some(nuisance::NuisanceKind::LawTiming))?;
+    let (lo, hi) = nuisance::NuisanceKind::LawTiming.bounds();
+    Some(format!(
+        "the latency beyond the model's law is {ticks} {:+.2} = {:.2} ticks (the delay's whole ticks and {}): the two trade against each other, so the whole-tick count rests on the timing's bounds ({lo:+} to {hi:+} ticks) and prior",
+        timing.value,
+        f64::from(ticks) + timing.value,
+        timing.name
+    ))
 }
 
 /// The acceptance rule (module documentation, step 5) for the best refit `b` among
@@ -2084,17 +2154,21 @@ impl Diagnosis {
         if !self.calibration.is_empty() {
             let _ = writeln!(
                 o,
-                "calibration (θ: relative change of the nominal, 95 % robust interval):"
+                "calibration (θ: change of the nominal, 95 % robust interval):"
             );
             for c in &self.calibration {
+                let (v, ci, w) = c.shown();
                 let _ = writeln!(
                     o,
-                    "  {:<18} {:>+8.2} % ± {:>6.2} %  (prior {:.1} %){}",
+                    "  {:<18} {v:>11} ± {ci:>11}  (prior {w}){}",
                     c.name,
-                    100.0 * c.theta,
-                    100.0 * c.ci95,
-                    100.0 * c.prior_width,
-                    if c.determined { "" } else { "  the prior's" }
+                    if c.at_bound() {
+                        "  at its bound"
+                    } else if c.determined {
+                        ""
+                    } else {
+                        "  the prior's"
+                    }
                 );
             }
         }
@@ -2329,7 +2403,7 @@ pub fn fit_campaign(
     let names_s = names.join(", ");
     let cal_s: Vec<String> = calibration_of(&last, &ev.priors)
         .iter()
-        .map(|c| format!("{} {:+.2} %", c.name, 100.0 * c.theta))
+        .map(|c| format!("{} {}", c.name, c.shown().0))
         .collect();
     std::fs::write(
         &out,
@@ -2515,5 +2589,63 @@ mod tests {
             super::fmt_param(&p),
             "flap_inertia.scale = 1.0881 ± 2.21e-1 mm"
         );
+    }
+
+    /// The law timing is a shift in control ticks, not a relative change: it printed as
+    /// "+31.11 %" for 0.31 ticks. The control delay's whole ticks print as a tick range.
+    #[test]
+    fn the_law_timing_prints_in_ticks_and_the_delay_as_a_range() {
+        let mut p = super::FittedParam {
+            name: "nuisance.law_timing".into(),
+            unit: "–".into(),
+            value: 0.3111,
+            ci95: 0.0707,
+            lower: -0.5,
+            upper: 0.5,
+            identifiable: true,
+            at_bound: false,
+            nuisance: true,
+        };
+        assert_eq!(
+            super::fmt_param(&p),
+            "nuisance.law_timing = +0.31 ticks ± 0.07 ticks"
+        );
+        p.name = "nuisance.pitch_frequency".into();
+        assert_eq!(
+            super::fmt_param(&p),
+            "nuisance.pitch_frequency = +31.11 % ± 7.07 %"
+        );
+        let d = super::FittedParam {
+            name: super::CONTROL_DELAY_TICKS.into(),
+            unit: "ticks".into(),
+            value: 2.0,
+            ci95: 1.0,
+            lower: 0.0,
+            upper: 12.0,
+            identifiable: true,
+            at_bound: false,
+            nuisance: false,
+        };
+        assert_eq!(
+            super::fmt_param(&d),
+            "control_delay.ticks = 2 (95 %: 1–3 ticks)"
+        );
+    }
+
+    /// Two ticks of the delay's profile interval whose fitted timings differ by a tick: the
+    /// data fix the latency, and the ticks and the timing are perfectly anti-correlated.
+    #[test]
+    fn ticks_that_trade_against_the_timing_are_anti_correlated() {
+        let point = |ticks: u32, timing: f64| super::fit::TickPoint {
+            ticks,
+            residual: Vec::new(),
+            cost: 0.0,
+            theta: vec![0.0, timing],
+        };
+        let (a, b) = (point(1, 0.5), point(2, -0.46));
+        let c = super::tick_timing_correlation(&[&a, &b], 1).unwrap();
+        assert!((c + 1.0).abs() < 1e-12, "{c}");
+        assert!(super::tick_timing_correlation(&[&a], 1).is_none());
+        assert!(super::tick_timing_correlation(&[&a, &point(2, 0.5)], 1).is_none());
     }
 }

@@ -92,6 +92,29 @@ impl NuisanceKind {
         }
     }
 
+    /// The kind named `name` ([`NuisanceKind::name`], with or without a `nuisance.` prefix).
+    pub fn named(name: &str) -> Option<Self> {
+        let n = name.strip_prefix("nuisance.").unwrap_or(name);
+        Self::ALL.into_iter().find(|k| k.name() == n)
+    }
+
+    /// A value of θ as people read it: the law timing in control ticks (`+0.31 ticks`),
+    /// every other kind in % of its nominal value (`+1.94 %`).
+    pub fn show(self, theta: f64) -> String {
+        match self {
+            Self::LawTiming => format!("{theta:+.2} ticks"),
+            _ => format!("{:+.2} %", 100.0 * theta),
+        }
+    }
+
+    /// A width (an interval's half-width or a prior's) in the unit of [`NuisanceKind::show`].
+    pub fn show_width(self, w: f64) -> String {
+        match self {
+            Self::LawTiming => format!("{w:.2} ticks"),
+            _ => format!("{:.2} %", 100.0 * w),
+        }
+    }
+
     /// The default prior width w of θ (relative): masses, density and gain 5 %,
     /// frequencies 3 %, damping ratios 50 % (a free-decay ζ is rarely better known); the
     /// law's timing a quarter of a control tick.
@@ -300,7 +323,7 @@ pub fn apply(s: &mut Scenario, priors: &[Prior], theta: &[f64]) -> Result<()> {
 pub struct Calibrated {
     /// Kind name.
     pub name: String,
-    /// Fitted θ (relative change of the nominal, –).
+    /// Fitted θ (relative change of the nominal, –; the law timing's: control ticks).
     pub theta: f64,
     /// Half-width of its 95 % interval (robust, [`super::fit::parameter_stats`]).
     pub ci95: f64,
@@ -312,10 +335,36 @@ pub struct Calibrated {
 }
 
 impl Calibrated {
+    /// θ, its interval's half-width and the prior width as people read them
+    /// ([`NuisanceKind::show`]).
+    pub fn shown(&self) -> (String, String, String) {
+        match NuisanceKind::named(&self.name) {
+            Some(k) => (
+                k.show(self.theta),
+                k.show_width(self.ci95),
+                k.show_width(self.prior_width),
+            ),
+            None => (
+                self.theta.to_string(),
+                self.ci95.to_string(),
+                self.prior_width.to_string(),
+            ),
+        }
+    }
+
     /// The calibrated value lies outside its prior's 95 % range (|θ| > 1.96 w): the data
     /// contradict the prior.
     pub fn beyond_prior(&self) -> bool {
         self.theta.abs() > 1.96 * self.prior_width
+    }
+
+    /// The calibrated value sits at a bound of its kind ([`NuisanceKind::bounds`]): the data
+    /// want more than the calibration allows, and the interval is not the data's.
+    pub fn at_bound(&self) -> bool {
+        NuisanceKind::named(&self.name).is_some_and(|k| {
+            let (lo, hi) = k.bounds();
+            self.theta <= lo || self.theta >= hi
+        })
     }
 }
 
@@ -326,23 +375,23 @@ pub fn beyond_prior(calibration: &[Calibrated]) -> Vec<String> {
         .iter()
         .filter(|c| c.beyond_prior())
         .map(|c| {
-            let like = NuisanceKind::ALL
-                .iter()
-                .find(|k| k.name() == c.name)
-                .map(|k| k.acts_like())
-                .unwrap_or(&[]);
+            let kind = NuisanceKind::named(&c.name);
+            let like = kind.map(|k| k.acts_like()).unwrap_or(&[]);
             let or = if like.is_empty() {
                 String::new()
             } else {
                 format!(", or a missing effect acts like it ({})", like.join(", "))
             };
+            let (v, ci, w) = c.shown();
+            let moved = if c.at_bound() {
+                format!("to its bound, {v}, where the data would take it further")
+            } else {
+                format!("by {v} ± {ci}")
+            };
             format!(
-                "calibration moved {} by {:+.2} % ± {:.2} %, {:.1} times its prior width {:.1} %: either the rig's value is that far off{or}; narrow its prior (`--prior {}=WIDTH`, e.g. from still-air runs) to tell them apart",
+                "calibration moved {} {moved}, {:.1} times its prior width {w}: either the rig's value is that far off{or}; narrow its prior (`--prior {}=WIDTH`, e.g. from still-air runs) to tell them apart",
                 c.name,
-                100.0 * c.theta,
-                100.0 * c.ci95,
                 c.theta.abs() / c.prior_width,
-                100.0 * c.prior_width,
                 c.name
             )
         })
@@ -385,6 +434,36 @@ mod tests {
         let mut z = s0.clone();
         apply(&mut z, &priors, &vec![0.0; priors.len()]).unwrap();
         assert_eq!(z, s0);
+    }
+
+    /// A value at its bound is no fitted value: the sentence says the data would take it
+    /// further and gives no interval; the law timing reads in ticks.
+    #[test]
+    fn a_calibration_at_its_bound_says_so_in_its_own_unit() {
+        let c = |theta: f64| Calibrated {
+            name: "law_timing".into(),
+            theta,
+            ci95: 0.11,
+            prior_width: 0.25,
+            determined: false,
+        };
+        let s = beyond_prior(&[c(-0.5)]);
+        assert_eq!(s.len(), 1);
+        assert!(
+            s[0].starts_with(
+                "calibration moved law_timing to its bound, -0.50 ticks, where the data would \
+                 take it further, 2.0 times its prior width 0.25 ticks"
+            ),
+            "{}",
+            s[0]
+        );
+        assert!(c(-0.5).at_bound() && !c(-0.49).at_bound());
+        let inside = Calibrated {
+            prior_width: 0.2,
+            ..c(-0.49)
+        };
+        let s = beyond_prior(&[inside]);
+        assert!(s[0].contains("by -0.49 ticks ± 0.11 ticks"), "{}", s[0]);
     }
 
     #[test]
