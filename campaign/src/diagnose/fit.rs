@@ -657,15 +657,16 @@ pub struct FittedParam {
     pub value: f64,
     /// Half-width of the 95 % interval: the run-clustered sandwich with Student's t for
     /// runs − 1 degrees of freedom, never below the classical interval inflated by
-    /// N/n_eff nor the leave-one-group-out jackknife's (t for groups − 1); infinite when
-    /// not identifiable.
+    /// N/n_eff nor (an effect's) the leave-one-group-out jackknife's (t for groups − 1);
+    /// infinite when not identifiable.
     pub ci95: f64,
     /// Lower bound.
     pub lower: f64,
     /// Upper bound.
     pub upper: f64,
     /// The data determine it: a finite interval narrower than its bound range (a nuisance:
-    /// narrower than 90 % of its prior's).
+    /// narrower than 90 % of its prior's), before the jackknife widens it (the data carry
+    /// information on it, however much it moves with a group left out).
     pub identifiable: bool,
     /// At a bound after the fit.
     pub at_bound: bool,
@@ -731,8 +732,8 @@ impl ParamStats {
 
 /// Parameter statistics at a fit: values, robust intervals, the correlation and covariance
 /// matrices. `n` residual samples, `n_eff` effective ones, `heldout` the fit's
-/// leave-one-group-out points ([`HeldOut::points`]): an interval is never narrower than
-/// their jackknife's ([`jackknife_variance`], Student's t for G − 1 degrees of freedom).
+/// leave-one-group-out points ([`HeldOut::points`]): an effect's interval is never narrower
+/// than their jackknife's ([`jackknife_variance`], Student's t for G − 1 degrees of freedom).
 pub fn parameter_stats(
     layout: &Layout,
     fit: &LmOutcome,
@@ -824,18 +825,21 @@ pub fn parameter_stats(
                 (false, true) => 1.96 * vc.sqrt(),
                 (false, false) => f64::INFINITY,
             };
-            let half = match &jack {
-                Some(v) if v[j].is_finite() => half.max(t_jack * v[j].sqrt()),
-                _ => half,
-            };
             let range = s.upper - s.lower;
             let nuisance = matches!(layout.coords[j], Coord::Nuisance(_));
+            // Whether the data inform the coordinate is the information's (the sandwich);
+            // how far the estimate moves with a group left out only widens its interval.
             let identifiable = half.is_finite()
                 && if let Coord::Nuisance(q) = layout.coords[j] {
                     half < 0.9 * 1.96 * layout.priors[q].width
                 } else {
                     2.0 * half < range
                 };
+            // The jackknife widens an effect's interval; a nuisance's prior bounds its own.
+            let half = match &jack {
+                Some(v) if !nuisance && v[j].is_finite() => half.max(t_jack * v[j].sqrt()),
+                _ => half,
+            };
             FittedParam {
                 name: layout.name(j),
                 unit: s.unit.to_string(),
