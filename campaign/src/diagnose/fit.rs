@@ -20,10 +20,10 @@
 //! Intervals ([`parameter_stats`]): the cluster-robust sandwich with the runs as clusters
 //! (`analysis::sysid::robust::cluster_sandwich`), which holds when the residual is
 //! autocorrelated and its scatter differs between runs, with Student's t for G − 1 degrees
-//! of freedom; never narrower than the classical interval inflated by N/n_eff, nor than the
-//! delete-a-group jackknife of the held-out fits ([`jackknife_variance`]), which widens an
-//! interval when the estimate moves with the wind speed left out (a model that is not
-//! exact).
+//! of freedom; never narrower than the classical interval inflated by N/n_eff. An effect's
+//! is never narrower than the delete-a-group jackknife of the held-out fits either
+//! ([`jackknife_variance`]), which widens it when the estimate moves with the wind speed
+//! left out (a model that is not exact); a nuisance's prior bounds its own.
 
 use analysis::sysid::{self, FdStep, LeastSquares, LmOptions, damped_step, free_set};
 use nalgebra::{DMatrix, DVector};
@@ -165,6 +165,23 @@ impl Layout {
             priors: priors.to_vec(),
             theta0,
         }
+    }
+
+    /// The layout with the effects' coordinates dropped: their parameters are held at the
+    /// effects' values and only the nuisance coordinates stay.
+    pub fn holding_effects(mut self) -> Self {
+        let keep: Vec<bool> = self
+            .coords
+            .iter()
+            .map(|c| matches!(c, Coord::Nuisance(_)))
+            .collect();
+        let mut i = 0;
+        self.specs.retain(|_| {
+            i += 1;
+            keep[i - 1]
+        });
+        self.coords.retain(|c| matches!(c, Coord::Nuisance(_)));
+        self
     }
 
     /// Number of coordinates.
@@ -962,7 +979,8 @@ pub struct TickPoint {
     pub residual: Vec<Vec<f64>>,
     /// The cost there: Σ r² plus every nuisance prior's Σ (θ/w)².
     pub cost: f64,
-    /// The nuisance θ there (the `refit` coordinate fitted, the others held).
+    /// The nuisance θ there (the `refit` coordinate fitted, the others held; the effects'
+    /// parameters are `profile_ticks`'s own).
     pub theta: Vec<f64>,
 }
 
@@ -970,7 +988,8 @@ pub struct TickPoint {
 /// `theta` plus a delay of each number of ticks 0, 1, 2, …, stopped two ticks after the cost
 /// last fell or at `max_ticks`. At each tick the nuisance coordinate `refit` (the law's
 /// sub-tick timing, which trades against whole ticks) is fitted from 0 by
-/// [`levenberg_marquardt`], the others held, so that the profile compares each tick at its
+/// [`levenberg_marquardt`], the other nuisance and the effects' parameters held
+/// ([`Layout::holding_effects`]), so that the profile compares each tick at its
 /// best timing: held at one timing, a tick that needed the other half of the tick lost to its
 /// neighbour. Tick 0 is `base` (the current fit) itself.
 #[allow(clippy::too_many_arguments)]
@@ -1006,7 +1025,7 @@ pub fn profile_ticks(
         let point = match refit.filter(|&k| k < th.len()) {
             Some(k) => {
                 th[k] = 0.0;
-                let layout = Layout::with_nuisance(&with, priors, &th, &[k]);
+                let layout = Layout::with_nuisance(&with, priors, &th, &[k]).holding_effects();
                 let f = levenberg_marquardt(ev, &all, &layout, &layout.start(), opts)?;
                 th[k] = f.p[0];
                 TickPoint {
@@ -1053,6 +1072,20 @@ mod tests {
             at_bound: false,
             nuisance: false,
         }
+    }
+
+    #[test]
+    fn a_layout_holding_its_effects_has_only_the_nuisance_coordinates() {
+        let priors = super::super::nuisance::default_priors();
+        let effects = [Effect::Eccentricity { r_e_mm: -2.0 }, Effect::ControlDelay { ticks: 2 }];
+        let theta = vec![0.1; priors.len()];
+        let l = Layout::with_nuisance(&effects, &priors, &theta, &[3]).holding_effects();
+        assert_eq!(l.coords, vec![Coord::Nuisance(3)]);
+        assert_eq!(l.start(), vec![0.1]);
+        // The held effect keeps its value in the model.
+        let m = l.model(&[0.2]).unwrap();
+        assert_eq!(m.effects[0], Effect::Eccentricity { r_e_mm: -2.0 });
+        assert_eq!(m.theta[3], 0.2);
     }
 
     #[test]
