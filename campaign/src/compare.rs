@@ -603,23 +603,27 @@ struct Aligned {
 }
 
 fn align(data: Processed, model: Processed) -> Result<Aligned> {
-    let dt = data.dt_s;
-    if (dt - model.dt_s).abs() > 1e-6 * dt {
+    let dt = data.positions.dt_s;
+    if (dt - model.positions.dt_s).abs() > 1e-6 * dt {
         bail!(
             "the data are sampled every {:.6} s, the model records every {:.6} s: set the scenario's run.engine.record_period_s to the data's period",
             dt,
-            model.dt_s
+            model.positions.dt_s
         );
     }
-    let off = ((data.t_s[0] - model.t_s[0]) / dt).round();
+    let off = ((data.positions.t_s[0] - model.positions.t_s[0]) / dt).round();
     if off < 0.0 {
         bail!(
             "the data start at {} s, before the model's first sample",
-            data.t_s[0]
+            data.positions.t_s[0]
         );
     }
     let offset = off as usize;
-    let n = data.t_s.len().min(model.t_s.len().saturating_sub(offset));
+    let n = data
+        .positions
+        .t_s
+        .len()
+        .min(model.positions.t_s.len().saturating_sub(offset));
     if n < 64 {
         bail!("only {n} samples overlap between data and model (need 64)");
     }
@@ -647,9 +651,9 @@ fn compare_run(
     let pd = process(&data, lasers, &opts.process)?;
     let pm = process(&model_m, lasers, &opts.process)?;
     let a = align(pd, pm)?;
-    let (n, off, dt) = (a.n, a.offset, a.data.dt_s);
-    let yd = channels_of(&a.data.q, &a.data.flaps_rad);
-    let ym = channels_of(&a.model.q, &a.model.flaps_rad);
+    let (n, off, dt) = (a.n, a.offset, a.data.positions.dt_s);
+    let yd = channels_of(&a.data.positions.q, &a.data.positions.flaps_rad);
+    let ym = channels_of(&a.model.positions.q, &a.model.positions.flaps_rad);
     let flap_inputs: Vec<(&str, &[f64])> = (3..CHANNELS.len())
         .map(|k| (CHANNELS[k], &yd[k][..n]))
         .filter(|(_, u)| {
@@ -682,7 +686,11 @@ fn compare_run(
     let dec = opts.decimation.max(1);
     let series = RunSeries {
         decimation: dec,
-        t_s: a.data.t_s[..n].iter().step_by(dec).copied().collect(),
+        t_s: a.data.positions.t_s[..n]
+            .iter()
+            .step_by(dec)
+            .copied()
+            .collect(),
         measured: (0..CHANNELS.len())
             .map(|k| yd[k][..n].iter().step_by(dec).copied().collect())
             .collect(),
@@ -911,13 +919,13 @@ fn forced_accelerations(
     wind_mps: f64,
     filter: &analysis::filter::Iir,
 ) -> Result<[Vec<f64>; 3]> {
-    let dt = p.dt_s;
+    let dt = p.positions.dt_s;
     let n_sec = deck.n_sections();
     let rate = |x: &[f64]| -> Result<Vec<f64>> {
         Ok(filter.filtfilt(&analysis::filter::differentiate(x, dt)?))
     };
     let mut flaps = Vec::with_capacity(8);
-    for f in &p.flaps_rad {
+    for f in &p.positions.flaps_rad {
         let angle = &f[range.clone()];
         let r = rate(angle)?;
         let acc = rate(&r)?;
@@ -948,7 +956,7 @@ fn forced_accelerations(
     let ns = deck.n_states();
     let state_at = |k: usize, lag: &[f64], x: &mut Vec<f64>| {
         for i in 0..3 {
-            x[i] = p.q[i][k] + p.bias[i];
+            x[i] = p.positions.q[i][k] + p.positions.bias[i];
             x[3 + i] = p.q_dot[i][k];
         }
         x[N_DECK_STATES..].copy_from_slice(lag);
@@ -1011,7 +1019,7 @@ fn equation_errors(
     // model error lives at the deck's modes.
     let band = analysis::filter::Iir::butterworth_lowpass(
         4,
-        (EQUATION_ERROR_BAND_HZ * 2.0 * a.data.dt_s).min(0.99),
+        (EQUATION_ERROR_BAND_HZ * 2.0 * a.data.positions.dt_s).min(0.99),
     )?;
     Ok(["h", "alpha", "beta"]
         .iter()
@@ -1146,15 +1154,15 @@ fn era_by_channel(
 /// deck channels (scaled by their noise RMS) gives the mode the channel shows most, again
 /// the same on data and model.
 fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
-    let (n, off, dt) = (a.n, a.offset, a.data.dt_s);
+    let (n, off, dt) = (a.n, a.offset, a.data.positions.dt_s);
     let signal = [0, 1, 2].map(|i| channels[i].has_signal);
     let scale = [0, 1, 2].map(|i| channels[i].noise_rms.max(f64::MIN_POSITIVE));
     let mut era: Option<[[Option<Modal>; 3]; 2]> = None;
     let mut era_of = || {
         *era.get_or_insert_with(|| {
             [
-                era_by_channel(&a.data.q, 0..n, &scale, &signal, dt),
-                era_by_channel(&a.model.q, off..off + n, &scale, &signal, dt),
+                era_by_channel(&a.data.positions.q, 0..n, &scale, &signal, dt),
+                era_by_channel(&a.model.positions.q, off..off + n, &scale, &signal, dt),
             ]
         })
     };
@@ -1163,8 +1171,8 @@ fn run_modes(a: &Aligned, channels: &[ChannelComparison]) -> Vec<ModeEstimate> {
         if !ch.has_signal {
             continue;
         }
-        let y = &a.data.q[i][..n];
-        let ym = &a.model.q[i][off..off + n];
+        let y = &a.data.positions.q[i][..n];
+        let ym = &a.model.positions.q[i][off..off + n];
         let Ok(psd) = sysid::welch(ym, dt, sysid::spectrum::default_nperseg(n)) else {
             continue;
         };

@@ -955,9 +955,9 @@ fn synth_run(
     let lasers = &s.sensors.lasers;
     let pc = process(&clean, lasers, &popts)?;
     let pn = process(&noisy, lasers, &popts)?;
-    let noise_rms = channels_of(&pn.q, &pn.flaps_rad)
+    let noise_rms = channels_of(&pn.positions.q, &pn.positions.flaps_rad)
         .iter()
-        .zip(channels_of(&pc.q, &pc.flaps_rad))
+        .zip(channels_of(&pc.positions.q, &pc.positions.flaps_rad))
         .map(|(a, b)| rms_diff(a, b))
         .collect();
     let (dropped_fields, lost_rows) = damage(&mut noisy, &spec.noise, &mut rng);

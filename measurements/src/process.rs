@@ -51,22 +51,13 @@ impl Default for ProcessOptions {
 /// A processed run: generalized coordinates and their filtered rates, SI units.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Processed {
-    /// Time of each sample, s.
-    pub t_s: Vec<f64>,
-    /// Sample period used for the derivatives, s.
-    pub dt_s: f64,
-    /// h (m, down), α (rad, nose-up), β (rad, side B down), bias removed.
-    pub q: [Vec<f64>; 3],
-    /// Their rates (m/s, rad/s): central differences, then the zero-phase low-pass.
+    /// Time, positions, flap angles, wind and the bias removed ([`positions`]).
+    pub positions: Positions,
+    /// The rates of `positions.q` (m/s, rad/s): central differences, then the zero-phase
+    /// low-pass.
     pub q_dot: [Vec<f64>; 3],
     /// Accelerations (m/s², rad/s²): the same operation applied to `q_dot`.
     pub q_ddot: [Vec<f64>; 3],
-    /// Flap angles, rad, order l1..l4, t1..t4.
-    pub flaps_rad: [Vec<f64>; 8],
-    /// Pitot wind, m/s.
-    pub wind_mps: Vec<f64>,
-    /// The bias subtracted from h (m), α (rad), β (rad).
-    pub bias: [f64; 3],
 }
 
 /// A run's positions as [`process`] derives them, before it differentiates: what a
@@ -106,14 +97,9 @@ pub fn process(m: &Measurement, lasers: &LaserArray, opts: &ProcessOptions) -> R
     let q_dot = [rate(&p.q[0])?, rate(&p.q[1])?, rate(&p.q[2])?];
     let q_ddot = [rate(&q_dot[0])?, rate(&q_dot[1])?, rate(&q_dot[2])?];
     Ok(Processed {
-        t_s: p.t_s,
-        dt_s: dt,
-        q: p.q,
+        positions: p,
         q_dot,
         q_ddot,
-        flaps_rad: p.flaps_rad,
-        wind_mps: p.wind_mps,
-        bias: p.bias,
     })
 }
 

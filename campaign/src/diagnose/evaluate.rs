@@ -271,15 +271,15 @@ impl Evaluator {
                 // default `FromLasers`), as in `compare`.
                 let (s, _) = campaign.scenario_for_data(r, &m)?;
                 let p = process(&m, &s.sensors.lasers, process_opts)?;
-                let n = p.t_s.len();
-                let ys = channels_of(&p.q, &p.flaps_rad);
+                let n = p.positions.t_s.len();
+                let ys = channels_of(&p.positions.q, &p.positions.flaps_rad);
                 // The nominal replay with the scenario's own engine, as `compare` replays it:
                 // its residual gives each channel's noise (`crate::residual`: the white
                 // level above NOISE_BAND_MIN_HZ, where content the data and the model share,
                 // e.g. flap steps, cancels) and compare's noise-ceiling verdict.
                 let model =
                     replay(&s, false, process_opts).with_context(|| format!("run `{}`", r.id))?;
-                let off = model_offset(p.t_s[0], p.dt_s, &model)?;
+                let off = model_offset(p.positions.t_s[0], p.positions.dt_s, &model)?;
                 let ym = channels_of(&model.q, &model.flaps_rad);
                 if ym[0].len() < off + n {
                     bail!(
@@ -296,14 +296,14 @@ impl Evaluator {
                         CHANNELS[k],
                         y,
                         &ym[k][off..off + n],
-                        p.dt_s,
+                        p.positions.dt_s,
                         th.min_signal_to_noise,
                     )
                     .with_context(|| format!("run `{}`", r.id))?;
                     nominal.push(cr);
                     if cr.has_signal && cr.noise_rms > 0.0 {
                         let timing = if options.tick_timing_in_noise && k >= FIRST_FLAP_CHANNEL {
-                            tick_timing_variance(y, p.dt_s, tick)
+                            tick_timing_variance(y, p.positions.dt_s, tick)
                         } else {
                             0.0
                         };
@@ -319,11 +319,11 @@ impl Evaluator {
                     group: group_of[i],
                     scenario: s,
                     n,
-                    dt_s: p.dt_s,
+                    dt_s: p.positions.dt_s,
                     channels,
                     noise_rms: noise,
                     measured: meas,
-                    t_s: p.t_s.clone(),
+                    t_s: p.positions.t_s.clone(),
                     nominal,
                     data_modes: std::sync::OnceLock::new(),
                 })

@@ -1036,7 +1036,13 @@ pub fn profile_ticks(
                 }
             }
             None => {
-                let r = ev.residuals(&all, &Model { effects: with, theta: th.clone() })?;
+                let r = ev.residuals(
+                    &all,
+                    &Model {
+                        effects: with,
+                        theta: th.clone(),
+                    },
+                )?;
                 TickPoint {
                     ticks: t,
                     cost: rss(&r) + prior_cost(&th),
@@ -1077,7 +1083,10 @@ mod tests {
     #[test]
     fn a_layout_holding_its_effects_has_only_the_nuisance_coordinates() {
         let priors = super::super::nuisance::default_priors();
-        let effects = [Effect::Eccentricity { r_e_mm: -2.0 }, Effect::ControlDelay { ticks: 2 }];
+        let effects = [
+            Effect::Eccentricity { r_e_mm: -2.0 },
+            Effect::ControlDelay { ticks: 2 },
+        ];
         let theta = vec![0.1; priors.len()];
         let l = Layout::with_nuisance(&effects, &priors, &theta, &[3]).holding_effects();
         assert_eq!(l.coords, vec![Coord::Nuisance(3)]);

@@ -1312,7 +1312,12 @@ fn tick_timing_correlation(inside: &[&fit::TickPoint], k: usize) -> Option<f64> 
         v.into_iter().map(|x| x - m).collect::<Vec<f64>>()
     };
     let x = centred(inside.iter().map(|p| f64::from(p.ticks)).collect());
-    let y = centred(inside.iter().map(|p| p.theta.get(k).copied().unwrap_or(0.0)).collect());
+    let y = centred(
+        inside
+            .iter()
+            .map(|p| p.theta.get(k).copied().unwrap_or(0.0))
+            .collect(),
+    );
     (y.iter().map(|v| v * v).sum::<f64>() > 1e-12).then(|| correlation(&x, &y))
 }
 
@@ -1406,7 +1411,12 @@ fn fmt_param(p: &FittedParam) -> String {
     let mut s = if p.nuisance
         && let Some(k) = nuisance::NuisanceKind::named(&p.name)
     {
-        format!("{} = {} ± {}", p.name, k.show(p.value), k.show_width(p.ci95))
+        format!(
+            "{} = {} ± {}",
+            p.name,
+            k.show(p.value),
+            k.show_width(p.ci95)
+        )
     } else if p.name == CONTROL_DELAY_TICKS {
         format!(
             "{} = {} (95 %: {}–{} ticks)",
@@ -1886,10 +1896,9 @@ fn latency(r: &ModelScore) -> Option<String> {
         Effect::ControlDelay { ticks } => Some(*ticks),
         _ => None,
     })?;
-    let timing = r
-        .parameters
-        .iter()
-        .find(|p| nuisance::NuisanceKind::named(&p.name) == Some(nuisance::NuisanceKind::LawTiming))?;
+    let timing = r.parameters.iter().find(|p| {
+        nuisance::NuisanceKind::named(&p.name) == Some(nuisance::NuisanceKind::LawTiming)
+    })?;
     let (lo, hi) = nuisance::NuisanceKind::LawTiming.bounds();
     Some(format!(
         "the latency beyond the model's law is {ticks} {:+.2} = {:.2} ticks (the delay's whole ticks and {}): the two trade against each other, so the whole-tick count rests on the timing's bounds ({lo:+} to {hi:+} ticks) and prior",

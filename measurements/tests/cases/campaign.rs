@@ -60,7 +60,9 @@ fn the_example_campaign_loads_and_its_scenarios_build() {
         let p = measurements::process(&m, &s.sensors.lasers, &Default::default())
             .unwrap_or_else(|e| panic!("{e}"));
         // The released deck oscillates about rest: the mean-removed pitch changes sign.
-        assert!(p.q[1].iter().any(|&a| a > 0.0) && p.q[1].iter().any(|&a| a < 0.0));
+        assert!(
+            p.positions.q[1].iter().any(|&a| a > 0.0) && p.positions.q[1].iter().any(|&a| a < 0.0)
+        );
     }
 }
 

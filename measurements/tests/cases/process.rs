@@ -102,13 +102,16 @@ fn eq_5_2_inverts_the_laser_displacements_exactly() {
     for k in 0..m.len() {
         let t = m.t_s[k];
         for i in 0..3 {
-            assert!((p.q[i][k] - d[i].x(t)).abs() < 1e-15, "dof {i} at {t}");
+            assert!(
+                (p.positions.q[i][k] - d[i].x(t)).abs() < 1e-15,
+                "dof {i} at {t}"
+            );
         }
     }
-    assert_eq!(p.bias, [0.0; 3]);
-    assert!((p.dt_s - DT).abs() < 1e-15);
-    assert_eq!(p.flaps_rad[3][0], 3.0_f64.to_radians());
-    assert_eq!(p.wind_mps, m.wind_mps);
+    assert_eq!(p.positions.bias, [0.0; 3]);
+    assert!((p.positions.dt_s - DT).abs() < 1e-15);
+    assert_eq!(p.positions.flaps_rad[3][0], 3.0_f64.to_radians());
+    assert_eq!(p.positions.wind_mps, m.wind_mps);
 }
 
 #[test]
@@ -196,13 +199,22 @@ fn bias_modes() {
     };
     let p = mean(BiasMode::Mean);
     let exact_mean = (0..n).map(|k| q(k as f64 * DT)[0]).sum::<f64>() / n as f64;
-    assert!((p.bias[0] - exact_mean).abs() < 1e-15);
-    assert!((p.bias[1] - 0.01).abs() < 1e-15 && (p.bias[2] + 0.004).abs() < 1e-15);
+    assert!((p.positions.bias[0] - exact_mean).abs() < 1e-15);
+    assert!(
+        (p.positions.bias[1] - 0.01).abs() < 1e-15 && (p.positions.bias[2] + 0.004).abs() < 1e-15
+    );
     let p = mean(BiasMode::Tail { seconds: 0.5 });
-    assert!((p.bias[0] - 0.003).abs() < 1e-15, "{:?}", p.bias);
-    assert!(p.q[0][n - 1].abs() < 1e-15);
+    assert!(
+        (p.positions.bias[0] - 0.003).abs() < 1e-15,
+        "{:?}",
+        p.positions.bias
+    );
+    assert!(p.positions.q[0][n - 1].abs() < 1e-15);
     let p = mean(BiasMode::None);
-    assert_eq!(p.q[1][0], lasers.derive(&lasers.displacements(q(0.0)))[1]);
+    assert_eq!(
+        p.positions.q[1][0],
+        lasers.derive(&lasers.displacements(q(0.0)))[1]
+    );
 }
 
 #[test]
@@ -263,7 +275,7 @@ fn simulated_frames_take_the_same_path() {
     let bound = lasers.derived_error_bounds()[1];
     for k in [0, 100, 250, 450] {
         let t = k as f64 * 0.005;
-        assert!((p.q[1][k] + p.bias[1] - d[1].x(t)).abs() <= bound + 1e-15);
+        assert!((p.positions.q[1][k] + p.positions.bias[1] - d[1].x(t)).abs() <= bound + 1e-15);
     }
     assert!(Measurement::from_frames(&[], step_ns).is_err());
 }
@@ -286,10 +298,18 @@ fn positions_are_the_processed_positions() {
         };
         let p = process(&m, &lasers, &opts).expect("process");
         let q = measurements::positions(&m, &lasers, &opts).expect("positions");
-        assert_eq!((&q.t_s, q.dt_s, &q.q), (&p.t_s, p.dt_s, &p.q), "{bias:?}");
+        assert_eq!(
+            (&q.t_s, q.dt_s, &q.q),
+            (&p.positions.t_s, p.positions.dt_s, &p.positions.q),
+            "{bias:?}"
+        );
         assert_eq!(
             (&q.flaps_rad, &q.wind_mps, q.bias),
-            (&p.flaps_rad, &p.wind_mps, p.bias)
+            (
+                &p.positions.flaps_rad,
+                &p.positions.wind_mps,
+                p.positions.bias
+            )
         );
     }
     let bad = ProcessOptions {
