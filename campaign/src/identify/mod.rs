@@ -452,7 +452,9 @@ fn heave_column(i: usize) -> bool {
     matches!(i, 0 | 3 | 4 | 7)
 }
 
-struct Processed {
+/// A run's identification window: h and α with the bias removed, their seed-filtered rates
+/// and accelerations, from sample `i0`, `n` samples.
+struct Window {
     q: [Vec<f64>; 2],
     qd: [Vec<f64>; 2],
     qdd: [Vec<f64>; 2],
@@ -460,7 +462,7 @@ struct Processed {
     n: usize,
 }
 
-fn process(run: &RunSeries, cfg: &IdentifyConfig) -> Result<Processed> {
+fn window(run: &RunSeries, cfg: &IdentifyConfig) -> Result<Window> {
     let n_all = run.h_m.len();
     if run.alpha_rad.len() != n_all {
         bail!("{}: h and α have different lengths", run.id);
@@ -495,7 +497,7 @@ fn process(run: &RunSeries, cfg: &IdentifyConfig) -> Result<Processed> {
         qd[c] = v[i0..i0 + n].to_vec();
         qdd[c] = a[i0..i0 + n].to_vec();
     }
-    Ok(Processed { q, qd, qdd, i0, n })
+    Ok(Window { q, qd, qdd, i0, n })
 }
 
 fn mat_entries(m: &Matrix2<f64>) -> [f64; 4] {
@@ -869,10 +871,10 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
 fn estimate_runs(
     runs: &[RunSeries],
     cfg: &IdentifyConfig,
-) -> Result<Vec<(RunEstimate, Processed)>> {
-    let mut est: Vec<(RunEstimate, Processed)> = Vec::new();
+) -> Result<Vec<(RunEstimate, Window)>> {
+    let mut est: Vec<(RunEstimate, Window)> = Vec::new();
     for r in runs {
-        let p = process(r, cfg)?;
+        let p = window(r, cfg)?;
         let f = fit_state_matrix(
             r.dt_s,
             [&p.q[0], &p.q[1]],
@@ -906,7 +908,7 @@ type Groups = BTreeMap<(ControlCase, i64), Vec<usize>>;
 /// The structure of each control case from its no-wind runs: the mean mechanical K̄, C̄ and
 /// the modal estimate.
 fn still_air_structures(
-    est: &[(RunEstimate, Processed)],
+    est: &[(RunEstimate, Window)],
     cfg: &IdentifyConfig,
 ) -> (Vec<StructureEstimate>, Mech) {
     let mut structures = Vec::new();
@@ -956,7 +958,7 @@ fn still_air_structures(
 /// shapes and flap law (`None` for a no-wind run).
 fn wind_runs(
     runs: &[RunSeries],
-    est: &mut [(RunEstimate, Processed)],
+    est: &mut [(RunEstimate, Window)],
     mech: &Mech,
     mass: &Matrix2<f64>,
     cfg: &IdentifyConfig,
@@ -1056,7 +1058,7 @@ fn wind_runs(
 }
 
 /// The wind runs grouped over repeats by (case, wind speed).
-fn repeat_groups(est: &[(RunEstimate, Processed)], aero: &[Option<WindRun>]) -> Groups {
+fn repeat_groups(est: &[(RunEstimate, Window)], aero: &[Option<WindRun>]) -> Groups {
     let mut groups: BTreeMap<(ControlCase, i64), Vec<usize>> = BTreeMap::new();
     for (i, w) in aero.iter().enumerate() {
         if w.is_some() {
@@ -1072,7 +1074,7 @@ fn repeat_groups(est: &[(RunEstimate, Processed)], aero: &[Option<WindRun>]) -> 
 /// The deck derivatives per run and per group (Eq 10.15), corrected for mode coupling in
 /// `cfg.mode_correction_passes` passes, and the uncontrolled deck's fitted series.
 fn derivative_passes(
-    est: &mut [(RunEstimate, Processed)],
+    est: &mut [(RunEstimate, Window)],
     aero: &[Option<WindRun>],
     groups: &Groups,
     cfg: &IdentifyConfig,
@@ -1138,7 +1140,7 @@ fn derivative_passes(
 /// The flap derivatives per run (Eq 10.17, 10.18 as the inverse of Eq 9.20), written into
 /// `est`, and per flapped group.
 fn flap_points(
-    est: &mut [(RunEstimate, Processed)],
+    est: &mut [(RunEstimate, Window)],
     groups: &Groups,
     fits: &[FittedDerivative],
 ) -> Vec<FlapPoint> {
