@@ -107,6 +107,14 @@ impl Layout {
     }
 }
 
+/// The blueprint path of a view (`None` for a container).
+pub(crate) fn blueprint_path(view: &ContainerLike) -> Option<EntityPath> {
+    match view {
+        ContainerLike::View(v) => Some(v.blueprint_path()),
+        _ => None,
+    }
+}
+
 /// The default layout.
 pub fn default_layout() -> Layout {
     let hidden = PlotLegend::new().with_visible(false);
@@ -115,9 +123,7 @@ pub fn default_layout() -> Layout {
     // A time-series view of the entity `origin` with `legend`.
     let mut plot = |name: &str, origin: &str, legend: &PlotLegend| -> ContainerLike {
         let view = TimeSeriesView::new(name).with_origin(origin).into();
-        if let ContainerLike::View(v) = &view {
-            legends.push((v.blueprint_path(), legend.clone()));
-        }
+        legends.extend(blueprint_path(&view).map(|p| (p, legend.clone())));
         view
     };
     let left = Vertical::new([

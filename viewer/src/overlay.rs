@@ -39,7 +39,7 @@ use rerun::log::TimeColumn;
 use rerun::{EntityPath, EntityPathPart, RecordingStream, RecordingStreamBuilder, Scalars};
 use rerun::{SeriesLines, TimelineName};
 
-use crate::blueprint::Layout;
+use crate::blueprint::{Layout, blueprint_path};
 use crate::error::{Result, ViewerError, invalid};
 use crate::paths::TIMELINE_STEP;
 use crate::stream::APPLICATION_ID;
@@ -210,14 +210,6 @@ pub fn overlay_blueprint(runs: &[OverlayRun<'_>]) -> Layout {
         })
         .collect();
     tabs_layout(tabs, legend_paths)
-}
-
-/// The blueprint path of a view (`None` for a container).
-fn blueprint_path(view: &ContainerLike) -> Option<EntityPath> {
-    match view {
-        ContainerLike::View(v) => Some(v.blueprint_path()),
-        _ => None,
-    }
 }
 
 /// Tabs of grids with the blueprint and selection panels collapsed, on the overlay timeline,

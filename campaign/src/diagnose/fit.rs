@@ -170,17 +170,12 @@ impl Layout {
     /// The layout with the effects' coordinates dropped: their parameters are held at the
     /// effects' values and only the nuisance coordinates stay.
     pub fn holding_effects(mut self) -> Self {
-        let keep: Vec<bool> = self
-            .coords
-            .iter()
-            .map(|c| matches!(c, Coord::Nuisance(_)))
-            .collect();
-        let mut i = 0;
-        self.specs.retain(|_| {
-            i += 1;
-            keep[i - 1]
-        });
-        self.coords.retain(|c| matches!(c, Coord::Nuisance(_)));
+        (self.specs, self.coords) = self
+            .specs
+            .into_iter()
+            .zip(self.coords)
+            .filter(|(_, c)| matches!(c, Coord::Nuisance(_)))
+            .unzip();
         self
     }
 

@@ -1010,16 +1010,18 @@ fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Curr
         iterations: 0,
         converged: true,
     };
+    // Without coordinates there is nothing to hold out: the residual is its own prediction.
+    let nominal_ho = fit::HeldOut {
+        residual: res,
+        points: Vec::new(),
+    };
     let empty = Layout::new(&[], &ev.fit_priors(), &[], false);
     let nominal = score(
         ev,
         "nominal baseline".into(),
         &empty,
         &nominal_fit,
-        &fit::HeldOut {
-            residual: res.clone(),
-            points: Vec::new(),
-        },
+        &nominal_ho,
         None,
         opts,
     )?;
@@ -1037,7 +1039,7 @@ fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Curr
             Current {
                 layout,
                 fit: nominal_fit,
-                heldout: res,
+                heldout: nominal_ho.residual,
                 score: s,
             },
         ));
@@ -2631,9 +2633,8 @@ mod tests {
             ci95: 1.0,
             lower: 0.0,
             upper: 12.0,
-            identifiable: true,
-            at_bound: false,
             nuisance: false,
+            ..p
         };
         assert_eq!(
             super::fmt_param(&d),

@@ -868,10 +868,7 @@ pub fn identify(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Identificati
 }
 
 /// The state-matrix fit of every run (module documentation, step 1).
-fn estimate_runs(
-    runs: &[RunSeries],
-    cfg: &IdentifyConfig,
-) -> Result<Vec<(RunEstimate, Window)>> {
+fn estimate_runs(runs: &[RunSeries], cfg: &IdentifyConfig) -> Result<Vec<(RunEstimate, Window)>> {
     let mut est: Vec<(RunEstimate, Window)> = Vec::new();
     for r in runs {
         let p = window(r, cfg)?;
