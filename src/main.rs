@@ -45,38 +45,7 @@ enum Command {
         json: bool,
     },
     /// Run a scenario in the time domain, write its recording and print a summary.
-    Run {
-        /// Scenario file (RON).
-        scenario: PathBuf,
-        /// Output folder for the MCAP recording.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        /// Override a scenario field: `path=value` (repeatable).
-        #[arg(long = "set")]
-        set: Vec<String>,
-        /// Print the summary as one JSON object.
-        #[arg(long)]
-        json: bool,
-        /// Also write a Rerun recording (.rrd).
-        #[arg(long, conflicts_with_all = ["spawn", "connect"])]
-        rrd: Option<PathBuf>,
-        /// Stream to a newly spawned Rerun viewer (`rerun` on the PATH).
-        #[arg(long)]
-        spawn: bool,
-        /// Stream to a running Rerun viewer, e.g. 127.0.0.1:9876.
-        #[arg(long, conflicts_with = "spawn")]
-        connect: Option<String>,
-        /// Run even when the recording is estimated beyond 2 GB.
-        #[arg(long)]
-        force: bool,
-        /// Exaggerate the deck's motion in the viewer's 3-D view (e.g. 10: a 14 mm heave
-        /// drawn as 140 mm); the plots keep true values.
-        #[arg(long)]
-        scale: Option<f64>,
-        /// No progress bar (it appears on runs that take more than 2 s of wall time).
-        #[arg(long)]
-        quiet: bool,
-    },
+    Run(RunArgs),
     /// Identify the structure and the flutter derivatives from a campaign (ch. 10 method).
     Identify {
         /// Campaign manifest (RON).
@@ -244,6 +213,41 @@ enum Command {
         #[arg(long, short)]
         output: Option<PathBuf>,
     },
+}
+
+/// The arguments of `flutterlab run`.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scenario file (RON).
+    scenario: PathBuf,
+    /// Output folder for the MCAP recording.
+    #[arg(long, default_value = "out")]
+    out: PathBuf,
+    /// Override a scenario field: `path=value` (repeatable).
+    #[arg(long = "set")]
+    set: Vec<String>,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// Also write a Rerun recording (.rrd).
+    #[arg(long, conflicts_with_all = ["spawn", "connect"])]
+    rrd: Option<PathBuf>,
+    /// Stream to a newly spawned Rerun viewer (`rerun` on the PATH).
+    #[arg(long)]
+    spawn: bool,
+    /// Stream to a running Rerun viewer, e.g. 127.0.0.1:9876.
+    #[arg(long, conflicts_with = "spawn")]
+    connect: Option<String>,
+    /// Run even when the recording is estimated beyond 2 GB.
+    #[arg(long)]
+    force: bool,
+    /// Exaggerate the deck's motion in the viewer's 3-D view (e.g. 10: a 14 mm heave
+    /// drawn as 140 mm); the plots keep true values.
+    #[arg(long)]
+    scale: Option<f64>,
+    /// No progress bar (it appears on runs that take more than 2 s of wall time).
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -537,6 +541,71 @@ fn diagnose(
     Ok(ExitCode::SUCCESS)
 }
 
+/// `flutterlab run`: load, run with the recorder and the viewer sinks asked for, print.
+fn run(a: RunArgs) -> Result<ExitCode> {
+    let RunArgs {
+        scenario,
+        out,
+        set,
+        json,
+        rrd,
+        spawn,
+        connect,
+        force,
+        quiet,
+        scale,
+    } = a;
+    let (s, text) = load(&scenario, &set)?;
+    let opts = RunOptions {
+        out_dir: Some(out),
+        interrupt: Some(interrupt_flag()),
+        viewer: rrd
+            .map(viewer::Sink::Save)
+            .or(spawn.then_some(viewer::Sink::Spawn))
+            .or(connect.map(viewer::Sink::Connect)),
+        max_recording_bytes: (!force).then_some(run::DEFAULT_MAX_RECORDING_BYTES),
+        progress: !quiet && !json,
+        viewer_scale: scale,
+    };
+    run_scenario(&s, &text, &opts, json)
+}
+
+/// `flutterlab compare`.
+fn compare(
+    campaign: &Path,
+    report: Option<PathBuf>,
+    rrd: Option<PathBuf>,
+    json: bool,
+) -> Result<ExitCode> {
+    let outputs = campaign::report::CliOutputs {
+        report_dir: report,
+        rrd,
+        json,
+    };
+    campaign::report::cli(campaign, &outputs)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `flutterlab fit`.
+fn fit(
+    campaign: &Path,
+    effects: &[String],
+    out: Option<PathBuf>,
+    report: Option<PathBuf>,
+    json: bool,
+    priors: Vec<String>,
+) -> Result<ExitCode> {
+    let outputs = campaign::diagnose::CliOutputs {
+        report_dir: report,
+        rrd: None,
+        json,
+        priors,
+        quiet: false,
+    };
+    campaign::diagnose::cli_fit(campaign, effects, out, &outputs)?;
+    Ok(ExitCode::SUCCESS)
+}
+
 fn real_main() -> Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
@@ -548,32 +617,7 @@ fn real_main() -> Result<ExitCode> {
             at,
             json,
         } => flutter(&scenario, method, &drop, &set, at, json),
-        Command::Run {
-            scenario,
-            out,
-            set,
-            json,
-            rrd,
-            spawn,
-            connect,
-            force,
-            quiet,
-            scale,
-        } => {
-            let (s, text) = load(&scenario, &set)?;
-            let opts = RunOptions {
-                out_dir: Some(out),
-                interrupt: Some(interrupt_flag()),
-                viewer: rrd
-                    .map(viewer::Sink::Save)
-                    .or(spawn.then_some(viewer::Sink::Spawn))
-                    .or(connect.map(viewer::Sink::Connect)),
-                max_recording_bytes: (!force).then_some(run::DEFAULT_MAX_RECORDING_BYTES),
-                progress: !quiet && !json,
-                viewer_scale: scale,
-            };
-            run_scenario(&s, &text, &opts, json)
-        }
+        Command::Run(a) => run(a),
         Command::Identify {
             campaign,
             out,
@@ -613,15 +657,7 @@ fn real_main() -> Result<ExitCode> {
             report,
             rrd,
             json,
-        } => {
-            let outputs = campaign::report::CliOutputs {
-                report_dir: report,
-                rrd,
-                json,
-            };
-            campaign::report::cli(&campaign, &outputs)?;
-            Ok(ExitCode::SUCCESS)
-        }
+        } => compare(&campaign, report, rrd, json),
         Command::Sweep {
             sweep,
             out,
@@ -655,17 +691,7 @@ fn real_main() -> Result<ExitCode> {
             report,
             json,
             priors,
-        } => {
-            let outputs = campaign::diagnose::CliOutputs {
-                report_dir: report,
-                rrd: None,
-                json,
-                priors,
-                quiet: false,
-            };
-            campaign::diagnose::cli_fit(&campaign, &effects, out, &outputs)?;
-            Ok(ExitCode::SUCCESS)
-        }
+        } => fit(&campaign, &effects, out, report, json, priors),
         Command::Regress {
             rebaseline,
             only,

@@ -497,6 +497,17 @@ pub fn run_case_label(c: &ControlCase, s: &Scenario) -> String {
     }
 }
 
+/// The operating points (case label, wind speed, m/s) of runs, once each, sorted by case
+/// label then wind speed (compare's tables, diagnose's scores).
+pub(crate) fn operating_points<'a>(
+    runs: impl Iterator<Item = (&'a str, f64)>,
+) -> Vec<(String, f64)> {
+    let mut keys: Vec<(String, f64)> = runs.map(|(c, w)| (c.to_string(), w)).collect();
+    keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    keys.dedup();
+    keys
+}
+
 /// Replays every run of the campaign `manifest` and compares (module documentation).
 ///
 /// Errors: an unreadable manifest, scenario or data file (the message names the file and
@@ -517,13 +528,7 @@ pub fn compare(manifest: &Path, opts: &CompareOptions) -> Result<CompareReport> 
     let (mut runs_cmp, scenarios): (Vec<RunComparison>, Vec<Scenario>) =
         replayed.into_iter().unzip();
 
-    // Operating points: (control, wind) sorted by case label then wind speed.
-    let mut keys: Vec<(String, f64)> = runs_cmp
-        .iter()
-        .map(|r| (r.control.clone(), r.wind_mps))
-        .collect();
-    keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    keys.dedup();
+    let keys = operating_points(runs_cmp.iter().map(|r| (r.control.as_str(), r.wind_mps)));
     for r in runs_cmp.iter_mut() {
         r.operating_point = keys
             .iter()
@@ -754,43 +759,12 @@ fn channel_comparison(
     let max_lag = ((XCORR_MAX_LAG_S / dt).round() as usize).min(n / 4);
     let xcorr_flap = match flaps {
         Some(inputs) if !inputs.is_empty() && residual_rms > 0.0 => {
-            let mut best: Option<XcorrResult> = None;
-            for (iname, u) in inputs {
-                let c = sysid::residual::cross_correlation(&resid, u, max_lag)
-                    .with_context(|| format!("{name} × {iname}"))?;
-                let (i, v) = c
-                    .values
-                    .iter()
-                    .enumerate()
-                    .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
-                    .map(|(i, v)| (i, *v))
-                    .unwrap_or((0, 0.0));
-                if best.as_ref().is_none_or(|b| v.abs() > b.peak.abs()) {
-                    best = Some(XcorrResult {
-                        input: iname.to_string(),
-                        peak: v,
-                        lag_s: c.lags[i] as f64 * dt,
-                        bound: c.bound,
-                        significant: v.abs() > c.bound,
-                    });
-                }
-            }
-            best
+            strongest_flap_correlation(name, &resid, inputs, max_lag, dt)?
         }
         _ => None,
     };
     let spectrum = residual_spectrum(&resid, dt, noise_rms)?;
-    let w = ((SLIDING_WINDOW_S / dt).round() as usize).clamp(1, n);
-    let sl = sysid::residual::sliding_rms(&resid, w).context(name)?;
-    let hop = (w / 4).max(1);
-    let sliding_error = SlidingError {
-        window_s: w as f64 * dt,
-        t_s: (0..sl.len())
-            .step_by(hop)
-            .map(|i| (i as f64 + (w as f64 - 1.0) / 2.0) * dt)
-            .collect(),
-        rms: sl.iter().step_by(hop).copied().collect(),
-    };
+    let sliding_error = sliding_error(name, &resid, dt)?;
     let mut reasons = Vec::new();
     let excess = if noise_rms > 0.0 {
         residual_rms / noise_rms - 1.0
@@ -835,6 +809,55 @@ fn channel_comparison(
         sliding_error,
         flagged,
         reasons,
+    })
+}
+
+/// The flap input whose cross-correlation with the residual `resid` peaks highest within
+/// ±`max_lag` samples, with that peak, its lag and its significance bound.
+fn strongest_flap_correlation(
+    name: &str,
+    resid: &[f64],
+    inputs: &[(&str, &[f64])],
+    max_lag: usize,
+    dt: f64,
+) -> Result<Option<XcorrResult>> {
+    let mut best: Option<XcorrResult> = None;
+    for (iname, u) in inputs {
+        let c = sysid::residual::cross_correlation(resid, u, max_lag)
+            .with_context(|| format!("{name} × {iname}"))?;
+        let (i, v) = c
+            .values
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .map(|(i, v)| (i, *v))
+            .unwrap_or((0, 0.0));
+        if best.as_ref().is_none_or(|b| v.abs() > b.peak.abs()) {
+            best = Some(XcorrResult {
+                input: iname.to_string(),
+                peak: v,
+                lag_s: c.lags[i] as f64 * dt,
+                bound: c.bound,
+                significant: v.abs() > c.bound,
+            });
+        }
+    }
+    Ok(best)
+}
+
+/// The residual's RMS in a sliding window of [`SLIDING_WINDOW_S`], every quarter window.
+fn sliding_error(name: &str, resid: &[f64], dt: f64) -> Result<SlidingError> {
+    let n = resid.len();
+    let w = ((SLIDING_WINDOW_S / dt).round() as usize).clamp(1, n);
+    let sl = sysid::residual::sliding_rms(resid, w).context(name)?;
+    let hop = (w / 4).max(1);
+    Ok(SlidingError {
+        window_s: w as f64 * dt,
+        t_s: (0..sl.len())
+            .step_by(hop)
+            .map(|i| (i as f64 + (w as f64 - 1.0) / 2.0) * dt)
+            .collect(),
+        rms: sl.iter().step_by(hop).copied().collect(),
     })
 }
 
@@ -1507,32 +1530,9 @@ fn channel_finding(
             .flat_map(|o| cs(o).into_iter().filter_map(|c| c.spectrum.resolution_hz))
             .collect(),
     );
-    // The mode most of the flagged runs' peaks sit at.
-    let mut mode_votes: Vec<((String, f64), usize)> = Vec::new();
-    for m in flagged_ops.iter().flat_map(|o| {
-        cs(o)
-            .into_iter()
-            .filter_map(|c| c.spectrum.peak_mode.clone())
-    }) {
-        match mode_votes.iter_mut().find(|(k, _)| k.0 == m.0) {
-            Some((_, n)) => *n += 1,
-            None => mode_votes.push((m, 1)),
-        }
-    }
-    let mode = mode_votes
-        .into_iter()
-        .max_by_key(|(_, n)| *n)
-        .map(|(m, _)| m);
+    let mode = peak_mode(runs, &flagged_ops, k);
     // The residual over the noise per operating point (each its own runs).
-    let ratio_of = |o: &OperatingPoint| {
-        median(
-            cs(o)
-                .iter()
-                .map(|c| c.residual_rms / c.noise_rms.max(1e-300))
-                .collect(),
-        )
-        .unwrap_or(0.0)
-    };
+    let ratio_of = |o: &OperatingPoint| noise_ratio(&cs(o));
     let ratio_pts: Vec<(f64, f64)> = flagged_ops
         .iter()
         .map(|o| (o.wind_mps, ratio_of(o)))
@@ -1552,16 +1552,7 @@ fn channel_finding(
     }
     let mut evidence: Vec<String> = flagged_ops
         .iter()
-        .map(|o| {
-            let c = cs(o);
-            let fit = median(c.iter().map(|c| c.fit_pct).collect()).unwrap_or(0.0);
-            let ceil = median(c.iter().map(|c| c.ceiling_pct).collect()).unwrap_or(0.0);
-            format!(
-                "{}: fit {fit:.1} % vs ceiling {ceil:.1} %, residual {:.1}× noise",
-                o.label,
-                ratio_of(o)
-            )
-        })
+        .map(|o| operating_evidence(o, &cs(o)))
         .collect();
     let white_fail = flagged_ops
         .iter()
@@ -1572,23 +1563,10 @@ fn channel_finding(
         "Ljung–Box rejects whiteness in {white_fail} of the flagged runs (α = {})",
         th.ljung_box_alpha
     ));
-    // Equation error: the equation with the largest relative residual in these runs.
-    let eq: Vec<(String, f64)> = ["h", "alpha", "beta"]
-        .iter()
-        .map(|d| {
-            let v: Vec<f64> = flagged_ops
-                .iter()
-                .flat_map(|o| o.runs.iter())
-                .filter_map(|&r| runs[r].equation_error.iter().find(|e| e.dof == *d))
-                .map(|e| e.ratio)
-                .collect();
-            (d.to_string(), median(v).unwrap_or(0.0))
-        })
-        .collect();
-    if let Some((d, r)) = eq.iter().max_by(|a, b| a.1.total_cmp(&b.1)) {
+    if let Some((d, r)) = largest_equation_error(runs, &flagged_ops) {
         evidence.push(format!(
             "equation error largest in the {} equation ({:.1}× what processing alone leaves)",
-            channel_label(d),
+            channel_label(&d),
             r
         ));
     }
@@ -1603,6 +1581,72 @@ fn channel_finding(
         },
         peak.map(|f| (f, resolution.unwrap_or(0.0))),
     ))
+}
+
+/// The median residual over the noise of a channel's comparisons (one operating point's runs).
+fn noise_ratio(cs: &[&ChannelComparison]) -> f64 {
+    median(
+        cs.iter()
+            .map(|c| c.residual_rms / c.noise_rms.max(1e-300))
+            .collect(),
+    )
+    .unwrap_or(0.0)
+}
+
+/// One evidence line of a finding: the operating point's median fit against its ceiling and
+/// its residual over the noise (`cs` its runs' comparisons of the channel).
+fn operating_evidence(o: &OperatingPoint, cs: &[&ChannelComparison]) -> String {
+    let fit = median(cs.iter().map(|c| c.fit_pct).collect()).unwrap_or(0.0);
+    let ceil = median(cs.iter().map(|c| c.ceiling_pct).collect()).unwrap_or(0.0);
+    format!(
+        "{}: fit {fit:.1} % vs ceiling {ceil:.1} %, residual {:.1}× noise",
+        o.label,
+        noise_ratio(cs)
+    )
+}
+
+/// The mode most of the flagged operating points' residual peaks in channel `k` sit at.
+fn peak_mode(
+    runs: &[RunComparison],
+    flagged_ops: &[&OperatingPoint],
+    k: usize,
+) -> Option<(String, f64)> {
+    let mut mode_votes: Vec<((String, f64), usize)> = Vec::new();
+    for m in flagged_ops
+        .iter()
+        .flat_map(|o| o.runs.iter())
+        .filter_map(|&r| runs[r].channels[k].spectrum.peak_mode.clone())
+    {
+        match mode_votes.iter_mut().find(|(k, _)| k.0 == m.0) {
+            Some((_, n)) => *n += 1,
+            None => mode_votes.push((m, 1)),
+        }
+    }
+    mode_votes
+        .into_iter()
+        .max_by_key(|(_, n)| *n)
+        .map(|(m, _)| m)
+}
+
+/// The equation (h, alpha, beta) with the largest median equation error over the flagged
+/// operating points' runs, with that median (× what processing alone leaves).
+fn largest_equation_error(
+    runs: &[RunComparison],
+    flagged_ops: &[&OperatingPoint],
+) -> Option<(String, f64)> {
+    let eq: Vec<(String, f64)> = ["h", "alpha", "beta"]
+        .iter()
+        .map(|d| {
+            let v: Vec<f64> = flagged_ops
+                .iter()
+                .flat_map(|o| o.runs.iter())
+                .filter_map(|&r| runs[r].equation_error.iter().find(|e| e.dof == *d))
+                .map(|e| e.ratio)
+                .collect();
+            (d.to_string(), median(v).unwrap_or(0.0))
+        })
+        .collect();
+    eq.into_iter().max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
 /// Where a channel fails: at every operating point with a signal (`signal_ops` of them), or

@@ -243,6 +243,36 @@ fn tick_timing_variance(y: &[f64], dt_s: f64, tick_s: f64) -> f64 {
     tick_s * tick_s * m / 12.0
 }
 
+/// The channels of a run with signal above the noise, their noise RMS (the measurement's and,
+/// on the flap channels, a control tick `tick_s` of timing, in quadrature) and measured
+/// series, and every channel's nominal residual (`crate::residual::channel_residual`):
+/// data `ys` and model `model` per channel of [`CHANNELS`], sampled every `dt_s`.
+fn used_channels(
+    ys: &[&[f64]],
+    model: &[&[f64]],
+    dt_s: f64,
+    tick_s: f64,
+    options: &EvalOptions,
+    min_signal_to_noise: f64,
+) -> Result<(Vec<usize>, Vec<f64>, Vec<Vec<f64>>, Vec<ChannelResidual>)> {
+    let (mut channels, mut noise, mut meas, mut nominal) = (vec![], vec![], vec![], vec![]);
+    for (k, y) in ys.iter().enumerate() {
+        let cr = channel_residual(CHANNELS[k], y, model[k], dt_s, min_signal_to_noise)?;
+        nominal.push(cr);
+        if cr.has_signal && cr.noise_rms > 0.0 {
+            let timing = if options.tick_timing_in_noise && k >= FIRST_FLAP_CHANNEL {
+                tick_timing_variance(y, dt_s, tick_s)
+            } else {
+                0.0
+            };
+            channels.push(k);
+            noise.push((cr.noise_rms * cr.noise_rms + timing).sqrt());
+            meas.push(y.to_vec());
+        }
+    }
+    Ok((channels, noise, meas, nominal))
+}
+
 impl Evaluator {
     /// Reads and processes every run of the manifest (in parallel) and estimates each
     /// channel's noise RMS: `crate::residual::channel_residual` of the nominal replay's
@@ -289,29 +319,16 @@ impl Evaluator {
                     );
                 }
                 let tick = s.run.engine.control_period_s;
-                let (mut channels, mut noise, mut meas, mut nominal) =
-                    (vec![], vec![], vec![], vec![]);
-                for (k, y) in ys.iter().enumerate() {
-                    let cr = channel_residual(
-                        CHANNELS[k],
-                        y,
-                        &ym[k][off..off + n],
-                        p.positions.dt_s,
-                        th.min_signal_to_noise,
-                    )
-                    .with_context(|| format!("run `{}`", r.id))?;
-                    nominal.push(cr);
-                    if cr.has_signal && cr.noise_rms > 0.0 {
-                        let timing = if options.tick_timing_in_noise && k >= FIRST_FLAP_CHANNEL {
-                            tick_timing_variance(y, p.positions.dt_s, tick)
-                        } else {
-                            0.0
-                        };
-                        channels.push(k);
-                        noise.push((cr.noise_rms * cr.noise_rms + timing).sqrt());
-                        meas.push(y.to_vec());
-                    }
-                }
+                let model: Vec<&[f64]> = ym.iter().map(|y| &y[off..off + n]).collect();
+                let (channels, noise, meas, nominal) = used_channels(
+                    &ys,
+                    &model,
+                    p.positions.dt_s,
+                    tick,
+                    options,
+                    th.min_signal_to_noise,
+                )
+                .with_context(|| format!("run `{}`", r.id))?;
                 Ok(RunData {
                     id: r.id.clone(),
                     wind_mps: r.wind_mps,

@@ -762,59 +762,9 @@ pub fn parameter_stats(
         .collect();
     let s2 = fit.rss / (n.saturating_sub(k)).max(1) as f64;
     let inflate = n as f64 / n_eff.max(1.0);
-    let mut classical = DMatrix::from_element(k, k, f64::NAN);
-    if !sens.is_empty() {
-        let m = sens.len();
-        // Data information scaled by the residual variance and the autocorrelation, plus the
-        // prior's.
-        let a = DMatrix::from_fn(m, m, |i, j| {
-            let (a, b) = (sens[i], sens[j]);
-            let data = gm[(a, b)]
-                - if a == b {
-                    layout.prior_precision(a)
-                } else {
-                    0.0
-                };
-            data / (s2 * inflate)
-                + if a == b {
-                    layout.prior_precision(a)
-                } else {
-                    0.0
-                }
-        });
-        if let Some(inv) = a.try_inverse() {
-            for i in 0..m {
-                for j in 0..m {
-                    classical[(sens[i], sens[j])] = inv[(i, j)];
-                }
-            }
-        }
-    }
-    // The run-clustered sandwich: scores J_gᵀ r_g per run.
-    let off = offsets(&fit.residual);
+    let classical = classical_covariance(layout, &gm, &sens, s2 * inflate);
     let g = fit.residual.len();
-    let scores: Vec<DVector<f64>> = (0..g)
-        .map(|run| {
-            DVector::from_fn(k, |j, _| {
-                dot(
-                    &fit.jacobian[j][off[run]..off[run + 1]],
-                    &r[off[run]..off[run + 1]],
-                )
-            })
-        })
-        .collect();
-    let prior = DMatrix::from_fn(k, k, |i, j| {
-        if i == j {
-            layout.prior_precision(i)
-        } else {
-            0.0
-        }
-    });
-    let sandwich = if g >= 2 {
-        sysid::robust::cluster_sandwich(&gm, &scores, Some(&prior)).ok()
-    } else {
-        None
-    };
+    let sandwich = run_sandwich(layout, fit, &r, &gm);
     let t = if g >= 2 {
         sysid::robust::t_quantile(0.95, (g - 1) as f64)?
     } else {
@@ -865,7 +815,89 @@ pub fn parameter_stats(
             }
         })
         .collect();
-    let corr = (0..k)
+    let corr = correlation_matrix(&classical, &cov);
+    Ok(ParamStats {
+        params,
+        correlation: corr,
+        covariance: cov,
+        classical,
+        clusters: g,
+    })
+}
+
+/// The classical covariance of the coordinates `sens` (those the data or the prior inform;
+/// NaN elsewhere): the data's information in `gm` (the normal matrix with the prior) scaled
+/// by `scale` (the residual variance times N/n_eff), plus the prior's.
+fn classical_covariance(
+    layout: &Layout,
+    gm: &DMatrix<f64>,
+    sens: &[usize],
+    scale: f64,
+) -> DMatrix<f64> {
+    let k = layout.len();
+    let mut classical = DMatrix::from_element(k, k, f64::NAN);
+    if sens.is_empty() {
+        return classical;
+    }
+    let m = sens.len();
+    let a = DMatrix::from_fn(m, m, |i, j| {
+        let (a, b) = (sens[i], sens[j]);
+        let prior = if a == b {
+            layout.prior_precision(a)
+        } else {
+            0.0
+        };
+        (gm[(a, b)] - prior) / scale + prior
+    });
+    if let Some(inv) = a.try_inverse() {
+        for i in 0..m {
+            for j in 0..m {
+                classical[(sens[i], sens[j])] = inv[(i, j)];
+            }
+        }
+    }
+    classical
+}
+
+/// The run-clustered sandwich covariance at `fit` (`r` its flattened residual, `gm` the
+/// normal matrix with the prior): scores J_gᵀ r_g per run; `None` with fewer than two runs.
+fn run_sandwich(
+    layout: &Layout,
+    fit: &LmOutcome,
+    r: &[f64],
+    gm: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let k = layout.len();
+    let off = offsets(&fit.residual);
+    let g = fit.residual.len();
+    if g < 2 {
+        return None;
+    }
+    let scores: Vec<DVector<f64>> = (0..g)
+        .map(|run| {
+            DVector::from_fn(k, |j, _| {
+                dot(
+                    &fit.jacobian[j][off[run]..off[run + 1]],
+                    &r[off[run]..off[run + 1]],
+                )
+            })
+        })
+        .collect();
+    let prior = DMatrix::from_fn(k, k, |i, j| {
+        if i == j {
+            layout.prior_precision(i)
+        } else {
+            0.0
+        }
+    });
+    sysid::robust::cluster_sandwich(gm, &scores, Some(&prior)).ok()
+}
+
+/// The correlation matrix of the classical covariance, the sandwich `cov`'s where the
+/// classical one is not finite (1 on the diagonal, 0 where neither is).
+fn correlation_matrix(classical: &DMatrix<f64>, cov: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    let k = classical.nrows();
+    (0..k)
         .map(|i| {
             (0..k)
                 .map(|j| {
@@ -885,14 +917,7 @@ pub fn parameter_stats(
                 })
                 .collect()
         })
-        .collect();
-    Ok(ParamStats {
-        params,
-        correlation: corr,
-        covariance: cov,
-        classical,
-        clusters: g,
-    })
+        .collect()
 }
 
 /// The score statistic of adding the coordinates `new` (columns `jn` at their absent

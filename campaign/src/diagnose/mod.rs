@@ -664,19 +664,7 @@ fn score(
     } else {
         Some(fit::parameter_stats(layout, train, n, n_eff, &ho.points)?)
     };
-    let effect_test = match (&stats, &reference) {
-        (Some(st), Some(rf)) if rf.k_added > 0 => {
-            let new = layout.last_effect_coords();
-            st.wald(&layout.start(), &new)
-                .map(|(statistic, p_value)| EffectTest {
-                    kind: "Wald".into(),
-                    statistic,
-                    dof: new.len(),
-                    p_value,
-                })
-        }
-        _ => None,
-    };
+    let effect_test = presence_test(layout, stats.as_ref(), reference.as_ref());
     let (parameters, correlation) = stats.map_or_else(
         || (Vec::new(), Vec::new()),
         |st| (st.params, st.correlation),
@@ -690,22 +678,7 @@ fn score(
             0.0
         }
     };
-    let consistency = match &reference {
-        Some(rf) if rf.k_added > 0 && ev.groups.len() > 1 => {
-            let now = group_rss(ev, heldout);
-            let improved = now
-                .iter()
-                .zip(&rf.group_rss_heldout)
-                .filter(|(a, b)| a < b)
-                .count();
-            Some(Consistency {
-                improved,
-                groups: now.len(),
-                p_value: sysid::robust::sign_test_p(improved, now.len())?,
-            })
-        }
-        _ => None,
-    };
+    let consistency = consistency_of(ev, heldout, reference.as_ref())?;
     let (delta_bic, heldout_stat, explained_share, explained_share_train) = match &reference {
         Some(rf) if rf.k_added > 0 => (
             fit::delta_bic(train.rss, rf.rss_train, n_eff, rf.k_added)?,
@@ -715,14 +688,8 @@ fn score(
         ),
         _ => (0.0, 0.0, 0.0, 0.0),
     };
-    // Operating points, sorted as in `compare`: by case label then wind speed.
-    let mut keys: Vec<(String, f64)> = ev
-        .runs
-        .iter()
-        .map(|r| (r.control.clone(), r.wind_mps))
-        .collect();
-    keys.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    keys.dedup();
+    let keys =
+        crate::compare::operating_points(ev.runs.iter().map(|r| (r.control.as_str(), r.wind_mps)));
     let (runs, white, mut worst) = run_scores(ev, &keys, train, heldout, opts)?;
     let location = locate(ev, heldout);
     for s in &location.channels {
@@ -773,6 +740,54 @@ fn score(
         max_freq_error_pct,
         max_damping_error,
         iterations: train.iterations,
+    })
+}
+
+/// The Wald test of the coordinates a model added over its reference against their absent
+/// values (`None` without a reference, without added coordinates or without statistics).
+fn presence_test(
+    layout: &Layout,
+    stats: Option<&fit::ParamStats>,
+    reference: Option<&Reference>,
+) -> Option<EffectTest> {
+    match (stats, reference) {
+        (Some(st), Some(rf)) if rf.k_added > 0 => {
+            let new = layout.last_effect_coords();
+            st.wald(&layout.start(), &new)
+                .map(|(statistic, p_value)| EffectTest {
+                    kind: "Wald".into(),
+                    statistic,
+                    dof: new.len(),
+                    p_value,
+                })
+        }
+        _ => None,
+    }
+}
+
+/// How many held-out groups the model's held-out residual `heldout` improves over the
+/// reference's, with the one-sided sign test's p-value (`None` without a reference, without
+/// added coordinates or with one group).
+fn consistency_of(
+    ev: &Evaluator,
+    heldout: &[Vec<f64>],
+    reference: Option<&Reference>,
+) -> Result<Option<Consistency>> {
+    Ok(match reference {
+        Some(rf) if rf.k_added > 0 && ev.groups.len() > 1 => {
+            let now = group_rss(ev, heldout);
+            let improved = now
+                .iter()
+                .zip(&rf.group_rss_heldout)
+                .filter(|(a, b)| a < b)
+                .count();
+            Some(Consistency {
+                improved,
+                groups: now.len(),
+                p_value: sysid::robust::sign_test_p(improved, now.len())?,
+            })
+        }
+        _ => None,
     })
 }
 
@@ -1226,27 +1241,7 @@ fn refit_control_delay(
     let layout = Layout::new(&effects, &priors, &prof[best].theta, true);
     let f = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
     let mut ho = fit::held_out(ev, &layout, &f)?;
-    // A held-out group whose own profile prefers another tick is predicted at it.
-    for g in 0..ev.groups.len().max(1) {
-        if ev.groups.len() < 2 {
-            break;
-        }
-        let (train, test) = ev.split(g);
-        let train_rss = |k: usize| {
-            train
-                .iter()
-                .map(|&i| prof[k].residual[i].iter().map(|v| v * v).sum::<f64>())
-                .sum::<f64>()
-        };
-        let kbest = (0..prof.len())
-            .min_by(|&a, &b| train_rss(a).total_cmp(&train_rss(b)))
-            .unwrap_or(0);
-        if kbest != best {
-            for &i in &test {
-                ho.residual[i] = prof[kbest].residual[i].clone();
-            }
-        }
-    }
+    predict_at_own_ticks(ev, &prof, best, &mut ho);
     let mut s = score(
         ev,
         label_of(&effects),
@@ -1281,24 +1276,59 @@ fn refit_control_delay(
         ));
     }
     let inside: Vec<u32> = inside.iter().map(|p| p.ticks).collect();
+    let last = prof.last().map_or(ticks, |p| p.ticks);
+    s.parameters
+        .insert(0, delay_param(ticks, &inside, last, opts.max_delay_ticks));
+    Ok(Some(Refit::of(cand, layout, f, ho.residual, s)))
+}
+
+/// A held-out group whose own profile (the delay's profile `prof` over the other groups)
+/// prefers another tick than the campaign's `best` is predicted at that tick.
+fn predict_at_own_ticks(
+    ev: &Evaluator,
+    prof: &[fit::TickPoint],
+    best: usize,
+    ho: &mut fit::HeldOut,
+) {
+    if ev.groups.len() < 2 {
+        return;
+    }
+    for g in 0..ev.groups.len() {
+        let (train, test) = ev.split(g);
+        let train_rss = |k: usize| {
+            train
+                .iter()
+                .map(|&i| prof[k].residual[i].iter().map(|v| v * v).sum::<f64>())
+                .sum::<f64>()
+        };
+        let kbest = (0..prof.len())
+            .min_by(|&a, &b| train_rss(a).total_cmp(&train_rss(b)))
+            .unwrap_or(0);
+        if kbest != best {
+            for &i in &test {
+                ho.residual[i] = prof[kbest].residual[i].clone();
+            }
+        }
+    }
+}
+
+/// The control delay's parameter: `ticks` with the profile interval `inside` (the ticks
+/// within χ²₁(95 %) of the best), `last` the highest tick profiled, `max` the search's limit.
+fn delay_param(ticks: u32, inside: &[u32], last: u32, max: u32) -> FittedParam {
     let lo = inside.iter().copied().min().unwrap_or(ticks);
     let hi = inside.iter().copied().max().unwrap_or(ticks);
-    let open = hi == prof.last().map_or(ticks, |p| p.ticks) && hi < opts.max_delay_ticks;
-    s.parameters.insert(
-        0,
-        FittedParam {
-            name: CONTROL_DELAY_TICKS.into(),
-            unit: "ticks".into(),
-            value: f64::from(ticks),
-            ci95: f64::from((ticks - lo).max(hi - ticks)),
-            lower: 0.0,
-            upper: f64::from(opts.max_delay_ticks),
-            identifiable: lo > 0 && !open,
-            at_bound: ticks == opts.max_delay_ticks,
-            nuisance: false,
-        },
-    );
-    Ok(Some(Refit::of(cand, layout, f, ho.residual, s)))
+    let open = hi == last && hi < max;
+    FittedParam {
+        name: CONTROL_DELAY_TICKS.into(),
+        unit: "ticks".into(),
+        value: f64::from(ticks),
+        ci95: f64::from((ticks - lo).max(hi - ticks)),
+        lower: 0.0,
+        upper: f64::from(max),
+        identifiable: lo > 0 && !open,
+        at_bound: ticks == max,
+        nuisance: false,
+    }
 }
 
 /// The correlation of the ticks with the fitted sub-tick timing (nuisance `k`) over the
@@ -2162,6 +2192,21 @@ impl Diagnosis {
         for r in &self.reasons {
             let _ = writeln!(o, "  - {r}");
         }
+        self.write_calibration(&mut o);
+        self.write_screening(&mut o);
+        self.write_ladder(&mut o);
+        self.write_location(&mut o);
+        let _ = writeln!(
+            o,
+            "simulations: {}, {:.1} s",
+            self.simulations, self.elapsed_s
+        );
+        o
+    }
+
+    /// The calibration table: each nuisance value, its interval and prior, in its unit.
+    fn write_calibration(&self, o: &mut String) {
+        use std::fmt::Write;
         if !self.calibration.is_empty() {
             let _ = writeln!(
                 o,
@@ -2183,6 +2228,11 @@ impl Diagnosis {
                 );
             }
         }
+    }
+
+    /// The screening table: each candidate's predicted drop and share of the excess.
+    fn write_screening(&self, o: &mut String) {
+        use std::fmt::Write;
         if !self.screening.is_empty() {
             let _ = writeln!(
                 o,
@@ -2205,6 +2255,11 @@ impl Diagnosis {
                 );
             }
         }
+    }
+
+    /// The model ladder: each model's residual ratios, statistics and effect parameters.
+    fn write_ladder(&self, o: &mut String) {
+        use std::fmt::Write;
         let _ = writeln!(o, "model ladder (residual / noise RMS):");
         let _ = writeln!(
             o,
@@ -2235,6 +2290,11 @@ impl Diagnosis {
                 params.join(", ")
             );
         }
+    }
+
+    /// Where the last model's held-out residual lives: channel, case, wind speed, band.
+    fn write_location(&self, o: &mut String) {
+        use std::fmt::Write;
         if let Some(m) = self.ladder.last() {
             let _ = writeln!(o, "where the last model's held-out residual lives:");
             for (what, v) in [
@@ -2255,12 +2315,6 @@ impl Diagnosis {
                 let _ = writeln!(o, "  {what:<8} {}", parts.join(", "));
             }
         }
-        let _ = writeln!(
-            o,
-            "simulations: {}, {:.1} s",
-            self.simulations, self.elapsed_s
-        );
-        o
     }
 }
 
@@ -2367,20 +2421,7 @@ pub fn fit_campaign(
         .map(|n| library_effect(n))
         .collect::<Result<_>>()?;
     let (ev, pb) = load_evaluator(manifest, opts)?;
-    let mut scen_paths: Vec<PathBuf> = ev
-        .campaign
-        .runs()
-        .iter()
-        .map(|r| ev.campaign.scenario_path(r))
-        .collect();
-    scen_paths.sort();
-    scen_paths.dedup();
-    if scen_paths.len() != 1 {
-        bail!(
-            "the runs use {} scenario files; `fit` writes one extended scenario, so they must share one",
-            scen_paths.len()
-        );
-    }
+    let src = the_scenario(&ev)?;
     let (nominal, cal) = calibrate(&ev, opts)?;
     let mut ladder = vec![nominal, cal.score.clone()];
     let mut cur = cal;
@@ -2400,57 +2441,9 @@ pub fn fit_campaign(
         pb.finish_and_clear();
     }
     let last = ladder.last().cloned().unwrap_or_else(|| cur.score.clone());
-    let src = &scen_paths[0];
-    let mut scenario: scenarios::schema::Scenario = scenarios::load_validated(src, &[])?;
-    scenario.effects.extend(last.effects.iter().cloned());
-    nuisance::apply(&mut scenario, &ev.priors, &last.theta)?;
-    let stem = src
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("scenario");
-    let out = out.unwrap_or_else(|| ev.campaign.dir.join(format!("{stem}_fitted.ron")));
-    let body = ron::ser::to_string_pretty(&scenario, ron::ser::PrettyConfig::default())
-        .context("serializing the fitted scenario")?;
     let names_s = names.join(", ");
-    let cal_s: Vec<String> = calibration_of(&last, &ev.priors)
-        .iter()
-        .map(|c| format!("{} {}", c.name, c.shown().0))
-        .collect();
-    std::fs::write(
-        &out,
-        format!(
-            "// Written by `flutterlab fit` from {} with the fitted effects {names_s}\n// and the calibrated nuisance ({}); the law gain, if calibrated, is not\n// written (each run of the manifest sets its own controller).\n{body}\n",
-            src.display(),
-            cal_s.join(", ")
-        ),
-    )
-    .map_err(io_error("writing", &out))?;
-    let mstem = manifest
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("campaign");
-    let new_manifest = ev.campaign.dir.join(format!("{mstem}_fitted.ron"));
-    let scen_ref = match (
-        std::path::absolute(&out).ok(),
-        std::path::absolute(&ev.campaign.dir).ok(),
-    ) {
-        (Some(o), Some(d)) if o.parent() == Some(d.as_path()) => {
-            PathBuf::from(o.file_name().unwrap_or_default())
-        }
-        (Some(o), _) => o,
-        _ => out.clone(),
-    };
-    let mut c = ev.campaign.campaign.clone();
-    c.name = format!("{}_fitted", c.name);
-    c.description = format!(
-        "{} — replayed with the effects fitted by `flutterlab fit` ({names_s})",
-        c.description
-    );
-    c.defaults.scenario = None;
-    for r in c.runs.iter_mut() {
-        r.scenario = scen_ref.clone();
-    }
-    measurements::campaign::write(&new_manifest, &c)?;
+    let out = write_fitted_scenario(&ev, &src, &last, &names_s, out)?;
+    let new_manifest = write_fitted_manifest(&ev, manifest, &out, &names_s)?;
     let d = Diagnosis {
         campaign: ev.campaign.campaign.name.clone(),
         manifest: manifest.display().to_string(),
@@ -2489,6 +2482,97 @@ pub fn fit_campaign(
         d,
         ev,
     ))
+}
+
+/// The one scenario file every run of the campaign uses (`fit` writes one extended scenario).
+fn the_scenario(ev: &Evaluator) -> Result<PathBuf> {
+    let mut scen_paths: Vec<PathBuf> = ev
+        .campaign
+        .runs()
+        .iter()
+        .map(|r| ev.campaign.scenario_path(r))
+        .collect();
+    scen_paths.sort();
+    scen_paths.dedup();
+    if scen_paths.len() != 1 {
+        bail!(
+            "the runs use {} scenario files; `fit` writes one extended scenario, so they must share one",
+            scen_paths.len()
+        );
+    }
+    Ok(scen_paths.swap_remove(0))
+}
+
+/// Writes the scenario `src` extended with `last`'s effects and calibrated nuisance to `out`
+/// (default `<campaign dir>/<stem>_fitted.ron`); returns the path written.
+fn write_fitted_scenario(
+    ev: &Evaluator,
+    src: &Path,
+    last: &ModelScore,
+    names_s: &str,
+    out: Option<PathBuf>,
+) -> Result<PathBuf> {
+    let mut scenario: scenarios::schema::Scenario = scenarios::load_validated(src, &[])?;
+    scenario.effects.extend(last.effects.iter().cloned());
+    nuisance::apply(&mut scenario, &ev.priors, &last.theta)?;
+    let stem = src
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("scenario");
+    let out = out.unwrap_or_else(|| ev.campaign.dir.join(format!("{stem}_fitted.ron")));
+    let body = ron::ser::to_string_pretty(&scenario, ron::ser::PrettyConfig::default())
+        .context("serializing the fitted scenario")?;
+    let cal_s: Vec<String> = calibration_of(last, &ev.priors)
+        .iter()
+        .map(|c| format!("{} {}", c.name, c.shown().0))
+        .collect();
+    std::fs::write(
+        &out,
+        format!(
+            "// Written by `flutterlab fit` from {} with the fitted effects {names_s}\n// and the calibrated nuisance ({}); the law gain, if calibrated, is not\n// written (each run of the manifest sets its own controller).\n{body}\n",
+            src.display(),
+            cal_s.join(", ")
+        ),
+    )
+    .map_err(io_error("writing", &out))?;
+    Ok(out)
+}
+
+/// Writes `<campaign dir>/<manifest stem>_fitted.ron`: the campaign with every run replayed
+/// on the fitted scenario `out`; returns its path.
+fn write_fitted_manifest(
+    ev: &Evaluator,
+    manifest: &Path,
+    out: &Path,
+    names_s: &str,
+) -> Result<PathBuf> {
+    let mstem = manifest
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("campaign");
+    let new_manifest = ev.campaign.dir.join(format!("{mstem}_fitted.ron"));
+    let scen_ref = match (
+        std::path::absolute(out).ok(),
+        std::path::absolute(&ev.campaign.dir).ok(),
+    ) {
+        (Some(o), Some(d)) if o.parent() == Some(d.as_path()) => {
+            PathBuf::from(o.file_name().unwrap_or_default())
+        }
+        (Some(o), _) => o,
+        _ => out.to_path_buf(),
+    };
+    let mut c = ev.campaign.campaign.clone();
+    c.name = format!("{}_fitted", c.name);
+    c.description = format!(
+        "{} — replayed with the effects fitted by `flutterlab fit` ({names_s})",
+        c.description
+    );
+    c.defaults.scenario = None;
+    for r in c.runs.iter_mut() {
+        r.scenario = scen_ref.clone();
+    }
+    measurements::campaign::write(&new_manifest, &c)?;
+    Ok(new_manifest)
 }
 
 /// `flutterlab fit <campaign> --effect NAME… [--prior NAME=WIDTH…] [--out scenario.ron]

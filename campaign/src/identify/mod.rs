@@ -1369,6 +1369,30 @@ impl Identification {
                 r.fit.modes[1].0
             );
         }
+        self.write_structures(&mut o);
+        self.write_derivatives(&mut o);
+        let _ = writeln!(o, "\npolynomial fits in U_red (weights 1/σ):");
+        for f in &self.fits {
+            let _ = writeln!(
+                o,
+                "  {:<3} order {} on [{:.2}, {:.2}], coefficients {:?}, weighted rms {:.3e}",
+                format!("{:?}", f.name),
+                f.order,
+                f.polynomial.u_red_min,
+                f.polynomial.u_red_max,
+                f.polynomial.coefficients,
+                f.weighted_rms_residual
+            );
+        }
+        for n in &self.notes {
+            let _ = writeln!(o, "note: {n}");
+        }
+        o
+    }
+
+    /// The still-air structure of each case: K, C and the modal values.
+    fn write_structures(&self, o: &mut String) {
+        use std::fmt::Write;
         for s in &self.structures {
             let _ = writeln!(
                 o,
@@ -1413,6 +1437,11 @@ impl Identification {
                 );
             }
         }
+    }
+
+    /// The deck's flutter derivatives per operating point, then the flap derivatives.
+    fn write_derivatives(&self, o: &mut String) {
+        use std::fmt::Write;
         let _ = writeln!(
             o,
             "\nderivatives (mean ± σ over repeats; primed for controlled cases):"
@@ -1449,23 +1478,6 @@ impl Identification {
                 }
             }
         }
-        let _ = writeln!(o, "\npolynomial fits in U_red (weights 1/σ):");
-        for f in &self.fits {
-            let _ = writeln!(
-                o,
-                "  {:<3} order {} on [{:.2}, {:.2}], coefficients {:?}, weighted rms {:.3e}",
-                format!("{:?}", f.name),
-                f.order,
-                f.polynomial.u_red_min,
-                f.polynomial.u_red_max,
-                f.polynomial.coefficients,
-                f.weighted_rms_residual
-            );
-        }
-        for n in &self.notes {
-            let _ = writeln!(o, "note: {n}");
-        }
-        o
     }
 }
 

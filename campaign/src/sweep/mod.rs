@@ -812,20 +812,7 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> crate::Result<Tabl
         builder = builder.num_threads(n);
     }
     let pool = builder.build().map_err(|e| crate::invalid!("{e}"))?;
-    let bar = if opts.progress {
-        let b = indicatif::ProgressBar::new(jobs.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{msg} [{bar:40}] {pos}/{len} points, {elapsed} elapsed, eta {eta}",
-            )
-            .expect("a valid template")
-            .progress_chars("=> "),
-        );
-        b.set_message(sweep.file.name.clone());
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar = progress_bar(opts.progress, jobs.len(), &sweep.file.name);
     let n_out = sweep.output_columns().len();
     let header = sweep.header();
     let stop = opts.interrupt.clone();
@@ -837,44 +824,13 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> crate::Result<Tabl
         .map(|p| read_partial(p, &header))
         .unwrap_or_default();
     let writer = match &opts.partial {
-        Some(p) => {
-            let fresh = done.is_empty();
-            let f = std::fs::OpenOptions::new()
-                .create(true)
-                .write(true)
-                .append(!fresh)
-                .truncate(fresh)
-                .open(p)
-                .map_err(io_error("cannot write the partial table", p))?;
-            let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(f);
-            if fresh {
-                w.write_record(&header)?;
-                w.flush()
-                    .map_err(io_error("cannot write the partial table", p))?;
-            }
-            Some(Mutex::new(w))
-        }
+        Some(p) => Some(Mutex::new(partial_writer(p, done.is_empty(), &header)?)),
         None => None,
     };
     let key = |j: &Job<'_>, s: &Scenario| (j.point.index.to_string(), s.run.seed.to_string());
     let rows = pool.install(|| {
         // Scenarios first: a bad combination stops the sweep before anything runs.
-        let mut scenarios: Vec<Result<Scenario, ScenarioError>> = jobs
-            .par_iter()
-            .map(|j| sweep.scenario(&j.point.set, j.seed))
-            .collect();
-        if let Some(k) = scenarios.iter().position(Result::is_err) {
-            let j = &jobs[k];
-            return Err(crate::Error::Context {
-                what: format!(
-                    "{}: point {} ({})",
-                    sweep.path.display(),
-                    j.point.index,
-                    j.point.set.join(", ")
-                ),
-                source: Box::new(scenarios.swap_remove(k).expect_err("an error").into()),
-            });
-        }
+        let scenarios = point_scenarios(sweep, &jobs)?;
         // One task per point: points differ in cost (a run that trips the safety switch
         // stops its turbulence; one that stops early is shorter), and rayon's adaptive
         // split would otherwise hand a thread a block of costly points that no idle thread
@@ -884,7 +840,6 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> crate::Result<Tabl
             .zip(scenarios.into_par_iter())
             .with_max_len(1)
             .map(|(j, s)| {
-                let s = s.expect("checked above");
                 if let Some(r) = done.get(&key(j, &s)) {
                     bar.inc(1);
                     return Some(r.clone());
@@ -894,18 +849,7 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> crate::Result<Tabl
                 }
                 let mut row = vec![j.point.index.to_string(), s.run.seed.to_string()];
                 row.extend(j.point.cells.iter().cloned());
-                let (outs, status) = match evaluate(sweep, &s, stop.clone()) {
-                    Ok(o) => (o, "ok".to_string()),
-                    Err(e) => {
-                        let msg = rig::error::chain_text(&e);
-                        let status = if msg.contains("did not converge") {
-                            format!("{NOT_CONVERGED}: {msg}")
-                        } else {
-                            format!("error: {msg}")
-                        };
-                        (vec![String::new(); n_out], status)
-                    }
-                };
+                let (outs, status) = point_outputs(sweep, &s, stop.clone(), n_out);
                 // A point Ctrl-C cut short is not a result.
                 if stopped() {
                     return None;
@@ -923,7 +867,7 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> crate::Result<Tabl
                 Some(row)
             })
             .collect();
-        Ok(rows)
+        Ok::<_, crate::Error>(rows)
     })?;
     bar.finish_and_clear();
     if rows.iter().any(Option::is_none) {
@@ -940,6 +884,93 @@ pub fn run_sweep(sweep: &LoadedSweep, opts: &SweepOptions) -> crate::Result<Tabl
         header,
         rows: rows.into_iter().flatten().collect(),
     })
+}
+
+/// Every job's scenario, or the first bad combination of axis values as an error naming
+/// the sweep file and the point.
+fn point_scenarios(sweep: &LoadedSweep, jobs: &[Job<'_>]) -> crate::Result<Vec<Scenario>> {
+    let mut scenarios: Vec<Result<Scenario, ScenarioError>> = jobs
+        .par_iter()
+        .map(|j| sweep.scenario(&j.point.set, j.seed))
+        .collect();
+    if let Some(k) = scenarios.iter().position(Result::is_err) {
+        let j = &jobs[k];
+        return Err(crate::Error::Context {
+            what: format!(
+                "{}: point {} ({})",
+                sweep.path.display(),
+                j.point.index,
+                j.point.set.join(", ")
+            ),
+            source: Box::new(scenarios.swap_remove(k).expect_err("an error").into()),
+        });
+    }
+    Ok(scenarios
+        .into_iter()
+        .map(|s| s.expect("checked above"))
+        .collect())
+}
+
+/// The sweep's progress bar over `n` points (hidden unless `show`), labelled `name`.
+fn progress_bar(show: bool, n: usize, name: &str) -> indicatif::ProgressBar {
+    if !show {
+        return indicatif::ProgressBar::hidden();
+    }
+    let b = indicatif::ProgressBar::new(n as u64);
+    b.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} points, {elapsed} elapsed, eta {eta}",
+        )
+        .expect("a valid template")
+        .progress_chars("=> "),
+    );
+    b.set_message(name.to_string());
+    b
+}
+
+/// The partial table's writer at `p`: a `fresh` file gets the `header`, else the new rows
+/// are appended to the rows a previous, interrupted run finished.
+fn partial_writer(
+    p: &std::path::Path,
+    fresh: bool,
+    header: &[String],
+) -> crate::Result<csv::Writer<std::fs::File>> {
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .write(true)
+        .append(!fresh)
+        .truncate(fresh)
+        .open(p)
+        .map_err(io_error("cannot write the partial table", p))?;
+    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(f);
+    if fresh {
+        w.write_record(header)?;
+        w.flush()
+            .map_err(io_error("cannot write the partial table", p))?;
+    }
+    Ok(w)
+}
+
+/// One point's output cells and status: `ok`, `not converged: …` or `error: …` (then
+/// `n_out` empty cells).
+fn point_outputs(
+    sweep: &LoadedSweep,
+    s: &Scenario,
+    interrupt: Option<Arc<AtomicBool>>,
+    n_out: usize,
+) -> (Vec<String>, String) {
+    match evaluate(sweep, s, interrupt) {
+        Ok(o) => (o, "ok".to_string()),
+        Err(e) => {
+            let msg = rig::error::chain_text(&e);
+            let status = if msg.contains("did not converge") {
+                format!("{NOT_CONVERGED}: {msg}")
+            } else {
+                format!("error: {msg}")
+            };
+            (vec![String::new(); n_out], status)
+        }
+    }
 }
 
 /// The output cells of one point.

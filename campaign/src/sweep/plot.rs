@@ -279,65 +279,17 @@ fn curves(
         }
         p.missing_label = "triangle at top: none found (empty cell)".into();
         for (k, name) in names.iter().enumerate() {
-            // x -> the values there (several: seeds).
-            let mut line: Points = Vec::new();
-            for r in rows.iter().filter(|r| si.is_none_or(|i| r[i] == *name)) {
-                let xx = xv(r);
-                let yy = num(&r[yi]).filter(|v| !log_y || *v > 0.0);
-                match line.iter_mut().find(|(a, _, _)| *a == xx) {
-                    Some(entry) => {
-                        if let Some(v) = yy {
-                            entry.1.push(v);
-                        } else {
-                            entry.2 = true;
-                        }
-                    }
-                    None => line.push((xx, yy.into_iter().collect(), yy.is_none())),
-                }
-            }
-            if !categorical {
-                line.sort_by(|a, b| a.0.total_cmp(&b.0));
-            }
-            let colour = palette(k);
-            // The mean, broken where a value is missing.
-            p.lines.push(Line {
-                label: if si.is_some() {
-                    name.clone()
-                } else {
-                    String::new()
-                },
-                points: line
-                    .iter()
-                    .map(|(x, v, _)| {
-                        let mean = if v.is_empty() {
-                            f64::NAN
-                        } else {
-                            v.iter().sum::<f64>() / v.len() as f64
-                        };
-                        (*x, mean)
-                    })
-                    .collect(),
-                colour,
-                width: 2,
-                dashed: false,
-            });
-            // Every value where there are several (seeds).
-            p.markers.push(Markers {
-                radius: 2,
-                opacity: 0.6,
-                ..Markers::new(
-                    "",
-                    line.iter()
-                        .filter(|(_, v, _)| v.len() > 1)
-                        .flat_map(|(x, v, _)| v.iter().map(|y| (*x, Spread::point(*y))))
-                        .collect(),
-                    colour,
-                )
-            });
-            p.missing.push(Missing {
-                xs: line.iter().filter(|l| l.2).map(|l| l.0).collect(),
-                colour,
-            });
+            let members = rows
+                .iter()
+                .copied()
+                .filter(|r| si.is_none_or(|i| r[i] == *name));
+            let line = series_points(members, &xv, yi, log_y, !categorical);
+            let label = if si.is_some() {
+                name.clone()
+            } else {
+                String::new()
+            };
+            add_series(&mut p, label, &line, palette(k));
         }
         // A log axis is labelled at its decades: over less than [`LOG_MIN_SPAN`] it would
         // carry hardly a label, so such a panel is drawn linear.
@@ -354,22 +306,7 @@ fn curves(
         }
         plots.push(p);
     }
-    // Points whose delay phase did not converge are data: say how many are not drawn, in a
-    // footer of its own (under the panels' axis titles).
-    let not_converged = table.column("status").map_or(0, |st| {
-        table
-            .rows
-            .iter()
-            .filter(|r| r[st].starts_with(super::NOT_CONVERGED))
-            .count()
-    });
-    let footer = (not_converged > 0).then(|| {
-        format!(
-            "{not_converged} of {} points did not converge (status `{}` in the table): not drawn",
-            table.rows.len(),
-            super::NOT_CONVERGED
-        )
-    });
+    let footer = not_converged_footer(table);
     let n = ys.len();
     let (size, columns) = if n == 1 {
         ((820, 520), 1)
@@ -377,6 +314,96 @@ fn curves(
         ((1100, 380 * n.div_ceil(2) as u32 + 40), 2)
     };
     Ok(panels(title, size, columns, &plots, footer.as_deref())?)
+}
+
+/// Adds one series to `p`: the mean line (broken where a value is missing), every value
+/// where there are several (seeds) as markers, and the x of the missing values.
+fn add_series(p: &mut XyPlot, label: String, line: &Points, colour: crate::plot::Colour) {
+    // The mean, broken where a value is missing.
+    p.lines.push(Line {
+        label,
+        points: line
+            .iter()
+            .map(|(x, v, _)| {
+                let mean = if v.is_empty() {
+                    f64::NAN
+                } else {
+                    v.iter().sum::<f64>() / v.len() as f64
+                };
+                (*x, mean)
+            })
+            .collect(),
+        colour,
+        width: 2,
+        dashed: false,
+    });
+    // Every value where there are several (seeds).
+    p.markers.push(Markers {
+        radius: 2,
+        opacity: 0.6,
+        ..Markers::new(
+            "",
+            line.iter()
+                .filter(|(_, v, _)| v.len() > 1)
+                .flat_map(|(x, v, _)| v.iter().map(|y| (*x, Spread::point(*y))))
+                .collect(),
+            colour,
+        )
+    });
+    p.missing.push(Missing {
+        xs: line.iter().filter(|l| l.2).map(|l| l.0).collect(),
+        colour,
+    });
+}
+
+/// One line's points from its rows: x (`xv`) → the values of column `yi` there (several:
+/// seeds; only positive ones on a `log_y` axis), and whether a row there has none; sorted
+/// by x when `sort`.
+fn series_points<'a>(
+    rows: impl Iterator<Item = &'a Vec<String>>,
+    xv: &dyn Fn(&Vec<String>) -> f64,
+    yi: usize,
+    log_y: bool,
+    sort: bool,
+) -> Points {
+    let mut line: Points = Vec::new();
+    for r in rows {
+        let xx = xv(r);
+        let yy = num(&r[yi]).filter(|v| !log_y || *v > 0.0);
+        match line.iter_mut().find(|(a, _, _)| *a == xx) {
+            Some(entry) => {
+                if let Some(v) = yy {
+                    entry.1.push(v);
+                } else {
+                    entry.2 = true;
+                }
+            }
+            None => line.push((xx, yy.into_iter().collect(), yy.is_none())),
+        }
+    }
+    if sort {
+        line.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    line
+}
+
+/// Points whose delay phase did not converge are data: the footer (under the panels' axis
+/// titles) says how many are not drawn; `None` when every point converged.
+fn not_converged_footer(table: &Table) -> Option<String> {
+    let not_converged = table.column("status").map_or(0, |st| {
+        table
+            .rows
+            .iter()
+            .filter(|r| r[st].starts_with(super::NOT_CONVERGED))
+            .count()
+    });
+    (not_converged > 0).then(|| {
+        format!(
+            "{not_converged} of {} points did not converge (status `{}` in the table): not drawn",
+            table.rows.len(),
+            super::NOT_CONVERGED
+        )
+    })
 }
 
 fn heat_map(table: &Table, x: &str, y: &str, z: &str, title: &str) -> Result<String> {
