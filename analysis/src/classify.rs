@@ -345,8 +345,9 @@ fn refine_extremum(y: &[f64], a: usize, b: usize, sign: i8, dt: f64, baseline: f
     (t * dt, v + baseline)
 }
 
-/// Classifies one DOF sampled every `dt_s` (see the module documentation).
-pub fn analyze_dof(x: &[f64], dt_s: f64, opts: &DofOptions) -> Result<DofAnalysis> {
+/// The input checks of [`analyze_dof`]: a positive step, at least 3 finite samples, a
+/// non-negative noise floor.
+fn check_input(x: &[f64], dt_s: f64, opts: &DofOptions) -> Result<()> {
     positive("dt_s", dt_s)?;
     if x.len() < 3 {
         return Err(AnalysisError::Empty(
@@ -361,6 +362,70 @@ pub fn analyze_dof(x: &[f64], dt_s: f64, opts: &DofOptions) -> Result<DofAnalysi
             why: "must be non-negative",
         });
     }
+    Ok(())
+}
+
+/// An oscillation's growth rate, frequency and damping ratio with their standard errors,
+/// from its half-wave extrema `ext` (time s, value), and its verdict over a record of
+/// `duration_s`.
+fn classify_oscillation(
+    out: &mut DofAnalysis,
+    ext: &[(f64, f64)],
+    duration_s: f64,
+    opts: &DofOptions,
+) {
+    let (mut tm, mut lp) = (Vec::new(), Vec::new());
+    for w in ext.windows(2) {
+        let p = (w[0].1 - w[1].1).abs();
+        if p > 0.0 {
+            tm.push(0.5 * (w[0].0 + w[1].0));
+            lp.push(p.ln());
+        }
+    }
+    let (sigma, sigma_se) = line_fit_se(&tm, &lp);
+    let idx: Vec<f64> = (0..ext.len()).map(|k| k as f64).collect();
+    let times: Vec<f64> = ext.iter().map(|e| e.0).collect();
+    let (half_period, half_period_se) = line_fit_se(&idx, &times);
+    let f = 1.0 / (2.0 * half_period);
+    let wd = std::f64::consts::TAU * f;
+    let zeta = zeta_of(sigma, wd);
+    out.oscillatory = true;
+    out.growth_rate_1_s = Some(sigma);
+    out.frequency_hz = Some(f);
+    out.damping_ratio = Some(zeta);
+    out.growth_rate_se_1_s = sigma_se;
+    out.frequency_se_hz = half_period_se.map(|se| f * se / half_period);
+    out.damping_ratio_interval = sigma_se.map(|se| {
+        let (a, b) = (zeta_of(sigma + 2.0 * se, wd), zeta_of(sigma - 2.0 * se, wd));
+        (a.min(b), a.max(b))
+    });
+    let f_slowest = opts.lowest_mode_hz.map_or(f, |l| l.min(f));
+    let what = if opts.lowest_mode_hz.is_some_and(|l| l < f) {
+        "lowest mode"
+    } else {
+        "oscillation"
+    };
+    out.undetermined = too_short(duration_s, f_slowest, opts.min_cycles, what);
+    out.verdict = if out.undetermined.is_some() {
+        Verdict::Undetermined
+    } else if zeta.abs() <= opts.neutral_damping_ratio {
+        Verdict::Neutral
+    } else if let Some(se) = sigma_se.filter(|se| sigma.abs() <= 2.0 * se) {
+        out.undetermined = Some(format!(
+            "growth rate {sigma:.3} ± {:.3} 1/s (2 standard errors) does not exclude 0",
+            2.0 * se
+        ));
+        Verdict::Undetermined
+    } else if sigma < 0.0 {
+        Verdict::Decaying
+    } else {
+        Verdict::Fluttering
+    };
+}
+
+/// Classifies one DOF sampled every `dt_s` (see the module documentation).
+pub fn analyze_dof(x: &[f64], dt_s: f64, opts: &DofOptions) -> Result<DofAnalysis> {
+    check_input(x, dt_s, opts)?;
     let peak_abs = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let baseline = crate::sysid::median(x[x.len() / 2..].to_vec()).unwrap_or(f64::NAN);
     let peak_excursion = x.iter().fold(0.0f64, |m, v| m.max((v - baseline).abs()));
@@ -392,53 +457,7 @@ pub fn analyze_dof(x: &[f64], dt_s: f64, opts: &DofOptions) -> Result<DofAnalysi
     let ext = half_wave_extrema(x, dt_s, baseline, eps);
     out.extrema = ext.len();
     if ext.len() >= opts.min_extrema.max(3) {
-        let (mut tm, mut lp) = (Vec::new(), Vec::new());
-        for w in ext.windows(2) {
-            let p = (w[0].1 - w[1].1).abs();
-            if p > 0.0 {
-                tm.push(0.5 * (w[0].0 + w[1].0));
-                lp.push(p.ln());
-            }
-        }
-        let (sigma, sigma_se) = line_fit_se(&tm, &lp);
-        let idx: Vec<f64> = (0..ext.len()).map(|k| k as f64).collect();
-        let times: Vec<f64> = ext.iter().map(|e| e.0).collect();
-        let (half_period, half_period_se) = line_fit_se(&idx, &times);
-        let f = 1.0 / (2.0 * half_period);
-        let wd = std::f64::consts::TAU * f;
-        let zeta = zeta_of(sigma, wd);
-        out.oscillatory = true;
-        out.growth_rate_1_s = Some(sigma);
-        out.frequency_hz = Some(f);
-        out.damping_ratio = Some(zeta);
-        out.growth_rate_se_1_s = sigma_se;
-        out.frequency_se_hz = half_period_se.map(|se| f * se / half_period);
-        out.damping_ratio_interval = sigma_se.map(|se| {
-            let (a, b) = (zeta_of(sigma + 2.0 * se, wd), zeta_of(sigma - 2.0 * se, wd));
-            (a.min(b), a.max(b))
-        });
-        let f_slowest = opts.lowest_mode_hz.map_or(f, |l| l.min(f));
-        let what = if opts.lowest_mode_hz.is_some_and(|l| l < f) {
-            "lowest mode"
-        } else {
-            "oscillation"
-        };
-        out.undetermined = too_short(duration_s, f_slowest, opts.min_cycles, what);
-        out.verdict = if out.undetermined.is_some() {
-            Verdict::Undetermined
-        } else if zeta.abs() <= opts.neutral_damping_ratio {
-            Verdict::Neutral
-        } else if let Some(se) = sigma_se.filter(|se| sigma.abs() <= 2.0 * se) {
-            out.undetermined = Some(format!(
-                "growth rate {sigma:.3} ± {:.3} 1/s (2 standard errors) does not exclude 0",
-                2.0 * se
-            ));
-            Verdict::Undetermined
-        } else if sigma < 0.0 {
-            Verdict::Decaying
-        } else {
-            Verdict::Fluttering
-        };
+        classify_oscillation(&mut out, &ext, duration_s, opts);
         return Ok(out);
     }
     // A monotonic motion in a record shorter than one period of the lowest mode may be the

@@ -425,6 +425,69 @@ impl Sweep {
             speed_tol_mps: 1e-5,
         }
     }
+
+    /// Checks the sweep: 0 ≤ u_min < u_max finite, at least two rows, positive tracking step
+    /// and tolerance.
+    pub fn validate(&self) -> Result<(), EigenError> {
+        if !(self.u_min_mps >= 0.0 && self.u_max_mps > self.u_min_mps && self.u_max_mps.is_finite())
+        {
+            return Err(invalid("sweep", "need 0 <= u_min_mps < u_max_mps"));
+        }
+        if self.n_points < 2 {
+            return Err(invalid("sweep.n_points", "need >= 2"));
+        }
+        if !(self.track_step_mps > 0.0 && self.speed_tol_mps > 0.0) {
+            return Err(invalid(
+                "sweep",
+                "track_step_mps and speed_tol_mps must be > 0",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The critical point where the eigenvalue `lam` crosses into instability at `uc` (m/s):
+/// divergence for a real root, else flutter at |Im λ|, with the tracked mode (`tracked`,
+/// named `names`) it belongs to (the nearest, within 20 % of its frequency); `b` is the deck
+/// width (m) of the reduced frequency.
+fn crossing(
+    uc: f64,
+    lam: Complex64,
+    tracked: &[Complex64],
+    names: &[String],
+    b: f64,
+    at_start: bool,
+) -> Critical {
+    let kind = if lam.im.abs() < REAL_ROOT_TOL_RAD_S {
+        InstabilityKind::Divergence
+    } else {
+        InstabilityKind::Flutter
+    };
+    let freq = if kind == InstabilityKind::Flutter {
+        lam.im.abs()
+    } else {
+        0.0
+    };
+    let lam_up = Complex64::new(lam.re, lam.im.abs());
+    let mode = tracked
+        .iter()
+        .enumerate()
+        .map(|(i, t)| (i, (t - lam_up).norm()))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .filter(|(i, d)| *d <= 0.2 * tracked[*i].norm().max(1.0))
+        .map(|(i, _)| names[i].clone());
+    Critical {
+        kind,
+        speed_mps: uc,
+        frequency_rad_s: freq,
+        reduced_frequency: if uc > 0.0 {
+            b * freq / uc
+        } else {
+            f64::INFINITY
+        },
+        mode,
+        unstable_at_start: at_start,
+    }
 }
 
 /// A real part above this (1/s) counts as unstable; well above the rounding level of the
@@ -755,21 +818,7 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
     where
         M: Sync,
     {
-        if !(sweep.u_min_mps >= 0.0
-            && sweep.u_max_mps > sweep.u_min_mps
-            && sweep.u_max_mps.is_finite())
-        {
-            return Err(invalid("sweep", "need 0 <= u_min_mps < u_max_mps"));
-        }
-        if sweep.n_points < 2 {
-            return Err(invalid("sweep.n_points", "need >= 2"));
-        }
-        if !(sweep.track_step_mps > 0.0 && sweep.speed_tol_mps > 0.0) {
-            return Err(invalid(
-                "sweep",
-                "track_step_mps and speed_tol_mps must be > 0",
-            ));
-        }
+        sweep.validate()?;
         let modes = self.structural_modes();
         let names: Vec<String> = modes.iter().map(|m| m.0.clone()).collect();
         let mut tracked: Vec<Complex64> = modes.iter().map(|m| m.1).collect();
@@ -824,38 +873,7 @@ impl<'a, M: TimeDomainModel> EigenAnalysis<'a, M> {
                     } else {
                         self.bisect(u_from, u, sweep.speed_tol_mps)
                     };
-                    let kind = if lam.im.abs() < REAL_ROOT_TOL_RAD_S {
-                        InstabilityKind::Divergence
-                    } else {
-                        InstabilityKind::Flutter
-                    };
-                    let freq = if kind == InstabilityKind::Flutter {
-                        lam.im.abs()
-                    } else {
-                        0.0
-                    };
-                    // The tracked mode the crossing root belongs to (nearest, within 20 % of
-                    // its frequency).
-                    let lam_up = Complex64::new(lam.re, lam.im.abs());
-                    let mode = tracked
-                        .iter()
-                        .enumerate()
-                        .map(|(i, t)| (i, (t - lam_up).norm()))
-                        .min_by(|a, b| a.1.total_cmp(&b.1))
-                        .filter(|(i, d)| *d <= 0.2 * tracked[*i].norm().max(1.0))
-                        .map(|(i, _)| names[i].clone());
-                    critical = Some(Critical {
-                        kind,
-                        speed_mps: uc,
-                        frequency_rad_s: freq,
-                        reduced_frequency: if uc > 0.0 {
-                            b * freq / uc
-                        } else {
-                            f64::INFINITY
-                        },
-                        mode,
-                        unstable_at_start: at_start,
-                    });
+                    critical = Some(crossing(uc, lam, &tracked, &names, b, at_start));
                 }
                 prev_stable = !unstable;
             }

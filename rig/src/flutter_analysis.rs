@@ -243,11 +243,10 @@ pub fn analyze_with(
         notes: Vec::new(),
     };
     let width = s.deck.aero.width_m;
-    let rho = s.deck.aero.air_density_kg_m3;
-    let structure = deck.structure();
-    let (modal, ecc) = structure.to_modal();
     match method {
         FlutterMethod::Selberg => {
+            let (modal, _) = deck.structure().to_modal();
+            let rho = s.deck.aero.air_density_kg_m3;
             let r = selberg(&modal, width, rho, SelbergForm::Seed).map_err(RigError::part)?;
             report.flutter_speed_mps = r.flutter_speed_mps;
             report.critical_speed_mps = r.flutter_speed_mps;
@@ -255,74 +254,103 @@ pub fn analyze_with(
             notes.push("Selberg's formula (Eq 9.22) ignores damping, eccentricity, flaps and the derivative set".into());
         }
         FlutterMethod::Theodorsen => {
-            let set = s.aero.derivative_set().context("aero")?;
-            // Flap inertia per unit span from the sections' totals.
-            let model = StructureModel {
-                modal,
-                eccentricity: ecc,
-                flap_inertia: flap_inertia_per_span(&deck, structure.reference_span_m),
-            };
-            let cfg = TheodorsenConfig {
-                air_density_kg_m3: rho,
-                width_m: width,
-                ..TheodorsenConfig::default()
-            };
-            let control = two_d_law(&deck, &law, &mut notes);
-            // The dropped derivatives are already zero in `set` (one source for both paths).
-            let tm = TheodorsenMethod {
-                structure: model,
-                derivatives: &set,
-                control: Some(control),
-                config: cfg,
-            };
-            let r = tm
-                .solve()
-                .map_err(|e| RigError::Invalid(format!("Theodorsen's method: {e}")))?;
-            report.flutter_speed_mps = r.flutter_speed_mps;
-            report.flutter_frequency_rad_s = r.flutter_frequency_rad_s;
-            report.reduced_frequency = r.reduced_frequency;
-            // Phases at the flutter frequency: none without a flutter frequency.
-            if r.flutter_frequency_rad_s.is_some() {
-                report.phase_leading_deg = r.phase_leading_deg;
-                report.phase_trailing_deg = r.phase_trailing_deg;
-            }
-            // Theodorsen's method only sees flutter: check divergence on the same deck.
-            let div = if divergence_check {
-                eigen(&deck, &law, report.flutter_speed_mps)?.1
-            } else {
-                None
-            };
-            if let Some(d) = div {
-                report.divergence_speed_mps = Some(d);
-                if report.flutter_speed_mps.is_none_or(|uf| d < uf) {
-                    notes.push(format!(
-                        "the deck diverges statically at {d:.3} m/s, below the flutter speed: Theodorsen's method cannot see divergence (eigen analysis of the same deck)"
-                    ));
-                }
-            }
-            set_first(&mut report);
+            theodorsen(&s, &deck, &law, divergence_check, &mut report, &mut notes)?
         }
-        FlutterMethod::Eigen => {
-            let (vg, div) = eigen(&deck, &law, None)?;
-            report.divergence_speed_mps = div;
-            if let Some(c) = vg
-                .critical
-                .as_ref()
-                .filter(|c| c.kind == flutter::eigen::InstabilityKind::Flutter)
-            {
-                report.flutter_speed_mps = Some(c.speed_mps);
-                report.flutter_frequency_rad_s = Some(c.frequency_rad_s);
-                report.reduced_frequency = Some(width * c.frequency_rad_s / c.speed_mps);
-            }
-            if report.flutter_speed_mps.is_none() && div.is_some() {
-                notes.push("the lowest instability is a static divergence; a flutter above it is not searched by the V-g sweep".into());
-            }
-            report.vg = Some(vg);
-            set_first(&mut report);
-        }
+        FlutterMethod::Eigen => eigen_flutter(&deck, &law, width, &mut report, &mut notes)?,
     }
     report.notes = notes;
     Ok(report)
+}
+
+/// Theodorsen's method on the deck (with the law's 2-D form), then, with
+/// `divergence_check`, the eigen analysis for a static divergence below its flutter speed.
+fn theodorsen(
+    s: &Scenario,
+    deck: &AeroelasticDeck,
+    law: &Option<Law>,
+    divergence_check: bool,
+    report: &mut FlutterReport,
+    notes: &mut Vec<String>,
+) -> Result<()> {
+    let width = s.deck.aero.width_m;
+    let rho = s.deck.aero.air_density_kg_m3;
+    let structure = deck.structure();
+    let (modal, ecc) = structure.to_modal();
+    let set = s.aero.derivative_set().context("aero")?;
+    // Flap inertia per unit span from the sections' totals.
+    let model = StructureModel {
+        modal,
+        eccentricity: ecc,
+        flap_inertia: flap_inertia_per_span(deck, structure.reference_span_m),
+    };
+    let cfg = TheodorsenConfig {
+        air_density_kg_m3: rho,
+        width_m: width,
+        ..TheodorsenConfig::default()
+    };
+    let control = two_d_law(deck, law, notes);
+    // The dropped derivatives are already zero in `set` (one source for both paths).
+    let tm = TheodorsenMethod {
+        structure: model,
+        derivatives: &set,
+        control: Some(control),
+        config: cfg,
+    };
+    let r = tm
+        .solve()
+        .map_err(|e| RigError::Invalid(format!("Theodorsen's method: {e}")))?;
+    report.flutter_speed_mps = r.flutter_speed_mps;
+    report.flutter_frequency_rad_s = r.flutter_frequency_rad_s;
+    report.reduced_frequency = r.reduced_frequency;
+    // Phases at the flutter frequency: none without a flutter frequency.
+    if r.flutter_frequency_rad_s.is_some() {
+        report.phase_leading_deg = r.phase_leading_deg;
+        report.phase_trailing_deg = r.phase_trailing_deg;
+    }
+    // Theodorsen's method only sees flutter: check divergence on the same deck.
+    let div = if divergence_check {
+        eigen(deck, law, report.flutter_speed_mps)?.1
+    } else {
+        None
+    };
+    if let Some(d) = div {
+        report.divergence_speed_mps = Some(d);
+        if report.flutter_speed_mps.is_none_or(|uf| d < uf) {
+            notes.push(format!(
+                "the deck diverges statically at {d:.3} m/s, below the flutter speed: Theodorsen's method cannot see divergence (eigen analysis of the same deck)"
+            ));
+        }
+    }
+    set_first(report);
+    Ok(())
+}
+
+/// The eigen (V–g) analysis: the flutter speed when the first instability is a flutter, the
+/// divergence speed, the V–g table; `width` the deck's, m.
+fn eigen_flutter(
+    deck: &AeroelasticDeck,
+    law: &Option<Law>,
+    width: f64,
+    report: &mut FlutterReport,
+    notes: &mut Vec<String>,
+) -> Result<()> {
+    let (vg, div) = eigen(deck, law, None)?;
+    report.divergence_speed_mps = div;
+    if let Some(c) = vg
+        .critical
+        .as_ref()
+        .filter(|c| c.kind == flutter::eigen::InstabilityKind::Flutter)
+    {
+        report.flutter_speed_mps = Some(c.speed_mps);
+        report.flutter_frequency_rad_s = Some(c.frequency_rad_s);
+        report.reduced_frequency = Some(width * c.frequency_rad_s / c.speed_mps);
+    }
+    if report.flutter_speed_mps.is_none() && div.is_some() {
+        notes.push("the lowest instability is a static divergence; a flutter above it is not searched by the V-g sweep".into());
+    }
+    report.vg = Some(vg);
+    set_first(report);
+    Ok(())
 }
 
 /// The flap inertia per unit span (`span`, m) of the deck's sections; `None` without flap

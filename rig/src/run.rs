@@ -331,6 +331,42 @@ impl Progress {
 }
 
 impl RunObserver {
+    /// The run's observer: its recorder and viewer stream (either may be absent), the base
+    /// step `step_s` (s), a progress bar.
+    fn new(
+        recorder: Option<Recorder>,
+        viewer: Option<ViewerStream>,
+        step_s: f64,
+        progress: Option<Progress>,
+    ) -> Self {
+        Self {
+            recorder,
+            record_error: None,
+            viewer,
+            viewer_error: None,
+            series: Series::default(),
+            step_s,
+            safety_trip_step: None,
+            trigger_step: None,
+            summary: None,
+            progress,
+        }
+    }
+
+    /// The release event at step 0, in the recording and the viewer (a failure is kept for
+    /// the report, not raised).
+    fn log_release(&mut self, s: &Scenario) {
+        if let Some(r) = self.recorder.as_mut() {
+            let res = r.write_event(0, EventKind::Release, release_text(s));
+            self.record(res);
+        }
+        if let Some(v) = self.viewer.as_mut()
+            && let Err(e) = v.event(0, EventKind::Release, &release_text(s))
+        {
+            self.viewer_error.get_or_insert(chain_text(&e));
+        }
+    }
+
     fn record<T>(&mut self, r: recorder::Result<T>) {
         if let Err(e) = r
             && self.record_error.is_none()
@@ -557,29 +593,11 @@ pub fn run_custom(
         },
         None => None,
     };
-    let mut obs = RunObserver {
-        recorder,
-        record_error: None,
-        viewer,
-        viewer_error: None,
-        series: Series::default(),
-        step_s,
-        safety_trip_step: None,
-        trigger_step: None,
-        summary: None,
-        progress: opts
-            .progress
-            .then(|| Progress::new(s.run.duration_s, &s.name)),
-    };
-    if let Some(r) = obs.recorder.as_mut() {
-        let res = r.write_event(0, EventKind::Release, release_text(s));
-        obs.record(res);
-    }
-    if let Some(v) = obs.viewer.as_mut()
-        && let Err(e) = v.event(0, EventKind::Release, &release_text(s))
-    {
-        obs.viewer_error.get_or_insert(chain_text(&e));
-    }
+    let progress = opts
+        .progress
+        .then(|| Progress::new(s.run.duration_s, &s.name));
+    let mut obs = RunObserver::new(recorder, viewer, step_s, progress);
+    obs.log_release(s);
     let result = {
         let mut observers: Vec<&mut dyn Observer<DeckPlant, RigParts>> =
             Vec::with_capacity(1 + extra.len());

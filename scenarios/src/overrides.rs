@@ -852,6 +852,94 @@ fn insertion(parent: &Node, name: &str, value: &str) -> (usize, String) {
     }
 }
 
+/// One planned edit: (start, end) in the original text, the replacement, the override's index.
+type PlannedEdit = (usize, usize, String, usize);
+
+/// The edit that writes the struct at `prefix`, absent from the file, under `parent`: its
+/// default (`materialize`) with the overrides `list` (index, path inside the struct) applied.
+fn materialized(
+    overrides: &[Override],
+    prefix: &[String],
+    parent: &Node,
+    list: &[(usize, Vec<String>)],
+    materialize: Option<Materialize<'_>>,
+) -> Result<PlannedEdit, ScenarioError> {
+    let first = list[0].0;
+    let fail = |why: String| {
+        ScenarioError::Override(Box::new(Diagnostic::for_override(
+            &overrides[first].spec,
+            None,
+            why,
+        )))
+    };
+    let here = prefix[..prefix.len() - 1].join(".");
+    let name = prefix.last().expect("a prefix of one segment or more");
+    let Some(materialize) = materialize else {
+        let names: Vec<&str> = match &parent.kind {
+            Kind::Fields { fields, .. } => fields.iter().map(|f| f.name.as_str()).collect(),
+            _ => Vec::new(),
+        };
+        return Err(fail(format!(
+            "{} has no field `{name}` in the file (it has: {})",
+            if here.is_empty() {
+                "the document".to_string()
+            } else {
+                format!("`{here}`")
+            },
+            if names.is_empty() {
+                "none".to_string()
+            } else {
+                names.join(", ")
+            }
+        )));
+    };
+    let default = materialize(prefix).map_err(|e| fail(e.to_string()))?;
+    if default.trim() == "None" {
+        return Err(fail(format!(
+            "`{0}` is not in the file and defaults to None; set it whole (`{0}=Some(...)`)",
+            prefix.join(".")
+        )));
+    }
+    let sub = Doc::parse(&default).map_err(|e| {
+        fail(format!(
+            "the default of `{}` is not RON text: {}",
+            prefix.join("."),
+            e.msg
+        ))
+    })?;
+    let inner: Vec<Override> = list
+        .iter()
+        .map(|(k, path)| Override {
+            spec: overrides[*k].spec.clone(),
+            path: path.clone(),
+            value: overrides[*k].value.clone(),
+        })
+        .collect();
+    let edited = apply(&sub, &inner, None)?;
+    let (at, rep) = insertion(parent, name, &edited.text);
+    Ok((at, at, rep, first))
+}
+
+/// Two planned edits that overlap (an override inside another's value) are an error naming
+/// both overrides; `plan` is sorted by position.
+fn check_overlaps(plan: &[PlannedEdit], overrides: &[Override]) -> Result<(), ScenarioError> {
+    for w in plan.windows(2) {
+        let (a, b) = (&w[0], &w[1]);
+        let overlap = b.0 < a.1 || (a.0 == b.0 && (a.1 > a.0 || b.1 > b.0));
+        if overlap {
+            return Err(ScenarioError::Override(Box::new(Diagnostic::for_override(
+                &overrides[b.3].spec,
+                None,
+                format!(
+                    "overlaps the override `{}`; set either the whole value or its fields",
+                    overrides[a.3].spec
+                ),
+            ))));
+        }
+    }
+    Ok(())
+}
+
 /// Apply `overrides` to `text` (parsed as `doc`). Errors name the override.
 pub(crate) fn apply(
     doc: &Doc<'_>,
@@ -859,8 +947,7 @@ pub(crate) fn apply(
     materialize: Option<Materialize<'_>>,
 ) -> Result<Edited, ScenarioError> {
     let text = doc.text;
-    // (orig start, orig end, replacement, override index)
-    let mut plan: Vec<(usize, usize, String, usize)> = Vec::new();
+    let mut plan: Vec<PlannedEdit> = Vec::new();
     // Overrides inside structs the file does not write, by the struct's path: the parent
     // node and the overrides (index, path inside the struct).
     let mut absent: Vec<(Vec<String>, &Node, Vec<(usize, Vec<String>)>)> = Vec::new();
@@ -885,76 +972,16 @@ pub(crate) fn apply(
         }
     }
     for (prefix, parent, list) in absent {
-        let first = list[0].0;
-        let fail = |why: String| {
-            ScenarioError::Override(Box::new(Diagnostic::for_override(
-                &overrides[first].spec,
-                None,
-                why,
-            )))
-        };
-        let here = prefix[..prefix.len() - 1].join(".");
-        let name = prefix.last().expect("a prefix of one segment or more");
-        let Some(materialize) = materialize else {
-            let names: Vec<&str> = match &parent.kind {
-                Kind::Fields { fields, .. } => fields.iter().map(|f| f.name.as_str()).collect(),
-                _ => Vec::new(),
-            };
-            return Err(fail(format!(
-                "{} has no field `{name}` in the file (it has: {})",
-                if here.is_empty() {
-                    "the document".to_string()
-                } else {
-                    format!("`{here}`")
-                },
-                if names.is_empty() {
-                    "none".to_string()
-                } else {
-                    names.join(", ")
-                }
-            )));
-        };
-        let default = materialize(&prefix).map_err(|e| fail(e.to_string()))?;
-        if default.trim() == "None" {
-            return Err(fail(format!(
-                "`{0}` is not in the file and defaults to None; set it whole (`{0}=Some(...)`)",
-                prefix.join(".")
-            )));
-        }
-        let sub = Doc::parse(&default).map_err(|e| {
-            fail(format!(
-                "the default of `{}` is not RON text: {}",
-                prefix.join("."),
-                e.msg
-            ))
-        })?;
-        let inner: Vec<Override> = list
-            .iter()
-            .map(|(k, path)| Override {
-                spec: overrides[*k].spec.clone(),
-                path: path.clone(),
-                value: overrides[*k].value.clone(),
-            })
-            .collect();
-        let edited = apply(&sub, &inner, None)?;
-        let (at, rep) = insertion(parent, name, &edited.text);
-        plan.push((at, at, rep, first));
+        plan.push(materialized(
+            overrides,
+            &prefix,
+            parent,
+            &list,
+            materialize,
+        )?);
     }
     plan.sort_by_key(|p| (p.0, p.1));
-    for w in plan.windows(2) {
-        let (a, b) = (&w[0], &w[1]);
-        let overlap = b.0 < a.1 || (a.0 == b.0 && (a.1 > a.0 || b.1 > b.0));
-        if overlap {
-            return Err(ScenarioError::Override(Box::new(Diagnostic::for_override(
-                &overrides[b.3].spec,
-                None,
-                format!(
-                    "overlaps the override `{}`; set either the whole value or its fields",
-                    overrides[a.3].spec
-                ),
-            ))));
-        }
-    }
+    check_overlaps(&plan, overrides)?;
     let mut out = String::with_capacity(text.len() + 64);
     let mut edits = Vec::new();
     let mut cursor = 0;

@@ -84,6 +84,53 @@ fn inverse_iteration(a: &DMatrix<Complex64>, lambda: Complex64) -> Option<Vec<Co
     Some(v.as_slice().to_vec())
 }
 
+/// The Hankel matrix's block rows for `order` from `channels` (checked: equal lengths,
+/// finite): the options' or 4·order/m, at least len/40 within 10..100, at most len/3.
+fn block_rows(channels: &[&[f64]], order: usize, opts: &EraOptions) -> Result<usize> {
+    let m = channels.len();
+    let len = channels[0].len();
+    for (i, c) in channels.iter().enumerate() {
+        same_len(&format!("channel {i} (must match channel 0)"), len, c.len())?;
+        finite(&format!("channel {i}"), c)?;
+    }
+    let r = if opts.block_rows > 0 {
+        opts.block_rows
+    } else {
+        (4 * order)
+            .div_ceil(m)
+            .max((len / 40).clamp(10, 100))
+            .min(len / 3)
+    };
+    if r * m < order || len < r + order + 2 {
+        return Err(AnalysisError::Numerical(format!(
+            "{len} samples of {m} channels with {r} block rows cannot give order {order}"
+        )));
+    }
+    Ok(r)
+}
+
+/// A mode's shape over the channels (`c` the output matrix, `psi` the eigenvector),
+/// normalized to its largest entry, and its amplitude in that channel (twice the modal
+/// coordinate `coeff` of the initial state times the entry; NaN without it).
+fn mode_shape(
+    c: &DMatrix<f64>,
+    psi: &[Complex64],
+    coeff: Option<Complex64>,
+) -> (Vec<Complex64>, f64) {
+    let (m, order) = c.shape();
+    let phi: Vec<Complex64> = (0..m)
+        .map(|i| (0..order).map(|j| c[(i, j)] * psi[j]).sum())
+        .collect();
+    let (imax, pmax) = phi
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.norm().total_cmp(&b.1.norm()))
+        .map(|(i, p)| (i, *p))
+        .expect("at least one channel");
+    let amp = coeff.map_or(f64::NAN, |cf| 2.0 * (phi[imax] * cf).norm());
+    (phi.iter().map(|p| p / pmax).collect(), amp)
+}
+
 /// Eigensystem Realization Algorithm on free-decay `channels` (one slice per output, all the
 /// same length, sampled every `dt_s` s, starting at the release): the block Hankel matrix
 /// H0 of the outputs (the free response y_k = C A^k x0 plays the impulse response), its SVD
@@ -106,23 +153,7 @@ pub fn era(channels: &[&[f64]], dt_s: f64, order: usize, opts: &EraOptions) -> R
         });
     }
     let len = channels[0].len();
-    for (i, c) in channels.iter().enumerate() {
-        same_len(&format!("channel {i} (must match channel 0)"), len, c.len())?;
-        finite(&format!("channel {i}"), c)?;
-    }
-    let r = if opts.block_rows > 0 {
-        opts.block_rows
-    } else {
-        (4 * order)
-            .div_ceil(m)
-            .max((len / 40).clamp(10, 100))
-            .min(len / 3)
-    };
-    if r * m < order || len < r + order + 2 {
-        return Err(AnalysisError::Numerical(format!(
-            "{len} samples of {m} channels with {r} block rows cannot give order {order}"
-        )));
-    }
+    let r = block_rows(channels, order, opts)?;
     let s = len - r - 1;
     let h0 = DMatrix::from_fn(r * m, s, |i, j| channels[i % m][i / m + j]);
     let h1 = DMatrix::from_fn(r * m, s, |i, j| channels[i % m][i / m + j + 1]);
@@ -174,21 +205,7 @@ pub fn era(channels: &[&[f64]], dt_s: f64, order: usize, opts: &EraOptions) -> R
             continue;
         }
         let (shape, amplitude) = match &vecs[k] {
-            Some(psi) => {
-                let phi: Vec<Complex64> = (0..m)
-                    .map(|i| (0..order).map(|j| c[(i, j)] * psi[j]).sum())
-                    .collect();
-                let (imax, pmax) = phi
-                    .iter()
-                    .enumerate()
-                    .max_by(|a, b| a.1.norm().total_cmp(&b.1.norm()))
-                    .map(|(i, p)| (i, *p))
-                    .expect("at least one channel");
-                let amp = coeff
-                    .as_ref()
-                    .map_or(f64::NAN, |cf| 2.0 * (phi[imax] * cf[k]).norm());
-                (phi.iter().map(|p| p / pmax).collect(), amp)
-            }
+            Some(psi) => mode_shape(&c, psi, coeff.as_deref().map(|cf| cf[k])),
             None => (vec![Complex64::new(f64::NAN, 0.0); m], f64::NAN),
         };
         modes.push(Mode {

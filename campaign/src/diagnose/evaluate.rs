@@ -273,6 +273,27 @@ fn used_channels(
     Ok((channels, noise, meas, nominal))
 }
 
+/// The drift profile's polynomial basis of `degree` (none without one) for each distinct
+/// run length of `data`.
+fn drift_bases(
+    data: &[RunData],
+    degree: Option<usize>,
+    manifest: &Path,
+) -> Result<Vec<(usize, Vec<Vec<f64>>)>> {
+    let mut drift = Vec::new();
+    if let Some(d) = degree {
+        let mut lens: Vec<usize> = data.iter().map(|r| r.n).collect();
+        lens.sort();
+        lens.dedup();
+        for n in lens {
+            let b = polynomial_basis(n, d)
+                .with_context(|| format!("{}: a run of {n} samples", manifest.display()))?;
+            drift.push((n, b));
+        }
+    }
+    Ok(drift)
+}
+
 impl Evaluator {
     /// Reads and processes every run of the manifest (in parallel) and estimates each
     /// channel's noise RMS: `crate::residual::channel_residual` of the nominal replay's
@@ -355,17 +376,7 @@ impl Evaluator {
             })
             .copied()
             .collect();
-        let mut drift = Vec::new();
-        if let Some(d) = options.drift_degree {
-            let mut lens: Vec<usize> = data.iter().map(|r| r.n).collect();
-            lens.sort();
-            lens.dedup();
-            for n in lens {
-                let b = polynomial_basis(n, d)
-                    .with_context(|| format!("{}: a run of {n} samples", manifest.display()))?;
-                drift.push((n, b));
-            }
-        }
+        let drift = drift_bases(&data, options.drift_degree, manifest)?;
         Ok(Self {
             campaign,
             runs: data,
