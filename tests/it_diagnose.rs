@@ -388,6 +388,10 @@ fn wake_campaign(dir: &Path) -> PathBuf {
 /// `fit` writes the extended scenario and a manifest pointing at it; `compare` on that
 /// manifest shows the error fallen to the noise ceiling.
 #[test]
+#[expect(
+    clippy::too_many_lines,
+    reason = "one fit, its files and their compare, checked in turn"
+)]
 fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
     let dir = tempfile::tempdir().unwrap();
     let manifest = wake_campaign(dir.path());

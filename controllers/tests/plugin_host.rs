@@ -156,6 +156,10 @@ fn inputs(k: usize) -> BoardInputs {
 }
 
 #[test]
+#[expect(
+    clippy::too_many_lines,
+    reason = "one comparison per field of the C header"
+)]
 fn header_layout_matches_the_rust_abi() {
     let out = Command::new(&libs().layout_exe).output().unwrap();
     let text = String::from_utf8(out.stdout).unwrap();

@@ -355,6 +355,10 @@ impl AeroelasticDeck {
 
     /// Deck accelerations (ḧ, α̈, β̈) at state `x`; if `dlag` is given, the lag-state
     /// derivatives are written into it (same layout as `x[N_DECK_STATES..]`).
+    #[expect(
+        clippy::too_many_lines,
+        reason = "the deck's right-hand side, called at every integrator stage: kept in one body"
+    )]
     fn solve(
         &self,
         x: &[f64],

@@ -19,6 +19,10 @@ enum Arrays {
 }
 
 /// Simulate and return (C22 = 2σ, K22 = ω_d² + σ²) of the pitch decay.
+#[expect(
+    clippy::too_many_lines,
+    reason = "a hand-written march with the delayed law, independent of the engine, in one body"
+)]
 fn pitch_decay(arrays: Arrays) -> (f64, f64) {
     let s = IdentifiedStructure::table_10_2().to_structure().unwrap();
     let deck = common::deck(

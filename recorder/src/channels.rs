@@ -275,6 +275,10 @@ fn flap_schema() -> Value {
 }
 
 /// All channels in the order they are registered in a file.
+#[expect(
+    clippy::too_many_lines,
+    reason = "a table: one entry per recorded channel"
+)]
 pub fn channel_specs() -> Vec<ChannelSpec> {
     let with_stamp = |extra: Vec<(&'static str, Value)>| {
         let mut v = stamp();

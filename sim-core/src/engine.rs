@@ -252,6 +252,10 @@ impl Engine {
     }
 
     #[allow(clippy::too_many_arguments)]
+    #[expect(
+        clippy::too_many_lines,
+        reason = "the stepping loop: every rate's tick in order, in one body"
+    )]
     fn run_loop<P, D>(
         &self,
         stepper: &mut dyn Advance<P>,

@@ -56,6 +56,10 @@ fn write_run(path: &Path) -> RrdSummary {
 }
 
 #[test]
+#[expect(
+    clippy::too_many_lines,
+    reason = "one saved file's documented contents, checked in turn"
+)]
 fn saved_rrd_holds_the_documented_entities_timelines_and_layout() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.rrd");

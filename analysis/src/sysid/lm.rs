@@ -396,6 +396,10 @@ fn enough_residuals(m: usize, n: usize) -> Result<()> {
 /// Errors: bounds of the wrong length, with lower > upper or NaN, a non-finite p0, a
 /// residual shorter than the parameter vector, a non-finite cost at the start, and any error
 /// of the problem's own evaluations.
+#[expect(
+    clippy::too_many_lines,
+    reason = "one loop whose exits are the algorithm's terminations"
+)]
 pub fn levenberg_marquardt<P: LeastSquares>(
     problem: &mut P,
     p0: &[f64],

@@ -243,6 +243,18 @@ fn tick_timing_variance(y: &[f64], dt_s: f64, tick_s: f64) -> f64 {
     tick_s * tick_s * m / 12.0
 }
 
+/// A run's channels with signal ([`used_channels`]).
+struct UsedChannels {
+    /// Indices into [`CHANNELS`].
+    channels: Vec<usize>,
+    /// Noise RMS of each (m or rad).
+    noise_rms: Vec<f64>,
+    /// The measured series of each (m or rad).
+    measured: Vec<Vec<f64>>,
+    /// Every channel's nominal residual, in [`CHANNELS`] order.
+    nominal: Vec<ChannelResidual>,
+}
+
 /// The channels of a run with signal above the noise, their noise RMS (the measurement's and,
 /// on the flap channels, a control tick `tick_s` of timing, in quadrature) and measured
 /// series, and every channel's nominal residual (`crate::residual::channel_residual`):
@@ -254,7 +266,7 @@ fn used_channels(
     tick_s: f64,
     options: &EvalOptions,
     min_signal_to_noise: f64,
-) -> Result<(Vec<usize>, Vec<f64>, Vec<Vec<f64>>, Vec<ChannelResidual>)> {
+) -> Result<UsedChannels> {
     let (mut channels, mut noise, mut meas, mut nominal) = (vec![], vec![], vec![], vec![]);
     for (k, y) in ys.iter().enumerate() {
         let cr = channel_residual(CHANNELS[k], y, model[k], dt_s, min_signal_to_noise)?;
@@ -270,7 +282,12 @@ fn used_channels(
             meas.push(y.to_vec());
         }
     }
-    Ok((channels, noise, meas, nominal))
+    Ok(UsedChannels {
+        channels,
+        noise_rms: noise,
+        measured: meas,
+        nominal,
+    })
 }
 
 /// The drift profile's polynomial basis of `degree` (none without one) for each distinct
@@ -341,7 +358,7 @@ impl Evaluator {
                 }
                 let tick = s.run.engine.control_period_s;
                 let model: Vec<&[f64]> = ym.iter().map(|y| &y[off..off + n]).collect();
-                let (channels, noise, meas, nominal) = used_channels(
+                let used = used_channels(
                     &ys,
                     &model,
                     p.positions.dt_s,
@@ -358,11 +375,11 @@ impl Evaluator {
                     scenario: s,
                     n,
                     dt_s: p.positions.dt_s,
-                    channels,
-                    noise_rms: noise,
-                    measured: meas,
+                    channels: used.channels,
+                    noise_rms: used.noise_rms,
+                    measured: used.measured,
                     t_s: p.positions.t_s.clone(),
-                    nominal,
+                    nominal: used.nominal,
                     data_modes: std::sync::OnceLock::new(),
                 })
             })

@@ -313,6 +313,7 @@ fn copy_range(t: &mut Vec<u8>, op: &Op, max: usize) {
 /// rename, number replaced by NaN / inf / huge / negative / wrong kind, deep nesting, a very
 /// long line, token insertion, range deletion and copy, a field (comma-separated) deleted or
 /// doubled.
+#[expect(clippy::too_many_lines, reason = "one match arm per mutation kind")]
 pub fn mutate_text(seed: &[u8], ops: &[Op]) -> Vec<u8> {
     let mut t = seed.to_vec();
     for op in ops {
