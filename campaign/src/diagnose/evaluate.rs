@@ -443,6 +443,12 @@ impl Evaluator {
             .collect()
     }
 
+    /// Index of the nuisance `kind` in [`Self::priors`] (θ order, also that of
+    /// [`Self::fit_priors`]); `None` when it acts on no run.
+    pub fn nuisance_index(&self, kind: nuisance::NuisanceKind) -> Option<usize> {
+        self.priors.iter().position(|p| p.kind == kind)
+    }
+
     /// Total length of the campaign's residual.
     pub fn len(&self) -> usize {
         self.runs.iter().map(RunData::len).sum()

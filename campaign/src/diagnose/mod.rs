@@ -985,10 +985,7 @@ fn flat(r: &[Vec<f64>]) -> Vec<f64> {
 /// profile of the control delay runs over whole ticks of the law as it is written (the
 /// refit's profile fits the timing at each tick, [`fit::profile_ticks`]).
 fn whole_ticks(ev: &Evaluator, mut m: Model) -> Model {
-    if let Some(k) = ev
-        .priors
-        .iter()
-        .position(|p| p.kind == nuisance::NuisanceKind::LawTiming)
+    if let Some(k) = ev.nuisance_index(nuisance::NuisanceKind::LawTiming)
         && k < m.theta.len()
     {
         m.theta[k] = 0.0;
@@ -1216,9 +1213,7 @@ fn refit_control_delay(
 ) -> Result<Option<Refit>> {
     let all = ev.all_runs();
     let priors = ev.fit_priors();
-    let timing = priors
-        .iter()
-        .position(|p| p.kind == nuisance::NuisanceKind::LawTiming);
+    let timing = ev.nuisance_index(nuisance::NuisanceKind::LawTiming);
     let prof = fit::profile_ticks(
         ev,
         &effects,
