@@ -1,20 +1,22 @@
 //! The default layout sent at the start of a stream (Rerun blueprint, Rust SDK 0.36).
 //!
-//! Left: the 3-D deck (¾) above tabs with the event log and the scenario file. Right: heave,
-//! pitch and roll; the eight flaps' set-point and angle (a 4 × 2 grid: leading l1..l4 on top,
-//! trailing t1..t4 below); motor currents, wind and lasers side by side. The time panel is on
-//! the `sim_time` timeline. The small plots (flaps, currents, wind, lasers) have no legend (in
-//! plots that small it would cover the data and be cut off; hovering a line shows its name);
-//! heave, pitch and roll have theirs at the top right, clear of the release at the left.
+//! Top left: the 3-D deck (⅔) above tabs with the event log and the scenario file. Top right:
+//! heave, pitch and roll; motor currents, wind and lasers side by side. Below both, across the
+//! window's width: the leading flaps l1..l4 beside the trailing flaps t1..t4, each flap's
+//! set-point (grey) and angle (its colour): half the window wide, a flap plot labels its time
+//! axis every second on a run of a few seconds (a plot per flap, a quarter of the window at
+//! most, labelled `+0s` alone). The time panel is on the `sim_time` timeline. The flap plots
+//! and the small plots (currents, wind, lasers) have no legend (it would cover the data and
+//! be cut off; hovering a line shows its name); heave, pitch and roll have theirs at the top
+//! right, clear of the release at the left.
 //!
 //! The SDK's view builders cannot set a view's legend, so [`Layout`] adds the legend
 //! property (`view/<id>/PlotLegend` in the blueprint store) to the blueprint's messages.
 
 use rerun::blueprint::components::{Corner2D, PanelState};
 use rerun::blueprint::{
-    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Grid, Horizontal,
-    SelectionPanel, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView,
-    Vertical,
+    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel,
+    Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::external::re_log_types::BlueprintActivationCommand;
 use rerun::external::re_sdk_types::blueprint::archetypes::PlotLegend;
@@ -136,22 +138,12 @@ pub fn default_layout() -> Layout {
         ])
         .into(),
     ])
-    .with_row_shares([3.0, 1.0]);
+    .with_row_shares([2.0, 1.0]);
     let mut right = vec![
         plot("heave h (mm)", paths::PLOT_H, &top_right),
         plot("pitch α (deg)", paths::PLOT_ALPHA, &top_right),
         plot("roll β (deg)", paths::PLOT_BETA, &top_right),
     ];
-    let flaps: Vec<ContainerLike> = (0..recorder::FLAP_NAMES.len())
-        .map(|i| {
-            plot(
-                &format!("flap {} (deg)", recorder::FLAP_NAMES[i]),
-                &paths::plot_flap(i),
-                &hidden,
-            )
-        })
-        .collect();
-    right.push(Grid::new(flaps).with_grid_columns(4).into());
     right.push(
         Horizontal::new([
             plot("motor current (A)", paths::PLOT_CURRENT, &hidden),
@@ -161,13 +153,26 @@ pub fn default_layout() -> Layout {
         .into(),
     );
     // Heave is the tallest: its legend lists the event markers too.
-    let right = Vertical::new(right).with_row_shares([1.5, 1.0, 0.9, 2.0, 1.2]);
-    let blueprint = Blueprint::new(
-        Horizontal::new([left.into(), right.into()]).with_column_shares([0.45, 0.55]),
-    )
-    .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
-    .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
-    .with_time_panel(TimePanel::new().with_timeline(TIMELINE_TIME));
+    let right = Vertical::new(right).with_row_shares([1.5, 1.0, 0.9, 1.2]);
+    let top = Horizontal::new([left.into(), right.into()]).with_column_shares([0.45, 0.55]);
+    let n = recorder::FLAP_NAMES.len() / 2;
+    let mut edge = |name: &str, flaps: std::ops::Range<usize>| -> ContainerLike {
+        let view = TimeSeriesView::new(name)
+            .with_origin(paths::PLOT_FLAPS)
+            .with_contents(flaps.map(|i| format!("+ /{}", paths::plot_flap(i))))
+            .into();
+        legends.extend(blueprint_path(&view).map(|p| (p, hidden.clone())));
+        view
+    };
+    let flaps = Horizontal::new([
+        edge("leading flaps l1–l4 (deg)", 0..n),
+        edge("trailing flaps t1–t4 (deg)", n..2 * n),
+    ]);
+    let blueprint =
+        Blueprint::new(Vertical::new([top.into(), flaps.into()]).with_row_shares([0.66, 0.34]))
+            .with_blueprint_panel(BlueprintPanel::from_state(PanelState::Collapsed))
+            .with_selection_panel(SelectionPanel::from_state(PanelState::Collapsed))
+            .with_time_panel(TimePanel::new().with_timeline(TIMELINE_TIME));
     Layout { blueprint, legends }
 }
 
@@ -175,7 +180,10 @@ pub fn default_layout() -> Layout {
 mod tests {
     use std::collections::{BTreeMap, BTreeSet};
 
-    use rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint;
+    use rerun::blueprint::components::ContainerKind;
+    use rerun::external::re_sdk_types::blueprint::archetypes::{
+        ContainerBlueprint, ViewBlueprint, ViewContents,
+    };
     use rerun::log::Chunk;
 
     use super::*;
@@ -226,18 +234,93 @@ mod tests {
             .iter()
             .map(|(view, legend)| (origins[view].as_str(), legend))
             .collect();
-        let mut small: Vec<String> = (0..recorder::FLAP_NAMES.len())
-            .map(paths::plot_flap)
-            .collect();
-        small.extend([paths::PLOT_CURRENT, paths::PLOT_WIND, paths::PLOT_LASERS].map(String::from));
+        let small = [
+            paths::PLOT_FLAPS,
+            paths::PLOT_CURRENT,
+            paths::PLOT_WIND,
+            paths::PLOT_LASERS,
+        ];
         let large = [paths::PLOT_H, paths::PLOT_ALPHA, paths::PLOT_BETA];
-        for p in &small {
-            assert_eq!(by_origin[p.as_str()], &(vec![false], vec![]), "{p}");
+        for (view, legend) in &legends {
+            let origin = origins[view].as_str();
+            if small.contains(&origin) {
+                assert_eq!(legend, &(vec![false], vec![]), "{origin}");
+            } else {
+                assert_eq!(legend, &(vec![], vec![Corner2D::RightTop]), "{origin}");
+            }
         }
-        for p in large {
-            assert_eq!(by_origin[p], &(vec![], vec![Corner2D::RightTop]), "{p}");
-        }
-        let expected: BTreeSet<&str> = small.iter().map(String::as_str).chain(large).collect();
+        let expected: BTreeSet<&str> = small.into_iter().chain(large).collect();
         assert_eq!(by_origin.keys().copied().collect::<BTreeSet<_>>(), expected);
+    }
+
+    /// Issue 22: a plot per flap, a quarter of the window wide at most, labelled its time axis
+    /// `+0s` alone. The flaps are two plots now, leading and trailing, side by side below the
+    /// top row (deck and events beside heave, pitch, roll and the small plots).
+    #[test]
+    fn the_flaps_are_two_plots_by_edge_across_the_window() {
+        let (msgs, _) = default_layout()
+            .messages(crate::APPLICATION_ID.into(), BlueprintActivation::default())
+            .unwrap();
+        let mut origins = BTreeMap::new(); // view path → its origin
+        let mut queries: BTreeMap<String, Vec<String>> = BTreeMap::new(); // view → contents
+        let mut contents: BTreeMap<String, Vec<String>> = BTreeMap::new(); // container → children
+        let mut kinds = BTreeMap::new(); // container → kind
+        for msg in &msgs {
+            let LogMsg::ArrowMsg(_, arrow) = msg else {
+                continue;
+            };
+            let chunk = Chunk::from_arrow_msg(arrow).unwrap();
+            let entity = chunk.entity_path().to_string();
+            let entity = entity.trim_start_matches('/').to_string();
+            let origin = ViewBlueprint::descriptor_space_origin().component;
+            for o in chunk.iter_slices::<String>(origin) {
+                origins.insert(entity.clone(), o[0].trim_start_matches('/').to_string());
+            }
+            let query = ViewContents::descriptor_query().component;
+            for q in chunk.iter_slices::<String>(query) {
+                let view = entity.trim_end_matches("/ViewContents").to_string();
+                queries.insert(view, q.iter().map(ToString::to_string).collect());
+            }
+            let children = ContainerBlueprint::descriptor_contents().component;
+            for c in chunk.iter_slices::<String>(children) {
+                let c = c.iter().map(|p| p.trim_start_matches('/').to_string());
+                contents.insert(entity.clone(), c.collect());
+            }
+            let kind = ContainerBlueprint::descriptor_container_kind().component;
+            for k in chunk.iter_component::<ContainerKind>(kind) {
+                kinds.insert(entity.clone(), k[0]);
+            }
+        }
+        let parent_of = |child: &str| -> Option<&str> {
+            contents
+                .iter()
+                .find(|(_, c)| c.iter().any(|x| x == child))
+                .map(|(p, _)| p.as_str())
+        };
+        let flap_views: Vec<&str> = origins
+            .iter()
+            .filter(|(_, o)| o.as_str() == paths::PLOT_FLAPS)
+            .map(|(v, _)| v.as_str())
+            .collect();
+        assert_eq!(flap_views.len(), 2, "one plot per edge");
+        let row = parent_of(flap_views[0]).unwrap();
+        assert_eq!(kinds[row], ContainerKind::Horizontal);
+        let n = recorder::FLAP_NAMES.len() / 2;
+        for (view, edge) in contents[row].iter().zip([0..n, n..2 * n]) {
+            let want: Vec<String> = edge
+                .map(|i| format!("+ /{}", paths::plot_flap(i)))
+                .collect();
+            assert_eq!(queries[view.as_str()], want, "{view}");
+        }
+        let root = parent_of(row).unwrap();
+        assert_eq!(
+            parent_of(root),
+            None,
+            "the flaps' row is in the root container"
+        );
+        assert_eq!(kinds[root], ContainerKind::Vertical);
+        assert_eq!(contents[root].len(), 2);
+        assert_eq!(contents[root][1], row, "the flaps are the bottom row");
+        assert_eq!(kinds[contents[root][0].as_str()], ContainerKind::Horizontal);
     }
 }

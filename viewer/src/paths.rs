@@ -78,9 +78,12 @@ pub fn flap_setpoint(i: usize) -> String {
     format!("{}/setpoint", flap(i))
 }
 
+/// Parent of the flaps' set-point and angle series.
+pub const PLOT_FLAPS: &str = "plots/flaps_deg";
+
 /// Set-point and angle of flap `i`, deg: `plots/flaps_deg/l1`, ….
 pub fn plot_flap(i: usize) -> String {
-    format!("plots/flaps_deg/{}", FLAP_NAMES[i])
+    format!("{PLOT_FLAPS}/{}", FLAP_NAMES[i])
 }
 
 /// Snake-case name of an event kind (as in the MCAP recording).

@@ -168,16 +168,16 @@ fn saved_rrd_holds_the_documented_entities_timelines_and_layout() {
             .iter()
             .filter(|p| p.starts_with("view/"))
             .count()
-            >= 14
+            >= 11
     );
-    // A legend setting for each time-series view: hidden on the small plots (8 flaps,
-    // currents, wind, lasers), top right on heave, pitch and roll.
+    // A legend setting for each time-series view: hidden on the two flap plots and the small
+    // plots (currents, wind, lasers), top right on heave, pitch and roll.
     assert_eq!(
         s.blueprint_entities
             .iter()
             .filter(|p| p.ends_with(&format!("/{}", viewer::blueprint::PLOT_LEGEND)))
             .count(),
-        14,
+        8,
         "{:?}",
         s.blueprint_entities
     );
