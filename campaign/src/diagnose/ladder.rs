@@ -185,7 +185,12 @@ fn ladder_section(d: &Diagnosis, bars: &[String]) -> Markup {
                 }
                 @for m in &d.ladder {
                     tr {
-                        td.l { (m.label) }
+                        td.l {
+                            (m.label)
+                            @if !m.converged {
+                                br; small { "fit stopped at its limit of " (m.iterations) " steps" }
+                            }
+                        }
                         td { (fixed(m.train_ratio, 3)) }
                         td class=(if m.within_noise { "ok" } else { "bad" }) {
                             (fixed(m.heldout_ratio, 3))

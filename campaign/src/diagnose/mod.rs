@@ -388,6 +388,17 @@ pub struct ModelScore {
     pub max_damping_error: Option<f64>,
     /// LM iterations (0 for the nominal baseline).
     pub iterations: usize,
+    /// The fit ended at its tolerance, a bound or a step too small to move, not at its
+    /// iteration limit ([`DiagnoseOptions::lm`], [`DiagnoseOptions::calibration_lm`]); the
+    /// nominal baseline has no fit and counts as converged. A fit that stopped at its limit
+    /// reports the values where it stopped, and its reason says so ([`refit_reason`]).
+    #[serde(default = "converged_by_default")]
+    pub converged: bool,
+}
+
+/// [`ModelScore::converged`] of a diagnosis written before the field existed.
+fn converged_by_default() -> bool {
+    true
 }
 
 /// The test that an added effect is present: its parameters against their absent values.
@@ -740,6 +751,7 @@ fn score(
         max_freq_error_pct,
         max_damping_error,
         iterations: train.iterations,
+        converged: train.converged,
     })
 }
 
@@ -1654,6 +1666,7 @@ fn baseline_reasons(
             cal.n_eff
         ),
     ];
+    reasons.extend(unconverged(cal).map(|u| format!("calibrated baseline: {u}")));
     let cal_params: Vec<String> = cal
         .parameters
         .iter()
@@ -1902,6 +1915,7 @@ fn refit_reason(step: usize, r: &ModelScore) -> String {
                 }),
         )
         .chain(latency(r))
+        .chain(unconverged(r))
         .collect();
     format!(
         "step {}: {}: held-out {:.2}× the noise (train {:.2}×), held-out statistic {:.0}, ΔBIC {:.0}, explains {:.0} % of the excess; {}",
@@ -1914,6 +1928,16 @@ fn refit_reason(step: usize, r: &ModelScore) -> String {
         100.0 * r.explained_share,
         params.join(", ")
     )
+}
+
+/// What a fit that stopped at its iteration limit must say: its values are where it stopped.
+fn unconverged(r: &ModelScore) -> Option<String> {
+    (!r.converged).then(|| {
+        format!(
+            "the fit stopped at its limit of {} steps before its tolerance: these values are where it stopped, not a minimum it reached",
+            r.iterations
+        )
+    })
 }
 
 /// What a fit with a control delay says about the latency: the whole ticks and the law's
@@ -2631,6 +2655,27 @@ mod tests {
             }),
             ..Default::default()
         }
+    }
+
+    /// A refit that stopped at its iteration limit says so beside its values (most of the
+    /// test set's refits stop at 10 steps); a converged one does not. A diagnosis written
+    /// before the field existed reads as converged.
+    #[test]
+    fn a_fit_stopped_at_its_limit_says_so() {
+        let mut r = refit(0.6, 10);
+        r.iterations = 10;
+        r.converged = false;
+        let text = super::refit_reason(0, &r);
+        assert!(
+            text.contains("the fit stopped at its limit of 10 steps before its tolerance"),
+            "{text}"
+        );
+        r.converged = true;
+        assert!(!super::refit_reason(0, &r).contains("stopped"));
+        let mut json = serde_json::to_value(&r).unwrap();
+        json.as_object_mut().unwrap().remove("converged");
+        let back: super::ModelScore = serde_json::from_value(json).unwrap();
+        assert!(back.converged);
     }
 
     /// Issue 21: a weak real effect on data with an unmodellable floor explains under half
