@@ -2657,8 +2657,8 @@ mod tests {
         }
     }
 
-    /// A refit that stopped at its iteration limit says so beside its values (most of the
-    /// test set's refits stop at 10 steps); a converged one does not. A diagnosis written
+    /// A refit that stopped at its iteration limit says so beside its values (21 of the full
+    /// test set's 63 refits take all 10 steps); a converged one does not. A diagnosis written
     /// before the field existed reads as converged.
     #[test]
     fn a_fit_stopped_at_its_limit_says_so() {
