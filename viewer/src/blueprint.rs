@@ -188,17 +188,31 @@ mod tests {
 
     use super::*;
 
-    /// Issue 22: the small plots' legends covered their data and were cut off ("l1–l3 of 8");
-    /// the large plots' legends covered the release at the left.
-    #[test]
-    fn small_plots_hide_their_legend_and_large_ones_put_it_top_right() {
+    /// What the default layout's blueprint messages say, by entity (paths without the
+    /// leading `/`).
+    #[derive(Default)]
+    struct Tables {
+        /// View path → its origin.
+        origins: BTreeMap<String, String>,
+        /// View path → its legend (visible, corner).
+        legends: BTreeMap<String, (Vec<bool>, Vec<Corner2D>)>,
+        /// View path → its contents queries.
+        queries: BTreeMap<String, Vec<String>>,
+        /// Container path → its children.
+        contents: BTreeMap<String, Vec<String>>,
+        /// Container path → its kind.
+        kinds: BTreeMap<String, ContainerKind>,
+    }
+
+    /// The default layout's messages, checked to be one blueprint store activated as the
+    /// default (the store info first, every legend on the blueprint timeline), as [`Tables`].
+    fn default_tables() -> Tables {
         let (msgs, cmd) = default_layout()
             .messages(crate::APPLICATION_ID.into(), BlueprintActivation::default())
             .unwrap();
         assert!(cmd.make_active && cmd.make_default);
         assert!(matches!(msgs.first(), Some(LogMsg::SetStoreInfo(_))));
-        let mut origins = BTreeMap::new(); // view path → its origin
-        let mut legends = BTreeMap::new(); // origin's view path → (visible, corner)
+        let mut t = Tables::default();
         for msg in &msgs {
             assert_eq!(msg.store_id(), &cmd.blueprint_id, "one blueprint store");
             let LogMsg::ArrowMsg(_, arrow) = msg else {
@@ -206,7 +220,7 @@ mod tests {
             };
             let chunk = Chunk::from_arrow_msg(arrow).unwrap();
             let entity = chunk.entity_path().to_string();
-            let entity = entity.trim_start_matches('/');
+            let entity = entity.trim_start_matches('/').to_string();
             if let Some(view) = entity.strip_suffix(&format!("/{PLOT_LEGEND}")) {
                 assert!(
                     chunk
@@ -222,14 +236,40 @@ mod tests {
                     .iter_component::<Corner2D>(PlotLegend::descriptor_corner().component)
                     .flat_map(|c| c.to_vec())
                     .collect();
-                legends.insert(view.to_string(), (visible, corner));
-            } else if entity.starts_with("view/") && entity.matches('/').count() == 1 {
-                let id = ViewBlueprint::descriptor_space_origin().component;
-                for o in chunk.iter_slices::<String>(id) {
-                    origins.insert(entity.to_string(), o[0].trim_start_matches('/').to_string());
-                }
+                t.legends.insert(view.to_string(), (visible, corner));
+                continue;
+            }
+            let origin = ViewBlueprint::descriptor_space_origin().component;
+            for o in chunk.iter_slices::<String>(origin) {
+                t.origins
+                    .insert(entity.clone(), o[0].trim_start_matches('/').to_string());
+            }
+            let query = ViewContents::descriptor_query().component;
+            for q in chunk.iter_slices::<String>(query) {
+                let view = entity.trim_end_matches("/ViewContents").to_string();
+                t.queries
+                    .insert(view, q.iter().map(ToString::to_string).collect());
+            }
+            let children = ContainerBlueprint::descriptor_contents().component;
+            for c in chunk.iter_slices::<String>(children) {
+                let c = c.iter().map(|p| p.trim_start_matches('/').to_string());
+                t.contents.insert(entity.clone(), c.collect());
+            }
+            let kind = ContainerBlueprint::descriptor_container_kind().component;
+            for k in chunk.iter_component::<ContainerKind>(kind) {
+                t.kinds.insert(entity.clone(), k[0]);
             }
         }
+        t
+    }
+
+    /// Issue 22: the small plots' legends covered their data and were cut off ("l1–l3 of 8");
+    /// the large plots' legends covered the release at the left.
+    #[test]
+    fn small_plots_hide_their_legend_and_large_ones_put_it_top_right() {
+        let Tables {
+            origins, legends, ..
+        } = default_tables();
         let by_origin: BTreeMap<&str, _> = legends
             .iter()
             .map(|(view, legend)| (origins[view].as_str(), legend))
@@ -258,39 +298,13 @@ mod tests {
     /// top row (deck and events beside heave, pitch, roll and the small plots).
     #[test]
     fn the_flaps_are_two_plots_by_edge_across_the_window() {
-        let (msgs, _) = default_layout()
-            .messages(crate::APPLICATION_ID.into(), BlueprintActivation::default())
-            .unwrap();
-        let mut origins = BTreeMap::new(); // view path → its origin
-        let mut queries: BTreeMap<String, Vec<String>> = BTreeMap::new(); // view → contents
-        let mut contents: BTreeMap<String, Vec<String>> = BTreeMap::new(); // container → children
-        let mut kinds = BTreeMap::new(); // container → kind
-        for msg in &msgs {
-            let LogMsg::ArrowMsg(_, arrow) = msg else {
-                continue;
-            };
-            let chunk = Chunk::from_arrow_msg(arrow).unwrap();
-            let entity = chunk.entity_path().to_string();
-            let entity = entity.trim_start_matches('/').to_string();
-            let origin = ViewBlueprint::descriptor_space_origin().component;
-            for o in chunk.iter_slices::<String>(origin) {
-                origins.insert(entity.clone(), o[0].trim_start_matches('/').to_string());
-            }
-            let query = ViewContents::descriptor_query().component;
-            for q in chunk.iter_slices::<String>(query) {
-                let view = entity.trim_end_matches("/ViewContents").to_string();
-                queries.insert(view, q.iter().map(ToString::to_string).collect());
-            }
-            let children = ContainerBlueprint::descriptor_contents().component;
-            for c in chunk.iter_slices::<String>(children) {
-                let c = c.iter().map(|p| p.trim_start_matches('/').to_string());
-                contents.insert(entity.clone(), c.collect());
-            }
-            let kind = ContainerBlueprint::descriptor_container_kind().component;
-            for k in chunk.iter_component::<ContainerKind>(kind) {
-                kinds.insert(entity.clone(), k[0]);
-            }
-        }
+        let Tables {
+            origins,
+            queries,
+            contents,
+            kinds,
+            ..
+        } = default_tables();
         let parent_of = |child: &str| -> Option<&str> {
             contents
                 .iter()
