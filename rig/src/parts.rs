@@ -124,7 +124,7 @@ pub struct RigParts {
     /// Wind of the last actuation.
     pub wind_sample: WindSample,
     input: DeckInput,
-    /// Changes whenever `input` does ([`DiscreteParts::input_revision`]).
+    /// Changes exactly when `input` does ([`DiscreteParts::input_revision`]).
     input_revision: u64,
     /// The deck rates (ḣ, α̇, β̇) at the last actuator step, for a held drag.
     drag_rates: Option<[f64; 3]>,
@@ -302,6 +302,7 @@ impl RigParts {
                     source: Box::new(e.error),
                 })?;
         }
+        let mut changed = false;
         for j in 0..n {
             for edge in [Edge::Leading, Edge::Trailing] {
                 let i = flap_index(edge, j);
@@ -315,14 +316,14 @@ impl RigParts {
                     accel_rad_s2: 0.0,
                 };
                 let pair = &mut self.input.flaps.sections[j];
-                match edge {
-                    Edge::Leading => pair.leading = motion,
-                    Edge::Trailing => pair.trailing = motion,
-                }
+                changed |= match edge {
+                    Edge::Leading => set(&mut pair.leading, motion),
+                    Edge::Trailing => set(&mut pair.trailing, motion),
+                };
             }
         }
         self.board.flap_angle_rad = std::array::from_fn(|i| self.flap_states[i].measured_angle_rad);
-        self.input_revision += 1;
+        self.input_revision += u64::from(changed);
         Ok(())
     }
 }
@@ -495,14 +496,13 @@ impl DiscreteParts<DeckPlant> for RigParts {
                     motion = step_motion((y0, r0), (lag.y, lag.rate), per_s);
                 }
                 let pair = &mut self.input.flaps.sections[j];
-                match edge {
-                    Edge::Leading => pair.leading = motion,
-                    Edge::Trailing => pair.trailing = motion,
-                }
+                changed |= match edge {
+                    Edge::Leading => set(&mut pair.leading, motion),
+                    Edge::Trailing => set(&mut pair.trailing, motion),
+                };
             }
         }
-        // (these flaps move at almost every step: the exact integrator compares the inputs)
-        self.input_revision += 1;
+        self.input_revision += u64::from(changed);
         Flow::Continue
     }
 
@@ -715,7 +715,10 @@ impl Snapshot for RigParts {
                 }
             }),
         };
-        self.input_revision += 1;
+        let changed = self.input.flaps.sections != s.input_flaps
+            || self.input.winds.speed_mps != s.input_speed_mps
+            || self.input.winds.incidence_rad != s.input_incidence_rad;
+        self.input_revision += u64::from(changed);
         self.input.flaps.sections.clone_from(&s.input_flaps);
         self.input.winds.speed_mps.clone_from(&s.input_speed_mps);
         self.input

@@ -47,6 +47,7 @@ pub(crate) struct LinearExact<I> {
     b: Vec<f64>,
     c: Vec<f64>,
     c_ready: bool,
+    /// Kept only without an input revision (and in debug builds, to check the revision).
     forced_by: Option<I>,
     /// The revision of `forced_by` ([`crate::system::DiscreteParts::input_revision`]).
     forced_revision: Option<u64>,
@@ -333,15 +334,18 @@ where
     ) -> Result<(), StepError> {
         let steps = k1 - k0;
         let t_s = k0 as f64 * self.base_dt_s;
-        let same_input = match (revision, self.forced_revision) {
-            (Some(r), Some(f)) if r == f => {
+        // With a revision the count alone tells a new input; without one the inputs are
+        // compared, and the last one kept (a copy per interval: 9 % of a replay's time).
+        let same_input = match revision {
+            Some(r) => {
+                let same = self.forced_revision == Some(r);
                 debug_assert!(
-                    self.forced_by.as_ref() == Some(u),
+                    !same || self.forced_by.as_ref() == Some(u),
                     "the input changed without a new input revision"
                 );
-                true
+                same
             }
-            _ => self.forced_by.as_ref() == Some(u),
+            None => self.forced_by.as_ref() == Some(u),
         };
         let repeat = self.forced_steps == steps && same_input;
         if !repeat {
@@ -352,7 +356,9 @@ where
             if !same {
                 self.probe(plant, t_s, u)?;
             }
-            keep(&mut self.forced_by, u);
+            if revision.is_none() || cfg!(debug_assertions) {
+                keep(&mut self.forced_by, u);
+            }
             self.forced_revision = revision;
             self.forced_steps = steps;
             self.c_ready = false;

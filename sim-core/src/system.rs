@@ -110,9 +110,11 @@ pub trait DiscreteParts<P: ContinuousSystem> {
     }
     /// The input held over the next integration interval.
     fn input(&self) -> &P::Input;
-    /// A count that stays the same only while [`Self::input`] does not change (`==`): an
-    /// integrator that keeps the last input (the exact one) then need not compare the inputs.
-    /// A new count says nothing (the inputs are compared); `None`, the default: unknown.
+    /// A count that changes exactly when [`Self::input`] does (`!=`): an integrator that
+    /// keeps the last input's forcing (the exact one) then neither compares nor copies the
+    /// inputs. A new count means a new input: one without a change still gives a correct
+    /// step, but not the bits of the compare. `None`, the default: unknown (the inputs are
+    /// compared).
     fn input_revision(&self) -> Option<u64> {
         None
     }

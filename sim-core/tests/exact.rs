@@ -214,11 +214,12 @@ fn a_system_that_is_not_affine_is_refused() {
 }
 
 /// [`Schedule`] with an input revision ([`DiscreteParts::input_revision`]): new when the
-/// input changes and, to exercise the fallback compare, every 50th step without a change.
-/// With `lie`, the revision also stays the same across one change of the input.
+/// input changes and, with `spurious`, also every 50th step without a change. With `lie`,
+/// the revision stays the same across one change of the input.
 struct Revised {
     schedule: Schedule,
     revision: u64,
+    spurious: bool,
     lie: bool,
 }
 
@@ -227,7 +228,7 @@ impl DiscreteParts<Forced> for Revised {
         let before = self.schedule.u;
         let flow = self.schedule.actuate(c, p, x);
         let changed = self.schedule.u != before && !(self.lie && c.step == 605);
-        self.revision += u64::from(changed || c.step.is_multiple_of(50));
+        self.revision += u64::from(changed || (self.spurious && c.step.is_multiple_of(50)));
         flow
     }
     fn input(&self) -> &ForceInput {
@@ -247,16 +248,18 @@ fn held_engine() -> Engine {
     .unwrap()
 }
 
-fn revised(lie: bool) -> Revised {
+fn revised(spurious: bool, lie: bool) -> Revised {
     Revised {
         schedule: Schedule { u: input_at(0) },
         revision: 0,
+        spurious,
         lie,
     }
 }
 
 /// With control ticks every 5 steps, the input is held over runs of intervals: the revision
-/// skips the compare of the input there and gives the bits of the compare.
+/// skips the compare of the input there and gives the bits of the compare; a new count
+/// without a change still gives a correct step, to rounding.
 #[test]
 fn an_input_revision_gives_the_bits_of_the_compare() {
     let e = held_engine();
@@ -265,10 +268,20 @@ fn an_input_revision_gives_the_bits_of_the_compare() {
         .run(&SYS, &mut Schedule { u: input_at(0) }, &x0, 1000, &mut [])
         .unwrap();
     let with_revision = e
-        .run(&SYS, &mut revised(false), &x0, 1000, &mut [])
+        .run(&SYS, &mut revised(false, false), &x0, 1000, &mut [])
         .unwrap();
     assert_eq!(with_revision.reason, StopReason::Completed);
     assert_eq!(with_revision.final_state, compared.final_state);
+    let spurious = e
+        .run(&SYS, &mut revised(true, false), &x0, 1000, &mut [])
+        .unwrap();
+    assert_eq!(spurious.reason, StopReason::Completed);
+    for (a, b) in spurious.final_state.iter().zip(&compared.final_state) {
+        assert!(
+            (a - b).abs() <= 1e-12 * b.abs().max(1e-3),
+            "{a} against {b}"
+        );
+    }
 }
 
 /// A revision that stays the same across a change of the input is caught (debug builds).
@@ -276,5 +289,11 @@ fn an_input_revision_gives_the_bits_of_the_compare() {
 #[test]
 #[should_panic(expected = "the input changed without a new input revision")]
 fn a_revision_that_misses_a_change_is_caught() {
-    let _ = held_engine().run(&SYS, &mut revised(true), &[0.02, -0.1], 1000, &mut []);
+    let _ = held_engine().run(
+        &SYS,
+        &mut revised(false, true),
+        &[0.02, -0.1],
+        1000,
+        &mut [],
+    );
 }
