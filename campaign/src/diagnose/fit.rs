@@ -1011,7 +1011,8 @@ pub struct TickPoint {
 /// [`levenberg_marquardt`], the other nuisance and the effects' parameters held
 /// ([`Layout::holding_effects`]), so that the profile compares each tick at its
 /// best timing: held at one timing, a tick that needed the other half of the tick lost to its
-/// neighbour. Tick 0 is `base` (the current fit) itself.
+/// neighbour. Tick 0 is `base` (the current fit) itself. The diagnosis refits the best of
+/// these ticks and its neighbours in full (`docs/effects.md`).
 #[allow(clippy::too_many_arguments)]
 pub fn profile_ticks(
     ev: &Evaluator,
