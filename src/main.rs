@@ -93,6 +93,10 @@ enum Command {
         /// Output folder (default `out/<name>`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Seed of every random draw, instead of the spec's: a replicate of the same
+        /// campaign (the same runs and truth, other noise, jitter, structure and turbulence).
+        #[arg(long)]
+        seed: Option<u64>,
     },
     /// Replay every run of a campaign through the model and report where it fails.
     Compare {
@@ -648,8 +652,8 @@ fn real_main() -> Result<ExitCode> {
         } => Ok(rig::plugin_check::cli_check(
             &library, &param, duration_s, out, json,
         )?),
-        Command::Synth { spec, out } => {
-            campaign::synth::cli(&spec, out)?;
+        Command::Synth { spec, out, seed } => {
+            campaign::synth::cli(&spec, out, seed)?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Compare {

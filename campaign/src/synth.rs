@@ -974,9 +974,13 @@ fn synth_run(
     })
 }
 
-/// `flutterlab synth <spec> [--out DIR]`: prints where it wrote the campaign.
-pub fn cli(spec_path: &Path, out: Option<PathBuf>) -> Result<()> {
-    let spec = load_spec(spec_path)?;
+/// `flutterlab synth <spec> [--out DIR] [--seed N]`: prints where it wrote the campaign;
+/// `seed` replaces the spec's (a replicate with other random draws).
+pub fn cli(spec_path: &Path, out: Option<PathBuf>, seed: Option<u64>) -> Result<()> {
+    let mut spec = load_spec(spec_path)?;
+    if let Some(seed) = seed {
+        spec.seed = seed;
+    }
     let o = synth(
         &spec,
         spec_path,
