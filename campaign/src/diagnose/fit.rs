@@ -1083,6 +1083,45 @@ pub fn profile_ticks(
     Ok(out)
 }
 
+/// Index of the lowest-cost point of a delay profile (the first of equals).
+pub fn lowest_tick(prof: &[TickPoint]) -> usize {
+    (0..prof.len())
+        .min_by(|&a, &b| prof[a].cost.total_cmp(&prof[b].cost))
+        .unwrap_or(0)
+}
+
+/// Refits points of a delay profile in full near its lowest: `full` at the lowest tick and
+/// its neighbours (in parallel), then at the neighbours of the new lowest while it has one
+/// not yet refitted; each refitted point replaces its tick's in `prof`. Tick 0 (the current
+/// model) is never refitted. Returns what `full` gave besides the point, by index of `prof`.
+pub fn refine_ticks<T: Send>(
+    prof: &mut [TickPoint],
+    full: impl Fn(&TickPoint) -> Result<(TickPoint, T)> + Sync,
+) -> Result<Vec<Option<T>>> {
+    let mut out: Vec<Option<T>> = prof.iter().map(|_| None).collect();
+    let mut todo = vec![lowest_tick(prof)];
+    while !todo.is_empty() {
+        let near: Vec<usize> = todo
+            .iter()
+            .flat_map(|&b| [b.wrapping_sub(1), b, b + 1])
+            .filter(|&i| i < prof.len() && prof[i].ticks > 0 && out[i].is_none())
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        let done: Vec<(usize, (TickPoint, T))> = near
+            .par_iter()
+            .map(|&i| Ok((i, full(&prof[i])?)))
+            .collect::<Result<_>>()?;
+        for (i, (point, extra)) in done {
+            prof[i] = point;
+            out[i] = Some(extra);
+        }
+        let b = lowest_tick(prof);
+        todo = if near.is_empty() { Vec::new() } else { vec![b] };
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1099,6 +1138,37 @@ mod tests {
             at_bound: false,
             nuisance: false,
         }
+    }
+
+    /// The refits start at the profile's lowest tick and its neighbours and follow the
+    /// lowest while it has a neighbour not yet refitted: a local search, never at tick 0.
+    #[test]
+    fn the_delay_refits_follow_the_lowest_tick() {
+        let point = |ticks: u32, cost: f64| TickPoint {
+            ticks,
+            residual: Vec::new(),
+            cost,
+            theta: Vec::new(),
+        };
+        // Timing-only profile: lowest at 1 tick.
+        let mut prof: Vec<TickPoint> = [10.0, 5.0, 7.0, 9.0, 12.0, 13.0]
+            .iter()
+            .enumerate()
+            .map(|(t, &c)| point(t as u32, c))
+            .collect();
+        // Full refits: lower everywhere, lowest near 3 ticks (and a far one at 5 the local
+        // search does not reach).
+        let full_cost = [f64::NAN, 4.0, 3.0, 2.5, 3.5, 1.0];
+        let got = refine_ticks(&mut prof, |p| {
+            let t = p.ticks;
+            Ok((point(t, full_cost[t as usize]), t))
+        })
+        .unwrap();
+        let refitted: Vec<u32> = got.iter().flatten().copied().collect();
+        assert_eq!(refitted, vec![1, 2, 3, 4]);
+        assert_eq!(lowest_tick(&prof), 3);
+        assert_eq!(prof[0].cost, 10.0);
+        assert_eq!(prof[5].cost, 13.0);
     }
 
     #[test]

@@ -1236,60 +1236,29 @@ fn refit_control_delay(
         opts.max_delay_ticks,
         &opts.lm,
     )?;
-    let lowest = |prof: &[fit::TickPoint]| {
-        (0..prof.len())
-            .min_by(|&a, &b| prof[a].cost.total_cmp(&prof[b].cost))
-            .unwrap_or(0)
-    };
-    if prof[lowest(&prof)].ticks == 0 {
+    if prof[fit::lowest_tick(&prof)].ticks == 0 {
         return Ok(None);
     }
     // The profile fits the timing alone; the rest of the nuisance stays where the current
     // fit put it, which made up for the missing delay. So the whole ticks are chosen by full
-    // refits (every nuisance and effect parameter) at the profile's best tick and its
-    // neighbours, moving on while the lowest is at an edge; each replaces its tick's profile
-    // point. (On a test-set campaign the timing-only profile chose 1 tick with the timing at
-    // its bound, where the full refits agree on more.)
-    let full = |t: u32, theta: &[f64]| -> Result<(Layout, LmOutcome)> {
+    // refits (every nuisance and effect parameter) near the profile's best
+    // ([`fit::refine_ticks`]). (On a test-set campaign the timing-only profile chose 1 tick
+    // with the timing at its bound, where the full refits agree on more.)
+    let mut fits = fit::refine_ticks(&mut prof, |p: &fit::TickPoint| {
         let mut e = effects.clone();
-        e.push(Effect::ControlDelay { ticks: t });
-        let layout = Layout::new(&e, &priors, theta, true);
+        e.push(Effect::ControlDelay { ticks: p.ticks });
+        let layout = Layout::new(&e, &priors, &p.theta, true);
         let f = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.lm)?;
-        Ok((layout, f))
-    };
-    let mut fits: Vec<Option<(Layout, LmOutcome)>> = prof.iter().map(|_| None).collect();
-    let mut todo: Vec<usize> = {
-        let b = lowest(&prof);
-        (b.saturating_sub(1)..=(b + 1).min(prof.len() - 1))
-            .filter(|&i| prof[i].ticks > 0)
-            .collect()
-    };
-    while !todo.is_empty() {
-        let done: Vec<(usize, (Layout, LmOutcome))> = todo
-            .par_iter()
-            .map(|&i| Ok((i, full(prof[i].ticks, &prof[i].theta)?)))
-            .collect::<Result<_>>()?;
-        for (i, (layout, f)) in done {
-            let theta = layout.model(&f.p)?.theta;
-            prof[i] = fit::TickPoint {
-                ticks: prof[i].ticks,
-                residual: f.residual.clone(),
-                cost: f.cost,
-                theta,
-            };
-            fits[i] = Some((layout, f));
-        }
-        let b = lowest(&prof);
-        todo = [b.wrapping_sub(1), b + 1]
-            .into_iter()
-            .filter(|&i| i < prof.len() && prof[i].ticks > 0 && fits[i].is_none())
-            .collect();
-        if prof[b].ticks > 0 && fits[b].is_none() {
-            todo.push(b);
-        }
-    }
+        let point = fit::TickPoint {
+            ticks: p.ticks,
+            residual: f.residual.clone(),
+            cost: f.cost,
+            theta: layout.model(&f.p)?.theta,
+        };
+        Ok((point, (layout, f)))
+    })?;
     let costs: Vec<f64> = prof.iter().map(|p| p.cost).collect();
-    let best = lowest(&prof);
+    let best = fit::lowest_tick(&prof);
     let ticks = prof[best].ticks;
     if ticks == 0 {
         return Ok(None);
