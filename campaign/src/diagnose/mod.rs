@@ -2012,7 +2012,18 @@ fn acceptance(
             )
         },
     );
-    if significant && bic_ok && material && present {
+    // An effect parameter at a bound other than its absent value (0) is where the bound
+    // stopped the fit, not where the data put it: the effect as physics bounds it is then a
+    // stand-in for something else (in a trial on the test set's drag-wire campaign, a laser
+    // geometry error of −100 mm, its bound, explained 64 % of the excess).
+    let edge: Vec<String> = b
+        .parameters
+        .iter()
+        .filter(|p| !p.nuisance && p.at_bound && p.value != 0.0)
+        .map(|p| format!("{} at its bound {}{}", p.name, p.value, p.unit_suffix()))
+        .collect();
+    let inside = edge.is_empty();
+    if significant && bic_ok && material && present && inside {
         let material_text = if share >= opts.min_share {
             format!(
                 "{:.0} % of the excess held out and {:.0} % in the fit ≥ {:.0} %",
@@ -2072,8 +2083,14 @@ fn acceptance(
             alpha, opts.family_alpha, n_candidates
         ));
     }
+    if !inside {
+        why.push(format!(
+            "{}, where the data would take it further: beyond what the effect can physically be, it stands in for something else",
+            edge.join(", ")
+        ));
+    }
     Err(Refusal {
-        only_immaterial: significant && bic_ok && present,
+        only_immaterial: significant && bic_ok && present && inside,
         material,
         why,
     })
@@ -2694,6 +2711,43 @@ mod tests {
         json.as_object_mut().unwrap().remove("converged");
         let back: super::ModelScore = serde_json::from_value(json).unwrap();
         assert!(back.converged);
+    }
+
+    /// An effect parameter held at a bound other than its absent value is refused however
+    /// much the effect explains; one at its absent bound (a coefficient at 0) is not.
+    #[test]
+    fn an_effect_at_its_physical_bound_is_refused() {
+        let opts = super::DiagnoseOptions::default();
+        let param = |name: &str, value: f64| super::FittedParam {
+            name: name.into(),
+            unit: "mm".into(),
+            value,
+            ci95: 1.0,
+            lower: -100.0,
+            upper: 100.0,
+            identifiable: true,
+            at_bound: value <= -100.0 || value >= 100.0,
+            nuisance: false,
+        };
+        let mut r = refit(0.9, 10);
+        r.parameters = vec![
+            param("laser_geometry.d_error_mm", 5.7),
+            param("laser_geometry.l_error_mm", -100.0),
+        ];
+        let no = super::acceptance(&r, 10, &opts).unwrap_err();
+        assert!(no.material && !no.only_immaterial);
+        assert_eq!(no.why.len(), 1, "{:?}", no.why);
+        assert!(
+            no.why[0].starts_with("laser_geometry.l_error_mm at its bound -100 mm, where the data would take it further"),
+            "{:?}",
+            no.why
+        );
+        r.parameters[1] = super::FittedParam {
+            lower: 0.0,
+            at_bound: true,
+            ..param("amplitude_damping.pitch_coefficient", 0.0)
+        };
+        assert!(super::acceptance(&r, 10, &opts).is_ok());
     }
 
     /// Issue 21: a weak real effect on data with an unmodellable floor explains under half
