@@ -1242,8 +1242,8 @@ fn refit_control_delay(
     // The profile fits the timing alone; the rest of the nuisance stays where the current
     // fit put it, which made up for the missing delay. So the whole ticks are chosen by full
     // refits (every nuisance and effect parameter) near the profile's best
-    // ([`fit::refine_ticks`]). (On a test-set campaign the timing-only profile chose 1 tick
-    // with the timing at its bound, where the full refits agree on more.)
+    // ([`fit::refine_ticks`]). (On the test set's replicate the timing-only profile chose 1
+    // tick with the timing at its bound; the full refits choose 2, the first draw's latency.)
     let mut fits = fit::refine_ticks(&mut prof, |p: &fit::TickPoint| {
         let mut e = effects.clone();
         e.push(Effect::ControlDelay { ticks: p.ticks });
