@@ -1099,15 +1099,15 @@ pub fn refine_ticks<T: Send>(
     full: impl Fn(&TickPoint) -> Result<(TickPoint, T)> + Sync,
 ) -> Result<Vec<Option<T>>> {
     let mut out: Vec<Option<T>> = prof.iter().map(|_| None).collect();
-    let mut todo = vec![lowest_tick(prof)];
-    while !todo.is_empty() {
-        let near: Vec<usize> = todo
-            .iter()
-            .flat_map(|&b| [b.wrapping_sub(1), b, b + 1])
-            .filter(|&i| i < prof.len() && prof[i].ticks > 0 && out[i].is_none())
-            .collect::<std::collections::BTreeSet<_>>()
+    loop {
+        let b = lowest_tick(prof);
+        let near: Vec<usize> = [b.wrapping_sub(1), b, b + 1]
             .into_iter()
+            .filter(|&i| i < prof.len() && prof[i].ticks > 0 && out[i].is_none())
             .collect();
+        if near.is_empty() {
+            return Ok(out);
+        }
         let done: Vec<(usize, (TickPoint, T))> = near
             .par_iter()
             .map(|&i| Ok((i, full(&prof[i])?)))
@@ -1116,10 +1116,7 @@ pub fn refine_ticks<T: Send>(
             prof[i] = point;
             out[i] = Some(extra);
         }
-        let b = lowest_tick(prof);
-        todo = if near.is_empty() { Vec::new() } else { vec![b] };
     }
-    Ok(out)
 }
 
 #[cfg(test)]
