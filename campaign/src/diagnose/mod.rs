@@ -1977,6 +1977,26 @@ fn latency(r: &ModelScore) -> Option<String> {
     ))
 }
 
+/// Why `m` is refused when an effect parameter sits at a bound other than its absent value
+/// (0): such a value is where the bound stopped the fit, not where the data put it, so the
+/// effect as physics bounds it is a stand-in for something else (in a trial on the test
+/// set's drag-wire campaign, a laser geometry error of −100 mm, its bound, explained 64 % of
+/// the excess). `None`: every effect parameter is inside its bounds or absent.
+fn at_physical_bound(m: &ModelScore) -> Option<String> {
+    let edge: Vec<String> = m
+        .parameters
+        .iter()
+        .filter(|p| !p.nuisance && p.at_bound && p.value != 0.0)
+        .map(|p| format!("{} at its bound {}{}", p.name, p.value, p.unit_suffix()))
+        .collect();
+    (!edge.is_empty()).then(|| {
+        format!(
+            "{}, where the data would take it further: beyond what the effect can physically be, it stands in for something else",
+            edge.join(", ")
+        )
+    })
+}
+
 /// The acceptance rule (module documentation, step 5) for the best refit `b` among
 /// `n_candidates`: why it is accepted, or every rule it fails.
 fn acceptance(
@@ -2012,17 +2032,8 @@ fn acceptance(
             )
         },
     );
-    // An effect parameter at a bound other than its absent value (0) is where the bound
-    // stopped the fit, not where the data put it: the effect as physics bounds it is then a
-    // stand-in for something else (in a trial on the test set's drag-wire campaign, a laser
-    // geometry error of −100 mm, its bound, explained 64 % of the excess).
-    let edge: Vec<String> = b
-        .parameters
-        .iter()
-        .filter(|p| !p.nuisance && p.at_bound && p.value != 0.0)
-        .map(|p| format!("{} at its bound {}{}", p.name, p.value, p.unit_suffix()))
-        .collect();
-    let inside = edge.is_empty();
+    let edge = at_physical_bound(b);
+    let inside = edge.is_none();
     if significant && bic_ok && material && present && inside {
         let material_text = if share >= opts.min_share {
             format!(
@@ -2083,12 +2094,7 @@ fn acceptance(
             alpha, opts.family_alpha, n_candidates
         ));
     }
-    if !inside {
-        why.push(format!(
-            "{}, where the data would take it further: beyond what the effect can physically be, it stands in for something else",
-            edge.join(", ")
-        ));
-    }
+    why.extend(edge);
     Err(Refusal {
         only_immaterial: significant && bic_ok && present && inside,
         material,
