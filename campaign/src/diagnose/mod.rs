@@ -1069,7 +1069,18 @@ fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Curr
         ));
     }
     stage(ev, "calibrating the nuisance");
-    let fit = fit::levenberg_marquardt(ev, &all, &layout, &layout.start(), &opts.calibration_lm)?;
+    let start = layout.start();
+    Ok((nominal, calibrated(ev, layout, &start, opts)?))
+}
+
+/// The calibration's fit of the nuisance coordinates `layout` from `p0`, held out and scored.
+fn calibrated(
+    ev: &Evaluator,
+    layout: Layout,
+    p0: &[f64],
+    opts: &DiagnoseOptions,
+) -> Result<Current> {
+    let fit = fit::levenberg_marquardt(ev, &ev.all_runs(), &layout, p0, &opts.calibration_lm)?;
     let heldout = fit::held_out(ev, &layout, &fit)?;
     let s = score(
         ev,
@@ -1080,16 +1091,70 @@ fn calibrate(ev: &Evaluator, opts: &DiagnoseOptions) -> Result<(ModelScore, Curr
         None,
         opts,
     )?;
-    Ok((
-        nominal,
-        Current {
-            layout,
-            fit,
-            heldout: heldout.residual,
-            score: s,
-        },
-    ))
+    Ok(Current {
+        layout,
+        fit,
+        heldout: heldout.residual,
+        score: s,
+    })
 }
+
+/// A better calibration found through the first step's refits, with the reason: the
+/// calibration is a local fit, and a refit moves the nuisance with its effect. When the
+/// baseline (the effect left out) at a refit's nuisance values costs less than the
+/// calibration by at least [`RECALIBRATION_GAIN`] of the calibration's excess over the
+/// noise, the calibration had stopped in a poorer basin; it is fitted again from there
+/// and the ladder starts again from it. `None`: no refit's nuisance does better.
+fn recalibration(
+    ev: &Evaluator,
+    cal: &Current,
+    fits: &[Refit],
+    opts: &DiagnoseOptions,
+) -> Result<Option<(Current, String)>> {
+    let all = ev.all_runs();
+    let layout = &cal.layout;
+    let costs: Vec<(f64, f64, Vec<f64>, &str)> = fits
+        .par_iter()
+        .filter(|f| f.current.score.theta.len() == layout.len())
+        .map(|f| {
+            let p = layout.clamp(&f.current.score.theta);
+            let r = rss(&ev.residuals(&all, &layout.model(&p)?)?);
+            Ok((r + layout.prior_cost(&p), r, p, f.name.as_str()))
+        })
+        .collect::<Result<_>>()?;
+    let excess = cal.fit.cost - noise_rss(ev);
+    let Some((cost, rss_there, p, name)) = costs.into_iter().min_by(|a, b| a.0.total_cmp(&b.0))
+    else {
+        return Ok(None);
+    };
+    if !(excess > 0.0 && cal.fit.cost - cost >= RECALIBRATION_GAIN * excess) {
+        return Ok(None);
+    }
+    stage(
+        ev,
+        &format!("calibrating again from the {name} refit's nuisance"),
+    );
+    let new = calibrated(ev, layout.clone(), &p, opts)?;
+    if !(new.fit.cost < cal.fit.cost) {
+        return Ok(None);
+    }
+    let why = format!(
+        "calibrated again: the nuisance values of the refit with {name}, without {name}, fit \
+         the campaign better than the first calibration did (residual {:.2}× → {:.2}× the \
+         noise), so that calibration had stopped in a poorer minimum; the new one, from those \
+         values, ends at {:.2}× and the ladder starts from it",
+        cal.score.train_ratio,
+        (rss_there / cal.score.n.max(1) as f64).sqrt(),
+        new.score.train_ratio
+    );
+    Ok(Some((new, why)))
+}
+
+/// The share of the calibration's excess over the noise that a refit's nuisance values
+/// must take off the baseline for the calibration to be fitted again from them
+/// ([`recalibration`]): well above the fit's own tolerance (3·10⁻⁴ of the cost), so that a
+/// calibration stopped a little short of its minimum is not redone for nothing.
+const RECALIBRATION_GAIN: f64 = 0.05;
 
 /// Screens `cand` against the current model (module documentation, step 3).
 fn screen(
@@ -1580,7 +1645,8 @@ pub fn progress_bar() -> ProgressBar {
 }
 
 /// [`diagnose`] on an already loaded campaign: calibrate, stop there when the baseline
-/// leaves only noise, else climb the ladder of effects, then give the verdict.
+/// leaves only noise, else climb the ladder of effects, then give the verdict. When the
+/// first step's refits show a better calibration, all of it is done once more from that.
 pub fn diagnose_loaded(
     ev: &Evaluator,
     manifest: &Path,
@@ -1594,33 +1660,6 @@ pub fn diagnose_loaded(
         );
     }
     let sims0 = ev.simulations();
-    let (nominal, cal) = calibrate(ev, opts)?;
-    let (nominal_at_ceiling, worst_run) = ev.nominal_at_ceiling();
-    let mut reasons = baseline_reasons(ev, &nominal, &cal.score, nominal_at_ceiling, worst_run);
-    let mut diag = Diagnosis {
-        campaign: ev.campaign.campaign.name.clone(),
-        manifest: manifest.display().to_string(),
-        n_runs: ev.runs.len(),
-        groups: ev.groups.clone(),
-        held_out_by: held_out_by(ev).into(),
-        nominal_at_ceiling,
-        nuisance_names: ev
-            .priors
-            .iter()
-            .map(|p| p.kind.name().to_string())
-            .collect(),
-        calibration: calibration_of(&cal.score, &ev.priors),
-        screening: Vec::new(),
-        refits: Vec::new(),
-        confounded: Vec::new(),
-        found_effects: Vec::new(),
-        verdict: Verdict::NothingMissing,
-        verdict_text: NOTHING_MISSING.into(),
-        reasons: Vec::new(),
-        ladder: vec![nominal, cal.score.clone()],
-        simulations: 0,
-        elapsed_s: 0.0,
-    };
     // Calibrated values beyond their priors: those of the final model (diag.calibration is
     // the calibrated baseline's until an effect is accepted).
     let finish = |mut diag: Diagnosis, mut reasons: Vec<String>| {
@@ -1630,26 +1669,66 @@ pub fn diagnose_loaded(
         diag.elapsed_s = t0.elapsed().as_secs_f64();
         diag
     };
-    if let Some(text) = baseline_verdict(&diag, &cal.score, opts, &mut reasons) {
-        diag.verdict_text = text;
+    let (nominal, mut cal) = calibrate(ev, opts)?;
+    let mut recalibrated: Option<String> = None;
+    loop {
+        let (nominal_at_ceiling, worst_run) = ev.nominal_at_ceiling();
+        let mut reasons = baseline_reasons(ev, &nominal, &cal.score, nominal_at_ceiling, worst_run);
+        reasons.extend(recalibrated.clone());
+        let mut diag = Diagnosis {
+            campaign: ev.campaign.campaign.name.clone(),
+            manifest: manifest.display().to_string(),
+            n_runs: ev.runs.len(),
+            groups: ev.groups.clone(),
+            held_out_by: held_out_by(ev).into(),
+            nominal_at_ceiling,
+            nuisance_names: ev
+                .priors
+                .iter()
+                .map(|p| p.kind.name().to_string())
+                .collect(),
+            calibration: calibration_of(&cal.score, &ev.priors),
+            screening: Vec::new(),
+            refits: Vec::new(),
+            confounded: Vec::new(),
+            found_effects: Vec::new(),
+            verdict: Verdict::NothingMissing,
+            verdict_text: NOTHING_MISSING.into(),
+            reasons: Vec::new(),
+            ladder: vec![nominal.clone(), cal.score.clone()],
+            simulations: 0,
+            elapsed_s: 0.0,
+        };
+        if let Some(text) = baseline_verdict(&diag, &cal.score, opts, &mut reasons) {
+            diag.verdict_text = text;
+            return Ok(finish(diag, reasons));
+        }
+        let again = recalibrated.is_none();
+        let (accepted, refused) =
+            match climb_ladder(ev, cal.clone(), opts, &mut diag, &mut reasons, again)? {
+                Climb::Recalibrated(new, why) => {
+                    cal = new;
+                    recalibrated = Some(why);
+                    continue;
+                }
+                Climb::Done(accepted, refused) => (accepted, refused),
+            };
+        for c in &diag.confounded {
+            reasons.push(format!(
+                "{} and {} are confounded: their fits change the residual alike (corr {:.2})",
+                c.a, c.b, c.correlation
+            ));
+        }
+        give_verdict(
+            ev,
+            &cal.score,
+            &accepted,
+            refused.as_ref(),
+            &mut diag,
+            &mut reasons,
+        );
         return Ok(finish(diag, reasons));
     }
-    let (accepted, refused) = climb_ladder(ev, cal.clone(), opts, &mut diag, &mut reasons)?;
-    for c in &diag.confounded {
-        reasons.push(format!(
-            "{} and {} are confounded: their fits change the residual alike (corr {:.2})",
-            c.a, c.b, c.correlation
-        ));
-    }
-    give_verdict(
-        ev,
-        &cal.score,
-        &accepted,
-        refused.as_ref(),
-        &mut diag,
-        &mut reasons,
-    );
-    Ok(finish(diag, reasons))
 }
 
 /// The reasons that describe the nominal and the calibrated baseline.
@@ -1746,14 +1825,16 @@ fn baseline_verdict(
 /// The ladder (module documentation, steps 3–5): from the calibrated baseline `cur`, add
 /// the best refitted candidate while it is accepted, at most `max_effects`. Returns the
 /// accepted models' scores, and the first step's best refit when it is refused; fills the
-/// screening, refits and confounding of `diag`.
+/// screening, refits and confounding of `diag`. When `may_recalibrate` and the first step's
+/// refits show a better calibration ([`recalibration`]), returns that instead.
 fn climb_ladder(
     ev: &Evaluator,
     mut cur: Current,
     opts: &DiagnoseOptions,
     diag: &mut Diagnosis,
     reasons: &mut Vec<String>,
-) -> Result<(Vec<ModelScore>, Option<Refused>)> {
+    may_recalibrate: bool,
+) -> Result<Climb> {
     let present: Vec<&str> = ev.runs[0]
         .scenario
         .effects
@@ -1773,6 +1854,12 @@ fn climb_ladder(
             break;
         }
         let fits = ladder_step(ev, &cur, &candidates, step, opts, diag, reasons)?;
+        if step == 0
+            && may_recalibrate
+            && let Some((new, why)) = recalibration(ev, &cur, &fits, opts)?
+        {
+            return Ok(Climb::Recalibrated(new, why));
+        }
         let Some(best) = fits.into_iter().next() else {
             break;
         };
@@ -1807,7 +1894,16 @@ fn climb_ladder(
             }
         }
     }
-    Ok((accepted, refused))
+    Ok(Climb::Done(accepted, refused))
+}
+
+/// How the ladder ended ([`climb_ladder`]).
+enum Climb {
+    /// The accepted effects (in order) and the first step's refused best refit.
+    Done(Vec<ModelScore>, Option<Refused>),
+    /// The first step's refits found a better calibration ([`recalibration`]): the ladder
+    /// starts again from it.
+    Recalibrated(Current, String),
 }
 
 /// One step of the ladder: screen `candidates` against `cur`, refit the best `top`, note
@@ -2660,6 +2756,46 @@ pub fn cli_fit(
 #[cfg(test)]
 mod tests {
     use super::Share;
+
+    /// A calibration stopped short of its minimum (here at its start, the nominal model) is
+    /// fitted again from a refit's nuisance values that fit the campaign better, and ends
+    /// as low as the calibration fitted in full; a calibration at its minimum is not redone.
+    #[test]
+    fn a_refit_with_better_nuisance_values_restarts_the_calibration() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let spec_path = root.join("campaigns/testset/ci/null.ron");
+        let spec = crate::synth::load_spec(&spec_path).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let opts = crate::synth::SynthOptions {
+            out_dir: Some(dir.path().join("null")),
+            progress: false,
+        };
+        let manifest = crate::synth::synth(&spec, &spec_path, &opts)
+            .unwrap()
+            .manifest;
+        let opts = super::DiagnoseOptions {
+            progress: false,
+            ..Default::default()
+        };
+        let (ev, _) = super::load_evaluator(&manifest, &opts).unwrap();
+        let (_, full) = super::calibrate(&ev, &opts).unwrap();
+        let mut stop = opts.clone();
+        stop.calibration_lm.max_iterations = 0;
+        let start = full.layout.start();
+        let stopped = super::calibrated(&ev, full.layout.clone(), &start, &stop).unwrap();
+        assert!(stopped.fit.cost > 1.1 * full.fit.cost);
+        let refit = super::Refit {
+            current: full.clone(),
+            name: "stand_in".into(),
+        };
+        let (again, why) = super::recalibration(&ev, &stopped, std::slice::from_ref(&refit), &opts)
+            .unwrap()
+            .expect("the stopped calibration is redone");
+        assert!(again.fit.cost <= full.fit.cost * (1.0 + 1e-3), "{why}");
+        assert!(why.contains("stand_in"), "{why}");
+        let none = super::recalibration(&ev, &full, std::slice::from_ref(&refit), &opts).unwrap();
+        assert!(none.is_none());
+    }
 
     #[test]
     fn a_part_under_the_noise_holds_no_share_of_the_excess() {
