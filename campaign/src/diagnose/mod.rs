@@ -1138,7 +1138,7 @@ fn recalibration(
     if !(new.fit.cost < cal.fit.cost) {
         return Ok(None);
     }
-    let why = format!(
+    let mut why = format!(
         "calibrated again: the nuisance values of the refit with {name}, without {name}, fit \
          the campaign better than the first calibration did (residual {:.2}× → {:.2}× the \
          noise), so that calibration had stopped in a poorer minimum; the new one, from those \
@@ -1147,7 +1147,33 @@ fn recalibration(
         (rss_there / cal.score.n.max(1) as f64).sqrt(),
         new.score.train_ratio
     );
+    let moved = moved_beyond_intervals(
+        &calibration_of(&cal.score, &ev.priors),
+        &calibration_of(&new.score, &ev.priors),
+    );
+    if !moved.is_empty() {
+        why.push_str(&format!(
+            "; moved beyond both calibrations' intervals: {} (those intervals are local)",
+            moved.join(", ")
+        ));
+    }
     Ok(Some((new, why)))
+}
+
+/// The nuisance values of calibration `old` that `new` moved by more than either one's
+/// 95 % interval, as "heave_mass -39.92 % → +16.90 %".
+fn moved_beyond_intervals(
+    old: &[nuisance::Calibrated],
+    new: &[nuisance::Calibrated],
+) -> Vec<String> {
+    new.iter()
+        .filter_map(|n| {
+            let o = old.iter().find(|o| o.name == n.name)?;
+            let kind = nuisance::NuisanceKind::named(&n.name)?;
+            ((n.theta - o.theta).abs() > n.ci95.max(o.ci95))
+                .then(|| format!("{} {} → {}", n.name, kind.show(o.theta), kind.show(n.theta)))
+        })
+        .collect()
 }
 
 /// The share of the calibration's excess over the noise that a refit's nuisance values
@@ -2756,6 +2782,30 @@ pub fn cli_fit(
 #[cfg(test)]
 mod tests {
     use super::Share;
+
+    #[test]
+    fn a_recalibration_names_the_values_it_moved_beyond_their_intervals() {
+        let c = |name: &str, theta: f64, ci95: f64| super::nuisance::Calibrated {
+            name: name.into(),
+            theta,
+            ci95,
+            prior_width: 0.05,
+            determined: true,
+        };
+        let old = [
+            c("heave_mass", -0.3992, 0.0068),
+            c("pitch_frequency", -0.0207, 0.0001),
+        ];
+        let new = [
+            c("heave_mass", 0.1690, 0.0113),
+            c("pitch_frequency", -0.0207, 0.0001),
+        ];
+        assert_eq!(
+            super::moved_beyond_intervals(&old, &new),
+            ["heave_mass -39.92 % → +16.90 %"]
+        );
+        assert!(super::moved_beyond_intervals(&new, &new).is_empty());
+    }
 
     /// A calibration stopped short of its minimum (here at its start, the nominal model) is
     /// fitted again from a refit's nuisance values that fit the campaign better, and ends
