@@ -1889,6 +1889,7 @@ fn climb_ladder(
         let Some(best) = fits.into_iter().next() else {
             break;
         };
+        let best = finished(ev, &cur, best, step, opts, diag, reasons)?;
         match acceptance(&best.current.score, candidates.len(), opts) {
             Ok(why) => {
                 reasons.push(format!("step {}: {} accepted: {why}", step + 1, best.name));
@@ -1921,6 +1922,69 @@ fn climb_ladder(
         }
     }
     Ok(Climb::Done(accepted, refused))
+}
+
+/// `best`, the step's best refit, fitted on to its tolerance when it stopped at the refits'
+/// step limit: the step's decision, and the values it reports, are then those of a minimum
+/// the fit reached. It goes on from where it stopped, with the calibration's step limit; the
+/// control delay's profile is left as it is. Its entry in `diag.refits` and a reason follow.
+fn finished(
+    ev: &Evaluator,
+    cur: &Current,
+    best: Refit,
+    step: usize,
+    opts: &DiagnoseOptions,
+    diag: &mut Diagnosis,
+    reasons: &mut Vec<String>,
+) -> Result<Refit> {
+    let c = &best.current;
+    if c.fit.converged || c.layout.effects.last().is_some_and(fit::is_integer) {
+        return Ok(best);
+    }
+    stage(ev, &format!("step {}: fitting {} on", step + 1, best.name));
+    let mut f = fit::levenberg_marquardt(
+        ev,
+        &ev.all_runs(),
+        &c.layout,
+        &c.fit.p,
+        &opts.calibration_lm,
+    )?;
+    if !(f.cost <= c.fit.cost) {
+        return Ok(best);
+    }
+    let more = f.iterations;
+    f.iterations += c.fit.iterations;
+    let ho = fit::held_out(ev, &c.layout, &f)?;
+    let k_added = c.layout.n_effect_params() - cur.layout.n_effect_params();
+    let s = score(
+        ev,
+        c.score.label.clone(),
+        &c.layout,
+        &f,
+        &ho,
+        Some(reference_of(ev, cur, k_added)),
+        opts,
+    )?;
+    reasons.push(format!(
+        "step {}: the best refit, {}, had stopped at its limit of {} steps; fitted on {} more: {}",
+        step + 1,
+        c.score.label,
+        c.fit.iterations,
+        more,
+        refit_summary(&s)
+    ));
+    if let Some(r) = diag.refits.iter_mut().rev().find(|r| r.label == s.label) {
+        *r = s.clone();
+    }
+    Ok(Refit {
+        current: Current {
+            layout: c.layout.clone(),
+            fit: f,
+            heldout: ho.residual,
+            score: s,
+        },
+        name: best.name,
+    })
 }
 
 /// How the ladder ended ([`climb_ladder`]).
@@ -2039,6 +2103,11 @@ fn confounded_refits(cur: &Current, fits: &[Refit], opts: &DiagnoseOptions) -> V
 
 /// The reason line of one refit: its residual, statistics and parameters.
 fn refit_reason(step: usize, r: &ModelScore) -> String {
+    format!("step {}: {}: {}", step + 1, r.label, refit_summary(r))
+}
+
+/// A refit's figures and parameters, as [`refit_reason`] gives them after its label.
+fn refit_summary(r: &ModelScore) -> String {
     let params: Vec<String> = r
         .parameters
         .iter()
@@ -2058,9 +2127,7 @@ fn refit_reason(step: usize, r: &ModelScore) -> String {
         .chain(unconverged(r))
         .collect();
     format!(
-        "step {}: {}: held-out {:.2}× the noise (train {:.2}×), held-out statistic {:.0}, ΔBIC {:.0}, explains {:.0} % of the excess; {}",
-        step + 1,
-        r.label,
+        "held-out {:.2}× the noise (train {:.2}×), held-out statistic {:.0}, ΔBIC {:.0}, explains {:.0} % of the excess; {}",
         r.heldout_ratio,
         r.train_ratio,
         r.heldout_stat,
