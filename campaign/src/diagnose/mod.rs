@@ -1889,7 +1889,14 @@ fn climb_ladder(
         let Some(best) = fits.into_iter().next() else {
             break;
         };
-        let best = finished(ev, &cur, best, step, opts, diag, reasons)?;
+        let (best, fitted_on) = finished(ev, &cur, best, step, opts)?;
+        if let Some(why) = fitted_on {
+            reasons.push(why);
+            let s = &best.current.score;
+            if let Some(r) = diag.refits.iter_mut().rev().find(|r| r.label == s.label) {
+                *r = s.clone();
+            }
+        }
         match acceptance(&best.current.score, candidates.len(), opts) {
             Ok(why) => {
                 reasons.push(format!("step {}: {} accepted: {why}", step + 1, best.name));
@@ -1927,19 +1934,17 @@ fn climb_ladder(
 /// `best`, the step's best refit, fitted on to its tolerance when it stopped at the refits'
 /// step limit: the step's decision, and the values it reports, are then those of a minimum
 /// the fit reached. It goes on from where it stopped, with the calibration's step limit; the
-/// control delay's profile is left as it is. Its entry in `diag.refits` and a reason follow.
+/// control delay's profile is left as it is. With the refit fitted on, the reason that says so.
 fn finished(
     ev: &Evaluator,
     cur: &Current,
     best: Refit,
     step: usize,
     opts: &DiagnoseOptions,
-    diag: &mut Diagnosis,
-    reasons: &mut Vec<String>,
-) -> Result<Refit> {
+) -> Result<(Refit, Option<String>)> {
     let c = &best.current;
     if c.fit.converged || c.layout.effects.last().is_some_and(fit::is_integer) {
-        return Ok(best);
+        return Ok((best, None));
     }
     stage(ev, &format!("step {}: fitting {} on", step + 1, best.name));
     let mut f = fit::levenberg_marquardt(
@@ -1950,7 +1955,7 @@ fn finished(
         &opts.calibration_lm,
     )?;
     if !(f.cost <= c.fit.cost) {
-        return Ok(best);
+        return Ok((best, None));
     }
     let more = f.iterations;
     f.iterations += c.fit.iterations;
@@ -1965,18 +1970,15 @@ fn finished(
         Some(reference_of(ev, cur, k_added)),
         opts,
     )?;
-    reasons.push(format!(
+    let why = format!(
         "step {}: the best refit, {}, had stopped at its limit of {} steps; fitted on {} more: {}",
         step + 1,
         c.score.label,
         c.fit.iterations,
         more,
         refit_summary(&s)
-    ));
-    if let Some(r) = diag.refits.iter_mut().rev().find(|r| r.label == s.label) {
-        *r = s.clone();
-    }
-    Ok(Refit {
+    );
+    let refit = Refit {
         current: Current {
             layout: c.layout.clone(),
             fit: f,
@@ -1984,7 +1986,8 @@ fn finished(
             score: s,
         },
         name: best.name,
-    })
+    };
+    Ok((refit, Some(why)))
 }
 
 /// How the ladder ended ([`climb_ladder`]).
@@ -2874,27 +2877,68 @@ mod tests {
         assert!(super::moved_beyond_intervals(&new, &new).is_empty());
     }
 
-    /// A calibration stopped short of its minimum (here at its start, the nominal model) is
-    /// fitted again from a refit's nuisance values that fit the campaign better, and ends
-    /// as low as the calibration fitted in full; a calibration at its minimum is not redone.
-    #[test]
-    fn a_refit_with_better_nuisance_values_restarts_the_calibration() {
+    /// The CI-size null campaign of the test set, synthesized into `dir`, and its evaluator.
+    fn ci_null(dir: &std::path::Path) -> super::Evaluator {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let spec_path = root.join("campaigns/testset/ci/null.ron");
         let spec = crate::synth::load_spec(&spec_path).unwrap();
-        let dir = tempfile::tempdir().unwrap();
         let opts = crate::synth::SynthOptions {
-            out_dir: Some(dir.path().join("null")),
+            out_dir: Some(dir.join("null")),
             progress: false,
         };
         let manifest = crate::synth::synth(&spec, &spec_path, &opts)
             .unwrap()
             .manifest;
-        let opts = super::DiagnoseOptions {
+        super::load_evaluator(&manifest, &quiet()).unwrap().0
+    }
+
+    fn quiet() -> super::DiagnoseOptions {
+        super::DiagnoseOptions {
             progress: false,
             ..Default::default()
-        };
-        let (ev, _) = super::load_evaluator(&manifest, &opts).unwrap();
+        }
+    }
+
+    /// A best refit stopped at its step limit (here after one step) is fitted on to its
+    /// tolerance, at a cost no higher, with a reason; one that converged is left as it is.
+    #[test]
+    fn a_best_refit_stopped_at_its_limit_is_fitted_on() {
+        let dir = tempfile::tempdir().unwrap();
+        let ev = ci_null(dir.path());
+        let opts = quiet();
+        let (_, cal) = super::calibrate(&ev, &opts).unwrap();
+        let mut short = opts.clone();
+        short.lm.max_iterations = 1;
+        let cand = super::library_effect("eccentricity").unwrap();
+        let stopped = super::refit(&ev, &cal, &cand, None, &short)
+            .unwrap()
+            .unwrap();
+        assert!(!stopped.current.fit.converged);
+        let cost = stopped.current.fit.cost;
+        let (done, why) = super::finished(&ev, &cal, stopped, 0, &opts).unwrap();
+        let why = why.expect("fitted on");
+        assert!(done.current.fit.converged, "{why}");
+        assert!(done.current.fit.cost <= cost);
+        assert!(done.current.score.iterations > 1);
+        assert!(
+            why.starts_with(
+                "step 1: the best refit, + eccentricity, had stopped at its limit of 1 steps; \
+                 fitted on"
+            ),
+            "{why}"
+        );
+        let (again, none) = super::finished(&ev, &cal, done, 0, &opts).unwrap();
+        assert!(none.is_none() && again.current.fit.converged);
+    }
+
+    /// A calibration stopped short of its minimum (here at its start, the nominal model) is
+    /// fitted again from a refit's nuisance values that fit the campaign better, and ends
+    /// as low as the calibration fitted in full; a calibration at its minimum is not redone.
+    #[test]
+    fn a_refit_with_better_nuisance_values_restarts_the_calibration() {
+        let dir = tempfile::tempdir().unwrap();
+        let ev = ci_null(dir.path());
+        let opts = quiet();
         let (_, full) = super::calibrate(&ev, &opts).unwrap();
         let mut stop = opts.clone();
         stop.calibration_lm.max_iterations = 0;
