@@ -2877,7 +2877,15 @@ mod tests {
         assert!(super::moved_beyond_intervals(&new, &new).is_empty());
     }
 
-    /// The CI-size null campaign of the test set, synthesized into `dir`, and its evaluator.
+    /// The CI-size null campaign of the test set, synthesized into a temporary folder (kept
+    /// while the first value lives): its evaluator and its calibration.
+    fn calibrated_ci_null() -> (tempfile::TempDir, super::Evaluator, super::Current) {
+        let dir = tempfile::tempdir().unwrap();
+        let ev = ci_null(dir.path());
+        let (_, cal) = super::calibrate(&ev, &quiet()).unwrap();
+        (dir, ev, cal)
+    }
+
     fn ci_null(dir: &std::path::Path) -> super::Evaluator {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let spec_path = root.join("campaigns/testset/ci/null.ron");
@@ -2903,10 +2911,8 @@ mod tests {
     /// tolerance, at a cost no higher, with a reason; one that converged is left as it is.
     #[test]
     fn a_best_refit_stopped_at_its_limit_is_fitted_on() {
-        let dir = tempfile::tempdir().unwrap();
-        let ev = ci_null(dir.path());
+        let (_dir, ev, cal) = calibrated_ci_null();
         let opts = quiet();
-        let (_, cal) = super::calibrate(&ev, &opts).unwrap();
         let mut short = opts.clone();
         short.lm.max_iterations = 1;
         let cand = super::library_effect("eccentricity").unwrap();
@@ -2936,10 +2942,8 @@ mod tests {
     /// as low as the calibration fitted in full; a calibration at its minimum is not redone.
     #[test]
     fn a_refit_with_better_nuisance_values_restarts_the_calibration() {
-        let dir = tempfile::tempdir().unwrap();
-        let ev = ci_null(dir.path());
+        let (_dir, ev, full) = calibrated_ci_null();
         let opts = quiet();
-        let (_, full) = super::calibrate(&ev, &opts).unwrap();
         let mut stop = opts.clone();
         stop.calibration_lm.max_iterations = 0;
         let start = full.layout.start();
