@@ -21,6 +21,10 @@
 //!    jointly by bounded Levenberg–Marquardt, the held-out residual by leaving one wind
 //!    speed (or one control case) out ([`fit::held_out`]), robust intervals
 //!    ([`fit::parameter_stats`]), confounding between candidates and with the nuisance.
+//!    When the baseline at a first-step refit's nuisance values fits better than the
+//!    calibration, the calibration had stopped short: it is fitted again from there and
+//!    the ladder starts over, once. The best refit, when it stopped at
+//!    its step limit, is fitted on to its tolerance before the step decides.
 //! 5. **Acceptance** of the best refit by BIC (of the fit to all runs) when it is a
 //!    significant held-out improvement over the current model,
 //!    n_eff,ho · ln(RSS_ho,new / RSS_ho,cur) below
