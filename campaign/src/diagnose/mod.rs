@@ -968,6 +968,26 @@ struct Current {
 }
 
 impl Current {
+    /// `fit` of `layout`, held out ([`fit::held_out`]) and scored against `reference`
+    /// (`None`: a calibration, scored on its own).
+    fn scored(
+        ev: &Evaluator,
+        label: String,
+        layout: Layout,
+        fit: LmOutcome,
+        reference: Option<Reference>,
+        opts: &DiagnoseOptions,
+    ) -> Result<Self> {
+        let heldout = fit::held_out(ev, &layout, &fit)?;
+        let score = score(ev, label, &layout, &fit, &heldout, reference, opts)?;
+        Ok(Self {
+            layout,
+            fit,
+            heldout: heldout.residual,
+            score,
+        })
+    }
+
     fn model(&self) -> Result<Model> {
         self.layout.model(&self.fit.p)
     }
@@ -1085,22 +1105,7 @@ fn calibrated(
     opts: &DiagnoseOptions,
 ) -> Result<Current> {
     let fit = fit::levenberg_marquardt(ev, &ev.all_runs(), &layout, p0, &opts.calibration_lm)?;
-    let heldout = fit::held_out(ev, &layout, &fit)?;
-    let s = score(
-        ev,
-        "calibrated baseline".into(),
-        &layout,
-        &fit,
-        &heldout,
-        None,
-        opts,
-    )?;
-    Ok(Current {
-        layout,
-        fit,
-        heldout: heldout.residual,
-        score: s,
-    })
+    Current::scored(ev, "calibrated baseline".into(), layout, fit, None, opts)
 }
 
 /// A better calibration found through the first step's refits, with the reason: the
@@ -1524,17 +1529,11 @@ fn refit(
             f = g;
         }
     }
-    let ho = fit::held_out(ev, &layout, &f)?;
-    let s = score(
-        ev,
-        label_of(&effects),
-        &layout,
-        &f,
-        &ho,
-        Some(reference_of(ev, cur, k_added)),
-        opts,
-    )?;
-    Ok(Some(Refit::of(cand, layout, f, ho.residual, s)))
+    let reference = Some(reference_of(ev, cur, k_added));
+    Ok(Some(Refit {
+        current: Current::scored(ev, label_of(&effects), layout, f, reference, opts)?,
+        name: cand.name().into(),
+    }))
 }
 
 fn correlation(a: &[f64], b: &[f64]) -> f64 {
@@ -1701,9 +1700,15 @@ pub fn diagnose_loaded(
     };
     let (nominal, mut cal) = calibrate(ev, opts)?;
     let mut recalibrated: Option<String> = None;
+    let (nominal_at_ceiling, worst_run) = ev.nominal_at_ceiling();
     loop {
-        let (nominal_at_ceiling, worst_run) = ev.nominal_at_ceiling();
-        let mut reasons = baseline_reasons(ev, &nominal, &cal.score, nominal_at_ceiling, worst_run);
+        let mut reasons = baseline_reasons(
+            ev,
+            &nominal,
+            &cal.score,
+            nominal_at_ceiling,
+            worst_run.clone(),
+        );
         reasons.extend(recalibrated.clone());
         let mut diag = Diagnosis {
             campaign: ev.campaign.campaign.name.clone(),
@@ -1963,35 +1968,20 @@ fn finished(
     }
     let more = f.iterations;
     f.iterations += c.fit.iterations;
-    let ho = fit::held_out(ev, &c.layout, &f)?;
     let k_added = c.layout.n_effect_params() - cur.layout.n_effect_params();
-    let s = score(
-        ev,
-        c.score.label.clone(),
-        &c.layout,
-        &f,
-        &ho,
-        Some(reference_of(ev, cur, k_added)),
-        opts,
-    )?;
+    let reference = Some(reference_of(ev, cur, k_added));
+    let label = c.score.label.clone();
+    let current = Current::scored(ev, label, c.layout.clone(), f, reference, opts)?;
     let why = format!(
         "step {}: the best refit, {}, had stopped at its limit of {} steps; fitted on {} more: {}",
         step + 1,
         c.score.label,
         c.fit.iterations,
         more,
-        refit_summary(&s)
+        refit_summary(&current.score)
     );
-    let refit = Refit {
-        current: Current {
-            layout: c.layout.clone(),
-            fit: f,
-            heldout: ho.residual,
-            score: s,
-        },
-        name: best.name,
-    };
-    Ok((refit, Some(why)))
+    let name = best.name;
+    Ok((Refit { current, name }, Some(why)))
 }
 
 /// How the ladder ended ([`climb_ladder`]).
