@@ -20,10 +20,11 @@
 //! Intervals ([`parameter_stats`]): the cluster-robust sandwich with the runs as clusters
 //! (`analysis::sysid::robust::cluster_sandwich`), which holds when the residual is
 //! autocorrelated and its scatter differs between runs, with Student's t for G − 1 degrees
-//! of freedom; never narrower than the classical interval inflated by N/n_eff. An effect's
-//! is never narrower than the delete-a-group jackknife of the held-out fits either
-//! ([`jackknife_variance`]), which widens it when the estimate moves with the wind speed
-//! left out (a model that is not exact); a nuisance's prior bounds its own.
+//! of freedom; never narrower than the classical interval inflated by N/n_eff, nor than the
+//! delete-a-group jackknife of the held-out fits ([`jackknife_variance`]), which widens it
+//! when the estimate moves with the wind speed left out (a model that is not exact). That
+//! holds for the nuisance too: a calibrated value that stands in for what the model lacks
+//! moves with the group left out, however sharply the sandwich fixes it.
 
 use analysis::sysid::{self, FdStep, LeastSquares, LmOptions, damped_step, free_set};
 use nalgebra::{DMatrix, DVector};
@@ -669,7 +670,7 @@ pub struct FittedParam {
     pub value: f64,
     /// Half-width of the 95 % interval: the run-clustered sandwich with Student's t for
     /// runs − 1 degrees of freedom, never below the classical interval inflated by
-    /// N/n_eff nor (an effect's) the leave-one-group-out jackknife's (t for groups − 1);
+    /// N/n_eff nor the leave-one-group-out jackknife's (t for groups − 1);
     /// infinite when not identifiable.
     pub ci95: f64,
     /// Lower bound.
@@ -744,8 +745,8 @@ impl ParamStats {
 
 /// Parameter statistics at a fit: values, robust intervals, the correlation and covariance
 /// matrices. `n` residual samples, `n_eff` effective ones, `heldout` the fit's
-/// leave-one-group-out points ([`HeldOut::points`]): an effect's interval is never narrower
-/// than their jackknife's ([`jackknife_variance`], Student's t for G − 1 degrees of freedom).
+/// leave-one-group-out points ([`HeldOut::points`]): no interval is narrower than their
+/// jackknife's ([`jackknife_variance`], Student's t for G − 1 degrees of freedom).
 pub fn parameter_stats(
     layout: &Layout,
     fit: &LmOutcome,
@@ -797,9 +798,10 @@ pub fn parameter_stats(
                 } else {
                     2.0 * half < range
                 };
-            // The jackknife widens an effect's interval; a nuisance's prior bounds its own.
+            // The jackknife widens every interval, a nuisance's too: a calibrated value that
+            // stands in for what the model lacks moves with the group left out.
             let half = match &jack {
-                Some(v) if !nuisance && v[j].is_finite() => half.max(t_jack * v[j].sqrt()),
+                Some(v) if v[j].is_finite() => half.max(t_jack * v[j].sqrt()),
                 _ => half,
             };
             FittedParam {
@@ -1193,6 +1195,77 @@ mod tests {
         assert!((v[0] - 4.0 / 3.0).abs() < 1e-15, "{v:?}");
         assert_eq!(v[1], 0.0);
         assert!(jackknife_variance(&[vec![1.0]]).is_none());
+    }
+
+    #[test]
+    fn the_jackknife_widens_a_nuisance_interval_as_it_does_an_effect_s() {
+        // A fit the sandwich fixes to about 1e-5, whose four held-out points move the
+        // effect by ±0.1 and the nuisance by ±0.2: both intervals are the jackknife's,
+        // t(95 %, 3) · √var with var = 3/4 · Σ δ² = 0.03 and 0.12.
+        let priors = super::super::nuisance::default_priors();
+        let theta = vec![0.0; priors.len()];
+        let layout = Layout::with_nuisance(
+            &[Effect::Eccentricity { r_e_mm: -2.0 }],
+            &priors,
+            &theta,
+            &[0],
+        );
+        assert_eq!(
+            layout.coords,
+            vec![
+                Coord::Param {
+                    effect: 0,
+                    param: 0
+                },
+                Coord::Nuisance(0)
+            ]
+        );
+        let (runs, n) = (4, 50);
+        let col = |j: usize| -> Vec<f64> {
+            (0..runs * n)
+                .map(|i| ((i * (7 + 5 * j)) as f64 * 0.37).sin())
+                .collect()
+        };
+        let residual: Vec<Vec<f64>> = (0..runs)
+            .map(|r| {
+                (0..n)
+                    .map(|i| 1e-4 * ((r * n + i) as f64 * 1.3).cos())
+                    .collect()
+            })
+            .collect();
+        let rss = residual.iter().flatten().map(|v| v * v).sum::<f64>();
+        let p = vec![-2.0, 0.05];
+        let fit = LmOutcome {
+            p: p.clone(),
+            residual,
+            rss,
+            cost: rss + layout.prior_cost(&p),
+            jacobian: vec![col(0), col(1)],
+            iterations: 3,
+            converged: true,
+        };
+        let points: Vec<Vec<f64>> = [(0.1, -0.2), (-0.1, 0.2), (0.1, 0.2), (-0.1, -0.2)]
+            .iter()
+            .map(|(a, b)| vec![p[0] + a, p[1] + b])
+            .collect();
+        let st = parameter_stats(&layout, &fit, runs * n, (runs * n) as f64, &points).unwrap();
+        let t = sysid::robust::t_quantile(0.95, 3.0).unwrap();
+        for (prm, var) in st.params.iter().zip([0.03, 0.12]) {
+            assert!(
+                (prm.ci95 - t * f64::sqrt(var)).abs() < 1e-12,
+                "{}: {} against {}",
+                prm.name,
+                prm.ci95,
+                t * f64::sqrt(var)
+            );
+        }
+        assert!(st.params[1].nuisance && !st.params[0].nuisance);
+        // Without held-out points the sandwich's and the classical intervals stand: far
+        // narrower.
+        let alone = parameter_stats(&layout, &fit, runs * n, (runs * n) as f64, &[]).unwrap();
+        for (q, var) in alone.params.iter().zip([0.03, 0.12]) {
+            assert!(q.ci95 < 0.2 * t * f64::sqrt(var), "{q:?}");
+        }
     }
 
     #[test]
