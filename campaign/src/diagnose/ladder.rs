@@ -110,8 +110,9 @@ fn calibration_section(d: &Diagnosis) -> Markup {
                     "Nuisance parameters fitted with their priors before any effect is ranked (and \
                      refitted with each effect): θ is the relative change of the nominal value (the law \
                      timing's: its shift in control ticks); the \
-                     interval is the run-clustered sandwich. Laser bias and drift are profiled out of \
-                     every run."
+                     interval is the run-clustered sandwich, never narrower than the classical one \
+                     nor than the jackknife over the groups left out. Laser bias and drift are \
+                     profiled out of every run."
                 }
                 table {
                     tr {
