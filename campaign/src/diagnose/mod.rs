@@ -1693,6 +1693,7 @@ pub fn diagnose_loaded(
     // the calibrated baseline's until an effect is accepted).
     let finish = |mut diag: Diagnosis, mut reasons: Vec<String>| {
         reasons.extend(nuisance::beyond_prior(&diag.calibration));
+        reasons.extend(nuisance::common_scale(&diag.calibration));
         diag.reasons = reasons;
         diag.simulations = ev.simulations() - sims0;
         diag.elapsed_s = t0.elapsed().as_secs_f64();

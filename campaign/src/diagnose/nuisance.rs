@@ -368,6 +368,46 @@ impl Calibrated {
     }
 }
 
+/// The nuisance kinds whose common factor the deck's motion hardly sees ([`common_scale`]).
+const COMMON_SCALE: [NuisanceKind; 3] = [
+    NuisanceKind::HeaveMass,
+    NuisanceKind::PitchInertia,
+    NuisanceKind::AirDensity,
+];
+
+/// A sentence when the heave mass, the pitch inertia and the air density moved together:
+/// each beyond its prior's 95 % range, with the same sign, the largest move at most twice the
+/// smallest. One factor on the three scales the deck's inertia, its stiffness and damping
+/// (their frequencies and damping ratios are nuisance values of their own) and every air
+/// load alike, so the motion changes only through the terms with absolute values: the roll
+/// inertia, and flap inertia, a damping coupling or a drag wire when present. The data then
+/// fix that factor weakly, and an effect value in absolute units scales with it.
+pub fn common_scale(calibration: &[Calibrated]) -> Option<String> {
+    let moved: Vec<&Calibrated> = COMMON_SCALE
+        .iter()
+        .map(|k| calibration.iter().find(|c| c.name == k.name()))
+        .collect::<Option<_>>()?;
+    let (lo, hi) = moved.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), c| {
+        (lo.min(c.theta.abs()), hi.max(c.theta.abs()))
+    });
+    let same_sign = moved.iter().all(|c| c.theta > 0.0) || moved.iter().all(|c| c.theta < 0.0);
+    if !(same_sign && moved.iter().all(|c| c.beyond_prior()) && hi <= 2.0 * lo) {
+        return None;
+    }
+    let values: Vec<String> = moved
+        .iter()
+        .map(|c| format!("{} {}", c.name, c.shown().0))
+        .collect();
+    Some(format!(
+        "{} moved together: one factor on the deck's masses and the air density changes the \
+         motion only through the terms with absolute values (the roll inertia; flap inertia, a \
+         damping coupling or a drag wire when present), so the data fix it weakly, and an \
+         effect value in absolute units (flap_inertia.scale, damping_coupling, \
+         drag_wire_stiffness) scales with it",
+        values.join(", ")
+    ))
+}
+
 /// Sentences on the calibrated values that lie beyond their prior's 95 % range, each with
 /// the effects that act like it ([`NuisanceKind::acts_like`]).
 pub fn beyond_prior(calibration: &[Calibrated]) -> Vec<String> {
@@ -464,6 +504,42 @@ mod tests {
         };
         let s = beyond_prior(&[inside]);
         assert!(s[0].contains("by -0.49 ticks ± 0.11 ticks"), "{}", s[0]);
+    }
+
+    /// The masses and the air density moved together by −40 %, −37 %, −37 % (the first draw's
+    /// damping-coupling campaign) give the sentence; one inside its prior, an opposite sign
+    /// or moves more than a factor 2 apart give none.
+    #[test]
+    fn masses_and_air_density_moved_together_are_named_a_common_scale() {
+        let cal = |m: f64, i: f64, rho: f64| -> Vec<Calibrated> {
+            [
+                ("heave_mass", m),
+                ("pitch_inertia", i),
+                ("air_density", rho),
+                ("law_gain", 0.0),
+            ]
+            .into_iter()
+            .map(|(name, theta)| Calibrated {
+                name: name.into(),
+                theta,
+                ci95: 0.4,
+                prior_width: 0.05,
+                determined: true,
+            })
+            .collect()
+        };
+        let s = common_scale(&cal(-0.40, -0.373, -0.366)).expect("moved together");
+        assert!(
+            s.starts_with(
+                "heave_mass -40.00 %, pitch_inertia -37.30 %, air_density -36.60 % moved together"
+            ),
+            "{s}"
+        );
+        assert!(common_scale(&cal(-0.40, -0.373, -0.05)).is_none());
+        assert!(common_scale(&cal(-0.40, 0.373, -0.366)).is_none());
+        assert!(common_scale(&cal(-0.40, -0.15, -0.366)).is_none());
+        assert!(common_scale(&cal(0.17, 0.21, 0.22)).is_some());
+        assert!(common_scale(&cal(-0.40, -0.373, -0.366)[..2]).is_none());
     }
 
     #[test]
