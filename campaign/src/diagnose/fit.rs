@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 use crate::{Context, Result, invalid};
 
 use super::evaluate::{Evaluator, Model, rss};
-use super::nuisance::Prior;
+use super::nuisance::{DETERMINED_FRACTION, Prior};
 
 /// Spanwise position of each section's centre, scaled to [−1, 1].
 const SPAN_X: [f64; N_SECTIONS] = [-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0];
@@ -678,8 +678,10 @@ pub struct FittedParam {
     /// Upper bound.
     pub upper: f64,
     /// The data determine it: a finite interval narrower than its bound range (a nuisance:
-    /// narrower than 90 % of its prior's), before the jackknife widens it (the data carry
-    /// information on it, however much it moves with a group left out).
+    /// narrower than 90 % of its prior's 95 % range), before the jackknife widens it (the
+    /// data carry information on it, however much it moves with a group left out; a
+    /// calibrated value that moves beyond its prior is told apart in
+    /// [`super::nuisance::Calibrated::determined`]).
     pub identifiable: bool,
     /// At a bound after the fit.
     pub at_bound: bool,
@@ -794,7 +796,7 @@ pub fn parameter_stats(
             // how far the estimate moves with a group left out only widens its interval.
             let identifiable = half.is_finite()
                 && if let Coord::Nuisance(q) = layout.coords[j] {
-                    half < 0.9 * 1.96 * layout.priors[q].width
+                    half < DETERMINED_FRACTION * 1.96 * layout.priors[q].width
                 } else {
                     2.0 * half < range
                 };

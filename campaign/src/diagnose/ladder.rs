@@ -111,8 +111,9 @@ fn calibration_section(d: &Diagnosis) -> Markup {
                      refitted with each effect): θ is the relative change of the nominal value (the law \
                      timing's: its shift in control ticks); the \
                      interval is the run-clustered sandwich, never narrower than the classical one \
-                     nor than the jackknife over the groups left out. Laser bias and drift are \
-                     profiled out of every run."
+                     nor than the jackknife over the groups left out. A value is determined by the \
+                     data when that interval is below 0.9 of its prior's 95 % range (1.96 × the \
+                     prior). Laser bias and drift are profiled out of every run."
                 }
                 table {
                     tr {
@@ -127,9 +128,10 @@ fn calibration_section(d: &Diagnosis) -> Markup {
                             td { (ci) }
                             td { (w) }
                             td.l {
-                                @if c.at_bound() { "no: at its bound" }
-                                @else if c.determined { "yes" }
-                                @else { "no: the prior's" }
+                                @match c.undetermined() {
+                                    None => { "yes" }
+                                    Some(u) => { "no: " (u.text()) }
+                                }
                             }
                         }
                     }

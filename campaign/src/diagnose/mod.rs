@@ -1603,12 +1603,14 @@ fn calibration_of(m: &ModelScore, priors: &[nuisance::Prior]) -> Vec<nuisance::C
         .filter_map(|p| {
             let kind = p.name.strip_prefix("nuisance.")?;
             let prior = priors.iter().find(|q| q.kind.name() == kind)?;
+            let informed = p.identifiable;
             Some(nuisance::Calibrated {
                 name: kind.to_string(),
                 theta: p.value,
                 ci95: p.ci95,
                 prior_width: prior.width,
-                determined: p.identifiable,
+                informed,
+                determined: informed && p.ci95 < nuisance::DETERMINED_FRACTION * 1.96 * prior.width,
             })
         })
         .collect()
@@ -1800,11 +1802,25 @@ fn baseline_reasons(
         ),
     ];
     reasons.extend(unconverged(cal).map(|u| format!("calibrated baseline: {u}")));
+    let moving: Vec<String> = calibration_of(cal, &ev.priors)
+        .into_iter()
+        .filter(|c| c.undetermined() == Some(nuisance::Undetermined::MovesWithGroup))
+        .map(|c| format!("nuisance.{}", c.name))
+        .collect();
     let cal_params: Vec<String> = cal
         .parameters
         .iter()
         .filter(|p| p.identifiable)
-        .map(fmt_param)
+        .map(|p| {
+            let mut s = fmt_param(p);
+            if moving.contains(&p.name) {
+                s.push_str(&format!(
+                    " ({})",
+                    nuisance::Undetermined::MovesWithGroup.text()
+                ));
+            }
+            s
+        })
         .collect();
     if !cal_params.is_empty() {
         reasons.push(format!("calibrated: {}", cal_params.join(", ")));
@@ -2465,13 +2481,8 @@ impl Diagnosis {
                     o,
                     "  {:<18} {v:>11} ± {ci:>11}  (prior {w}){}",
                     c.name,
-                    if c.at_bound() {
-                        "  at its bound"
-                    } else if c.determined {
-                        ""
-                    } else {
-                        "  the prior's"
-                    }
+                    c.undetermined()
+                        .map_or_else(String::new, |u| format!("  {}", u.text()))
                 );
             }
         }
@@ -2855,6 +2866,7 @@ mod tests {
             theta,
             ci95,
             prior_width: 0.05,
+            informed: true,
             determined: true,
         };
         let old = [
@@ -3013,6 +3025,51 @@ mod tests {
         json.as_object_mut().unwrap().remove("converged");
         let back: super::ModelScore = serde_json::from_value(json).unwrap();
         assert!(back.converged);
+    }
+
+    /// The first draw's damping-coupling calibration: the sandwich fixes the heave mass to
+    /// ±0.35 %, the jackknife widens it to ±41 %, 8 times its prior's 95 % range of ±9.8 %.
+    /// The value is informed but not determined: it moves with the group left out. A narrow
+    /// interval is determined, one the sandwich does not narrow is the prior's.
+    #[test]
+    fn a_calibrated_value_that_moves_with_the_group_left_out_is_not_determined() {
+        use super::nuisance::Undetermined;
+        let param = |name: &str, value: f64, ci95: f64, identifiable: bool| super::FittedParam {
+            name: format!("nuisance.{name}"),
+            unit: "–".into(),
+            value,
+            ci95,
+            lower: -0.8,
+            upper: 0.8,
+            identifiable,
+            at_bound: false,
+            nuisance: true,
+        };
+        let mut m = refit(0.9, 10);
+        m.parameters = vec![
+            param("heave_mass", -0.3996, 0.4123, true),
+            param("pitch_inertia", 0.01, 0.0871, true),
+            param("pitch_frequency", -0.0207, 0.0012, true),
+            param("heave_damping", 0.1, 0.97, false),
+        ];
+        let cal = super::calibration_of(&m, &super::nuisance::default_priors());
+        let states: Vec<_> = cal
+            .iter()
+            .map(|c| (c.informed, c.determined, c.undetermined()))
+            .collect();
+        assert_eq!(
+            states,
+            [
+                (true, false, Some(Undetermined::MovesWithGroup)),
+                (true, true, None),
+                (true, true, None),
+                (false, false, Some(Undetermined::Prior)),
+            ]
+        );
+        // 0.0871 < 0.9 × 1.96 × 0.05 = 0.0882 ≤ 0.0883.
+        m.parameters[1].ci95 = 0.0883;
+        let cal = super::calibration_of(&m, &super::nuisance::default_priors());
+        assert_eq!(cal[1].undetermined(), Some(Undetermined::MovesWithGroup));
     }
 
     /// An effect parameter held at a bound other than its absent value is refused however

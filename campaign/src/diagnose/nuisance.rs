@@ -329,9 +329,41 @@ pub struct Calibrated {
     pub ci95: f64,
     /// Prior width.
     pub prior_width: f64,
-    /// The data narrowed the prior (interval below 1.96 × the prior width × 0.9); otherwise
-    /// the value is the prior's.
+    /// The data inform the value: the run-clustered sandwich's interval, before the
+    /// jackknife widens it, is below 0.9 × the prior's 95 % range (1.96 × the prior width).
+    #[serde(default)]
+    pub informed: bool,
+    /// The data fix the value: informed, and its interval (the jackknife's included) still
+    /// below 0.9 × the prior's 95 % range. An informed value that is not determined moves
+    /// with the group left out by more than its prior allows ([`Self::undetermined`]).
     pub determined: bool,
+}
+
+/// The interval of a value the data inform, for [`Calibrated::informed`] and
+/// [`Calibrated::determined`]: below this fraction of the prior's 95 % range.
+pub const DETERMINED_FRACTION: f64 = 0.9;
+
+/// Why a calibrated value is not fixed by the data ([`Calibrated::undetermined`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Undetermined {
+    /// At a bound of its kind: the data want more than the calibration allows.
+    AtBound,
+    /// The data inform it, but it moves with the group left out by more than its prior's
+    /// range: the jackknife's interval is wider than the prior.
+    MovesWithGroup,
+    /// The data do not narrow the prior: the value is the prior's.
+    Prior,
+}
+
+impl Undetermined {
+    /// The reason as the reports print it.
+    pub fn text(self) -> &'static str {
+        match self {
+            Self::AtBound => "at its bound",
+            Self::MovesWithGroup => "varies with the group left out by more than its prior",
+            Self::Prior => "the prior's",
+        }
+    }
 }
 
 impl Calibrated {
@@ -349,6 +381,19 @@ impl Calibrated {
                 self.ci95.to_string(),
                 self.prior_width.to_string(),
             ),
+        }
+    }
+
+    /// Why the data do not fix the value; `None` when they do.
+    pub fn undetermined(&self) -> Option<Undetermined> {
+        if self.at_bound() {
+            Some(Undetermined::AtBound)
+        } else if self.determined {
+            None
+        } else if self.informed {
+            Some(Undetermined::MovesWithGroup)
+        } else {
+            Some(Undetermined::Prior)
         }
     }
 
@@ -485,6 +530,7 @@ mod tests {
             theta,
             ci95: 0.11,
             prior_width: 0.25,
+            informed: false,
             determined: false,
         };
         let s = beyond_prior(&[c(-0.5)]);
@@ -524,7 +570,8 @@ mod tests {
                 theta,
                 ci95: 0.4,
                 prior_width: 0.05,
-                determined: true,
+                informed: true,
+                determined: false,
             })
             .collect()
         };
