@@ -418,17 +418,20 @@ fn fit_writes_a_scenario_whose_compare_reaches_the_ceiling() {
         .and_then(|s| s.split("</section>").next())
         .unwrap();
     assert!(!location.contains("<td>-"), "a negative share: {location}");
-    let loc = &d.ladder[2].location;
-    let parts = || {
-        loc.channels
-            .iter()
-            .chain(&loc.cases)
-            .chain(&loc.winds)
-            .chain(&loc.bands)
+    // Held out and in the fit: each part's row gives both (the fit's looked up by label).
+    let m = &d.ladder[2];
+    let parts = |l: &diagnose::Location| -> Vec<diagnose::Share> {
+        [&l.channels, &l.cases, &l.winds, &l.bands]
+            .into_iter()
+            .flatten()
+            .cloned()
+            .collect()
     };
+    let (held, fit) = (parts(&m.location), parts(&m.location_fit));
+    assert_eq!(held.len(), fit.len());
     assert_eq!(
         location.matches("<td>below the noise</td>").count(),
-        parts().filter(|s| s.share < 0.0).count()
+        held.iter().chain(&fit).filter(|s| s.share < 0.0).count()
     );
     let back: Diagnosis =
         serde_json::from_str(&std::fs::read_to_string(rep.join("diagnosis.json")).unwrap())

@@ -148,22 +148,38 @@ fn location_section(d: &Diagnosis) -> Markup {
             section id="location" {
                 h2 { "Where the residual lives" }
                 p.note {
-                    "The last model's held-out residual: each part's share of the excess over the \
-                     noise and its RMS over the noise."
+                    "The last model's residual, held out (each group predicted by the fit to \
+                     the others) and in the fit to every run: each part's share of the excess \
+                     over the noise and its RMS over the noise. A part much larger held out \
+                     than in the fit is one the model fits but does not predict from the other \
+                     groups."
                 }
-                @for (what, v) in [
+                @for ((what, v), f) in [
                     ("channel", &m.location.channels),
                     ("control case", &m.location.cases),
                     ("wind speed", &m.location.winds),
                     ("frequency band", &m.location.bands),
-                ] {
+                ]
+                .into_iter()
+                .zip([
+                    &m.location_fit.channels,
+                    &m.location_fit.cases,
+                    &m.location_fit.winds,
+                    &m.location_fit.bands,
+                ]) {
                     table {
-                        tr { th.l { (what) } th { "share of the excess %" } th { "× noise" } }
+                        tr {
+                            th.l { (what) } th { "held out: share of the excess %" } th { "× noise" }
+                            th { "in the fit: share %" } th { "× noise" }
+                        }
                         @for s in v {
+                            @let x = f.iter().find(|x| x.label == s.label);
                             tr {
                                 td.l { (s.label) }
                                 td { (s.percent_text(1)) }
                                 td { (fixed(s.ratio, 3)) }
+                                td { (x.map_or_else(|| "–".to_string(), |x| x.percent_text(1))) }
+                                td { (x.map_or_else(|| "–".to_string(), |x| fixed(x.ratio, 3))) }
                             }
                         }
                     }

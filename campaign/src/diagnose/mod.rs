@@ -272,8 +272,17 @@ impl Share {
     }
 }
 
-/// Where a model's held-out residual lives: its excess over the noise by channel, control
-/// case, wind speed and frequency band, each list largest first.
+/// "12 %", or "below the noise" for a part under its expected noise.
+fn percent(s: &Share) -> String {
+    if s.share < 0.0 {
+        s.percent_text(0)
+    } else {
+        format!("{} %", s.percent_text(0))
+    }
+}
+
+/// Where a model's residual (held out, or in the fit) lives: its excess over the noise by
+/// channel, control case, wind speed and frequency band, each list largest first.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 pub struct Location {
     /// By channel.
@@ -287,28 +296,91 @@ pub struct Location {
 }
 
 impl Location {
-    /// "channel α (64 %), case I (none) (40 %), 9.0 m/s (55 %), 1.5–2.5 Hz (70 %)".
+    /// The four kinds of part with the prefix their label takes in a sentence.
+    fn kinds(&self) -> [(&'static str, &[Share]); 4] {
+        [
+            ("channel ", &self.channels),
+            ("case ", &self.cases),
+            ("", &self.winds),
+            ("", &self.bands),
+        ]
+    }
+
+    /// "channel α (64 % of the excess, 3.10×), case I (none) (40 % …), 9.0 m/s (…), 1.5–2 Hz
+    /// (…)": the largest part of each kind.
     pub fn summary(&self) -> String {
-        let top = |what: &str, v: &[Share]| {
-            v.first().filter(|s| s.share > 0.0).map(|s| {
-                format!(
-                    "{what}{} ({:.0} % of the excess, {:.2}×)",
+        self.kinds()
+            .into_iter()
+            .filter_map(|(what, v)| {
+                v.first().filter(|s| s.share > 0.0).map(|s| {
+                    format!(
+                        "{what}{} ({:.0} % of the excess, {:.2}×)",
+                        s.label,
+                        100.0 * s.share,
+                        s.ratio
+                    )
+                })
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// [`Self::summary`] of a held-out residual with each part's share in the fit `fit`:
+    /// "9.0 m/s (69 % of the excess held out, 7.60×; 12 % in the fit, 2.87×)". With `fit`
+    /// the same as `self` (no held-out split), [`Self::summary`].
+    pub fn summary_with_fit(&self, fit: &Location) -> String {
+        if fit == self {
+            return self.summary();
+        }
+        self.kinds()
+            .into_iter()
+            .zip(fit.kinds())
+            .filter_map(|((what, v), (_, f))| {
+                let s = v.first().filter(|s| s.share > 0.0)?;
+                let in_fit = f.iter().find(|x| x.label == s.label).map_or_else(
+                    || "not in the fit".to_string(),
+                    |x| format!("{} in the fit, {:.2}×", percent(x), x.ratio),
+                );
+                Some(format!(
+                    "{what}{} ({:.0} % of the excess held out, {:.2}×; {in_fit})",
                     s.label,
                     100.0 * s.share,
                     s.ratio
-                )
+                ))
             })
-        };
-        [
-            top("channel ", &self.channels),
-            top("case ", &self.cases),
-            top("", &self.winds),
-            top("", &self.bands),
-        ]
-        .into_iter()
-        .flatten()
-        .collect::<Vec<_>>()
-        .join(", ")
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    /// Sentences on the largest held-out parts that hold less than half as large a share of
+    /// the fit's excess (`fit`): the fit to every run matches them, the fits that leave a
+    /// group out do not predict them. At the top wind speed, left out and predicted from
+    /// slower ones, this is an extrapolation towards flutter, not a term the model lacks
+    /// there.
+    pub fn predicted_worse_than_fitted(&self, fit: &Location) -> Vec<String> {
+        if fit == self {
+            return Vec::new();
+        }
+        self.kinds()
+            .into_iter()
+            .zip(fit.kinds())
+            .filter_map(|((what, v), (_, f))| {
+                let s = v.first().filter(|s| s.share > 0.0)?;
+                let x = f.iter().find(|x| x.label == s.label)?;
+                (x.share < 0.5 * s.share).then(|| {
+                    format!(
+                        "{what}{} holds {:.0} % of the excess held out ({:.2}×) but {} of the \
+                         fit's ({:.2}×): the fit to every run matches it, the fits that leave a \
+                         group out do not predict it",
+                        s.label,
+                        100.0 * s.share,
+                        s.ratio,
+                        percent(x),
+                        x.ratio
+                    )
+                })
+            })
+            .collect()
     }
 
     /// The largest ratio of any channel, case or wind speed.
@@ -381,6 +453,11 @@ pub struct ModelScore {
     /// Where the held-out residual lives.
     #[serde(default)]
     pub location: Location,
+    /// Where the fit's own residual lives (every run in the fit). Beside [`Self::location`]
+    /// it tells a part the model cannot fit from one it fits but does not predict from the
+    /// other groups ([`Location::predicted_worse_than_fitted`]).
+    #[serde(default)]
+    pub location_fit: Location,
     /// Per run.
     pub runs: Vec<RunScore>,
     /// Per operating point.
@@ -750,6 +827,7 @@ fn score(
         within_noise: heldout_ratio <= tol && location.worst_ratio() <= tol,
         worst,
         location,
+        location_fit: locate(ev, &train.residual),
         runs,
         operating_points,
         max_freq_error_pct,
@@ -2336,7 +2414,13 @@ fn give_verdict(
 ) {
     let last = diag.ladder.last().cloned().unwrap_or_else(|| cal.clone());
     diag.calibration = calibration_of(&last, &ev.priors);
-    let where_ = last.location.summary();
+    let where_ = last.location.summary_with_fit(&last.location_fit);
+    reasons.extend(
+        last.location
+            .predicted_worse_than_fitted(&last.location_fit)
+            .into_iter()
+            .map(|s| format!("where the residual lives: {s}")),
+    );
     if accepted.is_empty() {
         let tried: Vec<String> = diag
             .screening
@@ -2550,27 +2634,32 @@ impl Diagnosis {
         }
     }
 
-    /// Where the last model's held-out residual lives: channel, case, wind speed, band.
+    /// Where the last model's residual lives, held out and in the fit (one block each, or
+    /// one without a held-out split): channel, case, wind speed, band.
     fn write_location(&self, o: &mut String) {
         use std::fmt::Write;
-        if let Some(m) = self.ladder.last() {
-            let _ = writeln!(o, "where the last model's held-out residual lives:");
+        let Some(m) = self.ladder.last() else {
+            return;
+        };
+        let _ = writeln!(o, "where the last model's residual lives:");
+        let mut blocks = vec![("held out", &m.location)];
+        if m.location_fit != m.location && m.location_fit != Location::default() {
+            blocks.push(("in the fit", &m.location_fit));
+        }
+        for (title, loc) in blocks {
+            let _ = writeln!(o, "  {title}:");
             for (what, v) in [
-                ("channel", &m.location.channels),
-                ("case", &m.location.cases),
-                ("wind", &m.location.winds),
-                ("band", &m.location.bands),
+                ("channel", &loc.channels),
+                ("case", &loc.cases),
+                ("wind", &loc.winds),
+                ("band", &loc.bands),
             ] {
                 let parts: Vec<String> = v
                     .iter()
                     .take(4)
-                    .map(|s| {
-                        let pct = s.percent_text(0);
-                        let unit = if s.share < 0.0 { "" } else { " %" };
-                        format!("{} {pct}{unit} ({:.2}×)", s.label, s.ratio)
-                    })
+                    .map(|s| format!("{} {} ({:.2}×)", s.label, percent(s), s.ratio))
                     .collect();
-                let _ = writeln!(o, "  {what:<8} {}", parts.join(", "));
+                let _ = writeln!(o, "    {what:<8} {}", parts.join(", "));
             }
         }
     }
@@ -3025,6 +3114,49 @@ mod tests {
         json.as_object_mut().unwrap().remove("converged");
         let back: super::ModelScore = serde_json::from_value(json).unwrap();
         assert!(back.converged);
+    }
+
+    /// The first draw's null campaign: held out, 9.0 m/s holds 69 % of the excess (7.60×);
+    /// in the fit, 8.0 m/s holds the most and 9.0 m/s 10 %. The summary gives both shares,
+    /// and a sentence names the part the model fits but does not predict; a channel whose
+    /// shares agree gets none, nor does a location without a held-out split.
+    #[test]
+    fn a_part_held_out_worse_than_fitted_is_named_with_both_shares() {
+        use super::{Location, Share};
+        let sh = |label: &str, share: f64, ratio: f64| Share {
+            label: label.into(),
+            share,
+            ratio,
+        };
+        let held = Location {
+            channels: vec![sh("alpha", 0.42, 5.02), sh("h", 0.3, 3.0)],
+            winds: vec![sh("9.0 m/s", 0.69, 7.60), sh("8.0 m/s", 0.05, 2.1)],
+            ..Location::default()
+        };
+        let fit = Location {
+            channels: vec![sh("h", 0.35, 2.87), sh("alpha", 0.30, 2.5)],
+            winds: vec![
+                sh("8.0 m/s", 0.24, 2.87),
+                sh("9.0 m/s", 0.10, 2.10),
+                sh("0.0 m/s", -0.01, 0.9),
+            ],
+            ..Location::default()
+        };
+        assert_eq!(
+            held.summary_with_fit(&fit),
+            "channel alpha (42 % of the excess held out, 5.02×; 30 % in the fit, 2.50×), \
+             9.0 m/s (69 % of the excess held out, 7.60×; 10 % in the fit, 2.10×)"
+        );
+        let why = held.predicted_worse_than_fitted(&fit);
+        assert_eq!(why.len(), 1, "{why:?}");
+        assert!(
+            why[0].starts_with(
+                "9.0 m/s holds 69 % of the excess held out (7.60×) but 10 % of the fit's (2.10×)"
+            ),
+            "{why:?}"
+        );
+        assert_eq!(held.summary_with_fit(&held), held.summary());
+        assert!(held.predicted_worse_than_fitted(&held).is_empty());
     }
 
     /// The first draw's damping-coupling calibration: the sandwich fixes the heave mass to
