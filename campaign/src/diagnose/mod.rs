@@ -272,6 +272,13 @@ impl Share {
     }
 }
 
+/// Whether the part `held` of a held-out residual holds more than twice the share of the
+/// excess that the same part `fit` holds in the fit
+/// ([`Location::predicted_worse_than_fitted`]).
+fn held_out_only(held: &Share, fit: &Share) -> bool {
+    fit.share < 0.5 * held.share
+}
+
 /// "12 %", or "below the noise" for a part under its expected noise.
 fn percent(s: &Share) -> String {
     if s.share < 0.0 {
@@ -326,8 +333,10 @@ impl Location {
     }
 
     /// [`Self::summary`] of a held-out residual with each part's share in the fit `fit`:
-    /// "9.0 m/s (69 % of the excess held out, 7.60×; 12 % in the fit, 2.87×)". With `fit`
-    /// the same as `self` (no held-out split), [`Self::summary`].
+    /// "9.0 m/s (69 % of the excess held out, 7.60×; 18 % in the fit, 2.49×; the fit's
+    /// largest: 8.0 m/s, 24 %, 2.87×)", the fit's largest part of the kind given when the
+    /// held-out one holds more than twice its share in the fit. With `fit` the same as
+    /// `self` (no held-out split), [`Self::summary`].
     pub fn summary_with_fit(&self, fit: &Location) -> String {
         if fit == self {
             return self.summary();
@@ -337,10 +346,23 @@ impl Location {
             .zip(fit.kinds())
             .filter_map(|((what, v), (_, f))| {
                 let s = v.first().filter(|s| s.share > 0.0)?;
-                let in_fit = f.iter().find(|x| x.label == s.label).map_or_else(
+                let same = f.iter().find(|x| x.label == s.label);
+                let mut in_fit = same.map_or_else(
                     || "not in the fit".to_string(),
                     |x| format!("{} in the fit, {:.2}×", percent(x), x.ratio),
                 );
+                // A part held out far above its share in the fit: the fit's own largest
+                // part of that kind is where the model misses.
+                if same.is_some_and(|x| held_out_only(s, x))
+                    && let Some(t) = f.first().filter(|t| t.label != s.label && t.share > 0.0)
+                {
+                    in_fit.push_str(&format!(
+                        "; the fit's largest: {}, {} %, {:.2}×",
+                        t.label,
+                        t.percent_text(0),
+                        t.ratio
+                    ));
+                }
                 Some(format!(
                     "{what}{} ({:.0} % of the excess held out, {:.2}×; {in_fit})",
                     s.label,
@@ -367,7 +389,7 @@ impl Location {
             .filter_map(|((what, v), (_, f))| {
                 let s = v.first().filter(|s| s.share > 0.0)?;
                 let x = f.iter().find(|x| x.label == s.label)?;
-                (x.share < 0.5 * s.share).then(|| {
+                held_out_only(s, x).then(|| {
                     format!(
                         "{what}{} holds {:.0} % of the excess held out ({:.2}×) but {} of the \
                          fit's ({:.2}×): the fit to every run matches it, the fits that leave a \
@@ -3117,9 +3139,10 @@ mod tests {
     }
 
     /// The first draw's null campaign: held out, 9.0 m/s holds 69 % of the excess (7.60×);
-    /// in the fit, 8.0 m/s holds the most and 9.0 m/s 10 %. The summary gives both shares,
-    /// and a sentence names the part the model fits but does not predict; a channel whose
-    /// shares agree gets none, nor does a location without a held-out split.
+    /// in the fit, 8.0 m/s holds the most and 9.0 m/s 10 %. The summary gives both shares and
+    /// the fit's largest part, and a sentence names the part the model fits but does not
+    /// predict; a channel whose shares agree gets neither, nor does a location without a
+    /// held-out split.
     #[test]
     fn a_part_held_out_worse_than_fitted_is_named_with_both_shares() {
         use super::{Location, Share};
@@ -3145,7 +3168,8 @@ mod tests {
         assert_eq!(
             held.summary_with_fit(&fit),
             "channel alpha (42 % of the excess held out, 5.02×; 30 % in the fit, 2.50×), \
-             9.0 m/s (69 % of the excess held out, 7.60×; 10 % in the fit, 2.10×)"
+             9.0 m/s (69 % of the excess held out, 7.60×; 10 % in the fit, 2.10×; the fit's \
+             largest: 8.0 m/s, 24 %, 2.87×)"
         );
         let why = held.predicted_worse_than_fitted(&fit);
         assert_eq!(why.len(), 1, "{why:?}");
