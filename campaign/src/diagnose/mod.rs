@@ -454,6 +454,11 @@ pub struct ModelScore {
     /// Share of the previous model's excess in the fit to all runs this step explains.
     #[serde(default)]
     pub explained_share_train: f64,
+    /// [`Self::explained_share`] held out over every group but the top wind speed, whose
+    /// prediction from the slower ones is an extrapolation towards flutter.
+    /// Reported only: no rule uses it. `None` unless the groups are three or more wind speeds.
+    #[serde(default)]
+    pub explained_share_without_top: Option<f64>,
     /// The test that the added effect is present (`None` for the baselines, or when its
     /// covariance is singular).
     #[serde(default)]
@@ -793,6 +798,7 @@ fn score(
         }
     };
     let consistency = consistency_of(ev, heldout, reference.as_ref())?;
+    let explained_share_without_top = without_top(ev, heldout, reference.as_ref());
     let (delta_bic, heldout_stat, explained_share, explained_share_train) = match &reference {
         Some(rf) if rf.k_added > 0 => (
             fit::delta_bic(train.rss, rf.rss_train, n_eff, rf.k_added)?,
@@ -841,6 +847,7 @@ fn score(
         heldout_stat,
         explained_share,
         explained_share_train,
+        explained_share_without_top,
         effect_test,
         consistency,
         train_ratio: (train.rss / n.max(1) as f64).sqrt(),
@@ -879,6 +886,38 @@ fn presence_test(
         }
         _ => None,
     }
+}
+
+/// The held-out share of the reference's excess that `heldout` explains over every group but
+/// the top wind speed: Σ_g (RSS_ref,g − RSS_g) / Σ_g (RSS_ref,g − noise_g) over those groups,
+/// noise_g the group's expected noise RSS. `None` without a reference, without added
+/// coordinates, with groups that are not wind speeds, with fewer than three, or without
+/// excess left.
+fn without_top(ev: &Evaluator, heldout: &[Vec<f64>], reference: Option<&Reference>) -> Option<f64> {
+    let rf = reference.filter(|rf| rf.k_added > 0)?;
+    if ev.groups.len() < 3 || held_out_by(ev) != "wind speed" {
+        return None;
+    }
+    let top = (0..ev.runs.len())
+        .max_by(|&a, &b| ev.runs[a].wind_mps.total_cmp(&ev.runs[b].wind_mps))
+        .map(|i| ev.runs[i].group)?;
+    let mut noise = vec![0.0; ev.groups.len()];
+    for (i, run) in ev.runs.iter().enumerate() {
+        noise[run.group] += run.len().saturating_sub(ev.drift_dof(i)) as f64;
+    }
+    share_without(&rf.group_rss_heldout, &group_rss(ev, heldout), &noise, top)
+}
+
+/// Σ_g (before_g − after_g) / Σ_g (before_g − noise_g) over the groups g other than `skip`
+/// (per-group RSS before and after a step, and the noise RSS expected); `None` when that
+/// excess is not positive.
+fn share_without(before: &[f64], after: &[f64], noise: &[f64], skip: usize) -> Option<f64> {
+    let (gain, excess) = (0..before.len())
+        .filter(|&g| g != skip)
+        .fold((0.0, 0.0), |(gain, excess), g| {
+            (gain + before[g] - after[g], excess + before[g] - noise[g])
+        });
+    (excess > 0.0).then(|| gain / excess)
 }
 
 /// How many held-out groups the model's held-out residual `heldout` improves over the
@@ -2240,8 +2279,11 @@ fn refit_summary(r: &ModelScore) -> String {
         .chain(latency(r))
         .chain(unconverged(r))
         .collect();
+    let without_top = r.explained_share_without_top.map_or_else(String::new, |v| {
+        format!(" ({:.0} % without the top wind speed)", 100.0 * v)
+    });
     format!(
-        "held-out {:.2}× the noise (train {:.2}×), held-out statistic {:.0}, ΔBIC {:.0}, explains {:.0} % of the excess; {}",
+        "held-out {:.2}× the noise (train {:.2}×), held-out statistic {:.0}, ΔBIC {:.0}, explains {:.0} % of the excess{without_top}; {}",
         r.heldout_ratio,
         r.train_ratio,
         r.heldout_stat,
@@ -3136,6 +3178,23 @@ mod tests {
         json.as_object_mut().unwrap().remove("converged");
         let back: super::ModelScore = serde_json::from_value(json).unwrap();
         assert!(back.converged);
+    }
+
+    /// Three groups with noise 100 each: the step takes group 0 from 300 to 200 and group 1
+    /// from 200 to 150, and makes the top one (2) worse, 1000 → 1400. Pooled, it explains
+    /// −250 of an excess of 1200; without the top, 150 of 300 = 50 %.
+    #[test]
+    fn the_share_without_the_top_group_leaves_its_residual_out() {
+        let (before, after, noise) = ([300.0, 200.0, 1000.0], [200.0, 150.0, 1400.0], [100.0; 3]);
+        assert_eq!(super::share_without(&before, &after, &noise, 2), Some(0.5));
+        assert_eq!(
+            super::share_without(&before, &after, &noise, 0),
+            Some(-350.0 / 1000.0)
+        );
+        assert_eq!(
+            super::share_without(&[100.0, 90.0], &[90.0, 80.0], &[100.0; 2], 0),
+            None
+        );
     }
 
     /// The first draw's null campaign: held out, 9.0 m/s holds 69 % of the excess (7.60×);
