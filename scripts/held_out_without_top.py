@@ -1,67 +1,50 @@
 #!/usr/bin/env python3
-"""Each first-step refit's share of the calibrated excess, held out and in the fit, with and
-without the top wind speed: a rough estimate from the runs' residual ratios of a folder of
-`flutterlab diagnose --json` outputs (campaigns held out by wind speed).
+"""Each first-step refit's share of the calibrated excess, held out with and without the top
+wind speed and in the fit, from a folder of `flutterlab diagnose --json` outputs.
 
 Usage: scripts/held_out_without_top.py DIAGNOSES...
 
-Per run the JSON gives only √(mean r²) over the noise (`runs[].heldout_ratio`,
-`runs[].train_ratio`), not its sample count, so every run is weighed alike: a run's excess
-is ratio² − 1 (1: the noise). The share is Σ (ratio_ref² − ratio²) / Σ (ratio_ref² − 1)
-over the runs kept, with the calibrated baseline (`ladder[1]`) as the reference. Where the
-runs differ in length or channels the estimate departs from the diagnosis's own share
-(printed beside it as `rep`).
+The shares are the diagnosis's own (`explained_share`, `explained_share_without_top`,
+`explained_share_train`); the groups improved are its sign test's (`consistency`). A refit
+the diagnosis accepted at its step is marked `*`.
 """
 
 import glob
 import json
 import os
-import re
 import sys
 
 
-def wind(run_id):
-    return float(re.search(r"_v(\d+\.\d+)_", run_id).group(1))
-
-
-def share(refit, ref, key, skip_top):
-    base = {r["id"]: r[key] for r in ref["runs"]}
-    top = max(wind(r["id"]) for r in ref["runs"])
-    num = den = 0.0
-    for r in refit["runs"]:
-        if skip_top and wind(r["id"]) == top:
-            continue
-        a, b = base[r["id"]] ** 2, r[key] ** 2
-        num += a - b
-        den += a - 1.0
-    return num / den if den > 0 else float("nan")
+def pct(v):
+    return "   –" if v is None else "%4.0f" % (100 * v)
 
 
 def main(dirs):
     for d in dirs:
         print("==", d)
+        print("%-22s %-20s %9s %13s %6s %8s" % ("campaign", "refit", "held out", "without top", "fit", "groups"))
         for f in sorted(glob.glob(os.path.join(d, "*.json"))):
             diag = json.load(open(f))
-            ref = diag["ladder"][1]
-            print(os.path.basename(f)[:-5], "found:", diag["found_effects"])
+            name = os.path.basename(f)[:-5]
+            first = diag["found_effects"][0] if diag["found_effects"] else None
             for m in diag["refits"]:
                 if len(m["effects"]) != 1:
                     continue
+                effect = m["label"][2:]
                 c = m.get("consistency") or {}
                 print(
-                    "   %-20s held out %4.0f %% (rep %4.0f %%), without the top %4.0f %%; "
-                    "fit %4.0f %%, without the top %4.0f %%; groups improved %s/%s"
+                    "%-22s %-20s %7s %% %11s %% %4s %% %5s/%s"
                     % (
-                        m["label"][2:],
-                        100 * share(m, ref, "heldout_ratio", False),
-                        100 * m["explained_share"],
-                        100 * share(m, ref, "heldout_ratio", True),
-                        100 * share(m, ref, "train_ratio", False),
-                        100 * share(m, ref, "train_ratio", True),
+                        name,
+                        effect + (" *" if effect == first else ""),
+                        pct(m["explained_share"]),
+                        pct(m.get("explained_share_without_top")),
+                        pct(m["explained_share_train"]),
                         c.get("improved", "–"),
                         c.get("groups", "–"),
                     )
                 )
+                name = ""
 
 
 if __name__ == "__main__":
