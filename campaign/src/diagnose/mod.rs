@@ -903,7 +903,7 @@ fn without_top(ev: &Evaluator, heldout: &[Vec<f64>], reference: Option<&Referenc
         .map(|i| ev.runs[i].group)?;
     let mut noise = vec![0.0; ev.groups.len()];
     for (i, run) in ev.runs.iter().enumerate() {
-        noise[run.group] += run.len().saturating_sub(ev.drift_dof(i)) as f64;
+        noise[run.group] += run_noise_rss(ev, i);
     }
     share_without(&rf.group_rss_heldout, &group_rss(ev, heldout), &noise, top)
 }
@@ -1173,9 +1173,13 @@ const CONTROL_DELAY_TICKS: &str = "control_delay.ticks";
 
 /// Expected Σ r² of pure noise: every residual sample less the drift profile's.
 fn noise_rss(ev: &Evaluator) -> f64 {
-    (0..ev.runs.len())
-        .map(|i| ev.runs[i].len().saturating_sub(ev.drift_dof(i)) as f64)
-        .sum()
+    (0..ev.runs.len()).map(|i| run_noise_rss(ev, i)).sum()
+}
+
+/// The noise RSS expected of run `i`'s residual: its samples less the drift's degrees of
+/// freedom (the residual is in units of the noise).
+fn run_noise_rss(ev: &Evaluator, i: usize) -> f64 {
+    ev.runs[i].len().saturating_sub(ev.drift_dof(i)) as f64
 }
 
 fn label_of(effects: &[Effect]) -> String {
