@@ -35,7 +35,7 @@ use serde::{Deserialize, Serialize};
 use crate::{Context, Result, invalid};
 
 use super::evaluate::{Evaluator, Model, rss};
-use super::nuisance::{DETERMINED_FRACTION, Prior};
+use super::nuisance::{Prior, narrows_prior};
 
 /// Spanwise position of each section's centre, scaled to [−1, 1].
 const SPAN_X: [f64; N_SECTIONS] = [-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0];
@@ -796,7 +796,7 @@ pub fn parameter_stats(
             // how far the estimate moves with a group left out only widens its interval.
             let identifiable = half.is_finite()
                 && if let Coord::Nuisance(q) = layout.coords[j] {
-                    half < DETERMINED_FRACTION * 1.96 * layout.priors[q].width
+                    narrows_prior(half, layout.priors[q].width)
                 } else {
                     2.0 * half < range
                 };

@@ -341,12 +341,8 @@ impl Location {
         if fit == self {
             return self.summary();
         }
-        self.kinds()
-            .into_iter()
-            .zip(fit.kinds())
-            .filter_map(|((what, v), (_, f))| {
-                let s = v.first().filter(|s| s.share > 0.0)?;
-                let same = f.iter().find(|x| x.label == s.label);
+        self.tops_in(fit)
+            .map(|(what, s, same, f)| {
                 let mut in_fit = same.map_or_else(
                     || "not in the fit".to_string(),
                     |x| format!("{} in the fit, {:.2}×", percent(x), x.ratio),
@@ -357,18 +353,18 @@ impl Location {
                     && let Some(t) = f.first().filter(|t| t.label != s.label && t.share > 0.0)
                 {
                     in_fit.push_str(&format!(
-                        "; the fit's largest: {}, {} %, {:.2}×",
+                        "; the fit's largest: {}, {}, {:.2}×",
                         t.label,
-                        t.percent_text(0),
+                        percent(t),
                         t.ratio
                     ));
                 }
-                Some(format!(
+                format!(
                     "{what}{} ({:.0} % of the excess held out, {:.2}×; {in_fit})",
                     s.label,
                     100.0 * s.share,
                     s.ratio
-                ))
+                )
             })
             .collect::<Vec<_>>()
             .join(", ")
@@ -383,26 +379,36 @@ impl Location {
         if fit == self {
             return Vec::new();
         }
+        self.tops_in(fit)
+            .filter_map(|(what, s, same, _)| {
+                let x = same.filter(|x| held_out_only(s, x))?;
+                Some(format!(
+                    "{what}{} holds {:.0} % of the excess held out ({:.2}×) but {} of the \
+                     fit's ({:.2}×): the fit to every run matches it, the fits that leave a \
+                     group out do not predict it",
+                    s.label,
+                    100.0 * s.share,
+                    s.ratio,
+                    percent(x),
+                    x.ratio
+                ))
+            })
+            .collect()
+    }
+
+    /// For each kind with a part above the noise: its prefix, that largest part of `self`,
+    /// the same part in `fit` (by label) and `fit`'s parts of the kind.
+    fn tops_in<'a>(
+        &'a self,
+        fit: &'a Location,
+    ) -> impl Iterator<Item = (&'static str, &'a Share, Option<&'a Share>, &'a [Share])> {
         self.kinds()
             .into_iter()
             .zip(fit.kinds())
             .filter_map(|((what, v), (_, f))| {
                 let s = v.first().filter(|s| s.share > 0.0)?;
-                let x = f.iter().find(|x| x.label == s.label)?;
-                held_out_only(s, x).then(|| {
-                    format!(
-                        "{what}{} holds {:.0} % of the excess held out ({:.2}×) but {} of the \
-                         fit's ({:.2}×): the fit to every run matches it, the fits that leave a \
-                         group out do not predict it",
-                        s.label,
-                        100.0 * s.share,
-                        s.ratio,
-                        percent(x),
-                        x.ratio
-                    )
-                })
+                Some((what, s, f.iter().find(|x| x.label == s.label), f))
             })
-            .collect()
     }
 
     /// The largest ratio of any channel, case or wind speed.
@@ -1753,7 +1759,7 @@ fn calibration_of(m: &ModelScore, priors: &[nuisance::Prior]) -> Vec<nuisance::C
                 ci95: p.ci95,
                 prior_width: prior.width,
                 informed,
-                determined: informed && p.ci95 < nuisance::DETERMINED_FRACTION * 1.96 * prior.width,
+                determined: informed && nuisance::narrows_prior(p.ci95, prior.width),
             })
         })
         .collect()

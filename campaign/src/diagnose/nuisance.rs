@@ -339,9 +339,12 @@ pub struct Calibrated {
     pub determined: bool,
 }
 
-/// The interval of a value the data inform, for [`Calibrated::informed`] and
-/// [`Calibrated::determined`]: below this fraction of the prior's 95 % range.
-pub const DETERMINED_FRACTION: f64 = 0.9;
+/// Whether a 95 % interval of half-width `half` narrows a prior of width `prior_width`: below
+/// 0.9 of the prior's 95 % range (1.96 × its width). The rule of [`Calibrated::informed`]
+/// (on the sandwich's interval) and [`Calibrated::determined`] (on the final one).
+pub fn narrows_prior(half: f64, prior_width: f64) -> bool {
+    half < 0.9 * 1.96 * prior_width
+}
 
 /// Why a calibrated value is not fixed by the data ([`Calibrated::undetermined`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
